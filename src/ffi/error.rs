@@ -1,0 +1,134 @@
+//! Typed errors for the SUNDIALS layer, and the one place where return codes become errors.
+
+use std::ffi::{c_char, c_int, c_long, c_void, CStr};
+
+use super::sys;
+
+/// Everything that can go wrong in [`super::cvode::Cvode`].
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CvodeError {
+    /// A SUNDIALS function returned a negative flag.
+    #[error("{function} failed with {flag_name} ({flag}) at t = {t:.6e}: {message}")]
+    Flag {
+        function: &'static str,
+        flag: i32,
+        flag_name: String,
+        t: f64,
+        /// The message SUNDIALS passed to the error handler for this failure.
+        message: String,
+    },
+    /// A user callback (rhs, jacobian, quadrature rhs, roots) panicked; the panic was caught.
+    #[error("the {callback} callback panicked at t = {t:.6e}: {message}")]
+    CallbackPanic {
+        callback: &'static str,
+        t: f64,
+        message: String,
+    },
+    /// A SUNDIALS constructor returned NULL.
+    #[error("{what} returned NULL (out of memory or invalid arguments)")]
+    Alloc { what: &'static str },
+    /// A slice had the wrong length.
+    #[error("{what}: expected length {expected}, got {got}")]
+    Dimension {
+        what: &'static str,
+        expected: usize,
+        got: usize,
+    },
+    /// Dense output requested outside the last internal step.
+    #[error("{what} at t = {t:.6e} is outside the last step [{lo:.6e}, {hi:.6e}]")]
+    OutOfRange {
+        what: &'static str,
+        t: f64,
+        lo: f64,
+        hi: f64,
+    },
+}
+
+/// Which family of return codes a function uses: the names overlap numerically
+/// (CV_TOO_MUCH_WORK and CVLS_MEM_NULL are both -1).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum FlagKind {
+    /// CV_* codes (cvodes.h).
+    Cvode,
+    /// CVLS_* codes (cvodes_ls.h).
+    Ls,
+    /// Generic SUNDIALS codes (SUNContext, N_Vector, SUNMatrix...): no name table.
+    Generic,
+}
+
+/// A panic caught in a trampoline, waiting to be reported by the next return-code check.
+#[derive(Debug, Clone)]
+pub(crate) struct PanicRecord {
+    pub callback: &'static str,
+    pub t: f64,
+    pub message: String,
+}
+
+/// Written by the trampolines and the SUNDIALS error handler, read by [`check`].
+#[derive(Debug, Default)]
+pub(crate) struct ErrorState {
+    pub panic: Option<PanicRecord>,
+    /// Last error message from the error handler (not yet attached to an error).
+    pub message: Option<String>,
+    /// CV_WARNING messages (e.g. "t + h = t"), capped at [`MAX_WARNINGS`].
+    pub warnings: Vec<String>,
+}
+
+pub(crate) const MAX_WARNINGS: usize = 100;
+
+extern "C" {
+    // CVodeGetReturnFlagName/CVodeGetLinReturnFlagName return malloc'd strings (6.4 docs):
+    // they must go back to the C allocator.
+    fn free(ptr: *mut c_void);
+}
+
+/// Name of a flag, e.g. "CV_TOO_MUCH_WORK".
+fn flag_name(kind: FlagKind, flag: c_int) -> String {
+    let raw: *mut c_char = match kind {
+        // SAFETY: plain lookups; they allocate and return a NUL-terminated string (or NULL).
+        FlagKind::Cvode => unsafe { sys::CVodeGetReturnFlagName(flag as c_long) },
+        FlagKind::Ls => unsafe { sys::CVodeGetLinReturnFlagName(flag as c_long) },
+        FlagKind::Generic => return format!("SUNDIALS_ERROR_{}", flag.unsigned_abs()),
+    };
+    if raw.is_null() {
+        return "UNKNOWN".to_string();
+    }
+    // SAFETY: `raw` is a valid C string owned by us; copied before it is freed, freed once.
+    unsafe {
+        let name = CStr::from_ptr(raw).to_string_lossy().into_owned();
+        free(raw.cast());
+        name
+    }
+}
+
+/// The one helper that turns a SUNDIALS return code into a result.
+///
+/// A panic caught in a callback wins over the flag it caused (CV_RHSFUNC_FAIL and friends say
+/// less than the panic message). Negative flags are errors, carrying the message the error
+/// handler stored; non-negative flags (CV_SUCCESS, CV_TSTOP_RETURN, CV_ROOT_RETURN) are returned.
+pub(crate) fn check(
+    kind: FlagKind,
+    function: &'static str,
+    flag: c_int,
+    t: f64,
+    state: &mut ErrorState,
+) -> Result<c_int, CvodeError> {
+    let message = state.message.take();
+    if let Some(p) = state.panic.take() {
+        return Err(CvodeError::CallbackPanic {
+            callback: p.callback,
+            t: p.t,
+            message: p.message,
+        });
+    }
+    if flag >= 0 {
+        return Ok(flag);
+    }
+    Err(CvodeError::Flag {
+        function,
+        flag,
+        flag_name: flag_name(kind, flag),
+        t,
+        message: message.unwrap_or_else(|| "(no message from SUNDIALS)".to_string()),
+    })
+}

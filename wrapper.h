@@ -1,0 +1,10 @@
+/* Headers bound by build.rs (bindgen). SUNDIALS 6.x (Debian libsundials-dev 6.4.1). */
+#include <sundials/sundials_config.h>
+#include <sundials/sundials_types.h>
+#include <sundials/sundials_context.h>
+#include <cvodes/cvodes.h>
+#include <cvodes/cvodes_ls.h>
+#include <nvector/nvector_serial.h>
+#include <sunmatrix/sunmatrix_dense.h>
+#include <sunlinsol/sunlinsol_dense.h>
+#include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
