@@ -1,0 +1,288 @@
+//! Composite cubic Bézier curves y(x) in the plane, evaluated by inverting x(t).
+//!
+//! Each segment has four control points; consecutive segments share their joint point. A
+//! curve is a function y(x) only if x(t) is strictly increasing on every segment, which
+//! [`CompositeCurve::new`] checks; evaluation then solves the cubic x(t) = x for the unique
+//! t in [0, 1] by safeguarded Newton iteration (bracket always kept, so it cannot diverge).
+
+use std::fmt;
+
+/// A point of the control polygon, (x, y).
+pub type Point = [f64; 2];
+
+/// One cubic segment, stored as polynomial coefficients in t for fast evaluation.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CubicSegment {
+    /// Control points P0..P3.
+    pub points: [Point; 4],
+    // x(t) = ((ax t + bx) t + cx) t + dx, likewise y.
+    ax: f64,
+    bx: f64,
+    cx: f64,
+    ay: f64,
+    by: f64,
+    cy: f64,
+}
+
+/// How a curve continues beyond its first or last control point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Extension {
+    /// Constant at the end point's y.
+    Constant,
+    /// Straight line with the slope of the adjacent control-polygon leg (C1 with the curve).
+    Linear,
+}
+
+/// Why a set of control points does not make a curve y(x).
+#[derive(Clone, Debug, PartialEq)]
+pub struct CurveError {
+    pub curve: String,
+    pub message: String,
+}
+
+impl fmt::Display for CurveError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "curve {}: {}", self.curve, self.message)
+    }
+}
+
+impl std::error::Error for CurveError {}
+
+fn fmt_point(p: &Point) -> String {
+    format!("({}, {})", p[0], p[1])
+}
+
+impl CubicSegment {
+    fn new(p: [Point; 4]) -> Self {
+        let coeffs = |i: usize| {
+            let (p0, p1, p2, p3) = (p[0][i], p[1][i], p[2][i], p[3][i]);
+            let c = 3.0 * (p1 - p0);
+            let b = 3.0 * (p2 - 2.0 * p1 + p0);
+            let a = p3 - p0 - c - b;
+            (a, b, c)
+        };
+        let (ax, bx, cx) = coeffs(0);
+        let (ay, by, cy) = coeffs(1);
+        CubicSegment { points: p, ax, bx, cx, ay, by, cy }
+    }
+
+    #[inline]
+    fn x(&self, t: f64) -> f64 {
+        ((self.ax * t + self.bx) * t + self.cx) * t + self.points[0][0]
+    }
+    #[inline]
+    fn dx(&self, t: f64) -> f64 {
+        (3.0 * self.ax * t + 2.0 * self.bx) * t + self.cx
+    }
+    #[inline]
+    fn y(&self, t: f64) -> f64 {
+        ((self.ay * t + self.by) * t + self.cy) * t + self.points[0][1]
+    }
+    #[inline]
+    fn dy(&self, t: f64) -> f64 {
+        (3.0 * self.ay * t + 2.0 * self.by) * t + self.cy
+    }
+
+    /// Point and parametric derivative at parameter t (for plotting and tests).
+    pub fn at(&self, t: f64) -> (Point, Point) {
+        ([self.x(t), self.y(t)], [self.dx(t), self.dy(t)])
+    }
+
+    /// Smallest value of dx/dt on [0, 1]: the segment is invertible iff this is > 0.
+    fn min_dx(&self) -> f64 {
+        // dx/dt is a quadratic: its minimum on [0, 1] is at an end or at its vertex.
+        let mut m = self.dx(0.0).min(self.dx(1.0));
+        if self.ax != 0.0 {
+            let tv = -self.bx / (3.0 * self.ax);
+            if tv > 0.0 && tv < 1.0 {
+                m = m.min(self.dx(tv));
+            }
+        }
+        m
+    }
+
+    /// The parameter t in [0, 1] with x(t) = x, for x inside [x(0), x(1)].
+    #[inline]
+    fn invert(&self, x: f64) -> f64 {
+        let (x0, x3) = (self.points[0][0], self.points[3][0]);
+        let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
+        // Start from the chord; Newton then converges quadratically, bisection guards it.
+        let mut t = ((x - x0) / (x3 - x0)).clamp(0.0, 1.0);
+        for _ in 0..100 {
+            let f = self.x(t) - x;
+            if f == 0.0 {
+                return t;
+            }
+            if f > 0.0 {
+                hi = t;
+            } else {
+                lo = t;
+            }
+            let mut tn = t - f / self.dx(t);
+            if !(tn > lo && tn < hi) {
+                tn = 0.5 * (lo + hi);
+            }
+            if (tn - t).abs() <= 1e-16 || hi - lo <= f64::EPSILON * 0.5 {
+                return tn;
+            }
+            t = tn;
+        }
+        t
+    }
+}
+
+/// A composite cubic Bézier curve y(x) with rules for continuing it beyond its ends.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CompositeCurve {
+    pub name: String,
+    pub segments: Vec<CubicSegment>,
+    pub left: Extension,
+    pub right: Extension,
+    left_slope: f64,
+    right_slope: f64,
+}
+
+impl CompositeCurve {
+    /// Builds the curve from 3n+1 control points (n segments sharing joints). Fails, naming
+    /// the curve and the offending points, unless every segment's x(t) strictly increases.
+    pub fn new(
+        name: &str,
+        points: &[Point],
+        left: Extension,
+        right: Extension,
+    ) -> Result<Self, CurveError> {
+        let err = |message: String| CurveError { curve: name.to_string(), message };
+        if points.len() < 4 || (points.len() - 1) % 3 != 0 {
+            return Err(err(format!(
+                "needs 3n+1 control points (4, 7, 10, ...), got {}",
+                points.len()
+            )));
+        }
+        for (i, p) in points.iter().enumerate() {
+            if !p[0].is_finite() || !p[1].is_finite() {
+                return Err(err(format!("point {} {} is not finite", i, fmt_point(p))));
+            }
+        }
+        let mut segments = Vec::new();
+        for (k, w) in points.windows(4).step_by(3).enumerate() {
+            let seg = CubicSegment::new([w[0], w[1], w[2], w[3]]);
+            // A tiny relative margin: dx/dt must be clearly positive, or the slope dy/dx
+            // (and so the Jacobian) blows up at the point where it vanishes.
+            let span = w[3][0] - w[0][0];
+            if !(span > 0.0) || !(seg.min_dx() > 1e-9 * span) {
+                return Err(err(format!(
+                    "x(t) is not strictly increasing on segment {} (points {}..{}: {}, {}, {}, {}); \
+                     the control points' x must make each segment a function of x, e.g. x0 < x1 <= x2 < x3",
+                    k,
+                    3 * k,
+                    3 * k + 3,
+                    fmt_point(&w[0]),
+                    fmt_point(&w[1]),
+                    fmt_point(&w[2]),
+                    fmt_point(&w[3])
+                )));
+            }
+            segments.push(seg);
+        }
+        let n = points.len();
+        let leg_slope = |a: &Point, b: &Point| (b[1] - a[1]) / (b[0] - a[0]);
+        Ok(CompositeCurve {
+            name: name.to_string(),
+            segments,
+            left,
+            right,
+            left_slope: leg_slope(&points[0], &points[1]),
+            right_slope: leg_slope(&points[n - 2], &points[n - 1]),
+        })
+    }
+
+    /// Control points as given (shared joints once).
+    pub fn points(&self) -> Vec<Point> {
+        let mut v = vec![self.segments[0].points[0]];
+        for s in &self.segments {
+            v.extend_from_slice(&s.points[1..]);
+        }
+        v
+    }
+
+    /// x of the first and last control point.
+    pub fn domain(&self) -> (f64, f64) {
+        (self.segments[0].points[0][0], self.segments.last().unwrap().points[3][0])
+    }
+
+    /// x of every segment end (including the outer ends): where derivatives may jump.
+    pub fn breakpoints(&self) -> Vec<f64> {
+        let mut v = vec![self.segments[0].points[0][0]];
+        v.extend(self.segments.iter().map(|s| s.points[3][0]));
+        v
+    }
+
+    /// y(x) and dy/dx at x.
+    #[inline]
+    pub fn eval(&self, x: f64) -> (f64, f64) {
+        let first = &self.segments[0];
+        let (x_lo, x_hi) = self.domain();
+        if x < x_lo {
+            let y0 = first.points[0][1];
+            return match self.left {
+                Extension::Constant => (y0, 0.0),
+                Extension::Linear => (y0 + self.left_slope * (x - x_lo), self.left_slope),
+            };
+        }
+        if x > x_hi {
+            let y3 = self.segments.last().unwrap().points[3][1];
+            return match self.right {
+                Extension::Constant => (y3, 0.0),
+                Extension::Linear => (y3 + self.right_slope * (x - x_hi), self.right_slope),
+            };
+        }
+        let seg = self
+            .segments
+            .iter()
+            .find(|s| x <= s.points[3][0])
+            .unwrap_or_else(|| self.segments.last().unwrap());
+        let t = seg.invert(x);
+        (seg.y(t), seg.dy(t) / seg.dx(t))
+    }
+
+    /// y(x) only.
+    #[inline]
+    pub fn value(&self, x: f64) -> f64 {
+        self.eval(x).0
+    }
+
+    /// Points along the curve for plotting: `per_segment` samples in t on each segment.
+    pub fn trace(&self, per_segment: usize) -> Vec<Point> {
+        let mut v = Vec::new();
+        for (k, s) in self.segments.iter().enumerate() {
+            let start = if k == 0 { 0 } else { 1 };
+            for i in start..=per_segment {
+                v.push(s.at(i as f64 / per_segment as f64).0);
+            }
+        }
+        v
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn straight_line_is_exact() {
+        let c = CompositeCurve::new(
+            "line",
+            &[[0.0, 0.0], [1.0, 2.0], [2.0, 4.0], [3.0, 6.0]],
+            Extension::Constant,
+            Extension::Linear,
+        )
+        .unwrap();
+        for &x in &[0.0, 0.3, 1.7, 3.0] {
+            let (y, s) = c.eval(x);
+            assert!((y - 2.0 * x).abs() < 1e-14, "{x}: {y}");
+            assert!((s - 2.0).abs() < 1e-12);
+        }
+        assert_eq!(c.eval(4.0), (8.0, 2.0));
+        assert_eq!(c.eval(-1.0), (0.0, 0.0));
+    }
+}

@@ -1,0 +1,177 @@
+//! The paper's system: a Hill-type muscle in series with a critically damped oscillator.
+//!
+//! State y = [a, x, xdot]; l_m = l_tot - x, v_m = -xdot.
+//!
+//! ```text
+//! da/dt    = (u - a (beta + u (1 - beta))) / tau_act
+//! m xddot  = F_m - k (x - x0) - b xdot,   F_m = F0 (a FA(lh) FV(vh) + FP(lh))
+//! dW/dt    = F_m xdot
+//! ```
+
+use super::muscle::Muscle;
+use super::oscillator::Oscillator;
+use super::{Model, Quantity, RootSpec, StateVar};
+use nalgebra::DMatrixViewMut;
+
+pub struct MuscleOscillator {
+    pub muscle: Muscle,
+    pub oscillator: Oscillator,
+    states: [StateVar; 3],
+    roots: Vec<RootSpec>,
+    /// Root functions: g = lh - c for these c, then g = vh - c.
+    lh_breaks: Vec<f64>,
+    vh_breaks: Vec<f64>,
+}
+
+pub const OBSERVABLES: [Quantity; 11] = [
+    Quantity { name: "a", units: "1", long_name: "muscle activation" },
+    Quantity { name: "l_m", units: "m", long_name: "muscle length" },
+    Quantity { name: "v_m", units: "m s-1", long_name: "muscle velocity (shortening < 0)" },
+    Quantity { name: "F_m", units: "N", long_name: "muscle force" },
+    Quantity { name: "FA", units: "1", long_name: "active force-length factor" },
+    Quantity { name: "FV", units: "1", long_name: "force-velocity factor" },
+    Quantity { name: "FP", units: "1", long_name: "passive force-length factor" },
+    Quantity { name: "power", units: "W", long_name: "power delivered by the muscle, F_m xdot" },
+    Quantity { name: "lh", units: "1", long_name: "normalised muscle length l_m/l0" },
+    Quantity { name: "vh", units: "1", long_name: "normalised muscle velocity v_m/(l0 eps0)" },
+    Quantity { name: "F_norm", units: "1", long_name: "normalised muscle force F_m/F0" },
+];
+
+impl MuscleOscillator {
+    pub fn new(muscle: Muscle, oscillator: Oscillator) -> Self {
+        let g = muscle.geometry;
+        let states = [
+            StateVar { quantity: Quantity { name: "a", units: "1", long_name: "muscle activation" }, scale: 1.0 },
+            StateVar {
+                quantity: Quantity { name: "x", units: "m", long_name: "oscillator position" },
+                scale: g.l0,
+            },
+            StateVar {
+                quantity: Quantity { name: "xdot", units: "m s-1", long_name: "oscillator velocity" },
+                scale: g.v_scale,
+            },
+        ];
+        let mut roots = Vec::new();
+        let mut lh_breaks = Vec::new();
+        for curve in [&muscle.curves.active_force_length, &muscle.curves.passive_force_length] {
+            for c in curve.breakpoints() {
+                // One root function per distinct length, however many curves break there.
+                if !lh_breaks.contains(&c) {
+                    lh_breaks.push(c);
+                    roots.push(RootSpec { name: format!("lh = {c} ({})", curve.name), turn: false });
+                }
+            }
+        }
+        let mut vh_breaks = Vec::new();
+        for c in muscle.curves.force_velocity.breakpoints() {
+            vh_breaks.push(c);
+            roots.push(RootSpec {
+                name: format!("vh = {c} ({})", muscle.curves.force_velocity.name),
+                turn: c == 0.0,
+            });
+        }
+        if !vh_breaks.contains(&0.0) {
+            vh_breaks.push(0.0);
+            roots.push(RootSpec { name: "vh = 0 (turn)".into(), turn: true });
+        }
+        MuscleOscillator { muscle, oscillator, states, roots, lh_breaks, vh_breaks }
+    }
+
+    #[inline]
+    fn length_velocity(&self, y: &[f64]) -> (f64, f64) {
+        (self.muscle.geometry.l_tot - y[1], -y[2])
+    }
+}
+
+impl Model for MuscleOscillator {
+    fn states(&self) -> &[StateVar] {
+        &self.states
+    }
+
+    fn initial_state(&self) -> Vec<f64> {
+        let g = &self.muscle.geometry;
+        vec![0.0, g.l_tot - g.l0, 0.0]
+    }
+
+    fn initial_state_description(&self) -> String {
+        "a = 0, l_m = l0 (x = l_tot - l0), xdot = 0 at t = 0, the start of an on-phase".into()
+    }
+
+    #[inline]
+    fn rhs(&self, y: &[f64], u: f64, ydot: &mut [f64]) {
+        let (l_m, v_m) = self.length_velocity(y);
+        let f = self.muscle.force(y[0], l_m, v_m);
+        let o = &self.oscillator;
+        ydot[0] = self.muscle.activation.rate(y[0], u);
+        ydot[1] = y[2];
+        ydot[2] = (f.force - o.k * (y[1] - o.x0) - o.b * y[2]) / o.m;
+    }
+
+    fn jacobian(&self, y: &[f64], u: f64, jac: &mut DMatrixViewMut<'_, f64>) {
+        let (l_m, v_m) = self.length_velocity(y);
+        let f = self.muscle.force(y[0], l_m, v_m);
+        let g = &self.muscle.geometry;
+        let o = &self.oscillator;
+        let a = y[0];
+        jac[(0, 0)] = self.muscle.activation.d_rate_da(u);
+        jac[(1, 2)] = 1.0;
+        // dlh/dx = -1/l0, dvh/dxdot = -1/(l0 eps0).
+        jac[(2, 0)] = g.f0 * f.fa * f.fv / o.m;
+        jac[(2, 1)] = (-g.f0 * (a * f.dfa * f.fv + f.dfp) / g.l0 - o.k) / o.m;
+        jac[(2, 2)] = (-g.f0 * a * f.fa * f.dfv / g.v_scale - o.b) / o.m;
+    }
+
+    #[inline]
+    fn power(&self, y: &[f64], _u: f64) -> f64 {
+        let (l_m, v_m) = self.length_velocity(y);
+        self.muscle.force(y[0], l_m, v_m).force * y[2]
+    }
+
+    fn work_scale(&self) -> f64 {
+        self.muscle.geometry.f0 * self.muscle.geometry.l0
+    }
+
+    fn muscle_mass(&self) -> f64 {
+        self.muscle.geometry.mass
+    }
+
+    fn roots(&self) -> &[RootSpec] {
+        &self.roots
+    }
+
+    fn eval_roots(&self, y: &[f64], gout: &mut [f64]) {
+        let g = &self.muscle.geometry;
+        let (l_m, v_m) = self.length_velocity(y);
+        let (lh, vh) = (l_m / g.l0, v_m / g.v_scale);
+        let n = self.lh_breaks.len();
+        for (i, c) in self.lh_breaks.iter().enumerate() {
+            gout[i] = lh - c;
+        }
+        for (i, c) in self.vh_breaks.iter().enumerate() {
+            gout[n + i] = vh - c;
+        }
+    }
+
+    fn observables(&self) -> &[Quantity] {
+        &OBSERVABLES
+    }
+
+    fn observe(&self, y: &[f64], _u: f64, out: &mut [f64]) {
+        let (l_m, v_m) = self.length_velocity(y);
+        let f = self.muscle.force(y[0], l_m, v_m);
+        let vals = [
+            y[0],
+            l_m,
+            v_m,
+            f.force,
+            f.fa,
+            f.fv,
+            f.fp,
+            f.force * y[2],
+            f.lh,
+            f.vh,
+            f.force / self.muscle.geometry.f0,
+        ];
+        out[..vals.len()].copy_from_slice(&vals);
+    }
+}
