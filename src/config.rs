@@ -1,0 +1,536 @@
+//! The TOML configuration: parsing (with `--set` overrides), defaults, validation, and the
+//! construction of the model and solver settings from it.
+//!
+//! Every key has a default where one makes sense; unknown keys are errors naming the key;
+//! every value is checked against what is physically allowed, and nothing is clamped.
+
+use crate::error::Error;
+use crate::ffi::cvode::{Method, Nonlinear};
+use crate::model::activation::Activation;
+use crate::model::bezier::Point;
+use crate::model::curves::{build_curve, CurveKind, MuscleCurves};
+use crate::model::muscle::{Muscle, MuscleParams};
+use crate::model::oscillator::Oscillator;
+use crate::model::system::MuscleOscillator;
+use crate::model::Model;
+use crate::sim::excitation::SquareWave;
+use crate::sim::Settings;
+use crate::ffi::cvode::SolverOptions;
+use serde::{Deserialize, Serialize};
+
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Config {
+    pub muscle: MuscleSection,
+    pub oscillator: OscillatorSection,
+    pub excitation: ExcitationSection,
+    pub scaling: ScalingSection,
+    pub curves: CurvesSection,
+    pub solver: SolverSection,
+    pub output: OutputSection,
+}
+
+/// `[muscle]`: root-model muscle (Table 1).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MuscleSection {
+    /// Optimal length l0 of the root model (m).
+    pub l0: f64,
+    /// Maximum isometric stress sigma0 (Pa).
+    pub sigma0: f64,
+    /// Density rho (kg/m^3).
+    pub rho: f64,
+    /// Aspect ratio R = l0 / diameter.
+    pub aspect_ratio: f64,
+    /// eps0, maximum shortening strain rate (1/s).
+    pub strain_rate_max: f64,
+    /// Activation time constant (s). Default: 0.045 for eps0 = 5, 0.025 for eps0 = 10
+    /// (Table 1); required for any other eps0.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tau_act: Option<f64>,
+    /// Ratio of tau_act to the deactivation time constant, in (0, 1].
+    pub beta: f64,
+}
+
+impl Default for MuscleSection {
+    fn default() -> Self {
+        MuscleSection {
+            l0: 0.02,
+            sigma0: 225_000.0,
+            rho: 1060.0,
+            aspect_ratio: 100.0,
+            strain_rate_max: 10.0,
+            tau_act: None,
+            beta: 0.6,
+        }
+    }
+}
+
+/// `[oscillator]`: Eqs 17-23.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct OscillatorSection {
+    pub c1: f64,
+    /// kg/N.
+    pub c2: f64,
+    pub c3: f64,
+    /// Tuning frequency f_d (Hz); ignored (and must not be given) when `retune = true`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub f_d: Option<f64>,
+    /// Tune the oscillator to the excitation frequency (f_d = f).
+    pub retune: bool,
+}
+
+pub const DEFAULT_F_D: f64 = 1.0;
+
+impl Default for OscillatorSection {
+    fn default() -> Self {
+        OscillatorSection { c1: 1.0, c2: 1.0, c3: 0.5, f_d: None, retune: false }
+    }
+}
+
+/// `[excitation]`: the square wave u(t).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ExcitationSection {
+    /// f (Hz).
+    pub frequency: f64,
+    /// D, the on-fraction of each cycle, in (0, 1).
+    pub duty: f64,
+    /// Excitation amplitude, in [0, 1].
+    pub u_max: f64,
+}
+
+impl Default for ExcitationSection {
+    fn default() -> Self {
+        ExcitationSection { frequency: 1.0, duty: 0.5, u_max: 1.0 }
+    }
+}
+
+/// `[scaling]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ScalingSection {
+    /// Geometric scale lambda (Table 2).
+    pub lambda: f64,
+}
+
+impl Default for ScalingSection {
+    fn default() -> Self {
+        ScalingSection { lambda: 1.0 }
+    }
+}
+
+/// `[curves.NAME]`: control points.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CurveSpec {
+    pub points: Vec<Point>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CurvesSection {
+    pub force_velocity: CurveSpec,
+    pub active_force_length: CurveSpec,
+    pub passive_force_length: CurveSpec,
+}
+
+impl Default for CurvesSection {
+    fn default() -> Self {
+        let spec = |k: CurveKind| CurveSpec { points: k.default_points() };
+        CurvesSection {
+            force_velocity: spec(CurveKind::ForceVelocity),
+            active_force_length: spec(CurveKind::ActiveForceLength),
+            passive_force_length: spec(CurveKind::PassiveForceLength),
+        }
+    }
+}
+
+impl CurvesSection {
+    pub fn get(&self, kind: CurveKind) -> &CurveSpec {
+        match kind {
+            CurveKind::ForceVelocity => &self.force_velocity,
+            CurveKind::ActiveForceLength => &self.active_force_length,
+            CurveKind::PassiveForceLength => &self.passive_force_length,
+        }
+    }
+}
+
+/// `[solver]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SolverSection {
+    pub method: Method,
+    /// Newton (dense, analytic Jacobian) or fixed-point iteration.
+    pub nonlinear: Nonlinear,
+    pub rtol: f64,
+    /// Absolute tolerance in units of each quantity's natural scale (1 for a, l0 for x,
+    /// l0 eps0 for xdot, F0 l0 for the work).
+    pub atol: f64,
+    /// Steady-state tolerance (see README); at least 100 rtol.
+    pub steady_tol: f64,
+    pub max_cycles: u32,
+    /// Simulate at least this many cycles, steady or not.
+    pub min_cycles: u32,
+    /// Step limit between two restarts.
+    pub max_steps: i64,
+    /// Put the work quadrature under error control.
+    pub quad_err_con: bool,
+    /// Restart the integrator at every located curve breakpoint and turn.
+    pub kink_restart: bool,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_order: Option<i32>,
+    /// Largest step, in units of the cycle period.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_step: Option<f64>,
+}
+
+impl Default for SolverSection {
+    fn default() -> Self {
+        SolverSection {
+            method: Method::Bdf,
+            nonlinear: Nonlinear::Newton,
+            rtol: 1e-10,
+            atol: 1e-10,
+            steady_tol: 1e-8,
+            max_cycles: 500,
+            min_cycles: 0,
+            max_steps: 100_000,
+            quad_err_con: true,
+            kink_restart: true,
+            max_order: None,
+            max_step: None,
+        }
+    }
+}
+
+/// `[output]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct OutputSection {
+    /// Uniform output times per cycle, t = (n + j/N) T for j = 0..N-1.
+    pub samples_per_cycle: u32,
+    /// Also keep the time series of the whole run from rest, cycle by cycle.
+    pub whole_run: bool,
+}
+
+impl Default for OutputSection {
+    fn default() -> Self {
+        OutputSection { samples_per_cycle: 200, whole_run: false }
+    }
+}
+
+/// A parsed configuration with where it came from.
+#[derive(Clone, Debug)]
+pub struct LoadedConfig {
+    pub config: Config,
+    /// The file's text, verbatim.
+    pub source_text: String,
+    /// The file name, for messages.
+    pub source_name: String,
+    /// The `--set` overrides applied, as given.
+    pub overrides: Vec<String>,
+}
+
+fn bad(source: &str, key: &str, value: impl std::fmt::Display, allowed: &str) -> Error {
+    Error::Config { file: source.into(), message: format!("{key} = {value}: {allowed}") }
+}
+
+/// Parses `SECTION.KEY=VALUE`; VALUE is TOML, and a bare word is taken as a string.
+fn apply_override(table: &mut toml::Table, source: &str, spec: &str) -> Result<(), Error> {
+    let err = |m: String| Error::Config { file: source.into(), message: m };
+    let (path, value) = spec
+        .split_once('=')
+        .ok_or_else(|| err(format!("--set {spec}: expected SECTION.KEY=VALUE")))?;
+    let path = path.trim();
+    let value_text = value.trim();
+    let parts: Vec<&str> = path.split('.').collect();
+    if parts.len() < 2 || parts.iter().any(|p| p.is_empty()) {
+        return Err(err(format!("--set {spec}: expected SECTION.KEY=VALUE")));
+    }
+    let value: toml::Value = match toml::from_str::<toml::Table>(&format!("v = {value_text}")) {
+        Ok(mut t) => t.remove("v").expect("parsed key"),
+        Err(_) if !value_text.is_empty()
+            && value_text.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-') =>
+        {
+            toml::Value::String(value_text.to_string())
+        }
+        Err(_) => return Err(err(format!("--set {spec}: value `{value_text}` is not a TOML value"))),
+    };
+    let mut t = table;
+    for p in &parts[..parts.len() - 1] {
+        let entry = t.entry(p.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        t = entry
+            .as_table_mut()
+            .ok_or_else(|| err(format!("--set {spec}: `{p}` is not a section")))?;
+    }
+    t.insert(parts[parts.len() - 1].to_string(), value);
+    Ok(())
+}
+
+/// Line and column (1-based) of a byte offset.
+fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, col)
+}
+
+impl LoadedConfig {
+    /// Parses TOML text (named `source_name` in messages) with `--set` overrides, then validates.
+    pub fn from_text(text: &str, source_name: &str, overrides: &[String]) -> Result<Self, Error> {
+        let mut table: toml::Table = toml::from_str(text).map_err(|e| {
+            let at = e
+                .span()
+                .map(|s| {
+                    let (l, c) = line_col(text, s.start);
+                    format!("line {l}, column {c}: ")
+                })
+                .unwrap_or_default();
+            Error::Config {
+                file: source_name.into(),
+                message: format!("{at}{}", e.message().trim().replace('\n', " ")),
+            }
+        })?;
+        for o in overrides {
+            apply_override(&mut table, source_name, o)?;
+        }
+        let config: Config = serde_path_to_error::deserialize(toml::Value::Table(table))
+            .map_err(|e| {
+                let path = e.path().to_string();
+                let inner = e.into_inner().message().trim().replace('\n', " ");
+                Error::Config {
+                    file: source_name.into(),
+                    message: if path == "." { inner } else { format!("{path}: {inner}") },
+                }
+            })?;
+        let loaded = LoadedConfig {
+            config,
+            source_text: text.to_string(),
+            source_name: source_name.to_string(),
+            overrides: overrides.to_vec(),
+        };
+        loaded.validate()?;
+        Ok(loaded)
+    }
+
+    /// Reads and parses a config file.
+    pub fn from_file(path: &std::path::Path, overrides: &[String]) -> Result<Self, Error> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::Input {
+            path: path.display().to_string(),
+            message: format!("cannot read config: {e}"),
+        })?;
+        Self::from_text(&text, &path.display().to_string(), overrides)
+    }
+
+    /// The defaults alone (no file).
+    pub fn defaults() -> Self {
+        LoadedConfig {
+            config: Config::default(),
+            source_text: String::new(),
+            source_name: "(defaults)".into(),
+            overrides: vec![],
+        }
+    }
+
+    fn validate(&self) -> Result<(), Error> {
+        let s = self.source_name.as_str();
+        let c = &self.config;
+        let positive = |key: &str, v: f64| -> Result<(), Error> {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(bad(s, key, v, "must be a finite number > 0"))
+            }
+        };
+        let m = &c.muscle;
+        positive("muscle.l0", m.l0)?;
+        positive("muscle.sigma0", m.sigma0)?;
+        positive("muscle.rho", m.rho)?;
+        positive("muscle.aspect_ratio", m.aspect_ratio)?;
+        positive("muscle.strain_rate_max", m.strain_rate_max)?;
+        if let Some(t) = m.tau_act {
+            positive("muscle.tau_act", t)?;
+        }
+        self.tau_act()?;
+        if !(m.beta.is_finite() && m.beta > 0.0 && m.beta <= 1.0) {
+            return Err(bad(s, "muscle.beta", m.beta, "must be in (0, 1]"));
+        }
+        let o = &c.oscillator;
+        positive("oscillator.c1", o.c1)?;
+        positive("oscillator.c2", o.c2)?;
+        if !(o.c3.is_finite() && o.c3 >= 0.0) {
+            return Err(bad(s, "oscillator.c3", o.c3, "must be a finite number >= 0"));
+        }
+        if let Some(fd) = o.f_d {
+            positive("oscillator.f_d", fd)?;
+            if o.retune {
+                return Err(Error::Config {
+                    file: s.into(),
+                    message: "oscillator.f_d is given but oscillator.retune = true sets f_d = f; give one of them".into(),
+                });
+            }
+        }
+        let e = &c.excitation;
+        positive("excitation.frequency", e.frequency)?;
+        if !(e.duty.is_finite() && e.duty > 0.0 && e.duty < 1.0) {
+            return Err(bad(s, "excitation.duty", e.duty, "must be in (0, 1)"));
+        }
+        if !(e.u_max.is_finite() && (0.0..=1.0).contains(&e.u_max)) {
+            return Err(bad(s, "excitation.u_max", e.u_max, "must be in [0, 1]"));
+        }
+        positive("scaling.lambda", c.scaling.lambda)?;
+        for kind in CurveKind::ALL {
+            build_curve(kind, &c.curves.get(kind).points).map_err(|err| Error::Config {
+                file: s.into(),
+                message: format!("curves.{}.points: {}", kind.name(), err.message),
+            })?;
+        }
+        let v = &c.solver;
+        if !(v.rtol.is_finite() && v.rtol > 0.0 && v.rtol < 1.0) {
+            return Err(bad(s, "solver.rtol", v.rtol, "must be in (0, 1)"));
+        }
+        if v.rtol < 1e-14 {
+            return Err(bad(s, "solver.rtol", v.rtol, "must be >= 1e-14 (below that, double precision cannot deliver it)"));
+        }
+        positive("solver.atol", v.atol)?;
+        positive("solver.steady_tol", v.steady_tol)?;
+        if v.steady_tol < 100.0 * v.rtol {
+            return Err(bad(
+                s,
+                "solver.steady_tol",
+                v.steady_tol,
+                &format!(
+                    "must be >= 100 * solver.rtol = {:e}: below that the cycle-to-cycle change is integration noise and steadiness is met only by chance",
+                    100.0 * v.rtol
+                ),
+            ));
+        }
+        if v.max_cycles < 2 {
+            return Err(bad(s, "solver.max_cycles", v.max_cycles, "must be >= 2 (steadiness compares two cycles)"));
+        }
+        if v.min_cycles > v.max_cycles {
+            return Err(bad(s, "solver.min_cycles", v.min_cycles, &format!("must be <= solver.max_cycles = {}", v.max_cycles)));
+        }
+        if v.max_steps < 1 {
+            return Err(bad(s, "solver.max_steps", v.max_steps, "must be >= 1"));
+        }
+        if let Some(q) = v.max_order {
+            let hi = match v.method {
+                Method::Bdf => 5,
+                Method::Adams => 12,
+            };
+            if !(1..=hi).contains(&q) {
+                return Err(bad(s, "solver.max_order", q, &format!("must be in 1..={hi} for this method")));
+            }
+        }
+        if let Some(h) = v.max_step {
+            positive("solver.max_step", h)?;
+        }
+        if c.output.samples_per_cycle < 2 {
+            return Err(bad(s, "output.samples_per_cycle", c.output.samples_per_cycle, "must be >= 2"));
+        }
+        Ok(())
+    }
+
+    /// tau_act as given, or Table 1's value for eps0 = 5 or 10.
+    pub fn tau_act(&self) -> Result<f64, Error> {
+        let m = &self.config.muscle;
+        match m.tau_act {
+            Some(t) => Ok(t),
+            None if m.strain_rate_max == 5.0 => Ok(0.045),
+            None if m.strain_rate_max == 10.0 => Ok(0.025),
+            None => Err(Error::Config {
+                file: self.source_name.clone(),
+                message: format!(
+                    "muscle.tau_act is required for muscle.strain_rate_max = {} (Table 1 gives it only for 5 and 10 1/s)",
+                    m.strain_rate_max
+                ),
+            }),
+        }
+    }
+
+    /// f_d as used: given, retuned to f, or the default.
+    pub fn f_d(&self) -> f64 {
+        let o = &self.config.oscillator;
+        if o.retune {
+            self.config.excitation.frequency
+        } else {
+            o.f_d.unwrap_or(DEFAULT_F_D)
+        }
+    }
+
+    /// The model this configuration describes.
+    pub fn build_model(&self) -> Result<MuscleOscillator, Error> {
+        let c = &self.config;
+        let m = &c.muscle;
+        let params = MuscleParams {
+            l0: m.l0,
+            sigma0: m.sigma0,
+            rho: m.rho,
+            aspect_ratio: m.aspect_ratio,
+            strain_rate_max: m.strain_rate_max,
+            lambda: c.scaling.lambda,
+        };
+        let curves = MuscleCurves::new(
+            &c.curves.force_velocity.points,
+            &c.curves.active_force_length.points,
+            &c.curves.passive_force_length.points,
+        )
+        .map_err(|e| Error::Config { file: self.source_name.clone(), message: e.to_string() })?;
+        let activation = Activation { tau_act: self.tau_act()?, beta: m.beta };
+        let root = params.root_geometry();
+        let o = &c.oscillator;
+        let oscillator =
+            Oscillator::from_coefficients(o.c1, o.c2, o.c3, self.f_d(), root.f0, root.l0, params.lambda);
+        Ok(MuscleOscillator::new(Muscle::new(params, activation, curves), oscillator))
+    }
+
+    /// Simulation settings for `model`: absolute tolerances are `solver.atol` times each
+    /// state's natural scale, and the work's tolerance is `atol` times F0 l0.
+    pub fn settings(&self, model: &dyn Model) -> Settings {
+        let c = &self.config;
+        let v = &c.solver;
+        let wave = SquareWave {
+            frequency: c.excitation.frequency,
+            duty: c.excitation.duty,
+            u_max: c.excitation.u_max,
+        };
+        Settings {
+            wave,
+            solver: SolverOptions {
+                method: v.method,
+                nonlinear: v.nonlinear,
+                rtol: v.rtol,
+                atol: model.states().iter().map(|s| v.atol * s.scale).collect(),
+                quad_rtol: v.rtol,
+                quad_atol: vec![v.atol * model.work_scale()],
+                quad_err_con: v.quad_err_con,
+                max_steps: v.max_steps,
+                max_order: v.max_order,
+                init_step: None,
+                max_step: v.max_step.map(|h| h * wave.period()),
+                min_step: None,
+                max_err_test_fails: None,
+                max_conv_fails: None,
+            },
+            steady_tol: v.steady_tol,
+            max_cycles: v.max_cycles,
+            min_cycles: v.min_cycles,
+            samples_per_cycle: c.output.samples_per_cycle,
+            whole_run: c.output.whole_run,
+            kink_restart: v.kink_restart,
+        }
+    }
+
+    /// The effective configuration (defaults filled in, overrides applied) as TOML.
+    pub fn effective_toml(&self) -> String {
+        let mut c = self.config.clone();
+        c.muscle.tau_act = self.tau_act().ok();
+        if !c.oscillator.retune {
+            c.oscillator.f_d = Some(self.f_d());
+        }
+        toml::to_string(&c).expect("config serialises")
+    }
+}

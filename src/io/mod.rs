@@ -1,0 +1,5 @@
+//! Input/output at the edge: HDF5 files and human/JSON reports.
+
+pub mod atomic;
+pub mod hdf5;
+pub mod report;

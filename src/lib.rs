@@ -1,0 +1,20 @@
+//! workloop: the muscle-oscillator framework of Ross, Nigam & Wakeling (2018, PLoS Comput Biol
+//! 14(4): e1006123) on SUNDIALS CVODES.
+//!
+//! Layers, data flowing one way: [`config`] -> [`model`] (pure Rust) -> [`sim`] (driver over
+//! [`ffi`], the only unsafe code) -> results -> [`io`] writers; the CLI sits at the edge.
+
+#![deny(unsafe_code)]
+
+pub mod config;
+pub mod error;
+#[allow(unsafe_code)]
+pub mod ffi;
+pub mod io;
+pub mod model;
+pub mod sim;
+
+pub use error::Error;
+
+/// The SUNDIALS version the crate was built against.
+pub const SUNDIALS_VERSION: &str = env!("WORKLOOP_SUNDIALS_VERSION");

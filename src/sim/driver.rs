@@ -1,0 +1,285 @@
+//! The simulation driver: cycles the excitation until the cycle is steady.
+//!
+//! Each cycle is two smooth segments, [nT, nT + DT) with u = u_max and [nT + DT, (n+1)T) with
+//! u = 0. The integrator stops exactly on each edge (a stop time, never stepping across it)
+//! and is restarted there, since the right-hand side jumps. Inside a segment, root finding
+//! locates the curve breakpoints and the turns (v_m = 0); the integrator is restarted at each
+//! located crossing as well, so that no multistep formula is carried across a kink.
+
+use super::excitation::SquareWave;
+use super::results::{CycleRecord, RunResult, TimeSeries, Turn, TurnKind};
+use crate::error::Error;
+use crate::ffi::cvode::{Cvode, OdeSystem, SolverOptions, StepKind};
+use crate::model::Model;
+use nalgebra::DMatrixViewMut;
+use std::time::Instant;
+
+/// How to simulate: the excitation and everything about the solver and the outputs.
+#[derive(Clone, Debug)]
+pub struct Settings {
+    pub wave: SquareWave,
+    pub solver: SolverOptions,
+    /// Steady-state tolerance (scaled state change and relative P* change per cycle).
+    pub steady_tol: f64,
+    pub max_cycles: u32,
+    /// Cycles simulated at least, steady or not (the first steady cycle is still reported).
+    pub min_cycles: u32,
+    pub samples_per_cycle: u32,
+    pub whole_run: bool,
+    pub kink_restart: bool,
+}
+
+/// The model under a given excitation, as CVODE sees it.
+struct Driven<'a, M: Model + ?Sized> {
+    model: &'a M,
+    u: f64,
+}
+
+impl<M: Model + ?Sized> OdeSystem for Driven<'_, M> {
+    fn n_states(&self) -> usize {
+        self.model.states().len()
+    }
+    fn n_quadratures(&self) -> usize {
+        1
+    }
+    fn n_roots(&self) -> usize {
+        self.model.roots().len()
+    }
+    fn rhs(&mut self, _t: f64, y: &[f64], ydot: &mut [f64]) {
+        self.model.rhs(y, self.u, ydot)
+    }
+    fn jacobian(&mut self, _t: f64, y: &[f64], jac: &mut DMatrixViewMut<'_, f64>) {
+        self.model.jacobian(y, self.u, jac)
+    }
+    fn quadrature_rhs(&mut self, _t: f64, y: &[f64], qdot: &mut [f64]) {
+        qdot[0] = self.model.power(y, self.u)
+    }
+    fn roots(&mut self, _t: f64, y: &[f64], g: &mut [f64]) {
+        self.model.eval_roots(y, g)
+    }
+}
+
+/// Per-cycle bookkeeping while integrating.
+struct CycleLog {
+    turns: Vec<Turn>,
+    crossings: u32,
+    lh: (f64, f64),
+    vh: (f64, f64),
+    series: TimeSeries,
+}
+
+struct Run<'a, M: Model + ?Sized> {
+    cv: Cvode<Driven<'a, M>>,
+    model: &'a M,
+    settings: &'a Settings,
+    obs: Vec<f64>,
+    y_tmp: Vec<f64>,
+    lh_col: Option<usize>,
+    vh_col: Option<usize>,
+    root_restarts: u64,
+}
+
+impl<M: Model + ?Sized> Run<'_, M> {
+    fn record_sample(&mut self, log: &mut CycleLog, n: u32, t: f64, u: f64, from_dense: bool) -> Result<(), Error> {
+        if from_dense {
+            self.cv.dense_y(t, &mut self.y_tmp)?;
+        } else {
+            self.y_tmp.copy_from_slice(self.cv.y());
+        }
+        self.model.observe(&self.y_tmp, u, &mut self.obs);
+        if let Some(i) = self.lh_col {
+            log.lh = (log.lh.0.min(self.obs[i]), log.lh.1.max(self.obs[i]));
+        }
+        if let Some(i) = self.vh_col {
+            log.vh = (log.vh.0.min(self.obs[i]), log.vh.1.max(self.obs[i]));
+        }
+        log.series.push(t, u, n, &self.obs);
+        Ok(())
+    }
+
+    /// Integrates one smooth segment [t_start, t_end) of cycle n under excitation u, emitting
+    /// the samples at `sample_times` (all in [t_start, t_end), increasing).
+    fn segment(
+        &mut self,
+        log: &mut CycleLog,
+        n: u32,
+        t_end: f64,
+        u: f64,
+        sample_times: &[f64],
+    ) -> Result<(), Error> {
+        let t_start = self.cv.t();
+        let mut next = 0;
+        while next < sample_times.len() && sample_times[next] <= t_start {
+            self.record_sample(log, n, sample_times[next], u, false)?;
+            next += 1;
+        }
+        self.cv.set_stop_time(t_end)?;
+        // A tout beyond the stop time: with tout == tstop, SUNDIALS 6.4.1 misreports the stop.
+        let tout = t_end + self.settings.wave.period();
+        loop {
+            let out = self.cv.step(tout)?;
+            while next < sample_times.len() && sample_times[next] <= out.t {
+                self.record_sample(log, n, sample_times[next], u, true)?;
+                next += 1;
+            }
+            match out.kind {
+                StepKind::Step => {}
+                StepKind::StopTime => break,
+                StepKind::Root => {
+                    let found = self.cv.roots_found()?;
+                    let y = self.cv.y().to_vec();
+                    for (i, dir) in found.iter().enumerate() {
+                        if *dir == 0 {
+                            continue;
+                        }
+                        if self.model.roots()[i].turn {
+                            let kind = if *dir > 0 {
+                                TurnKind::LengtheningStart
+                            } else {
+                                TurnKind::ShorteningStart
+                            };
+                            self.model.observe(&y, u, &mut self.obs);
+                            let lh = self.lh_col.map_or(f64::NAN, |c| self.obs[c]);
+                            if lh.is_finite() {
+                                log.lh = (log.lh.0.min(lh), log.lh.1.max(lh));
+                            }
+                            log.turns.push(Turn { t: out.t, kind, lh });
+                        } else {
+                            log.crossings += 1;
+                        }
+                    }
+                    if self.settings.kink_restart {
+                        let q = self.cv.quadrature()?.to_vec();
+                        self.cv.reinit(out.t, &y, &q)?;
+                        self.cv.set_stop_time(t_end)?;
+                        self.root_restarts += 1;
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Simulates `model` under `settings` from its initial state until the cycle is steady or the
+/// cycle limit is reached (then `steady` is false: the caller decides what that means).
+pub fn simulate<M: Model + ?Sized>(model: &M, settings: &Settings) -> Result<RunResult, Error> {
+    let started = Instant::now();
+    let wave = settings.wave;
+    let scales: Vec<f64> = model.states().iter().map(|s| s.scale).collect();
+    let y0 = model.initial_state();
+    let f = wave.frequency;
+    let mass = model.muscle_mass();
+    let quantities = model.observables();
+    let find = |name: &str| quantities.iter().position(|q| q.name == name);
+    let cv = Cvode::new(Driven { model, u: wave.u_max }, 0.0, &y0, &[0.0], &settings.solver)?;
+    let mut run = Run {
+        cv,
+        model,
+        settings,
+        obs: vec![0.0; quantities.len()],
+        y_tmp: vec![0.0; y0.len()],
+        lh_col: find("lh"),
+        vh_col: find("vh"),
+        root_restarts: 0,
+    };
+
+    let nsamp = settings.samples_per_cycle;
+    let on_phases: Vec<f64> =
+        (0..nsamp).map(|j| j as f64 / nsamp as f64).filter(|&p| p < wave.duty).collect();
+    let off_phases: Vec<f64> =
+        (0..nsamp).map(|j| j as f64 / nsamp as f64).filter(|&p| p >= wave.duty).collect();
+
+    let mut cycles: Vec<CycleRecord> = Vec::new();
+    let mut whole = settings.whole_run.then(|| TimeSeries::new(quantities));
+    let mut log = CycleLog {
+        turns: vec![],
+        crossings: 0,
+        lh: (f64::INFINITY, f64::NEG_INFINITY),
+        vh: (f64::INFINITY, f64::NEG_INFINITY),
+        series: TimeSeries::new(quantities),
+    };
+    let mut edge_restarts = 0u64;
+    let mut steady_cycle = None;
+    let mut state = y0.clone();
+
+    for n in 0..settings.max_cycles {
+        let (t_on, t_off, t_next) = wave.edges(n);
+        log.turns.clear();
+        log.crossings = 0;
+        log.lh = (f64::INFINITY, f64::NEG_INFINITY);
+        log.vh = (f64::INFINITY, f64::NEG_INFINITY);
+        log.series.clear();
+        // The rising edge: u jumps to u_max, the work integral restarts from 0.
+        run.cv.system_mut().u = wave.u_max;
+        if n > 0 {
+            run.cv.reinit(t_on, &state, &[0.0])?;
+            edge_restarts += 1;
+        }
+        let times: Vec<f64> = on_phases.iter().map(|&p| wave.time(n, p)).collect();
+        run.segment(&mut log, n, t_off, wave.u_max, &times)?;
+        // The falling edge: u drops to 0.
+        let y_mid = run.cv.y().to_vec();
+        let q_mid = run.cv.quadrature()?.to_vec();
+        run.cv.system_mut().u = 0.0;
+        run.cv.reinit(t_off, &y_mid, &q_mid)?;
+        edge_restarts += 1;
+        let times: Vec<f64> = off_phases.iter().map(|&p| wave.time(n, p)).collect();
+        run.segment(&mut log, n, t_next, 0.0, &times)?;
+
+        let work = run.cv.quadrature()?[0];
+        let end = run.cv.y().to_vec();
+        let p_star = f * work / mass;
+        let residual = end
+            .iter()
+            .zip(&state)
+            .zip(&scales)
+            .map(|((e, s), sc)| ((e - s) / sc).abs())
+            .fold(0.0, f64::max);
+        let p_star_change = match cycles.last() {
+            Some(prev) => (p_star - prev.p_star).abs() / p_star.abs(),
+            None => f64::NAN,
+        };
+        let is_steady = n > 0
+            && residual < settings.steady_tol
+            && (p_star - cycles.last().unwrap().p_star).abs() <= settings.steady_tol * p_star.abs();
+        cycles.push(CycleRecord {
+            index: n,
+            t_start: t_on,
+            work,
+            p_star,
+            residual,
+            p_star_change,
+            turns: log.turns.clone(),
+            crossings: log.crossings,
+            state_start: state.clone(),
+            state_end: end.clone(),
+            lh_range: log.lh,
+            vh_range: log.vh,
+        });
+        if let Some(w) = whole.as_mut() {
+            w.append(&log.series);
+        }
+        state = end;
+        if is_steady && steady_cycle.is_none() {
+            steady_cycle = Some(n);
+        }
+        if steady_cycle.is_some() && n + 1 >= settings.min_cycles {
+            break;
+        }
+    }
+
+    Ok(RunResult {
+        cycles,
+        steady: steady_cycle.is_some(),
+        steady_cycle,
+        steady_series: log.series,
+        whole_run: whole,
+        stats: run.cv.stats()?,
+        edge_restarts,
+        root_restarts: run.root_restarts,
+        initial_state: y0,
+        initial_state_description: model.initial_state_description(),
+        wall_time_s: started.elapsed().as_secs_f64(),
+    })
+}

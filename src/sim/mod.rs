@@ -1,0 +1,9 @@
+//! The simulation: excitation schedule, events and restarts, steady-state cycling, and the
+//! measurements of each cycle. It drives any [`crate::model::Model`] through the CVODE layer.
+
+pub mod driver;
+pub mod excitation;
+pub mod results;
+
+pub use driver::{simulate, Settings};
+pub use results::{CycleRecord, RunResult, TimeSeries, Turn, TurnKind};

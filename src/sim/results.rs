@@ -1,0 +1,147 @@
+//! What a simulation produces: per-cycle measurements, time series, solver statistics.
+
+use crate::ffi::cvode::SolverStats;
+use crate::model::Quantity;
+
+/// Direction of a turn (v_m = 0).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TurnKind {
+    /// v_m crosses zero downwards: the muscle starts shortening.
+    ShorteningStart,
+    /// v_m crosses zero upwards: the muscle starts lengthening.
+    LengtheningStart,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Turn {
+    /// Time of the turn (s), located by root finding.
+    pub t: f64,
+    pub kind: TurnKind,
+    /// Normalised length lh at the turn (an extremum of the length).
+    pub lh: f64,
+}
+
+/// Measurements of one excitation cycle [nT, (n+1)T).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct CycleRecord {
+    /// n, counting from 0.
+    pub index: u32,
+    /// nT (s).
+    pub t_start: f64,
+    /// W, the work done by the muscle over the cycle (J).
+    pub work: f64,
+    /// P* = f W / m_m (W/kg).
+    pub p_star: f64,
+    /// max_i |y_i(end) - y_i(start)| / scale_i.
+    pub residual: f64,
+    /// |P*_n - P*_{n-1}| / |P*_n| (NaN for the first cycle).
+    pub p_star_change: f64,
+    /// Shortening/lengthening turns inside the cycle.
+    pub turns: Vec<Turn>,
+    /// Curve breakpoints crossed (located by root finding).
+    pub crossings: u32,
+    pub state_start: Vec<f64>,
+    pub state_end: Vec<f64>,
+    /// Operating range of lh (exact at the turns) and vh (from the output samples).
+    pub lh_range: (f64, f64),
+    pub vh_range: (f64, f64),
+}
+
+/// Time series at uniform output times t = (n + j/N) T, from dense output.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct TimeSeries {
+    /// Names and units of `columns`, in order (the model's observables).
+    pub quantities: Vec<Quantity>,
+    pub t: Vec<f64>,
+    /// Excitation u at each time.
+    pub u: Vec<f64>,
+    /// Cycle index n of each time.
+    pub cycle: Vec<u32>,
+    /// One column per quantity.
+    pub columns: Vec<Vec<f64>>,
+}
+
+impl TimeSeries {
+    pub fn new(quantities: &[Quantity]) -> Self {
+        TimeSeries {
+            quantities: quantities.to_vec(),
+            columns: vec![Vec::new(); quantities.len()],
+            ..Default::default()
+        }
+    }
+
+    pub fn len(&self) -> usize {
+        self.t.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.t.is_empty()
+    }
+
+    pub fn push(&mut self, t: f64, u: f64, cycle: u32, values: &[f64]) {
+        self.t.push(t);
+        self.u.push(u);
+        self.cycle.push(cycle);
+        for (c, v) in self.columns.iter_mut().zip(values) {
+            c.push(*v);
+        }
+    }
+
+    pub fn append(&mut self, other: &TimeSeries) {
+        self.t.extend_from_slice(&other.t);
+        self.u.extend_from_slice(&other.u);
+        self.cycle.extend_from_slice(&other.cycle);
+        for (c, o) in self.columns.iter_mut().zip(&other.columns) {
+            c.extend_from_slice(o);
+        }
+    }
+
+    pub fn clear(&mut self) {
+        self.t.clear();
+        self.u.clear();
+        self.cycle.clear();
+        self.columns.iter_mut().for_each(Vec::clear);
+    }
+
+    /// The column of the named quantity.
+    pub fn column(&self, name: &str) -> Option<&[f64]> {
+        self.quantities.iter().position(|q| q.name == name).map(|i| self.columns[i].as_slice())
+    }
+}
+
+/// Everything one run produces.
+#[derive(Clone, Debug)]
+pub struct RunResult {
+    pub cycles: Vec<CycleRecord>,
+    /// Whether the steady-state criterion was met within the cycle limit.
+    pub steady: bool,
+    /// The first cycle that met it.
+    pub steady_cycle: Option<u32>,
+    /// The last cycle's samples (the steady cycle when `steady`).
+    pub steady_series: TimeSeries,
+    /// The whole run from rest, cycle by cycle, when asked for.
+    pub whole_run: Option<TimeSeries>,
+    pub stats: SolverStats,
+    /// Restarts of the integrator at excitation edges and at located roots.
+    pub edge_restarts: u64,
+    pub root_restarts: u64,
+    pub initial_state: Vec<f64>,
+    pub initial_state_description: String,
+    pub wall_time_s: f64,
+}
+
+impl RunResult {
+    /// The last cycle simulated (the steady one when `steady`).
+    pub fn last(&self) -> &CycleRecord {
+        self.cycles.last().expect("a run has at least one cycle")
+    }
+
+    pub fn p_star(&self) -> f64 {
+        self.last().p_star
+    }
+
+    pub fn work(&self) -> f64 {
+        self.last().work
+    }
+}
