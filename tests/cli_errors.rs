@@ -1,0 +1,381 @@
+//! The `workloop simulate` command on bad input: every mistake exits 2 with one line on
+//! stderr that names the file or key, the value and what is allowed, never panics, and leaves
+//! no output (nor temporary) file behind. Plus the good path and `--force`.
+//!
+//! Every test runs the real binary in its own temporary directory.
+
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const BIN: &str = env!("CARGO_BIN_EXE_workloop");
+/// The config file each bad-input test writes.
+const CFG: &str = "bad.toml";
+/// Overrides that keep good-path runs short.
+const FAST: [&str; 4] = ["--set", "solver.rtol=1e-8", "--set", "solver.steady_tol=1e-6"];
+
+fn example() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/root.toml")
+}
+
+fn run(dir: &Path, args: &[&str]) -> Output {
+    Command::new(BIN).current_dir(dir).args(args).output().expect("run the workloop binary")
+}
+
+/// Names of all entries in `dir`, hidden ones included.
+fn entries(dir: &Path) -> BTreeSet<String> {
+    std::fs::read_dir(dir)
+        .expect("list dir")
+        .map(|e| e.expect("dir entry").file_name().to_string_lossy().into_owned())
+        .collect()
+}
+
+fn set(names: &[&str]) -> BTreeSet<String> {
+    names.iter().map(|s| s.to_string()).collect()
+}
+
+/// Checks a refused run: exit 2, nothing on stdout, exactly one stderr line starting with
+/// `workloop: ` that contains every needle (case-insensitively), no panic, and `dir` holding
+/// exactly `left` afterwards (so no output file and no `.NAME.tmp-*`). Returns the line.
+fn assert_refused(out: &Output, dir: &Path, needles: &[&str], left: &[&str]) -> String {
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+    eprintln!("stderr: {}", stderr.trim_end());
+    assert!(
+        !stderr.contains("panicked") && !stdout.contains("panicked"),
+        "panic:\n{stderr}{stdout}"
+    );
+    assert_eq!(out.status.code(), Some(2), "exit status; stderr:\n{stderr}");
+    assert!(stdout.trim().is_empty(), "stdout should be empty, got:\n{stdout}");
+    let line = stderr.trim();
+    assert_eq!(line.lines().count(), 1, "stderr must be exactly one line:\n{stderr}");
+    assert!(line.starts_with("workloop: "), "stderr must start with `workloop: `: {line}");
+    let lower = line.to_lowercase();
+    for n in needles {
+        assert!(lower.contains(&n.to_lowercase()), "stderr does not mention `{n}`: {line}");
+    }
+    assert_eq!(entries(dir), set(left), "files left in the directory (stderr: {line})");
+    line.to_string()
+}
+
+/// Writes `toml` as bad.toml, runs `simulate bad.toml EXTRA... -o out.h5` and checks the
+/// refusal: the line names bad.toml and every needle, and only bad.toml is left.
+fn refused(toml: &str, extra: &[&str], needles: &[&str]) -> String {
+    let dir = tempfile::tempdir().expect("tempdir");
+    std::fs::write(dir.path().join(CFG), toml).expect("write config");
+    let mut args = vec!["simulate", CFG];
+    args.extend_from_slice(extra);
+    args.extend_from_slice(&["-o", "out.h5"]);
+    let out = run(dir.path(), &args);
+    let mut all = vec![CFG];
+    all.extend_from_slice(needles);
+    assert_refused(&out, dir.path(), &all, &[CFG])
+}
+
+/// One test per bad config: `name`, TOML text, extra CLI args, needles.
+macro_rules! bad_config {
+    ($($name:ident: $toml:expr, [$($extra:expr),*], [$($needle:expr),+ $(,)?];)+) => {
+        $(
+            #[test]
+            fn $name() {
+                refused($toml, &[$($extra),*], &[$($needle),+]);
+            }
+        )+
+    };
+}
+
+/// A zero and a negative value of one key must both be refused as "> 0".
+macro_rules! positive_key {
+    ($($zero:ident, $neg:ident: $section:literal, $key:literal;)+) => {
+        $(
+            #[test]
+            fn $zero() {
+                refused(
+                    concat!("[", $section, "]\n", $key, " = 0\n"),
+                    &[],
+                    &[concat!($section, ".", $key), "= 0", "> 0"],
+                );
+            }
+            #[test]
+            fn $neg() {
+                refused(
+                    concat!("[", $section, "]\n", $key, " = -1.5\n"),
+                    &[],
+                    &[concat!($section, ".", $key), "-1.5", "> 0"],
+                );
+            }
+        )+
+    };
+}
+
+// ---------------------------------------------------------------------------------------------
+// Syntax, unknown names, types.
+
+bad_config! {
+    malformed_toml_names_line:
+        "[muscle]\nl0 = 0.02\nsigma0 = = 3\n", [], ["line 3"];
+    malformed_toml_unclosed_table:
+        "[muscle]\n[oscillator\nc1 = 0.8\n", [], ["line 2"];
+    unknown_key_in_section:
+        "[muscle]\nfoo = 1\n", [], ["muscle.foo", "unknown", "l0", "sigma0"];
+    unknown_section:
+        "[bogus]\nx = 1\n", [], ["bogus", "unknown", "muscle", "solver"];
+    unknown_curve:
+        "[curves.bogus]\npoints = []\n", [], ["curves.bogus", "force_velocity"];
+    wrong_type_string_for_number:
+        "[muscle]\nl0 = \"a\"\n", [], ["muscle.l0", "\"a\"", "f64"];
+    wrong_enum_value:
+        "[solver]\nmethod = \"rk4\"\n", [], ["solver.method", "rk4", "bdf", "adams"];
+    negative_unsigned:
+        "[solver]\nmax_cycles = -1\n", [], ["solver.max_cycles", "-1", "u32"];
+}
+
+// ---------------------------------------------------------------------------------------------
+// Non-finite and non-positive physical values.
+
+bad_config! {
+    l0_nan: "[muscle]\nl0 = nan\n", [], ["muscle.l0", "nan", "finite"];
+    sigma0_inf: "[muscle]\nsigma0 = inf\n", [], ["muscle.sigma0", "inf", "finite"];
+    rho_minus_inf: "[muscle]\nrho = -inf\n", [], ["muscle.rho", "-inf", "finite"];
+    frequency_nan: "[excitation]\nfrequency = nan\n", [], ["excitation.frequency", "nan", "finite"];
+}
+
+positive_key! {
+    l0_zero, l0_negative: "muscle", "l0";
+    sigma0_zero, sigma0_negative: "muscle", "sigma0";
+    rho_zero, rho_negative: "muscle", "rho";
+    aspect_ratio_zero, aspect_ratio_negative: "muscle", "aspect_ratio";
+    strain_rate_max_zero, strain_rate_max_negative: "muscle", "strain_rate_max";
+    tau_act_zero, tau_act_negative: "muscle", "tau_act";
+    c1_zero, c1_negative: "oscillator", "c1";
+    c2_zero, c2_negative: "oscillator", "c2";
+    frequency_zero, frequency_negative: "excitation", "frequency";
+    f_d_zero, f_d_negative: "oscillator", "f_d";
+    lambda_zero, lambda_negative: "scaling", "lambda";
+    atol_zero, atol_negative: "solver", "atol";
+}
+
+// ---------------------------------------------------------------------------------------------
+// Ranges and combinations.
+
+bad_config! {
+    beta_zero: "[muscle]\nbeta = 0\n", [], ["muscle.beta", "= 0", "(0, 1]"];
+    beta_above_one: "[muscle]\nbeta = 1.5\n", [], ["muscle.beta", "1.5", "(0, 1]"];
+    duty_zero: "[excitation]\nduty = 0\n", [], ["excitation.duty", "= 0", "(0, 1)"];
+    duty_one: "[excitation]\nduty = 1\n", [], ["excitation.duty", "= 1", "(0, 1)"];
+    duty_above_one: "[excitation]\nduty = 1.2\n", [], ["excitation.duty", "1.2", "(0, 1)"];
+    u_max_negative: "[excitation]\nu_max = -0.1\n", [], ["excitation.u_max", "-0.1", "[0, 1]"];
+    u_max_above_one: "[excitation]\nu_max = 1.5\n", [], ["excitation.u_max", "1.5", "[0, 1]"];
+    c3_negative: "[oscillator]\nc3 = -1\n", [], ["oscillator.c3", "-1", ">= 0"];
+    eps0_without_tau_act:
+        "[muscle]\nstrain_rate_max = 7\n", [],
+        ["muscle.tau_act", "required", "muscle.strain_rate_max = 7", "5", "10"];
+    f_d_with_retune:
+        "[oscillator]\nf_d = 1.0\nretune = true\n", [], ["oscillator.f_d", "oscillator.retune"];
+}
+
+// ---------------------------------------------------------------------------------------------
+// Curves.
+
+bad_config! {
+    active_force_length_not_monotone:
+        "[curves.active_force_length]\n\
+         points = [[0.44, 0.0], [0.7, 0.0], [0.2, 1.0], [1.0, 1.0], [1.3, 1.0], [1.3, 0.0], [1.8, 0.0]]\n",
+        [],
+        ["curves.active_force_length", "increasing", "(0.44, 0)", "(0.7, 0)", "(0.2, 1)", "(1, 1)"];
+    active_force_length_wrong_count:
+        "[curves.active_force_length]\n\
+         points = [[0.44, 0.0], [0.7, 0.0], [0.7, 1.0], [1.0, 1.0], [1.3, 1.0], [1.3, 0.0]]\n",
+        [],
+        ["curves.active_force_length", "7", "6"];
+    passive_force_length_wrong_count:
+        "[curves.passive_force_length]\npoints = [[0.7, 0.0], [1.1, 0.0], [1.65, 1.0]]\n",
+        [],
+        ["curves.passive_force_length", "4", "3"];
+    force_velocity_isometric_point_moved:
+        "[curves.force_velocity]\n\
+         points = [[-1.0, 0.0], [-0.4, 0.15], [-0.15, 0.4], [0.0, 0.9], [0.075, 1.3], [0.3, 1.5], [1.0, 1.5]]\n",
+        [],
+        ["curves.force_velocity", "point 3", "(0, 0.9)", "(0, 1)"];
+    force_velocity_start_moved:
+        "[curves.force_velocity]\n\
+         points = [[-0.9, 0.0], [-0.4, 0.15], [-0.15, 0.4], [0.0, 1.0], [0.075, 1.3], [0.3, 1.5], [1.0, 1.5]]\n",
+        [],
+        ["curves.force_velocity", "point 0", "(-0.9, 0)", "(-1, 0)"];
+    active_force_length_optimum_moved:
+        "[curves.active_force_length]\n\
+         points = [[0.44, 0.0], [0.7, 0.0], [0.7, 1.0], [1.05, 1.0], [1.3, 1.0], [1.3, 0.0], [1.8, 0.0]]\n",
+        [],
+        ["curves.active_force_length", "point 3", "(1.05, 1)", "(1, 1)"];
+    curve_point_nan:
+        "[curves.passive_force_length]\npoints = [[0.7, 0.0], [1.1, 0.0], [1.45, nan], [1.65, 1.0]]\n",
+        [],
+        ["curves.passive_force_length", "point 2", "nan", "finite"];
+    curve_point_one_coordinate:
+        "[curves.passive_force_length]\npoints = [[0.7, 0.0], [1.1], [1.45, 0.35], [1.65, 1.0]]\n",
+        [],
+        ["curves.passive_force_length", "points[1]", "length 2"];
+}
+
+// ---------------------------------------------------------------------------------------------
+// Solver settings.
+
+bad_config! {
+    rtol_zero: "[solver]\nrtol = 0\n", [], ["solver.rtol", "= 0", "(0, 1)"];
+    rtol_negative: "[solver]\nrtol = -1e-8\n", [], ["solver.rtol", "(0, 1)"];
+    rtol_too_small: "[solver]\nrtol = 1e-15\nsteady_tol = 1e-6\n", [], ["solver.rtol", "1e-14"];
+    steady_tol_below_100_rtol:
+        "[solver]\nrtol = 1e-3\nsteady_tol = 0.05\n", [],
+        ["solver.steady_tol", "0.05", "100 * solver.rtol"];
+    steady_tol_below_100_rtol_default_rtol:
+        "[solver]\nsteady_tol = 1e-9\n", [], ["solver.steady_tol", ">= 100 * solver.rtol"];
+    max_cycles_zero: "[solver]\nmax_cycles = 0\n", [], ["solver.max_cycles", "= 0", ">= 2"];
+    max_cycles_one: "[solver]\nmax_cycles = 1\n", [], ["solver.max_cycles", "= 1", ">= 2"];
+    min_cycles_above_max_cycles:
+        "[solver]\nmin_cycles = 10\nmax_cycles = 5\n", [],
+        ["solver.min_cycles", "10", "solver.max_cycles = 5"];
+    max_steps_zero: "[solver]\nmax_steps = 0\n", [], ["solver.max_steps", "= 0", ">= 1"];
+    max_order_too_high: "[solver]\nmax_order = 9\n", [], ["solver.max_order", "9", "1..=5"];
+    samples_per_cycle_zero:
+        "[output]\nsamples_per_cycle = 0\n", [], ["output.samples_per_cycle", "= 0", ">= 2"];
+}
+
+// ---------------------------------------------------------------------------------------------
+// --set.
+
+bad_config! {
+    set_without_equals: "", ["--set", "solver.rtol"], ["--set solver.rtol", "SECTION.KEY=VALUE"];
+    set_without_section: "", ["--set", "rtol=1e-8"], ["--set rtol=1e-8", "SECTION.KEY=VALUE"];
+    set_unknown_key: "", ["--set", "muscle.foo=1"], ["muscle.foo", "unknown", "l0"];
+    set_unknown_section: "", ["--set", "bogus.x=1"], ["bogus", "unknown", "muscle"];
+    set_bad_value: "", ["--set", "muscle.l0=-1"], ["muscle.l0", "-1", "> 0"];
+    set_empty_value: "", ["--set", "muscle.l0="], ["--set muscle.l0=", "not a TOML value"];
+    set_not_a_value: "", ["--set", "muscle.l0=1 2"], ["--set muscle.l0=1 2", "not a TOML value"];
+}
+
+// ---------------------------------------------------------------------------------------------
+// Files.
+
+#[test]
+fn config_file_missing() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = run(dir.path(), &["simulate", "missing.toml", "-o", "out.h5"]);
+    assert_refused(&out, dir.path(), &["missing.toml", "cannot read", "no such file"], &[]);
+}
+
+#[test]
+fn config_file_is_a_directory() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir(dir.path().join("conf")).unwrap();
+    let out = run(dir.path(), &["simulate", "conf", "-o", "out.h5"]);
+    assert_refused(&out, dir.path(), &["conf", "cannot read"], &["conf"]);
+}
+
+#[test]
+fn output_parent_does_not_exist() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = example();
+    let out = run(dir.path(), &["simulate", cfg.to_str().unwrap(), "-o", "nodir/out.h5"]);
+    assert_refused(&out, dir.path(), &["nodir/out.h5", "directory nodir", "does not exist"], &[]);
+}
+
+#[test]
+fn output_in_directory_root_cannot_write() {
+    // Tests may run as root, so a chmod-ed directory would not stop the write; /proc refuses
+    // new files even to root.
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = example();
+    let out = run(dir.path(), &["simulate", cfg.to_str().unwrap(), "-o", "/proc/out.h5"]);
+    assert_refused(&out, dir.path(), &["/proc/out.h5", "cannot create"], &[]);
+    assert!(!Path::new("/proc/out.h5").exists());
+}
+
+#[test]
+fn output_is_a_directory() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir(dir.path().join("d")).unwrap();
+    let cfg = example();
+    let out = run(dir.path(), &["simulate", cfg.to_str().unwrap(), "-o", "d"]);
+    assert_refused(&out, dir.path(), &["d", "is a directory"], &["d"]);
+    assert!(entries(&dir.path().join("d")).is_empty());
+}
+
+#[test]
+fn output_path_ending_in_slash() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = example();
+    let out = run(dir.path(), &["simulate", cfg.to_str().unwrap(), "-o", "x/"]);
+    assert_refused(&out, dir.path(), &["x/", "not a file name"], &[]);
+}
+
+#[test]
+fn existing_output_refused_then_forced() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = example();
+    let cfg = cfg.to_str().unwrap();
+    let target = dir.path().join("out.h5");
+    std::fs::write(&target, b"keep me").unwrap();
+
+    let mut args = vec!["simulate", cfg, "-o", "out.h5"];
+    args.extend_from_slice(&FAST);
+    let out = run(dir.path(), &args);
+    assert_refused(&out, dir.path(), &["out.h5", "exists", "--force"], &["out.h5"]);
+    assert_eq!(std::fs::read(&target).unwrap(), b"keep me", "refused run touched the file");
+
+    args.push("--force");
+    let out = run(dir.path(), &args);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert_eq!(out.status.code(), Some(0), "--force run failed:\n{stderr}");
+    let bytes = std::fs::read(&target).unwrap();
+    assert!(bytes.starts_with(b"\x89HDF\r\n\x1a\n"), "not overwritten with an HDF5 file");
+    assert_eq!(entries(dir.path()), set(&["out.h5"]));
+}
+
+// ---------------------------------------------------------------------------------------------
+// The good path.
+
+#[test]
+fn example_json_summary() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = example();
+    let out = run(dir.path(), &["simulate", cfg.to_str().unwrap(), "--json"]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "stderr:\n{stderr}");
+    assert!(stderr.trim().is_empty(), "stderr should be empty with --json:\n{stderr}");
+    assert_eq!(stdout.trim().lines().count(), 1, "one JSON object on one line:\n{stdout}");
+    let v: serde_json::Value = serde_json::from_str(stdout.trim()).expect("stdout is JSON");
+    assert!(v.is_object(), "{v}");
+    let p_star = v["p_star"].as_f64().expect("p_star is a number");
+    assert!(p_star.is_finite() && p_star > 0.0, "p_star = {p_star}");
+    assert_eq!(v["steady"], serde_json::Value::Bool(true));
+    let cycles = v["cycles"].as_u64().expect("cycles is an integer");
+    assert!(cycles >= 2, "cycles = {cycles}");
+    let steady_cycle = v["steady_cycle"].as_u64().expect("steady_cycle is an integer");
+    assert_eq!(steady_cycle + 1, cycles, "the run stops at the steady cycle");
+    let work = v["work"].as_f64().expect("work is a number");
+    assert!(work.is_finite() && work > 0.0, "work = {work}");
+    let steps = v["solver"]["stats"]["steps"].as_u64().expect("solver.stats.steps is an integer");
+    assert!(steps > 0);
+    assert!(entries(dir.path()).is_empty(), "no file without -o");
+    eprintln!("p_star = {p_star}, cycles = {cycles}, steps = {steps}");
+}
+
+#[test]
+fn example_writes_output_and_nothing_else() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = example();
+    let mut args = vec!["simulate", cfg.to_str().unwrap(), "-o", "out.h5"];
+    args.extend_from_slice(&FAST);
+    let out = run(dir.path(), &args);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert_eq!(out.status.code(), Some(0), "stderr:\n{stderr}");
+    assert!(stdout.contains("P*"), "human summary on stdout:\n{stdout}");
+    assert!(stderr.contains("out.h5"), "`wrote out.h5` on stderr:\n{stderr}");
+    assert_eq!(entries(dir.path()), set(&["out.h5"]));
+    let bytes = std::fs::read(dir.path().join("out.h5")).unwrap();
+    assert!(bytes.starts_with(b"\x89HDF\r\n\x1a\n"), "out.h5 is not an HDF5 file");
+}

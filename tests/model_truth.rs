@@ -1,0 +1,308 @@
+//! The engine against independent truth: analytic solutions, finite differences, invariants
+//! and tighter-tolerance runs.
+
+use nalgebra::DMatrix;
+use rand::{Rng, SeedableRng};
+use workloop::config::LoadedConfig;
+use workloop::model::bezier::{CompositeCurve, Extension};
+use workloop::model::curves::{build_curve, CurveKind};
+use workloop::model::system::MuscleOscillator;
+use workloop::model::Model;
+use workloop::sim::{simulate, RunResult};
+
+fn load(sets: &[&str]) -> LoadedConfig {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    LoadedConfig::from_text("", "test", &sets).unwrap()
+}
+
+fn run(sets: &[&str]) -> (MuscleOscillator, RunResult) {
+    let lc = load(sets);
+    let model = lc.build_model().unwrap();
+    let settings = lc.settings(&model);
+    let result = simulate(&model, &settings).unwrap();
+    (model, result)
+}
+
+fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs()
+}
+
+/// Worst relative error of the activation over 10 excitation cycles against its
+/// piecewise-exponential solution, propagated exactly from edge to edge.
+fn activation_error(method: &str, rtol: &str) -> f64 {
+    let (model, r) = run(&[
+        &format!("solver.method={method}"),
+        &format!("solver.rtol={rtol}"),
+        "solver.atol=1e-16",
+        "solver.steady_tol=1e-6",
+        "solver.min_cycles=10",
+        "solver.max_cycles=10",
+        "output.whole_run=true",
+        "excitation.frequency=2.0",
+        "excitation.duty=0.3",
+        "excitation.u_max=0.7",
+    ]);
+    let act = model.muscle.activation;
+    let series = r.whole_run.as_ref().unwrap();
+    assert_eq!(r.cycles.len(), 10);
+    assert_eq!(series.len(), 10 * 200);
+    let (f, d, u_max) = (2.0, 0.3, 0.7);
+    let period = 1.0 / f;
+    let a = series.column("a").unwrap();
+    let mut a_edge = 0.0;
+    let mut worst: f64 = 0.0;
+    let mut k = 0;
+    for n in 0..10 {
+        let t0 = n as f64 * period;
+        let a_off = act.exact(a_edge, u_max, d * period);
+        while k < series.len() && series.cycle[k] == n {
+            let t = series.t[k] - t0;
+            let exact = if t < d * period {
+                act.exact(a_edge, u_max, t)
+            } else {
+                act.exact(a_off, 0.0, t - d * period)
+            };
+            if exact > 0.0 {
+                worst = worst.max(rel(a[k], exact));
+            } else {
+                assert_eq!(a[k], 0.0);
+            }
+            k += 1;
+        }
+        a_edge = act.exact(a_off, 0.0, (1.0 - d) * period);
+        // The state at each cycle end is the solver's own, not a dense-output sample.
+        worst = worst.max(rel(r.cycles[n as usize].state_end[0], a_edge));
+    }
+    assert_eq!(k, series.len());
+    eprintln!("activation, {method} at rtol {rtol}: worst relative error {worst:e}");
+    worst
+}
+
+/// The global error of a multistep method accumulates over the ~10^3 steps of a run: at
+/// rtol 1e-11 Adams stays below 1e-9, BDF (lower order per step) at 3.1e-9; BDF needs
+/// rtol 1e-12 for 1e-9.
+#[test]
+fn activation_matches_piecewise_exponential() {
+    assert!(activation_error("adams", "1e-11") <= 1e-9);
+    assert!(activation_error("bdf", "1e-11") <= 5e-9);
+    assert!(activation_error("bdf", "1e-12") <= 1e-9);
+}
+
+/// With the muscle switched off (u_max = 0, FP = 0) the oscillator is free and critically damped.
+#[test]
+fn free_oscillator_matches_critically_damped_response() {
+    let (model, r) = run(&[
+        "excitation.u_max=0.0",
+        "curves.passive_force_length.points=[[0.7, 0.0], [1.0, 0.0], [1.3, 0.0], [1.6, 0.0]]",
+        "solver.rtol=1e-11",
+        "solver.atol=1e-14",
+        "solver.steady_tol=1e-6",
+        "solver.min_cycles=3",
+        "solver.max_cycles=3",
+        "output.whole_run=true",
+    ]);
+    let osc = model.oscillator;
+    let g = model.muscle.geometry;
+    let s = r.whole_run.as_ref().unwrap();
+    let x_init = g.l_tot - g.l0;
+    let (lm, vm) = (s.column("l_m").unwrap(), s.column("v_m").unwrap());
+    let mut worst_x: f64 = 0.0;
+    let mut worst_v: f64 = 0.0;
+    for k in 0..s.len() {
+        let (x, v) = osc.free_response(x_init, 0.0, s.t[k]);
+        worst_x = worst_x.max(((g.l_tot - lm[k]) - x).abs() / g.l0);
+        worst_v = worst_v.max((-vm[k] - v).abs() / g.v_scale);
+    }
+    eprintln!("free oscillator: worst |dx|/l0 {worst_x:e}, |dv|/(l0 eps0) {worst_v:e}");
+    assert!(worst_x < 1e-9 && worst_v < 1e-9, "{worst_x:e} {worst_v:e}");
+    // No muscle force, no work.
+    assert!(r.cycles.iter().all(|c| c.work == 0.0));
+}
+
+/// The analytic Jacobian against central finite differences at random states away from kinks.
+#[test]
+fn jacobian_matches_finite_differences() {
+    let model = load(&[]).build_model().unwrap();
+    let g = model.muscle.geometry;
+    let scales: Vec<f64> = model.states().iter().map(|s| s.scale).collect();
+    let mut rng = rand::rngs::StdRng::seed_from_u64(7);
+    let breaks_l: Vec<f64> = [CurveKind::ActiveForceLength, CurveKind::PassiveForceLength]
+        .iter()
+        .flat_map(|&k| model.muscle.curves.get(k).breakpoints())
+        .collect();
+    let breaks_v = model.muscle.curves.force_velocity.breakpoints();
+    let mut checked = 0;
+    while checked < 200 {
+        let a: f64 = rng.random_range(0.0..1.0);
+        let lh: f64 = rng.random_range(0.3..2.0);
+        let vh: f64 = rng.random_range(-1.3..1.3);
+        let h_rel = 1e-6;
+        if breaks_l.iter().any(|b| (lh - b).abs() < 1e-4) || breaks_v.iter().any(|b| (vh - b).abs() < 1e-4)
+        {
+            continue;
+        }
+        let y = [a, g.l_tot - lh * g.l0, -vh * g.v_scale];
+        for u in [0.0, 0.35, 1.0] {
+            let mut jac = DMatrix::<f64>::zeros(3, 3);
+            model.jacobian(&y, u, &mut jac.as_view_mut());
+            for j in 0..3 {
+                let h = h_rel * scales[j];
+                let (mut yp, mut ym) = (y, y);
+                yp[j] += h;
+                ym[j] -= h;
+                let (mut fp, mut fm) = ([0.0; 3], [0.0; 3]);
+                model.rhs(&yp, u, &mut fp);
+                model.rhs(&ym, u, &mut fm);
+                for i in 0..3 {
+                    let fd = (fp[i] - fm[i]) / (2.0 * h);
+                    // Compare in the scaled variables, where entries are O(1) to O(1e3).
+                    let scale = scales[j] / scales[i];
+                    let (e_fd, e_an) = (fd * scale, jac[(i, j)] * scale);
+                    let err = (e_fd - e_an).abs();
+                    assert!(
+                        err <= 1e-6 * (1.0 + e_an.abs()),
+                        "J[{i},{j}] at a={a} lh={lh} vh={vh} u={u}: analytic {e_an:e}, FD {e_fd:e}"
+                    );
+                }
+            }
+        }
+        checked += 1;
+    }
+}
+
+/// Bézier evaluation inverts x(t): y(x(t)) = y(t) and dy/dx = y'(t)/x'(t) for random t.
+#[test]
+fn bezier_round_trips() {
+    let mut rng = rand::rngs::StdRng::seed_from_u64(11);
+    let model = load(&[]).build_model().unwrap();
+    for kind in CurveKind::ALL {
+        let c = model.muscle.curves.get(kind);
+        for seg in &c.segments {
+            for _ in 0..2000 {
+                let t: f64 = rng.random_range(0.0..=1.0);
+                let (p, d) = seg.at(t);
+                let (y, s) = c.eval(p[0]);
+                assert!((y - p[1]).abs() <= 4.0 * f64::EPSILON * (1.0 + p[1].abs()), "{} t={t}: {y} vs {}", c.name, p[1]);
+                let slope = d[1] / d[0];
+                assert!((s - slope).abs() <= 1e-9 * (1.0 + slope.abs()), "{} t={t}: slope {s} vs {slope}", c.name);
+            }
+        }
+    }
+    // A random, strongly curved but monotone segment too.
+    for _ in 0..200 {
+        let x1: f64 = rng.random_range(0.01..1.0);
+        let x2: f64 = rng.random_range(x1..2.0);
+        let pts = [[0.0, rng.random()], [x1, rng.random()], [x2, rng.random()], [2.0 + rng.random::<f64>(), rng.random()]];
+        let c = CompositeCurve::new("random", &pts, Extension::Constant, Extension::Constant).unwrap();
+        for _ in 0..100 {
+            let t: f64 = rng.random();
+            let (p, _) = c.segments[0].at(t);
+            assert!((c.value(p[0]) - p[1]).abs() <= 1e-14, "{pts:?} t={t}");
+        }
+    }
+}
+
+#[test]
+fn curves_are_rejected_with_their_name_and_points() {
+    let e = build_curve(
+        CurveKind::ActiveForceLength,
+        &[[0.44, 0.0], [1.2, 0.0], [0.3, 1.0], [1.0, 1.0], [1.3, 1.0], [1.3, 0.0], [1.8, 0.0]],
+    )
+    .unwrap_err();
+    let m = e.to_string();
+    assert!(m.contains("active_force_length") && m.contains("segment 0") && m.contains("(1.2, 0)"), "{m}");
+    let e = build_curve(CurveKind::PassiveForceLength, &[[0.7, 0.0], [1.0, 0.0], [1.5, 1.0]]).unwrap_err();
+    assert!(e.to_string().contains("needs 4 control points, got 3"), "{e}");
+    let mut fv = CurveKind::ForceVelocity.default_points();
+    fv[3] = [0.0, 1.1];
+    let e = build_curve(CurveKind::ForceVelocity, &fv).unwrap_err();
+    assert!(e.to_string().contains("point 3") && e.to_string().contains("(0, 1)"), "{e}");
+    let mut fv = CurveKind::ForceVelocity.default_points();
+    fv[5] = [f64::NAN, 1.5];
+    assert!(build_curve(CurveKind::ForceVelocity, &fv).unwrap_err().to_string().contains("not finite"));
+    // Control points in order but x(t) folding back (cusp) are rejected too.
+    let e = CompositeCurve::new("cusp", &[[0.0, 0.0], [2.0, 1.0], [-1.0, 1.0], [1.0, 0.0]], Extension::Constant, Extension::Constant);
+    assert!(e.is_err());
+}
+
+/// Table 2 scaling: every dimensionless output is the same at lambda = 1 and lambda = 10.
+#[test]
+fn lambda_scaling_is_exact() {
+    let (_, r1) = run(&["solver.rtol=1e-10"]);
+    let (_, r10) = run(&["solver.rtol=1e-10", "scaling.lambda=10"]);
+    assert!(r1.steady && r10.steady);
+    let d = rel(r10.p_star(), r1.p_star());
+    eprintln!("lambda: P* {} vs {}, relative difference {d:e}", r1.p_star(), r10.p_star());
+    assert!(d <= 1e-9, "{d:e}");
+    // Dimensional work scales with lambda^3, forces with lambda^2.
+    assert!(rel(r10.work(), 1000.0 * r1.work()) <= 1e-9);
+    for name in ["lh", "vh", "F_norm", "a"] {
+        let (c1, c10) = (r1.steady_series.column(name).unwrap(), r10.steady_series.column(name).unwrap());
+        let worst = c1.iter().zip(c10).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        assert!(worst <= 1e-8, "{name}: {worst:e}");
+    }
+    let f1 = r1.steady_series.column("F_m").unwrap();
+    let f10 = r10.steady_series.column("F_m").unwrap();
+    let f0 = 7.0685834705770345e-3; // sigma0 pi/4 (l0/R)^2 at the root size
+    assert!(f1.iter().zip(f10).all(|(a, b)| (b - 100.0 * a).abs() <= 1e-8 * f0 * 100.0));
+}
+
+/// BDF and Adams (Newton and fixed point) agree on P* to the tolerance.
+#[test]
+fn bdf_and_adams_agree() {
+    let base = ["solver.rtol=1e-10", "solver.steady_tol=1e-8"];
+    let p = |extra: &[&str]| {
+        let mut s = base.to_vec();
+        s.extend_from_slice(extra);
+        let (_, r) = run(&s);
+        assert!(r.steady);
+        r.p_star()
+    };
+    let bdf = p(&[]);
+    let adams = p(&["solver.method=adams"]);
+    let adams_fp = p(&["solver.method=adams", "solver.nonlinear=fixed_point"]);
+    eprintln!("BDF {bdf:.12}, Adams {adams:.12}, Adams fixed-point {adams_fp:.12}");
+    assert!(rel(adams, bdf) <= 1e-8, "{:e}", rel(adams, bdf));
+    assert!(rel(adams_fp, bdf) <= 1e-8, "{:e}", rel(adams_fp, bdf));
+}
+
+/// P* converges as rtol goes from 1e-6 to 1e-12: the error against a 1e-13 run shrinks.
+#[test]
+fn p_star_converges_with_rtol() {
+    let p = |rtol: f64| {
+        let st = (100.0 * rtol).max(1e-10);
+        let (_, r) = run(&[&format!("solver.rtol={rtol:e}"), &format!("solver.atol={rtol:e}"), &format!("solver.steady_tol={st:e}"), "solver.min_cycles=20"]);
+        assert!(r.steady, "rtol {rtol}");
+        r.p_star()
+    };
+    let reference = p(1e-13);
+    let errors: Vec<f64> = [1e-6, 1e-8, 1e-10, 1e-12].iter().map(|&t| rel(p(t), reference)).collect();
+    eprintln!("P* errors at rtol 1e-6, 1e-8, 1e-10, 1e-12 against 1e-13: {errors:?}");
+    for w in errors.windows(2) {
+        assert!(w[1] < w[0], "{errors:?}");
+    }
+    assert!(errors[3] < 1e-9, "{errors:?}");
+}
+
+/// The engine's steadiness and turns: two turns per cycle, shortening while on.
+#[test]
+fn steady_cycle_has_two_turns_and_positive_work() {
+    let (_, r) = run(&[]);
+    assert!(r.steady);
+    let last = r.last();
+    assert_eq!(last.turns.len(), 2, "{:?}", last.turns);
+    assert!(last.work > 0.0 && last.p_star > 0.0);
+    assert!(last.residual < 1e-8);
+    // The work integral (a quadrature of F xdot) equals the area of the work loop from the
+    // samples (trapezoid on -F dl, a closed loop), to the sampling error.
+    let f = r.steady_series.column("F_m").unwrap();
+    let l = r.steady_series.column("l_m").unwrap();
+    let n = f.len();
+    let mut area = 0.0;
+    for k in 0..n {
+        let k1 = (k + 1) % n;
+        area -= 0.5 * (f[k] + f[k1]) * (l[k1] - l[k]);
+    }
+    // The last interval closes on the cycle end, which equals the start to the residual.
+    assert!(rel(area, last.work) < 1e-3, "loop area {area:e} vs work {:e}", last.work);
+}
