@@ -177,7 +177,9 @@ pub struct SolverSection {
     pub max_steps: i64,
     /// Put the work quadrature under error control.
     pub quad_err_con: bool,
-    /// Restart the integrator at every located curve breakpoint and turn.
+    /// Locate every curve breakpoint by root finding and restart the integrator there; with
+    /// false the integrator steps through them under error control. Turns (v_m = 0) are
+    /// located and restarted at either way.
     pub kink_restart: bool,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_order: Option<i32>,
@@ -233,21 +235,17 @@ pub struct LoadedConfig {
     pub overrides: Vec<String>,
 }
 
-fn bad(source: &str, key: &str, value: impl std::fmt::Display, allowed: &str) -> Error {
-    Error::Config { file: source.into(), message: format!("{key} = {value}: {allowed}") }
-}
-
 /// Parses `SECTION.KEY=VALUE`; VALUE is TOML, and a bare word is taken as a string.
-fn apply_override(table: &mut toml::Table, source: &str, spec: &str) -> Result<(), Error> {
-    let err = |m: String| Error::Config { file: source.into(), message: m };
+fn apply_override(table: &mut toml::Table, spec: &str) -> Result<(), Error> {
+    let err = |m: String| Error::Config { file: format!("--set {spec}"), message: m };
     let (path, value) = spec
         .split_once('=')
-        .ok_or_else(|| err(format!("--set {spec}: expected SECTION.KEY=VALUE")))?;
+        .ok_or_else(|| err("expected SECTION.KEY=VALUE".into()))?;
     let path = path.trim();
     let value_text = value.trim();
     let parts: Vec<&str> = path.split('.').collect();
     if parts.len() < 2 || parts.iter().any(|p| p.is_empty()) {
-        return Err(err(format!("--set {spec}: expected SECTION.KEY=VALUE")));
+        return Err(err("expected SECTION.KEY=VALUE".into()));
     }
     let value: toml::Value = match toml::from_str::<toml::Table>(&format!("v = {value_text}")) {
         Ok(mut t) => t.remove("v").expect("parsed key"),
@@ -256,17 +254,39 @@ fn apply_override(table: &mut toml::Table, source: &str, spec: &str) -> Result<(
         {
             toml::Value::String(value_text.to_string())
         }
-        Err(_) => return Err(err(format!("--set {spec}: value `{value_text}` is not a TOML value"))),
+        Err(_) => return Err(err(format!("value `{value_text}` is not a TOML value"))),
     };
     let mut t = table;
     for p in &parts[..parts.len() - 1] {
         let entry = t.entry(p.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
         t = entry
             .as_table_mut()
-            .ok_or_else(|| err(format!("--set {spec}: `{p}` is not a section")))?;
+            .ok_or_else(|| err(format!("`{p}` is not a section")))?;
     }
     t.insert(parts[parts.len() - 1].to_string(), value);
     Ok(())
+}
+
+/// A number as a user would write it: 1e-9 rather than 0.000000001.
+fn num(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && (v.abs() < 1e-3 || v.abs() >= 1e6) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
+/// Where the value of `key` came from: the last `--set` that gave it (or a part of it, or a
+/// section containing it), else the file.
+fn origin(source_name: &str, overrides: &[String], key: &str) -> String {
+    overrides
+        .iter()
+        .rev()
+        .find(|o| {
+            let k = o.split_once('=').map_or(o.as_str(), |(k, _)| k).trim();
+            key == k || key.starts_with(&format!("{k}.")) || k.starts_with(&format!("{key}."))
+        })
+        .map_or_else(|| source_name.to_string(), |o| format!("--set {o}"))
 }
 
 /// Line and column (1-based) of a byte offset.
@@ -294,14 +314,14 @@ impl LoadedConfig {
             }
         })?;
         for o in overrides {
-            apply_override(&mut table, source_name, o)?;
+            apply_override(&mut table, o)?;
         }
         let config: Config = serde_path_to_error::deserialize(toml::Value::Table(table))
             .map_err(|e| {
                 let path = e.path().to_string();
                 let inner = e.into_inner().message().trim().replace('\n', " ");
                 Error::Config {
-                    file: source_name.into(),
+                    file: origin(source_name, overrides, &path),
                     message: if path == "." { inner } else { format!("{path}: {inner}") },
                 }
             })?;
@@ -334,14 +354,21 @@ impl LoadedConfig {
         }
     }
 
+    fn origin(&self, key: &str) -> String {
+        origin(&self.source_name, &self.overrides, key)
+    }
+
+    fn bad(&self, key: &str, value: impl std::fmt::Display, allowed: &str) -> Error {
+        Error::Config { file: self.origin(key), message: format!("{key} = {value}: {allowed}") }
+    }
+
     fn validate(&self) -> Result<(), Error> {
-        let s = self.source_name.as_str();
         let c = &self.config;
         let positive = |key: &str, v: f64| -> Result<(), Error> {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
-                Err(bad(s, key, v, "must be a finite number > 0"))
+                Err(self.bad(key, num(v), "must be a finite number > 0"))
             }
         };
         let m = &c.muscle;
@@ -355,19 +382,19 @@ impl LoadedConfig {
         }
         self.tau_act()?;
         if !(m.beta.is_finite() && m.beta > 0.0 && m.beta <= 1.0) {
-            return Err(bad(s, "muscle.beta", m.beta, "must be in (0, 1]"));
+            return Err(self.bad("muscle.beta", num(m.beta), "must be in (0, 1]"));
         }
         let o = &c.oscillator;
         positive("oscillator.c1", o.c1)?;
         positive("oscillator.c2", o.c2)?;
         if !(o.c3.is_finite() && o.c3 >= 0.0) {
-            return Err(bad(s, "oscillator.c3", o.c3, "must be a finite number >= 0"));
+            return Err(self.bad("oscillator.c3", num(o.c3), "must be a finite number >= 0"));
         }
         if let Some(fd) = o.f_d {
             positive("oscillator.f_d", fd)?;
             if o.retune {
                 return Err(Error::Config {
-                    file: s.into(),
+                        file: self.origin("oscillator.f_d"),
                     message: "oscillator.f_d is given but oscillator.retune = true sets f_d = f; give one of them".into(),
                 });
             }
@@ -375,32 +402,31 @@ impl LoadedConfig {
         let e = &c.excitation;
         positive("excitation.frequency", e.frequency)?;
         if !(e.duty.is_finite() && e.duty > 0.0 && e.duty < 1.0) {
-            return Err(bad(s, "excitation.duty", e.duty, "must be in (0, 1)"));
+            return Err(self.bad("excitation.duty", num(e.duty), "must be in (0, 1)"));
         }
         if !(e.u_max.is_finite() && (0.0..=1.0).contains(&e.u_max)) {
-            return Err(bad(s, "excitation.u_max", e.u_max, "must be in [0, 1]"));
+            return Err(self.bad("excitation.u_max", num(e.u_max), "must be in [0, 1]"));
         }
         positive("scaling.lambda", c.scaling.lambda)?;
         for kind in CurveKind::ALL {
             build_curve(kind, &c.curves.get(kind).points).map_err(|err| Error::Config {
-                file: s.into(),
+                file: self.origin(&format!("curves.{}.points", kind.name())),
                 message: format!("curves.{}.points: {}", kind.name(), err.message),
             })?;
         }
         let v = &c.solver;
         if !(v.rtol.is_finite() && v.rtol > 0.0 && v.rtol < 1.0) {
-            return Err(bad(s, "solver.rtol", v.rtol, "must be in (0, 1)"));
+            return Err(self.bad("solver.rtol", num(v.rtol), "must be in (0, 1)"));
         }
         if v.rtol < 1e-14 {
-            return Err(bad(s, "solver.rtol", v.rtol, "must be >= 1e-14 (below that, double precision cannot deliver it)"));
+            return Err(self.bad("solver.rtol", num(v.rtol), "must be >= 1e-14 (below that, double precision cannot deliver it)"));
         }
         positive("solver.atol", v.atol)?;
         positive("solver.steady_tol", v.steady_tol)?;
         if v.steady_tol < 100.0 * v.rtol {
-            return Err(bad(
-                s,
+            return Err(self.bad(
                 "solver.steady_tol",
-                v.steady_tol,
+                num(v.steady_tol),
                 &format!(
                     "must be >= 100 * solver.rtol = {:e}: below that the cycle-to-cycle change is integration noise and steadiness is met only by chance",
                     100.0 * v.rtol
@@ -408,13 +434,13 @@ impl LoadedConfig {
             ));
         }
         if v.max_cycles < 2 {
-            return Err(bad(s, "solver.max_cycles", v.max_cycles, "must be >= 2 (steadiness compares two cycles)"));
+            return Err(self.bad("solver.max_cycles", v.max_cycles, "must be >= 2 (steadiness compares two cycles)"));
         }
         if v.min_cycles > v.max_cycles {
-            return Err(bad(s, "solver.min_cycles", v.min_cycles, &format!("must be <= solver.max_cycles = {}", v.max_cycles)));
+            return Err(self.bad("solver.min_cycles", v.min_cycles, &format!("must be <= solver.max_cycles = {}", v.max_cycles)));
         }
         if v.max_steps < 1 {
-            return Err(bad(s, "solver.max_steps", v.max_steps, "must be >= 1"));
+            return Err(self.bad("solver.max_steps", v.max_steps, "must be >= 1"));
         }
         if let Some(q) = v.max_order {
             let hi = match v.method {
@@ -422,14 +448,14 @@ impl LoadedConfig {
                 Method::Adams => 12,
             };
             if !(1..=hi).contains(&q) {
-                return Err(bad(s, "solver.max_order", q, &format!("must be in 1..={hi} for this method")));
+                return Err(self.bad("solver.max_order", q, &format!("must be in 1..={hi} for this method")));
             }
         }
         if let Some(h) = v.max_step {
             positive("solver.max_step", h)?;
         }
         if c.output.samples_per_cycle < 2 {
-            return Err(bad(s, "output.samples_per_cycle", c.output.samples_per_cycle, "must be >= 2"));
+            return Err(self.bad("output.samples_per_cycle", c.output.samples_per_cycle, "must be >= 2"));
         }
         Ok(())
     }

@@ -59,7 +59,8 @@ fn assert_refused(out: &Output, dir: &Path, needles: &[&str], left: &[&str]) -> 
 }
 
 /// Writes `toml` as bad.toml, runs `simulate bad.toml EXTRA... -o out.h5` and checks the
-/// refusal: the line names bad.toml and every needle, and only bad.toml is left.
+/// refusal: the line names where the bad value came from (bad.toml, or the `--set` that gave
+/// it) and every needle, and only bad.toml is left.
 fn refused(toml: &str, extra: &[&str], needles: &[&str]) -> String {
     let dir = tempfile::tempdir().expect("tempdir");
     std::fs::write(dir.path().join(CFG), toml).expect("write config");
@@ -67,7 +68,11 @@ fn refused(toml: &str, extra: &[&str], needles: &[&str]) -> String {
     args.extend_from_slice(extra);
     args.extend_from_slice(&["-o", "out.h5"]);
     let out = run(dir.path(), &args);
-    let mut all = vec![CFG];
+    let origin = match extra.iter().position(|a| *a == "--set") {
+        Some(i) => format!("workloop: --set {}", extra[i + 1]),
+        None => format!("workloop: {CFG}"),
+    };
+    let mut all = vec![origin.as_str()];
     all.extend_from_slice(needles);
     assert_refused(&out, dir.path(), &all, &[CFG])
 }

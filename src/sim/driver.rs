@@ -26,6 +26,8 @@ pub struct Settings {
     pub min_cycles: u32,
     pub samples_per_cycle: u32,
     pub whole_run: bool,
+    /// Locate the curve breakpoints and restart there; false: step through them under
+    /// error control (turns are located and restarted at either way).
     pub kink_restart: bool,
 }
 
@@ -33,6 +35,9 @@ pub struct Settings {
 struct Driven<'a, M: Model + ?Sized> {
     model: &'a M,
     u: f64,
+    /// The model's root functions CVODE watches: all, or only the turns.
+    watched: Vec<usize>,
+    g_all: Vec<f64>,
 }
 
 impl<M: Model + ?Sized> OdeSystem for Driven<'_, M> {
@@ -43,7 +48,7 @@ impl<M: Model + ?Sized> OdeSystem for Driven<'_, M> {
         1
     }
     fn n_roots(&self) -> usize {
-        self.model.roots().len()
+        self.watched.len()
     }
     fn rhs(&mut self, _t: f64, y: &[f64], ydot: &mut [f64]) {
         self.model.rhs(y, self.u, ydot)
@@ -55,7 +60,10 @@ impl<M: Model + ?Sized> OdeSystem for Driven<'_, M> {
         qdot[0] = self.model.power(y, self.u)
     }
     fn roots(&mut self, _t: f64, y: &[f64], g: &mut [f64]) {
-        self.model.eval_roots(y, g)
+        self.model.eval_roots(y, &mut self.g_all);
+        for (gk, &i) in g.iter_mut().zip(&self.watched) {
+            *gk = self.g_all[i];
+        }
     }
 }
 
@@ -128,11 +136,11 @@ impl<M: Model + ?Sized> Run<'_, M> {
                 StepKind::Root => {
                     let found = self.cv.roots_found()?;
                     let y = self.cv.y().to_vec();
-                    for (i, dir) in found.iter().enumerate() {
+                    for (k, dir) in found.iter().enumerate() {
                         if *dir == 0 {
                             continue;
                         }
-                        if self.model.roots()[i].turn {
+                        if self.model.roots()[self.cv.system().watched[k]].turn {
                             let kind = if *dir > 0 {
                                 TurnKind::LengtheningStart
                             } else {
@@ -148,12 +156,13 @@ impl<M: Model + ?Sized> Run<'_, M> {
                             log.crossings += 1;
                         }
                     }
-                    if self.settings.kink_restart {
-                        let q = self.cv.quadrature()?.to_vec();
-                        self.cv.reinit(out.t, &y, &q)?;
-                        self.cv.set_stop_time(t_end)?;
-                        self.root_restarts += 1;
-                    }
+                    // Restart at every located root: a multistep history carried across a
+                    // kink loses accuracy, and a restart also spares CVODE's "root found at
+                    // and very near t" failure when a watched function lingers at zero.
+                    let q = self.cv.quadrature()?.to_vec();
+                    self.cv.reinit(out.t, &y, &q)?;
+                    self.cv.set_stop_time(t_end)?;
+                    self.root_restarts += 1;
                 }
             }
         }
@@ -172,7 +181,13 @@ pub fn simulate<M: Model + ?Sized>(model: &M, settings: &Settings) -> Result<Run
     let mass = model.muscle_mass();
     let quantities = model.observables();
     let find = |name: &str| quantities.iter().position(|q| q.name == name);
-    let cv = Cvode::new(Driven { model, u: wave.u_max }, 0.0, &y0, &[0.0], &settings.solver)?;
+    // Turns are always watched (they are reported, and vh = 0 is the FV joint); the curve
+    // breakpoints only with kink_restart, else the integrator steps through them.
+    let watched: Vec<usize> = (0..model.roots().len())
+        .filter(|&i| settings.kink_restart || model.roots()[i].turn)
+        .collect();
+    let driven = Driven { model, u: wave.u_max, watched, g_all: vec![0.0; model.roots().len()] };
+    let cv = Cvode::new(driven, 0.0, &y0, &[0.0], &settings.solver)?;
     let mut run = Run {
         cv,
         model,
