@@ -40,8 +40,15 @@ fn mid_cycle_state(model: &MuscleOscillator, settings: &Settings) -> (Vec<f64>, 
     let run = simulate(model, settings).expect("example runs");
     let s = &run.steady_series;
     let j = (settings.samples_per_cycle / 5) as usize;
-    let col = |name: &str| s.column(name).unwrap_or_else(|| panic!("observable {name}"))[j];
-    let y = vec![col("a"), model.muscle.geometry.l_tot - col("l_m"), -col("v_m")];
+    let col = |name: &str| {
+        s.column(name)
+            .unwrap_or_else(|| panic!("observable {name}"))[j]
+    };
+    let y = vec![
+        col("a"),
+        model.muscle.geometry.l_tot - col("l_m"),
+        -col("v_m"),
+    ];
     (y, s.u[j])
 }
 
@@ -78,7 +85,9 @@ fn with_fast(method: &[&'static str]) -> Vec<&'static str> {
 
 fn bench_simulate(c: &mut Criterion) {
     let mut g = c.benchmark_group("simulate");
-    g.sample_size(10).warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(3));
+    g.sample_size(10)
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(3));
     for (name, method) in METHODS {
         let (model, settings) = load(&with_fast(method));
         g.bench_function(name, |b| {

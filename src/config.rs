@@ -5,6 +5,7 @@
 //! every value is checked against what is physically allowed, and nothing is clamped.
 
 use crate::error::Error;
+use crate::ffi::cvode::SolverOptions;
 use crate::ffi::cvode::{Method, Nonlinear};
 use crate::model::activation::Activation;
 use crate::model::bezier::Point;
@@ -15,7 +16,6 @@ use crate::model::system::MuscleOscillator;
 use crate::model::Model;
 use crate::sim::excitation::SquareWave;
 use crate::sim::Settings;
-use crate::ffi::cvode::SolverOptions;
 use serde::{Deserialize, Serialize};
 
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -85,7 +85,13 @@ pub const DEFAULT_F_D: f64 = 1.0;
 
 impl Default for OscillatorSection {
     fn default() -> Self {
-        OscillatorSection { c1: 1.0, c2: 1.0, c3: 0.5, f_d: None, retune: false }
+        OscillatorSection {
+            c1: 1.0,
+            c2: 1.0,
+            c3: 0.5,
+            f_d: None,
+            retune: false,
+        }
     }
 }
 
@@ -103,7 +109,11 @@ pub struct ExcitationSection {
 
 impl Default for ExcitationSection {
     fn default() -> Self {
-        ExcitationSection { frequency: 1.0, duty: 0.5, u_max: 1.0 }
+        ExcitationSection {
+            frequency: 1.0,
+            duty: 0.5,
+            u_max: 1.0,
+        }
     }
 }
 
@@ -138,7 +148,9 @@ pub struct CurvesSection {
 
 impl Default for CurvesSection {
     fn default() -> Self {
-        let spec = |k: CurveKind| CurveSpec { points: k.default_points() };
+        let spec = |k: CurveKind| CurveSpec {
+            points: k.default_points(),
+        };
         CurvesSection {
             force_velocity: spec(CurveKind::ForceVelocity),
             active_force_length: spec(CurveKind::ActiveForceLength),
@@ -219,7 +231,10 @@ pub struct OutputSection {
 
 impl Default for OutputSection {
     fn default() -> Self {
-        OutputSection { samples_per_cycle: 200, whole_run: false }
+        OutputSection {
+            samples_per_cycle: 200,
+            whole_run: false,
+        }
     }
 }
 
@@ -237,7 +252,10 @@ pub struct LoadedConfig {
 
 /// Parses `SECTION.KEY=VALUE`; VALUE is TOML, and a bare word is taken as a string.
 fn apply_override(table: &mut toml::Table, spec: &str) -> Result<(), Error> {
-    let err = |m: String| Error::Config { file: format!("--set {spec}"), message: m };
+    let err = |m: String| Error::Config {
+        file: format!("--set {spec}"),
+        message: m,
+    };
     let (path, value) = spec
         .split_once('=')
         .ok_or_else(|| err("expected SECTION.KEY=VALUE".into()))?;
@@ -249,8 +267,11 @@ fn apply_override(table: &mut toml::Table, spec: &str) -> Result<(), Error> {
     }
     let value: toml::Value = match toml::from_str::<toml::Table>(&format!("v = {value_text}")) {
         Ok(mut t) => t.remove("v").expect("parsed key"),
-        Err(_) if !value_text.is_empty()
-            && value_text.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-') =>
+        Err(_)
+            if !value_text.is_empty()
+                && value_text
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-') =>
         {
             toml::Value::String(value_text.to_string())
         }
@@ -258,7 +279,9 @@ fn apply_override(table: &mut toml::Table, spec: &str) -> Result<(), Error> {
     };
     let mut t = table;
     for p in &parts[..parts.len() - 1] {
-        let entry = t.entry(p.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        let entry = t
+            .entry(p.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
         t = entry
             .as_table_mut()
             .ok_or_else(|| err(format!("`{p}` is not a section")))?;
@@ -316,13 +339,17 @@ impl LoadedConfig {
         for o in overrides {
             apply_override(&mut table, o)?;
         }
-        let config: Config = serde_path_to_error::deserialize(toml::Value::Table(table))
-            .map_err(|e| {
+        let config: Config =
+            serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
                 let path = e.path().to_string();
                 let inner = e.into_inner().message().trim().replace('\n', " ");
                 Error::Config {
                     file: origin(source_name, overrides, &path),
-                    message: if path == "." { inner } else { format!("{path}: {inner}") },
+                    message: if path == "." {
+                        inner
+                    } else {
+                        format!("{path}: {inner}")
+                    },
                 }
             })?;
         let loaded = LoadedConfig {
@@ -359,7 +386,10 @@ impl LoadedConfig {
     }
 
     fn bad(&self, key: &str, value: impl std::fmt::Display, allowed: &str) -> Error {
-        Error::Config { file: self.origin(key), message: format!("{key} = {value}: {allowed}") }
+        Error::Config {
+            file: self.origin(key),
+            message: format!("{key} = {value}: {allowed}"),
+        }
     }
 
     fn validate(&self) -> Result<(), Error> {
@@ -419,7 +449,11 @@ impl LoadedConfig {
             return Err(self.bad("solver.rtol", num(v.rtol), "must be in (0, 1)"));
         }
         if v.rtol < 1e-14 {
-            return Err(self.bad("solver.rtol", num(v.rtol), "must be >= 1e-14 (below that, double precision cannot deliver it)"));
+            return Err(self.bad(
+                "solver.rtol",
+                num(v.rtol),
+                "must be >= 1e-14 (below that, double precision cannot deliver it)",
+            ));
         }
         positive("solver.atol", v.atol)?;
         positive("solver.steady_tol", v.steady_tol)?;
@@ -434,10 +468,18 @@ impl LoadedConfig {
             ));
         }
         if v.max_cycles < 2 {
-            return Err(self.bad("solver.max_cycles", v.max_cycles, "must be >= 2 (steadiness compares two cycles)"));
+            return Err(self.bad(
+                "solver.max_cycles",
+                v.max_cycles,
+                "must be >= 2 (steadiness compares two cycles)",
+            ));
         }
         if v.min_cycles > v.max_cycles {
-            return Err(self.bad("solver.min_cycles", v.min_cycles, &format!("must be <= solver.max_cycles = {}", v.max_cycles)));
+            return Err(self.bad(
+                "solver.min_cycles",
+                v.min_cycles,
+                &format!("must be <= solver.max_cycles = {}", v.max_cycles),
+            ));
         }
         if v.max_steps < 1 {
             return Err(self.bad("solver.max_steps", v.max_steps, "must be >= 1"));
@@ -448,14 +490,22 @@ impl LoadedConfig {
                 Method::Adams => 12,
             };
             if !(1..=hi).contains(&q) {
-                return Err(self.bad("solver.max_order", q, &format!("must be in 1..={hi} for this method")));
+                return Err(self.bad(
+                    "solver.max_order",
+                    q,
+                    &format!("must be in 1..={hi} for this method"),
+                ));
             }
         }
         if let Some(h) = v.max_step {
             positive("solver.max_step", h)?;
         }
         if c.output.samples_per_cycle < 2 {
-            return Err(self.bad("output.samples_per_cycle", c.output.samples_per_cycle, "must be >= 2"));
+            return Err(self.bad(
+                "output.samples_per_cycle",
+                c.output.samples_per_cycle,
+                "must be >= 2",
+            ));
         }
         Ok(())
     }
@@ -504,13 +554,29 @@ impl LoadedConfig {
             &c.curves.active_force_length.points,
             &c.curves.passive_force_length.points,
         )
-        .map_err(|e| Error::Config { file: self.source_name.clone(), message: e.to_string() })?;
-        let activation = Activation { tau_act: self.tau_act()?, beta: m.beta };
+        .map_err(|e| Error::Config {
+            file: self.source_name.clone(),
+            message: e.to_string(),
+        })?;
+        let activation = Activation {
+            tau_act: self.tau_act()?,
+            beta: m.beta,
+        };
         let root = params.root_geometry();
         let o = &c.oscillator;
-        let oscillator =
-            Oscillator::from_coefficients(o.c1, o.c2, o.c3, self.f_d(), root.f0, root.l0, params.lambda);
-        Ok(MuscleOscillator::new(Muscle::new(params, activation, curves), oscillator))
+        let oscillator = Oscillator::from_coefficients(
+            o.c1,
+            o.c2,
+            o.c3,
+            self.f_d(),
+            root.f0,
+            root.l0,
+            params.lambda,
+        );
+        Ok(MuscleOscillator::new(
+            Muscle::new(params, activation, curves),
+            oscillator,
+        ))
     }
 
     /// Simulation settings for `model`: absolute tolerances are `solver.atol` times each

@@ -12,21 +12,35 @@ const BIN: &str = env!("CARGO_BIN_EXE_workloop");
 /// The config file each bad-input test writes.
 const CFG: &str = "bad.toml";
 /// Overrides that keep good-path runs short.
-const FAST: [&str; 4] = ["--set", "solver.rtol=1e-8", "--set", "solver.steady_tol=1e-6"];
+const FAST: [&str; 4] = [
+    "--set",
+    "solver.rtol=1e-8",
+    "--set",
+    "solver.steady_tol=1e-6",
+];
 
 fn example() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/root.toml")
 }
 
 fn run(dir: &Path, args: &[&str]) -> Output {
-    Command::new(BIN).current_dir(dir).args(args).output().expect("run the workloop binary")
+    Command::new(BIN)
+        .current_dir(dir)
+        .args(args)
+        .output()
+        .expect("run the workloop binary")
 }
 
 /// Names of all entries in `dir`, hidden ones included.
 fn entries(dir: &Path) -> BTreeSet<String> {
     std::fs::read_dir(dir)
         .expect("list dir")
-        .map(|e| e.expect("dir entry").file_name().to_string_lossy().into_owned())
+        .map(|e| {
+            e.expect("dir entry")
+                .file_name()
+                .to_string_lossy()
+                .into_owned()
+        })
         .collect()
 }
 
@@ -46,15 +60,32 @@ fn assert_refused(out: &Output, dir: &Path, needles: &[&str], left: &[&str]) -> 
         "panic:\n{stderr}{stdout}"
     );
     assert_eq!(out.status.code(), Some(2), "exit status; stderr:\n{stderr}");
-    assert!(stdout.trim().is_empty(), "stdout should be empty, got:\n{stdout}");
+    assert!(
+        stdout.trim().is_empty(),
+        "stdout should be empty, got:\n{stdout}"
+    );
     let line = stderr.trim();
-    assert_eq!(line.lines().count(), 1, "stderr must be exactly one line:\n{stderr}");
-    assert!(line.starts_with("workloop: "), "stderr must start with `workloop: `: {line}");
+    assert_eq!(
+        line.lines().count(),
+        1,
+        "stderr must be exactly one line:\n{stderr}"
+    );
+    assert!(
+        line.starts_with("workloop: "),
+        "stderr must start with `workloop: `: {line}"
+    );
     let lower = line.to_lowercase();
     for n in needles {
-        assert!(lower.contains(&n.to_lowercase()), "stderr does not mention `{n}`: {line}");
+        assert!(
+            lower.contains(&n.to_lowercase()),
+            "stderr does not mention `{n}`: {line}"
+        );
     }
-    assert_eq!(entries(dir), set(left), "files left in the directory (stderr: {line})");
+    assert_eq!(
+        entries(dir),
+        set(left),
+        "files left in the directory (stderr: {line})"
+    );
     line.to_string()
 }
 
@@ -265,7 +296,12 @@ bad_config! {
 fn config_file_missing() {
     let dir = tempfile::tempdir().unwrap();
     let out = run(dir.path(), &["simulate", "missing.toml", "-o", "out.h5"]);
-    assert_refused(&out, dir.path(), &["missing.toml", "cannot read", "no such file"], &[]);
+    assert_refused(
+        &out,
+        dir.path(),
+        &["missing.toml", "cannot read", "no such file"],
+        &[],
+    );
 }
 
 #[test]
@@ -280,8 +316,16 @@ fn config_file_is_a_directory() {
 fn output_parent_does_not_exist() {
     let dir = tempfile::tempdir().unwrap();
     let cfg = example();
-    let out = run(dir.path(), &["simulate", cfg.to_str().unwrap(), "-o", "nodir/out.h5"]);
-    assert_refused(&out, dir.path(), &["nodir/out.h5", "directory nodir", "does not exist"], &[]);
+    let out = run(
+        dir.path(),
+        &["simulate", cfg.to_str().unwrap(), "-o", "nodir/out.h5"],
+    );
+    assert_refused(
+        &out,
+        dir.path(),
+        &["nodir/out.h5", "directory nodir", "does not exist"],
+        &[],
+    );
 }
 
 #[test]
@@ -290,7 +334,10 @@ fn output_in_directory_root_cannot_write() {
     // new files even to root.
     let dir = tempfile::tempdir().unwrap();
     let cfg = example();
-    let out = run(dir.path(), &["simulate", cfg.to_str().unwrap(), "-o", "/proc/out.h5"]);
+    let out = run(
+        dir.path(),
+        &["simulate", cfg.to_str().unwrap(), "-o", "/proc/out.h5"],
+    );
     assert_refused(&out, dir.path(), &["/proc/out.h5", "cannot create"], &[]);
     assert!(!Path::new("/proc/out.h5").exists());
 }
@@ -324,8 +371,17 @@ fn existing_output_refused_then_forced() {
     let mut args = vec!["simulate", cfg, "-o", "out.h5"];
     args.extend_from_slice(&FAST);
     let out = run(dir.path(), &args);
-    assert_refused(&out, dir.path(), &["out.h5", "exists", "--force"], &["out.h5"]);
-    assert_eq!(std::fs::read(&target).unwrap(), b"keep me", "refused run touched the file");
+    assert_refused(
+        &out,
+        dir.path(),
+        &["out.h5", "exists", "--force"],
+        &["out.h5"],
+    );
+    assert_eq!(
+        std::fs::read(&target).unwrap(),
+        b"keep me",
+        "refused run touched the file"
+    );
 
     args.push("--force");
     let out = run(dir.path(), &args);
@@ -333,7 +389,10 @@ fn existing_output_refused_then_forced() {
     assert!(!stderr.contains("panicked"), "{stderr}");
     assert_eq!(out.status.code(), Some(0), "--force run failed:\n{stderr}");
     let bytes = std::fs::read(&target).unwrap();
-    assert!(bytes.starts_with(b"\x89HDF\r\n\x1a\n"), "not overwritten with an HDF5 file");
+    assert!(
+        bytes.starts_with(b"\x89HDF\r\n\x1a\n"),
+        "not overwritten with an HDF5 file"
+    );
     assert_eq!(entries(dir.path()), set(&["out.h5"]));
 }
 
@@ -348,8 +407,15 @@ fn example_json_summary() {
     let stdout = String::from_utf8_lossy(&out.stdout);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(0), "stderr:\n{stderr}");
-    assert!(stderr.trim().is_empty(), "stderr should be empty with --json:\n{stderr}");
-    assert_eq!(stdout.trim().lines().count(), 1, "one JSON object on one line:\n{stdout}");
+    assert!(
+        stderr.trim().is_empty(),
+        "stderr should be empty with --json:\n{stderr}"
+    );
+    assert_eq!(
+        stdout.trim().lines().count(),
+        1,
+        "one JSON object on one line:\n{stdout}"
+    );
     let v: serde_json::Value = serde_json::from_str(stdout.trim()).expect("stdout is JSON");
     assert!(v.is_object(), "{v}");
     let p_star = v["p_star"].as_f64().expect("p_star is a number");
@@ -357,11 +423,19 @@ fn example_json_summary() {
     assert_eq!(v["steady"], serde_json::Value::Bool(true));
     let cycles = v["cycles"].as_u64().expect("cycles is an integer");
     assert!(cycles >= 2, "cycles = {cycles}");
-    let steady_cycle = v["steady_cycle"].as_u64().expect("steady_cycle is an integer");
-    assert_eq!(steady_cycle + 1, cycles, "the run stops at the steady cycle");
+    let steady_cycle = v["steady_cycle"]
+        .as_u64()
+        .expect("steady_cycle is an integer");
+    assert_eq!(
+        steady_cycle + 1,
+        cycles,
+        "the run stops at the steady cycle"
+    );
     let work = v["work"].as_f64().expect("work is a number");
     assert!(work.is_finite() && work > 0.0, "work = {work}");
-    let steps = v["solver"]["stats"]["steps"].as_u64().expect("solver.stats.steps is an integer");
+    let steps = v["solver"]["stats"]["steps"]
+        .as_u64()
+        .expect("solver.stats.steps is an integer");
     assert!(steps > 0);
     assert!(entries(dir.path()).is_empty(), "no file without -o");
     eprintln!("p_star = {p_star}, cycles = {cycles}, steps = {steps}");
@@ -379,8 +453,14 @@ fn example_writes_output_and_nothing_else() {
     assert!(!stderr.contains("panicked"), "{stderr}");
     assert_eq!(out.status.code(), Some(0), "stderr:\n{stderr}");
     assert!(stdout.contains("P*"), "human summary on stdout:\n{stdout}");
-    assert!(stderr.contains("out.h5"), "`wrote out.h5` on stderr:\n{stderr}");
+    assert!(
+        stderr.contains("out.h5"),
+        "`wrote out.h5` on stderr:\n{stderr}"
+    );
     assert_eq!(entries(dir.path()), set(&["out.h5"]));
     let bytes = std::fs::read(dir.path().join("out.h5")).unwrap();
-    assert!(bytes.starts_with(b"\x89HDF\r\n\x1a\n"), "out.h5 is not an HDF5 file");
+    assert!(
+        bytes.starts_with(b"\x89HDF\r\n\x1a\n"),
+        "out.h5 is not an HDF5 file"
+    );
 }

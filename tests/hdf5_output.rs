@@ -20,7 +20,8 @@ use workloop::Error;
 const PYTHON: &str = "/usr/bin/python3";
 
 /// Non-ASCII on purpose: the config text must come back verbatim as a `str`.
-const CONFIG_TEXT: &str = "# hdf5_output test — UTF-8 survives: λ = 1, µ, ü\n[output]\nsamples_per_cycle = 40\n";
+const CONFIG_TEXT: &str =
+    "# hdf5_output test — UTF-8 survives: λ = 1, µ, ü\n[output]\nsamples_per_cycle = 40\n";
 
 struct Run {
     config: LoadedConfig,
@@ -33,13 +34,25 @@ struct Run {
 fn run() -> &'static Run {
     static RUN: OnceLock<Run> = OnceLock::new();
     RUN.get_or_init(|| {
-        let overrides = vec!["solver.max_cycles=3".to_string(), "output.whole_run=true".to_string()];
+        let overrides = vec![
+            "solver.max_cycles=3".to_string(),
+            "output.whole_run=true".to_string(),
+        ];
         let config = LoadedConfig::from_text(CONFIG_TEXT, "test", &overrides).expect("config");
         let model = config.build_model().expect("model");
         let settings = config.settings(&model);
         let result = workloop::sim::simulate(&model, &settings).expect("simulation");
-        assert_eq!(result.cycles.len(), 3, "the test run should stop at solver.max_cycles = 3");
-        Run { config, model, settings, result }
+        assert_eq!(
+            result.cycles.len(),
+            3,
+            "the test run should stop at solver.max_cycles = 3"
+        );
+        Run {
+            config,
+            model,
+            settings,
+            result,
+        }
     })
 }
 
@@ -54,12 +67,18 @@ fn write(dir: &Path, name: &str, result: &RunResult) -> PathBuf {
 }
 
 fn hex(values: &[f64]) -> String {
-    values.iter().flat_map(|v| v.to_le_bytes()).map(|b| format!("{b:02x}")).collect()
+    values
+        .iter()
+        .flat_map(|v| v.to_le_bytes())
+        .map(|b| format!("{b:02x}"))
+        .collect()
 }
 
 fn dir_entries(dir: &Path) -> Vec<String> {
-    let mut v: Vec<String> =
-        fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    let mut v: Vec<String> = fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
     v.sort();
     v
 }
@@ -96,7 +115,10 @@ fn python(script: &str, args: &[&Path], modules: &[(&str, &str)]) -> Value {
         String::from_utf8_lossy(&out.stderr)
     );
     serde_json::from_slice(&out.stdout).unwrap_or_else(|e| {
-        panic!("python output is not JSON ({e}):\n{}", String::from_utf8_lossy(&out.stdout))
+        panic!(
+            "python output is not JSON ({e}):\n{}",
+            String::from_utf8_lossy(&out.stdout)
+        )
     })
 }
 
@@ -179,35 +201,60 @@ print(json.dumps(res))
 "#;
 
 fn h5py_report(path: &Path) -> Value {
-    python(H5PY_SCRIPT, &[path], &[("h5py", "python3-h5py"), ("numpy", "python3-numpy")])
+    python(
+        H5PY_SCRIPT,
+        &[path],
+        &[("h5py", "python3-h5py"), ("numpy", "python3-numpy")],
+    )
 }
 
 fn xarray_report(path: &Path) -> Value {
     python(
         XARRAY_SCRIPT,
         &[path],
-        &[("h5py", "python3-h5py"), ("h5netcdf", "python3-h5netcdf"), ("xarray", "python3-xarray")],
+        &[
+            ("h5py", "python3-h5py"),
+            ("h5netcdf", "python3-h5netcdf"),
+            ("xarray", "python3-xarray"),
+        ],
     )
 }
 
 fn dims_of(report: &Value, group: &str) -> BTreeMap<String, u64> {
     let g = &report["groups"][group];
     assert!(g.is_object(), "xarray did not open group {group}: {report}");
-    g["dims"].as_object().unwrap().iter().map(|(k, v)| (k.clone(), v.as_u64().unwrap())).collect()
+    g["dims"]
+        .as_object()
+        .unwrap()
+        .iter()
+        .map(|(k, v)| (k.clone(), v.as_u64().unwrap()))
+        .collect()
 }
 
 /// No phony dimension anywhere, every variable labelled and with CF attributes.
 fn check_xarray_everywhere(report: &Value) {
     for (group, g) in report["groups"].as_object().unwrap() {
         for dim in g["dims"].as_object().unwrap().keys() {
-            assert!(!dim.starts_with("phony_dim"), "group {group} has the unlabelled dimension {dim}");
+            assert!(
+                !dim.starts_with("phony_dim"),
+                "group {group} has the unlabelled dimension {dim}"
+            );
         }
         for (name, v) in g["vars"].as_object().unwrap() {
             for d in v["dims"].as_array().unwrap() {
-                assert!(!d.as_str().unwrap().starts_with("phony_dim"), "{group}/{name} has axis {d}");
+                assert!(
+                    !d.as_str().unwrap().starts_with("phony_dim"),
+                    "{group}/{name} has axis {d}"
+                );
             }
-            assert!(v["units"].is_string(), "{group}/{name} has no units in xarray: {v}");
-            assert!(v["long_name"].is_string(), "{group}/{name} has no long_name in xarray: {v}");
+            assert!(
+                v["units"].is_string(),
+                "{group}/{name} has no units in xarray: {v}"
+            );
+            assert!(
+                v["long_name"].is_string(),
+                "{group}/{name} has no long_name in xarray: {v}"
+            );
         }
     }
 }
@@ -225,7 +272,11 @@ fn h5dump_shows_the_layout() {
         Err(e) => panic!("cannot run h5dump ({e}): install the Debian package hdf5-tools (apt-get install hdf5-tools)"),
     };
     let text = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "h5dump -H failed: {}\n{text}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "h5dump -H failed: {}\n{text}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     for g in [
         "config",
         "parameters",
@@ -239,18 +290,41 @@ fn h5dump_shows_the_layout() {
         "cycles",
         "turns",
     ] {
-        assert!(text.contains(&format!("GROUP \"{g}\"")), "h5dump shows no group {g}:\n{text}");
+        assert!(
+            text.contains(&format!("GROUP \"{g}\"")),
+            "h5dump shows no group {g}:\n{text}"
+        );
     }
     for d in ["F_m", "time", "p_star", "kind", "point"] {
-        assert!(text.contains(&format!("DATASET \"{d}\"")), "h5dump shows no dataset {d}");
+        assert!(
+            text.contains(&format!("DATASET \"{d}\"")),
+            "h5dump shows no dataset {d}"
+        );
     }
-    for a in ["CLASS", "NAME", "REFERENCE_LIST", "DIMENSION_LIST", "units", "long_name"] {
-        assert!(text.contains(&format!("ATTRIBUTE \"{a}\"")), "h5dump shows no attribute {a}");
+    for a in [
+        "CLASS",
+        "NAME",
+        "REFERENCE_LIST",
+        "DIMENSION_LIST",
+        "units",
+        "long_name",
+    ] {
+        assert!(
+            text.contains(&format!("ATTRIBUTE \"{a}\"")),
+            "h5dump shows no attribute {a}"
+        );
     }
     // The header dump has no attribute values: ask for the one that makes `time` a dimension.
-    let out = Command::new("h5dump").args(["-a", "/steady_cycle/time/CLASS"]).arg(&path).output().unwrap();
+    let out = Command::new("h5dump")
+        .args(["-a", "/steady_cycle/time/CLASS"])
+        .arg(&path)
+        .output()
+        .unwrap();
     let text = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success() && text.contains("\"DIMENSION_SCALE\""), "h5dump -a CLASS:\n{text}");
+    assert!(
+        out.status.success() && text.contains("\"DIMENSION_SCALE\""),
+        "h5dump -a CLASS:\n{text}"
+    );
 }
 
 #[test]
@@ -265,24 +339,55 @@ fn h5py_reads_the_exact_values_and_attributes() {
     assert_eq!(rep["F_m_dtype"], "float64");
     assert_eq!(rep["F_m_shape"], serde_json::json!([f_m.len()]));
     // Bit for bit (0 ulp): the bytes h5py reads are the bytes of the Rust values.
-    assert_eq!(rep["F_m_hex"].as_str().unwrap(), hex(f_m), "F_m differs from the Rust values");
-    assert_eq!(rep["time_hex"].as_str().unwrap(), hex(&series.t), "time differs from the Rust values");
+    assert_eq!(
+        rep["F_m_hex"].as_str().unwrap(),
+        hex(f_m),
+        "F_m differs from the Rust values"
+    );
+    assert_eq!(
+        rep["time_hex"].as_str().unwrap(),
+        hex(&series.t),
+        "time differs from the Rust values"
+    );
     assert_eq!(rep["F_m_units"], "N");
     assert_eq!(rep["time_units"], "s");
     assert_eq!(rep["x_start_units"], "m");
 
     let bad = rep["bad_datasets"].as_array().unwrap();
-    assert!(bad.is_empty(), "datasets without str units/long_name or without a dimension scale: {bad:?}");
+    assert!(
+        bad.is_empty(),
+        "datasets without str units/long_name or without a dimension scale: {bad:?}"
+    );
 
-    let groups: Vec<&str> = rep["groups"].as_array().unwrap().iter().map(|v| v.as_str().unwrap()).collect();
+    let groups: Vec<&str> = rep["groups"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap())
+        .collect();
     assert_eq!(
         groups,
-        ["config", "curves", "cycles", "parameters", "solver", "steady_cycle", "turns", "whole_run"]
+        [
+            "config",
+            "curves",
+            "cycles",
+            "parameters",
+            "solver",
+            "steady_cycle",
+            "turns",
+            "whole_run"
+        ]
     );
 
     // Attribute types: strings are str (variable-length UTF-8), flags u8, counts i64.
     let types = &rep["root_attr_types"];
-    for a in ["title", "software", "sundials_version", "model", "initial_state"] {
+    for a in [
+        "title",
+        "software",
+        "sundials_version",
+        "model",
+        "initial_state",
+    ] {
         assert_eq!(types[a], "str", "root attribute {a}");
     }
     assert_eq!(types["steady"], "uint8");
@@ -290,7 +395,11 @@ fn h5py_reads_the_exact_values_and_attributes() {
     assert_eq!(types["cycles"], "int64");
     assert_eq!(types["p_star"], "float64");
     assert_eq!(types["work"], "float64");
-    assert_eq!(types.as_object().unwrap().len(), 10, "unexpected root attributes: {types}");
+    assert_eq!(
+        types.as_object().unwrap().len(),
+        10,
+        "unexpected root attributes: {types}"
+    );
     let solver_types = &rep["solver_attr_types"];
     assert_eq!(solver_types["method"], "str");
     assert_eq!(solver_types["nonlinear"], "str");
@@ -298,17 +407,35 @@ fn h5py_reads_the_exact_values_and_attributes() {
     assert_eq!(solver_types["max_steps"], "int64");
     assert_eq!(solver_types["kink_restart"], "uint8");
 
-    assert_eq!(rep["software"], format!("workloop {}", env!("CARGO_PKG_VERSION")));
+    assert_eq!(
+        rep["software"],
+        format!("workloop {}", env!("CARGO_PKG_VERSION"))
+    );
     assert_eq!(rep["sundials_version"], workloop::ffi::SUNDIALS_VERSION);
-    assert_eq!(rep["model"], "Ross, Nigam & Wakeling 2018, PLoS Comput Biol 14(4): e1006123");
+    assert_eq!(
+        rep["model"],
+        "Ross, Nigam & Wakeling 2018, PLoS Comput Biol 14(4): e1006123"
+    );
     assert_eq!(rep["steady"], u64::from(r.result.steady));
-    assert_eq!(rep["steady_cycle_attr"], r.result.steady_cycle.map_or(-1, i64::from));
+    assert_eq!(
+        rep["steady_cycle_attr"],
+        r.result.steady_cycle.map_or(-1, i64::from)
+    );
     assert_eq!(rep["cycles"], 3);
 
-    assert_eq!(rep["config_types"], serde_json::json!(["str", "str", "str"]));
-    assert_eq!(rep["config"]["input"], CONFIG_TEXT, "config text not verbatim");
+    assert_eq!(
+        rep["config_types"],
+        serde_json::json!(["str", "str", "str"])
+    );
+    assert_eq!(
+        rep["config"]["input"], CONFIG_TEXT,
+        "config text not verbatim"
+    );
     assert_eq!(rep["config"]["effective"], r.config.effective_toml());
-    assert_eq!(rep["config"]["overrides"], "solver.max_cycles=3\noutput.whole_run=true");
+    assert_eq!(
+        rep["config"]["overrides"],
+        "solver.max_cycles=3\noutput.whole_run=true"
+    );
 
     let kinds: Vec<i64> = r
         .result
@@ -331,9 +458,30 @@ fn h5py_reads_the_exact_values_and_attributes() {
     assert_eq!(
         names,
         set(&[
-            "l0", "l_tot", "area", "f0", "muscle_mass", "v_scale", "strain_rate_max", "tau_act", "beta",
-            "sigma0", "rho", "aspect_ratio", "lambda", "m", "k", "b", "x0", "c1", "c2", "c3", "f_d",
-            "frequency", "duty", "u_max"
+            "l0",
+            "l_tot",
+            "area",
+            "f0",
+            "muscle_mass",
+            "v_scale",
+            "strain_rate_max",
+            "tau_act",
+            "beta",
+            "sigma0",
+            "rho",
+            "aspect_ratio",
+            "lambda",
+            "m",
+            "k",
+            "b",
+            "x0",
+            "c1",
+            "c2",
+            "c3",
+            "f_d",
+            "frequency",
+            "duty",
+            "u_max"
         ])
     );
     let g = &r.model.muscle.geometry;
@@ -346,17 +494,39 @@ fn h5py_reads_the_exact_values_and_attributes() {
 
     let stats = rep["solver_stats"].as_object().unwrap();
     assert_eq!(stats.len(), 13, "solver datasets: {stats:?}");
-    assert_eq!(stats["steps"], serde_json::json!([r.result.stats.steps, "int64"]));
+    assert_eq!(
+        stats["steps"],
+        serde_json::json!([r.result.stats.steps, "int64"])
+    );
     assert_eq!(stats["edge_restarts"][0], r.result.edge_restarts);
     assert_eq!(stats["root_restarts"][0], r.result.root_restarts);
 
-    let cycle_vars: BTreeSet<String> =
-        rep["cycles_vars"].as_array().unwrap().iter().map(|v| v.as_str().unwrap().to_string()).collect();
+    let cycle_vars: BTreeSet<String> = rep["cycles_vars"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap().to_string())
+        .collect();
     assert_eq!(
         cycle_vars,
         set(&[
-            "cycle", "t_start", "work", "p_star", "residual", "p_star_change", "crossings", "n_turns",
-            "lh_min", "lh_max", "vh_min", "vh_max", "a_start", "a_end", "x_start", "x_end", "xdot_start",
+            "cycle",
+            "t_start",
+            "work",
+            "p_star",
+            "residual",
+            "p_star_change",
+            "crossings",
+            "n_turns",
+            "lh_min",
+            "lh_max",
+            "vh_min",
+            "vh_max",
+            "a_start",
+            "a_end",
+            "x_start",
+            "x_end",
+            "xdot_start",
             "xdot_end"
         ])
     );
@@ -371,7 +541,10 @@ fn xarray_opens_every_group_with_named_dimensions() {
     check_xarray_everywhere(&rep);
 
     let steady = dims_of(&rep, "steady_cycle");
-    assert_eq!(steady.keys().cloned().collect::<BTreeSet<_>>(), set(&["time"]));
+    assert_eq!(
+        steady.keys().cloned().collect::<BTreeSet<_>>(),
+        set(&["time"])
+    );
     assert_eq!(steady["time"], r.result.steady_series.len() as u64);
     let f_m = &rep["groups"]["steady_cycle"]["vars"]["F_m"];
     assert_eq!(f_m["units"], "N");
@@ -385,27 +558,51 @@ fn xarray_opens_every_group_with_named_dimensions() {
     assert!(vars.contains_key("u") && vars.contains_key("cycle") && vars.contains_key("time"));
 
     let whole = dims_of(&rep, "whole_run");
-    assert_eq!(whole.keys().cloned().collect::<BTreeSet<_>>(), set(&["time"]));
-    assert_eq!(whole["time"], r.result.whole_run.as_ref().unwrap().len() as u64);
+    assert_eq!(
+        whole.keys().cloned().collect::<BTreeSet<_>>(),
+        set(&["time"])
+    );
+    assert_eq!(
+        whole["time"],
+        r.result.whole_run.as_ref().unwrap().len() as u64
+    );
 
     let cycles = dims_of(&rep, "cycles");
-    assert_eq!(cycles.keys().cloned().collect::<BTreeSet<_>>(), set(&["cycle"]));
+    assert_eq!(
+        cycles.keys().cloned().collect::<BTreeSet<_>>(),
+        set(&["cycle"])
+    );
     assert_eq!(cycles["cycle"], 3);
 
     let n_turns: usize = r.result.cycles.iter().map(|c| c.turns.len()).sum();
     let turns = dims_of(&rep, "turns");
-    assert_eq!(turns.keys().cloned().collect::<BTreeSet<_>>(), set(&["turn"]));
+    assert_eq!(
+        turns.keys().cloned().collect::<BTreeSet<_>>(),
+        set(&["turn"])
+    );
     assert_eq!(turns["turn"], n_turns as u64);
     assert_eq!(rep["groups"]["turns"]["vars"]["kind"]["dtype"], "int8");
 
-    for curve in ["force_velocity", "active_force_length", "passive_force_length"] {
+    for curve in [
+        "force_velocity",
+        "active_force_length",
+        "passive_force_length",
+    ] {
         let d = dims_of(&rep, &format!("curves/{curve}"));
-        assert_eq!(d.keys().cloned().collect::<BTreeSet<_>>(), set(&["point"]), "{curve}");
+        assert_eq!(
+            d.keys().cloned().collect::<BTreeSet<_>>(),
+            set(&["point"]),
+            "{curve}"
+        );
     }
     assert!(dims_of(&rep, "parameters").is_empty());
     assert!(dims_of(&rep, "solver").is_empty());
 
-    assert_eq!(rep["p_star_hex"].as_str().unwrap(), hex(&[r.result.p_star()]), "root p_star");
+    assert_eq!(
+        rep["p_star_hex"].as_str().unwrap(),
+        hex(&[r.result.p_star()]),
+        "root p_star"
+    );
     let groups: BTreeSet<String> = rep["groups"].as_object().unwrap().keys().cloned().collect();
     assert_eq!(groups.len(), 12, "groups opened: {groups:?}");
 }
@@ -438,18 +635,37 @@ fn netcdf_c_reads_every_group() {
         let path = write(dir.path(), name, result);
         let rep = python(NETCDF4_SCRIPT, &[&path], &[("netCDF4", "python3-netcdf4")]);
         let groups = rep["groups"].as_object().unwrap();
-        assert_eq!(groups.len(), 12, "{name}: groups {:?}", groups.keys().collect::<Vec<_>>());
+        assert_eq!(
+            groups.len(),
+            12,
+            "{name}: groups {:?}",
+            groups.keys().collect::<Vec<_>>()
+        );
         for (g, v) in groups {
             for (var, dims) in v["vars"].as_object().unwrap() {
                 for d in dims.as_array().unwrap() {
-                    assert!(!d.as_str().unwrap().starts_with("phony_dim"), "{name}: {g}/{var} axis {d}");
+                    assert!(
+                        !d.as_str().unwrap().starts_with("phony_dim"),
+                        "{name}: {g}/{var} axis {d}"
+                    );
                 }
             }
         }
-        assert_eq!(dims_of(&rep, "steady_cycle"), BTreeMap::from([("time".into(), 40)]), "{name}");
+        assert_eq!(
+            dims_of(&rep, "steady_cycle"),
+            BTreeMap::from([("time".into(), 40)]),
+            "{name}"
+        );
         let n_turns: usize = result.cycles.iter().map(|c| c.turns.len()).sum();
-        assert_eq!(dims_of(&rep, "turns"), BTreeMap::from([("turn".into(), n_turns as u64)]), "{name}");
-        assert_eq!(rep["F_m_hex"].as_str().unwrap(), hex(r.result.steady_series.column("F_m").unwrap()));
+        assert_eq!(
+            dims_of(&rep, "turns"),
+            BTreeMap::from([("turn".into(), n_turns as u64)]),
+            "{name}"
+        );
+        assert_eq!(
+            rep["F_m_hex"].as_str().unwrap(),
+            hex(r.result.steady_series.column("F_m").unwrap())
+        );
     }
 }
 
@@ -466,17 +682,30 @@ fn empty_dimensions_are_valid() {
 
     let rep = xarray_report(&path);
     check_xarray_everywhere(&rep);
-    assert_eq!(dims_of(&rep, "turns"), BTreeMap::from([("turn".to_string(), 0)]));
+    assert_eq!(
+        dims_of(&rep, "turns"),
+        BTreeMap::from([("turn".to_string(), 0)])
+    );
     let vars = rep["groups"]["turns"]["vars"].as_object().unwrap();
-    assert_eq!(vars.keys().cloned().collect::<BTreeSet<_>>(), set(&["turn", "t", "cycle", "kind", "lh"]));
+    assert_eq!(
+        vars.keys().cloned().collect::<BTreeSet<_>>(),
+        set(&["turn", "t", "cycle", "kind", "lh"])
+    );
     for (name, v) in vars {
         assert_eq!(v["dims"], serde_json::json!(["turn"]), "{name}");
         assert_eq!(v["size"], 0, "{name}");
     }
-    assert!(rep["groups"].get("whole_run").is_none(), "whole_run written although absent");
+    assert!(
+        rep["groups"].get("whole_run").is_none(),
+        "whole_run written although absent"
+    );
 
     let h5 = h5py_report(&path);
-    assert!(h5["bad_datasets"].as_array().unwrap().is_empty(), "{}", h5["bad_datasets"]);
+    assert!(
+        h5["bad_datasets"].as_array().unwrap().is_empty(),
+        "{}",
+        h5["bad_datasets"]
+    );
     assert_eq!(h5["kind_values"], serde_json::json!([]));
 }
 
@@ -487,7 +716,12 @@ fn files_are_reproducible_bit_for_bit() {
     let b = write(dir.path(), "b.h5", &run().result);
     let (a, b) = (fs::read(a).unwrap(), fs::read(b).unwrap());
     assert!(!a.is_empty());
-    assert!(a == b, "two writes of the same run differ ({} and {} bytes)", a.len(), b.len());
+    assert!(
+        a == b,
+        "two writes of the same run differ ({} and {} bytes)",
+        a.len(),
+        b.len()
+    );
 }
 
 #[test]
@@ -497,7 +731,10 @@ fn write_run_failure_names_the_path() {
     let path = dir.path().join("missing").join("run.h5");
     let err = write_run(&path, &r.config, &r.model, &r.settings, &r.result).unwrap_err();
     assert!(matches!(err, Error::Hdf5 { .. }), "{err:?}");
-    assert!(err.to_string().contains(&path.display().to_string()), "{err}");
+    assert!(
+        err.to_string().contains(&path.display().to_string()),
+        "{err}"
+    );
     assert_eq!(err.exit_code(), 1);
 }
 
@@ -517,14 +754,22 @@ fn atomic_output_refuses_an_existing_file_without_force() {
     }
     assert_eq!(err.exit_code(), 2);
     assert_eq!(fs::read(&path).unwrap(), b"old");
-    assert_eq!(dir_entries(dir.path()), ["out.h5"], "a refused prepare left a file behind");
+    assert_eq!(
+        dir_entries(dir.path()),
+        ["out.h5"],
+        "a refused prepare left a file behind"
+    );
 
     // With force: the temporary file sits next to the output until the commit replaces it.
     let out = AtomicOutput::prepare(&path, true).unwrap();
     let tmp_name = format!(".out.h5.tmp-{}", std::process::id());
     assert_eq!(out.tmp_path(), dir.path().join(&tmp_name));
     assert!(out.tmp_path().is_file());
-    assert_eq!(fs::read(&path).unwrap(), b"old", "the old file must survive until the commit");
+    assert_eq!(
+        fs::read(&path).unwrap(),
+        b"old",
+        "the old file must survive until the commit"
+    );
     fs::write(out.tmp_path(), b"new").unwrap();
     out.commit().unwrap();
     assert_eq!(fs::read(&path).unwrap(), b"new");
@@ -547,10 +792,15 @@ fn atomic_output_fails_early_on_a_missing_directory() {
     fs::write(&file, b"").unwrap();
     let path = file.join("out.h5");
     let msg = AtomicOutput::prepare(&path, true).unwrap_err().to_string();
-    assert!(msg.starts_with(&format!("{}: ", path.display())) && msg.contains("not a directory"), "{msg}");
+    assert!(
+        msg.starts_with(&format!("{}: ", path.display())) && msg.contains("not a directory"),
+        "{msg}"
+    );
 
     // A directory is not an output file, even with force.
-    let msg = AtomicOutput::prepare(dir.path(), true).unwrap_err().to_string();
+    let msg = AtomicOutput::prepare(dir.path(), true)
+        .unwrap_err()
+        .to_string();
     assert!(msg.contains(&dir.path().display().to_string()), "{msg}");
     assert_eq!(dir_entries(dir.path()), ["file.txt"]);
 }
@@ -567,5 +817,9 @@ fn atomic_output_dropped_without_commit_leaves_no_file() {
         // Dropped here, as when the run fails after writing.
     }
     assert!(!path.exists());
-    assert!(dir_entries(dir.path()).is_empty(), "left behind: {:?}", dir_entries(dir.path()));
+    assert!(
+        dir_entries(dir.path()).is_empty(),
+        "left behind: {:?}",
+        dir_entries(dir.path())
+    );
 }

@@ -137,7 +137,8 @@ fn jacobian_matches_finite_differences() {
         let lh: f64 = rng.random_range(0.3..2.0);
         let vh: f64 = rng.random_range(-1.3..1.3);
         let h_rel = 1e-6;
-        if breaks_l.iter().any(|b| (lh - b).abs() < 1e-4) || breaks_v.iter().any(|b| (vh - b).abs() < 1e-4)
+        if breaks_l.iter().any(|b| (lh - b).abs() < 1e-4)
+            || breaks_v.iter().any(|b| (vh - b).abs() < 1e-4)
         {
             continue;
         }
@@ -182,9 +183,18 @@ fn bezier_round_trips() {
                 let t: f64 = rng.random_range(0.0..=1.0);
                 let (p, d) = seg.at(t);
                 let (y, s) = c.eval(p[0]);
-                assert!((y - p[1]).abs() <= 4.0 * f64::EPSILON * (1.0 + p[1].abs()), "{} t={t}: {y} vs {}", c.name, p[1]);
+                assert!(
+                    (y - p[1]).abs() <= 4.0 * f64::EPSILON * (1.0 + p[1].abs()),
+                    "{} t={t}: {y} vs {}",
+                    c.name,
+                    p[1]
+                );
                 let slope = d[1] / d[0];
-                assert!((s - slope).abs() <= 1e-9 * (1.0 + slope.abs()), "{} t={t}: slope {s} vs {slope}", c.name);
+                assert!(
+                    (s - slope).abs() <= 1e-9 * (1.0 + slope.abs()),
+                    "{} t={t}: slope {s} vs {slope}",
+                    c.name
+                );
             }
         }
     }
@@ -192,8 +202,14 @@ fn bezier_round_trips() {
     for _ in 0..200 {
         let x1: f64 = rng.random_range(0.01..1.0);
         let x2: f64 = rng.random_range(x1..2.0);
-        let pts = [[0.0, rng.random()], [x1, rng.random()], [x2, rng.random()], [2.0 + rng.random::<f64>(), rng.random()]];
-        let c = CompositeCurve::new("random", &pts, Extension::Constant, Extension::Constant).unwrap();
+        let pts = [
+            [0.0, rng.random()],
+            [x1, rng.random()],
+            [x2, rng.random()],
+            [2.0 + rng.random::<f64>(), rng.random()],
+        ];
+        let c =
+            CompositeCurve::new("random", &pts, Extension::Constant, Extension::Constant).unwrap();
         for _ in 0..100 {
             let t: f64 = rng.random();
             let (p, _) = c.segments[0].at(t);
@@ -206,22 +222,51 @@ fn bezier_round_trips() {
 fn curves_are_rejected_with_their_name_and_points() {
     let e = build_curve(
         CurveKind::ActiveForceLength,
-        &[[0.44, 0.0], [1.2, 0.0], [0.3, 1.0], [1.0, 1.0], [1.3, 1.0], [1.3, 0.0], [1.8, 0.0]],
+        &[
+            [0.44, 0.0],
+            [1.2, 0.0],
+            [0.3, 1.0],
+            [1.0, 1.0],
+            [1.3, 1.0],
+            [1.3, 0.0],
+            [1.8, 0.0],
+        ],
     )
     .unwrap_err();
     let m = e.to_string();
-    assert!(m.contains("active_force_length") && m.contains("segment 0") && m.contains("(1.2, 0)"), "{m}");
-    let e = build_curve(CurveKind::PassiveForceLength, &[[0.7, 0.0], [1.0, 0.0], [1.5, 1.0]]).unwrap_err();
-    assert!(e.to_string().contains("needs 4 control points, got 3"), "{e}");
+    assert!(
+        m.contains("active_force_length") && m.contains("segment 0") && m.contains("(1.2, 0)"),
+        "{m}"
+    );
+    let e = build_curve(
+        CurveKind::PassiveForceLength,
+        &[[0.7, 0.0], [1.0, 0.0], [1.5, 1.0]],
+    )
+    .unwrap_err();
+    assert!(
+        e.to_string().contains("needs 4 control points, got 3"),
+        "{e}"
+    );
     let mut fv = CurveKind::ForceVelocity.default_points();
     fv[3] = [0.0, 1.1];
     let e = build_curve(CurveKind::ForceVelocity, &fv).unwrap_err();
-    assert!(e.to_string().contains("point 3") && e.to_string().contains("(0, 1)"), "{e}");
+    assert!(
+        e.to_string().contains("point 3") && e.to_string().contains("(0, 1)"),
+        "{e}"
+    );
     let mut fv = CurveKind::ForceVelocity.default_points();
     fv[5] = [f64::NAN, 1.5];
-    assert!(build_curve(CurveKind::ForceVelocity, &fv).unwrap_err().to_string().contains("not finite"));
+    assert!(build_curve(CurveKind::ForceVelocity, &fv)
+        .unwrap_err()
+        .to_string()
+        .contains("not finite"));
     // Control points in order but x(t) folding back (cusp) are rejected too.
-    let e = CompositeCurve::new("cusp", &[[0.0, 0.0], [2.0, 1.0], [-1.0, 1.0], [1.0, 0.0]], Extension::Constant, Extension::Constant);
+    let e = CompositeCurve::new(
+        "cusp",
+        &[[0.0, 0.0], [2.0, 1.0], [-1.0, 1.0], [1.0, 0.0]],
+        Extension::Constant,
+        Extension::Constant,
+    );
     assert!(e.is_err());
 }
 
@@ -232,19 +277,33 @@ fn lambda_scaling_is_exact() {
     let (_, r10) = run(&["solver.rtol=1e-10", "scaling.lambda=10"]);
     assert!(r1.steady && r10.steady);
     let d = rel(r10.p_star(), r1.p_star());
-    eprintln!("lambda: P* {} vs {}, relative difference {d:e}", r1.p_star(), r10.p_star());
+    eprintln!(
+        "lambda: P* {} vs {}, relative difference {d:e}",
+        r1.p_star(),
+        r10.p_star()
+    );
     assert!(d <= 1e-9, "{d:e}");
     // Dimensional work scales with lambda^3, forces with lambda^2.
     assert!(rel(r10.work(), 1000.0 * r1.work()) <= 1e-9);
     for name in ["lh", "vh", "F_norm", "a"] {
-        let (c1, c10) = (r1.steady_series.column(name).unwrap(), r10.steady_series.column(name).unwrap());
-        let worst = c1.iter().zip(c10).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        let (c1, c10) = (
+            r1.steady_series.column(name).unwrap(),
+            r10.steady_series.column(name).unwrap(),
+        );
+        let worst = c1
+            .iter()
+            .zip(c10)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
         assert!(worst <= 1e-8, "{name}: {worst:e}");
     }
     let f1 = r1.steady_series.column("F_m").unwrap();
     let f10 = r10.steady_series.column("F_m").unwrap();
     let f0 = 7.0685834705770345e-3; // sigma0 pi/4 (l0/R)^2 at the root size
-    assert!(f1.iter().zip(f10).all(|(a, b)| (b - 100.0 * a).abs() <= 1e-8 * f0 * 100.0));
+    assert!(f1
+        .iter()
+        .zip(f10)
+        .all(|(a, b)| (b - 100.0 * a).abs() <= 1e-8 * f0 * 100.0));
 }
 
 /// BDF and Adams (Newton and fixed point) agree on P* to the tolerance.
@@ -271,12 +330,20 @@ fn bdf_and_adams_agree() {
 fn p_star_converges_with_rtol() {
     let p = |rtol: f64| {
         let st = (100.0 * rtol).max(1e-10);
-        let (_, r) = run(&[&format!("solver.rtol={rtol:e}"), &format!("solver.atol={rtol:e}"), &format!("solver.steady_tol={st:e}"), "solver.min_cycles=20"]);
+        let (_, r) = run(&[
+            &format!("solver.rtol={rtol:e}"),
+            &format!("solver.atol={rtol:e}"),
+            &format!("solver.steady_tol={st:e}"),
+            "solver.min_cycles=20",
+        ]);
         assert!(r.steady, "rtol {rtol}");
         r.p_star()
     };
     let reference = p(1e-13);
-    let errors: Vec<f64> = [1e-6, 1e-8, 1e-10, 1e-12].iter().map(|&t| rel(p(t), reference)).collect();
+    let errors: Vec<f64> = [1e-6, 1e-8, 1e-10, 1e-12]
+        .iter()
+        .map(|&t| rel(p(t), reference))
+        .collect();
     eprintln!("P* errors at rtol 1e-6, 1e-8, 1e-10, 1e-12 against 1e-13: {errors:?}");
     for w in errors.windows(2) {
         assert!(w[1] < w[0], "{errors:?}");
@@ -304,5 +371,39 @@ fn steady_cycle_has_two_turns_and_positive_work() {
         area -= 0.5 * (f[k] + f[k1]) * (l[k1] - l[k]);
     }
     // The last interval closes on the cycle end, which equals the start to the residual.
-    assert!(rel(area, last.work) < 1e-3, "loop area {area:e} vs work {:e}", last.work);
+    assert!(
+        rel(area, last.work) < 1e-3,
+        "loop area {area:e} vs work {:e}",
+        last.work
+    );
+}
+
+/// The stiff, slow muscle (eps0 = 0.05 1/s) lengthens past vh = 1, the end of the FV curve:
+/// the crossings are located and restarted at, and P* converges as on smooth problems.
+/// (Measured: stepping through the kinks instead leaves an error 50x larger at rtol 1e-10.)
+#[test]
+fn kinks_are_located_and_accuracy_kept() {
+    let p = |rtol: &str, restart: bool| {
+        let (_, r) = run(&[
+            "muscle.strain_rate_max=0.05",
+            "muscle.tau_act=0.025",
+            &format!("solver.rtol={rtol}"),
+            &format!("solver.atol={rtol}"),
+            "solver.steady_tol=1e-6",
+            "solver.min_cycles=12",
+            &format!("solver.kink_restart={restart}"),
+        ]);
+        assert!(r.steady);
+        r
+    };
+    let reference = p("1e-12", true);
+    let last = reference.last();
+    assert!(last.vh_range.1 > 1.0, "vh range {:?}", last.vh_range);
+    assert!(last.crossings >= 2, "crossings {}", last.crossings);
+    let with = rel(p("1e-10", true).p_star(), reference.p_star());
+    let without = rel(p("1e-10", false).p_star(), reference.p_star());
+    eprintln!(
+        "eps0 = 0.05: P* error at rtol 1e-10 with restarts {with:e}, stepping through {without:e}"
+    );
+    assert!(with < 1e-8, "{with:e}");
 }

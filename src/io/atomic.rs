@@ -21,7 +21,10 @@ pub struct AtomicOutput {
 }
 
 fn output_error(path: &Path, message: impl Into<String>) -> Error {
-    Error::Output { path: path.display().to_string(), message: message.into() }
+    Error::Output {
+        path: path.display().to_string(),
+        message: message.into(),
+    }
 }
 
 impl AtomicOutput {
@@ -48,23 +51,46 @@ impl AtomicOutput {
         match fs::metadata(dir) {
             Ok(m) if m.is_dir() => {}
             Ok(_) => {
-                return Err(output_error(path, format!("{} is not a directory", dir.display())))
+                return Err(output_error(
+                    path,
+                    format!("{} is not a directory", dir.display()),
+                ))
             }
             Err(e) => {
                 return Err(output_error(
                     path,
-                    format!("directory {} does not exist or cannot be accessed: {e}", dir.display()),
+                    format!(
+                        "directory {} does not exist or cannot be accessed: {e}",
+                        dir.display()
+                    ),
                 ))
             }
         }
-        let tmp = dir.join(format!(".{}.tmp-{}", name.to_string_lossy(), std::process::id()));
-        fs::OpenOptions::new().write(true).create(true).truncate(true).open(&tmp).map_err(|e| {
-            output_error(
-                path,
-                format!("cannot create the temporary file {} (is the directory writable?): {e}", tmp.display()),
-            )
-        })?;
-        Ok(AtomicOutput { path: path.to_path_buf(), tmp, force, committed: false })
+        let tmp = dir.join(format!(
+            ".{}.tmp-{}",
+            name.to_string_lossy(),
+            std::process::id()
+        ));
+        fs::OpenOptions::new()
+            .write(true)
+            .create(true)
+            .truncate(true)
+            .open(&tmp)
+            .map_err(|e| {
+                output_error(
+                    path,
+                    format!(
+                        "cannot create the temporary file {} (is the directory writable?): {e}",
+                        tmp.display()
+                    ),
+                )
+            })?;
+        Ok(AtomicOutput {
+            path: path.to_path_buf(),
+            tmp,
+            force,
+            committed: false,
+        })
     }
 
     /// The final path.
@@ -85,17 +111,32 @@ impl AtomicOutput {
                 "appeared while the run was going; pass --force to overwrite",
             ));
         }
-        fs::File::open(&self.tmp).and_then(|f| f.sync_all()).map_err(|e| {
-            output_error(&self.path, format!("cannot flush the temporary file {}: {e}", self.tmp.display()))
-        })?;
+        fs::File::open(&self.tmp)
+            .and_then(|f| f.sync_all())
+            .map_err(|e| {
+                output_error(
+                    &self.path,
+                    format!(
+                        "cannot flush the temporary file {}: {e}",
+                        self.tmp.display()
+                    ),
+                )
+            })?;
         fs::rename(&self.tmp, &self.path).map_err(|e| {
-            output_error(&self.path, format!("cannot rename {} to it: {e}", self.tmp.display()))
+            output_error(
+                &self.path,
+                format!("cannot rename {} to it: {e}", self.tmp.display()),
+            )
         })?;
         self.committed = true;
         // Make the rename itself durable; a failure here cannot undo the rename, so it is not
         // an error of the run.
         if let Some(dir) = self.tmp.parent() {
-            let dir = if dir.as_os_str().is_empty() { Path::new(".") } else { dir };
+            let dir = if dir.as_os_str().is_empty() {
+                Path::new(".")
+            } else {
+                dir
+            };
             if let Ok(d) = fs::File::open(dir) {
                 let _ = d.sync_all();
             }

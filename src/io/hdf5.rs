@@ -106,7 +106,10 @@ pub fn write_run(
     settings: &Settings,
     result: &RunResult,
 ) -> Result<(), Error> {
-    let fail = |message: String| Error::Hdf5 { path: path.display().to_string(), message };
+    let fail = |message: String| Error::Hdf5 {
+        path: path.display().to_string(),
+        message,
+    };
     if result.cycles.is_empty() {
         return Err(fail("the run has no cycles to write".into()));
     }
@@ -115,7 +118,8 @@ pub fn write_run(
         .create(path)
         .map_err(|e| fail(format!("cannot create the file: {e}")))?;
     write_all(&file, config, model, settings, result).map_err(|e| fail(e.to_string()))?;
-    file.close().map_err(|e| fail(format!("cannot close the file: {e}")))
+    file.close()
+        .map_err(|e| fail(format!("cannot close the file: {e}")))
 }
 
 fn write_all(
@@ -157,9 +161,13 @@ fn child_path(loc: &Location, name: &str) -> String {
 }
 
 fn group(parent: &Group, name: &str) -> H5Result<Group> {
-    context(parent.create_group_builder().obj_track_times(false).create(name), || {
-        format!("creating group {}", child_path(parent, name))
-    })
+    context(
+        parent
+            .create_group_builder()
+            .obj_track_times(false)
+            .create(name),
+        || format!("creating group {}", child_path(parent, name)),
+    )
 }
 
 fn str_attr(loc: &Location, name: &str, value: &str) -> H5Result<()> {
@@ -176,9 +184,10 @@ fn num_attr<T: H5Type>(loc: &Location, name: &str, value: T) -> H5Result<()> {
 }
 
 fn array_attr<T: H5Type>(loc: &Location, name: &str, values: &[T]) -> H5Result<()> {
-    context(loc.new_attr_builder().with_data(values).create(name), || {
-        format!("attribute {name} of {}", loc.name())
-    })
+    context(
+        loc.new_attr_builder().with_data(values).create(name),
+        || format!("attribute {name} of {}", loc.name()),
+    )
     .map(drop)
 }
 
@@ -188,7 +197,13 @@ fn cf_attrs(ds: &Dataset, units: &str, long_name: &str) -> H5Result<()> {
 }
 
 /// A scalar dataset with CF attributes.
-fn scalar<T: H5Type>(g: &Group, name: &str, value: T, units: &str, long_name: &str) -> H5Result<()> {
+fn scalar<T: H5Type>(
+    g: &Group,
+    name: &str,
+    value: T,
+    units: &str,
+    long_name: &str,
+) -> H5Result<()> {
     let what = || format!("creating dataset {}", child_path(g, name));
     let ds = context(g.new_dataset::<T>().shape(()).create(name), what)?;
     context(ds.write_scalar(&value), what)?;
@@ -196,18 +211,42 @@ fn scalar<T: H5Type>(g: &Group, name: &str, value: T, units: &str, long_name: &s
 }
 
 /// A 1-D contiguous dataset with CF attributes (contiguous also when empty: no chunk index).
-fn dataset<T: H5Type>(g: &Group, name: &str, data: &[T], units: &str, long_name: &str) -> H5Result<Dataset> {
-    let ds = context(g.new_dataset_builder().no_chunk().with_data(data).create(name), || {
-        format!("creating dataset {} ({} values)", child_path(g, name), data.len())
-    })?;
+fn dataset<T: H5Type>(
+    g: &Group,
+    name: &str,
+    data: &[T],
+    units: &str,
+    long_name: &str,
+) -> H5Result<Dataset> {
+    let ds = context(
+        g.new_dataset_builder()
+            .no_chunk()
+            .with_data(data)
+            .create(name),
+        || {
+            format!(
+                "creating dataset {} ({} values)",
+                child_path(g, name),
+                data.len()
+            )
+        },
+    )?;
     cf_attrs(&ds, units, long_name)?;
     Ok(ds)
 }
 
 /// A dimension: a 1-D dataset named like the dimension and marked as its scale.
-fn dimension<T: H5Type>(g: &Group, name: &str, data: &[T], units: &str, long_name: &str) -> H5Result<Dataset> {
+fn dimension<T: H5Type>(
+    g: &Group,
+    name: &str,
+    data: &[T],
+    units: &str,
+    long_name: &str,
+) -> H5Result<Dataset> {
     let ds = dataset(g, name, data, units, long_name)?;
-    context(h5ds::set_scale(&ds, name), || format!("marking {} as a dimension scale", ds.name()))?;
+    context(h5ds::set_scale(&ds, name), || {
+        format!("marking {} as a dimension scale", ds.name())
+    })?;
     Ok(ds)
 }
 
@@ -245,11 +284,19 @@ fn write_root_attrs(file: &File, result: &RunResult) -> H5Result<()> {
         "title",
         "Work loop of a Hill-type muscle in series with a critically damped oscillator",
     )?;
-    str_attr(file, "software", &format!("workloop {}", env!("CARGO_PKG_VERSION")))?;
+    str_attr(
+        file,
+        "software",
+        &format!("workloop {}", env!("CARGO_PKG_VERSION")),
+    )?;
     str_attr(file, "sundials_version", crate::ffi::SUNDIALS_VERSION)?;
     str_attr(file, "model", MODEL_REFERENCE)?;
     num_attr(file, "steady", flag(result.steady))?;
-    num_attr(file, "steady_cycle", result.steady_cycle.map_or(-1, i64::from))?;
+    num_attr(
+        file,
+        "steady_cycle",
+        result.steady_cycle.map_or(-1, i64::from),
+    )?;
     num_attr(file, "p_star", last.p_star)?;
     num_attr(file, "work", last.work)?;
     num_attr(file, "cycles", result.cycles.len() as i64)?;
@@ -277,29 +324,89 @@ fn write_parameters(
     let o = &config.config.oscillator;
     let w = &settings.wave;
     let rows: [(&str, f64, &str, &str); 24] = [
-        ("l0", geo.l0, "m", "optimal muscle length l0 (at scale lambda)"),
-        ("l_tot", geo.l_tot, "m", "total length of muscle and oscillator, l_tot = 2 l0"),
-        ("area", geo.area, "m2", "muscle cross-sectional area A = pi/4 (l0/R)^2"),
+        (
+            "l0",
+            geo.l0,
+            "m",
+            "optimal muscle length l0 (at scale lambda)",
+        ),
+        (
+            "l_tot",
+            geo.l_tot,
+            "m",
+            "total length of muscle and oscillator, l_tot = 2 l0",
+        ),
+        (
+            "area",
+            geo.area,
+            "m2",
+            "muscle cross-sectional area A = pi/4 (l0/R)^2",
+        ),
         ("f0", geo.f0, "N", "maximum isometric force F0 = sigma0 A"),
         ("muscle_mass", geo.mass, "kg", "muscle mass m_m = rho l0 A"),
         ("v_scale", geo.v_scale, "m s-1", "velocity scale l0 eps0"),
-        ("strain_rate_max", p.strain_rate_max, "s-1", "maximum shortening strain rate eps0"),
-        ("tau_act", act.tau_act, "s", "activation time constant tau_act"),
-        ("beta", act.beta, "1", "ratio of the activation to the deactivation time constant"),
+        (
+            "strain_rate_max",
+            p.strain_rate_max,
+            "s-1",
+            "maximum shortening strain rate eps0",
+        ),
+        (
+            "tau_act",
+            act.tau_act,
+            "s",
+            "activation time constant tau_act",
+        ),
+        (
+            "beta",
+            act.beta,
+            "1",
+            "ratio of the activation to the deactivation time constant",
+        ),
         ("sigma0", p.sigma0, "Pa", "maximum isometric stress sigma0"),
         ("rho", p.rho, "kg m-3", "muscle density rho"),
-        ("aspect_ratio", p.aspect_ratio, "1", "muscle aspect ratio R = l0 / diameter"),
+        (
+            "aspect_ratio",
+            p.aspect_ratio,
+            "1",
+            "muscle aspect ratio R = l0 / diameter",
+        ),
         ("lambda", p.lambda, "1", "geometric scale factor lambda"),
         ("m", osc.m, "kg", "oscillator mass m"),
         ("k", osc.k, "N m-1", "oscillator stiffness k"),
         ("b", osc.b, "N s m-1", "oscillator damping b (critical)"),
         ("x0", osc.x0, "m", "oscillator resting length x0"),
-        ("c1", o.c1, "1", "ratio of the oscillator's natural frequency to f_d"),
-        ("c2", o.c2, "kg N-1", "oscillator mass per unit root-model isometric force"),
-        ("c3", o.c3, "1", "oscillator resting length as a fraction of l_tot - l0"),
-        ("f_d", config.f_d(), "Hz", "frequency the oscillator is tuned to, f_d"),
+        (
+            "c1",
+            o.c1,
+            "1",
+            "ratio of the oscillator's natural frequency to f_d",
+        ),
+        (
+            "c2",
+            o.c2,
+            "kg N-1",
+            "oscillator mass per unit root-model isometric force",
+        ),
+        (
+            "c3",
+            o.c3,
+            "1",
+            "oscillator resting length as a fraction of l_tot - l0",
+        ),
+        (
+            "f_d",
+            config.f_d(),
+            "Hz",
+            "frequency the oscillator is tuned to, f_d",
+        ),
         ("frequency", w.frequency, "Hz", "excitation frequency f"),
-        ("duty", w.duty, "1", "duty cycle D: on-fraction of each excitation cycle"),
+        (
+            "duty",
+            w.duty,
+            "1",
+            "duty cycle D: on-fraction of each excitation cycle",
+        ),
         ("u_max", w.u_max, "1", "excitation amplitude u_max"),
     ];
     for (name, value, units, long_name) in rows {
@@ -312,17 +419,45 @@ fn write_curves(file: &File, model: &MuscleOscillator) -> H5Result<()> {
     let curves = group(file, "curves")?;
     for kind in CurveKind::ALL {
         let (x_name, y_name) = match kind {
-            CurveKind::ForceVelocity => ("normalised muscle velocity vh", "force-velocity factor FV"),
-            CurveKind::ActiveForceLength => ("normalised muscle length lh", "active force-length factor FA"),
-            CurveKind::PassiveForceLength => ("normalised muscle length lh", "passive force-length factor FP"),
+            CurveKind::ForceVelocity => {
+                ("normalised muscle velocity vh", "force-velocity factor FV")
+            }
+            CurveKind::ActiveForceLength => (
+                "normalised muscle length lh",
+                "active force-length factor FA",
+            ),
+            CurveKind::PassiveForceLength => (
+                "normalised muscle length lh",
+                "passive force-length factor FP",
+            ),
         };
         let points = model.muscle.curves.get(kind).points();
         let xs: Vec<f64> = points.iter().map(|p| p[0]).collect();
         let ys: Vec<f64> = points.iter().map(|p| p[1]).collect();
         let g = group(&curves, kind.name())?;
-        let point = dimension(&g, "point", &index_vec(points.len()), "1", "control point index")?;
-        variable(&g, &point, "x", &xs, "1", &format!("control point x ({x_name})"))?;
-        variable(&g, &point, "y", &ys, "1", &format!("control point y ({y_name})"))?;
+        let point = dimension(
+            &g,
+            "point",
+            &index_vec(points.len()),
+            "1",
+            "control point index",
+        )?;
+        variable(
+            &g,
+            &point,
+            "x",
+            &xs,
+            "1",
+            &format!("control point x ({x_name})"),
+        )?;
+        variable(
+            &g,
+            &point,
+            "y",
+            &ys,
+            "1",
+            &format!("control point y ({y_name})"),
+        )?;
     }
     Ok(())
 }
@@ -332,7 +467,9 @@ fn serde_name<T: serde::Serialize>(value: &T) -> H5Result<String> {
     match serde_json::to_value(value) {
         Ok(serde_json::Value::String(s)) => Ok(s),
         Ok(other) => Ok(other.to_string()),
-        Err(e) => Err(::hdf5::Error::from(format!("cannot name a solver option: {e}"))),
+        Err(e) => Err(::hdf5::Error::from(format!(
+            "cannot name a solver option: {e}"
+        ))),
     }
 }
 
@@ -372,17 +509,45 @@ fn write_solver(
     let rows: [(&str, i64, &str); 13] = [
         ("steps", steps, "internal steps taken"),
         ("rhs_evals", rhs_evals, "right-hand side evaluations"),
-        ("rhs_evals_jac", rhs_evals_jac, "right-hand side evaluations for difference-quotient Jacobians"),
+        (
+            "rhs_evals_jac",
+            rhs_evals_jac,
+            "right-hand side evaluations for difference-quotient Jacobians",
+        ),
         ("jac_evals", jac_evals, "Jacobian evaluations"),
         ("lin_setups", lin_setups, "linear solver setups"),
-        ("err_test_fails", err_test_fails, "local error test failures"),
+        (
+            "err_test_fails",
+            err_test_fails,
+            "local error test failures",
+        ),
         ("nonlin_iters", nonlin_iters, "nonlinear solver iterations"),
-        ("nonlin_conv_fails", nonlin_conv_fails, "nonlinear solver convergence failures"),
+        (
+            "nonlin_conv_fails",
+            nonlin_conv_fails,
+            "nonlinear solver convergence failures",
+        ),
         ("root_evals", root_evals, "root function evaluations"),
-        ("quad_rhs_evals", quad_rhs_evals, "quadrature right-hand side evaluations"),
-        ("reinits", reinits, "integrator reinitialisations (CVodeReInit)"),
-        ("edge_restarts", to_i64(result.edge_restarts), "integrator restarts at excitation edges"),
-        ("root_restarts", to_i64(result.root_restarts), "integrator restarts at located roots (curve breakpoints and turns)"),
+        (
+            "quad_rhs_evals",
+            quad_rhs_evals,
+            "quadrature right-hand side evaluations",
+        ),
+        (
+            "reinits",
+            reinits,
+            "integrator reinitialisations (CVodeReInit)",
+        ),
+        (
+            "edge_restarts",
+            to_i64(result.edge_restarts),
+            "integrator restarts at excitation edges",
+        ),
+        (
+            "root_restarts",
+            to_i64(result.root_restarts),
+            "integrator restarts at located roots (curve breakpoints and turns)",
+        ),
     ];
     for (name, value, long_name) in rows {
         scalar(&g, name, value, "1", long_name)?;
@@ -398,7 +563,10 @@ fn write_series(file: &File, name: &str, series: &TimeSeries) -> H5Result<()> {
         && series.columns.len() == series.quantities.len()
         && series.columns.iter().all(|c| c.len() == n);
     if !same_length {
-        return Err(::hdf5::Error::from(format!("{}: time series columns of unequal length", g.name())));
+        return Err(::hdf5::Error::from(format!(
+            "{}: time series columns of unequal length",
+            g.name()
+        )));
     }
     let time = dimension(&g, "time", &series.t, "s", "time")?;
     variable(&g, &time, "u", &series.u, "1", "excitation u")?;
@@ -406,7 +574,14 @@ fn write_series(file: &File, name: &str, series: &TimeSeries) -> H5Result<()> {
         variable(&g, &time, q.name, column, q.units, q.long_name)?;
     }
     let cycle: Vec<i64> = series.cycle.iter().map(|&c| i64::from(c)).collect();
-    variable(&g, &time, "cycle", &cycle, "1", "cycle index n of the sample")?;
+    variable(
+        &g,
+        &time,
+        "cycle",
+        &cycle,
+        "1",
+        "cycle index n of the sample",
+    )?;
     Ok(())
 }
 
@@ -415,41 +590,114 @@ fn write_cycles(file: &File, model: &MuscleOscillator, result: &RunResult) -> H5
     let cs = &result.cycles;
     let col = |f: &dyn Fn(&crate::sim::CycleRecord) -> f64| cs.iter().map(f).collect::<Vec<f64>>();
     let icol = |f: &dyn Fn(&crate::sim::CycleRecord) -> i64| cs.iter().map(f).collect::<Vec<i64>>();
-    let cycle = dimension(&g, "cycle", &icol(&|c| i64::from(c.index)), "1", "cycle index n (from 0)")?;
+    let cycle = dimension(
+        &g,
+        "cycle",
+        &icol(&|c| i64::from(c.index)),
+        "1",
+        "cycle index n (from 0)",
+    )?;
     let v = |name: &str, data: &[f64], units: &str, long_name: &str| {
         variable(&g, &cycle, name, data, units, long_name).map(drop)
     };
-    v("t_start", &col(&|c| c.t_start), "s", "start time of the cycle, n T")?;
-    v("work", &col(&|c| c.work), "J", "work done by the muscle over the cycle")?;
-    v("p_star", &col(&|c| c.p_star), "W kg-1", "mass-specific power P* = f W / m_m")?;
-    v("residual", &col(&|c| c.residual), "1", "largest scaled state change over the cycle")?;
+    v(
+        "t_start",
+        &col(&|c| c.t_start),
+        "s",
+        "start time of the cycle, n T",
+    )?;
+    v(
+        "work",
+        &col(&|c| c.work),
+        "J",
+        "work done by the muscle over the cycle",
+    )?;
+    v(
+        "p_star",
+        &col(&|c| c.p_star),
+        "W kg-1",
+        "mass-specific power P* = f W / m_m",
+    )?;
+    v(
+        "residual",
+        &col(&|c| c.residual),
+        "1",
+        "largest scaled state change over the cycle",
+    )?;
     v(
         "p_star_change",
         &col(&|c| c.p_star_change),
         "1",
         "relative change of P* from the previous cycle (NaN for the first)",
     )?;
-    variable(&g, &cycle, "crossings", &icol(&|c| i64::from(c.crossings)), "1", "curve breakpoints crossed")?;
-    variable(&g, &cycle, "n_turns", &icol(&|c| c.turns.len() as i64), "1", "turns (v_m = 0) in the cycle")?;
-    v("lh_min", &col(&|c| c.lh_range.0), "1", "smallest normalised muscle length l_m/l0 in the cycle")?;
-    v("lh_max", &col(&|c| c.lh_range.1), "1", "largest normalised muscle length l_m/l0 in the cycle")?;
-    v("vh_min", &col(&|c| c.vh_range.0), "1", "smallest normalised muscle velocity in the cycle")?;
-    v("vh_max", &col(&|c| c.vh_range.1), "1", "largest normalised muscle velocity in the cycle")?;
+    variable(
+        &g,
+        &cycle,
+        "crossings",
+        &icol(&|c| i64::from(c.crossings)),
+        "1",
+        "curve breakpoints crossed",
+    )?;
+    variable(
+        &g,
+        &cycle,
+        "n_turns",
+        &icol(&|c| c.turns.len() as i64),
+        "1",
+        "turns (v_m = 0) in the cycle",
+    )?;
+    v(
+        "lh_min",
+        &col(&|c| c.lh_range.0),
+        "1",
+        "smallest normalised muscle length l_m/l0 in the cycle",
+    )?;
+    v(
+        "lh_max",
+        &col(&|c| c.lh_range.1),
+        "1",
+        "largest normalised muscle length l_m/l0 in the cycle",
+    )?;
+    v(
+        "vh_min",
+        &col(&|c| c.vh_range.0),
+        "1",
+        "smallest normalised muscle velocity in the cycle",
+    )?;
+    v(
+        "vh_max",
+        &col(&|c| c.vh_range.1),
+        "1",
+        "largest normalised muscle velocity in the cycle",
+    )?;
     for (i, s) in model.states().iter().enumerate() {
         let q = &s.quantity;
         let pick = |state: &dyn Fn(&crate::sim::CycleRecord) -> &Vec<f64>| -> H5Result<Vec<f64>> {
             cs.iter()
                 .map(|c| {
                     state(c).get(i).copied().ok_or_else(|| {
-                        ::hdf5::Error::from(format!("cycle {}: state has no component {i} ({})", c.index, q.name))
+                        ::hdf5::Error::from(format!(
+                            "cycle {}: state has no component {i} ({})",
+                            c.index, q.name
+                        ))
                     })
                 })
                 .collect()
         };
         let start = pick(&|c| &c.state_start)?;
         let end = pick(&|c| &c.state_end)?;
-        v(&format!("{}_start", q.name), &start, q.units, &format!("{} at the start of the cycle", q.long_name))?;
-        v(&format!("{}_end", q.name), &end, q.units, &format!("{} at the end of the cycle", q.long_name))?;
+        v(
+            &format!("{}_start", q.name),
+            &start,
+            q.units,
+            &format!("{} at the start of the cycle", q.long_name),
+        )?;
+        v(
+            &format!("{}_end", q.name),
+            &end,
+            q.units,
+            &format!("{} at the end of the cycle", q.long_name),
+        )?;
     }
     Ok(())
 }
@@ -468,12 +716,25 @@ fn write_turns(file: &File, result: &RunResult) -> H5Result<()> {
             lh.push(turn.lh);
         }
     }
-    let turn = dimension(&g, "turn", &index_vec(t.len()), "1", "turn index (from 0, in time order)")?;
+    let turn = dimension(
+        &g,
+        "turn",
+        &index_vec(t.len()),
+        "1",
+        "turn index (from 0, in time order)",
+    )?;
     variable(&g, &turn, "t", &t, "s", "time of the turn (v_m = 0)")?;
     variable(&g, &turn, "cycle", &cycle, "1", "cycle index n of the turn")?;
     let k = variable(&g, &turn, "kind", &kind, "1", "direction of the turn")?;
     array_attr(&k, "flag_values", &[-1i8, 1i8])?;
     str_attr(&k, "flag_meanings", "shortening_start lengthening_start")?;
-    variable(&g, &turn, "lh", &lh, "1", "normalised muscle length l_m/l0 at the turn")?;
+    variable(
+        &g,
+        &turn,
+        "lh",
+        &lh,
+        "1",
+        "normalised muscle length l_m/l0 at the turn",
+    )?;
     Ok(())
 }

@@ -37,16 +37,32 @@ pub fn human_summary(result: &RunResult) -> String {
     let s = &result.stats;
     let mut out = String::new();
     let status = match result.steady_cycle {
-        Some(n) => format!("steady at cycle {n} ({} cycles simulated)", result.cycles.len()),
-        None => format!("NOT steady within {} cycles (residual {:.2e})", result.cycles.len(), last.residual),
+        Some(n) => format!(
+            "steady at cycle {n} ({} cycles simulated)",
+            result.cycles.len()
+        ),
+        None => format!(
+            "NOT steady within {} cycles (residual {:.2e})",
+            result.cycles.len(),
+            last.residual
+        ),
     };
     out += &format!("P*        {:.10} W/kg\n", last.p_star);
     out += &format!("status    {status}\n");
     out += &format!("work      {:.10e} J per cycle\n", last.work);
-    out += &format!("lh range  [{:.6}, {:.6}]\n", last.lh_range.0, last.lh_range.1);
-    out += &format!("vh range  [{:.6}, {:.6}] (from output samples)\n", last.vh_range.0, last.vh_range.1);
+    out += &format!(
+        "lh range  [{:.6}, {:.6}]\n",
+        last.lh_range.0, last.lh_range.1
+    );
+    out += &format!(
+        "vh range  [{:.6}, {:.6}] (from output samples)\n",
+        last.vh_range.0, last.vh_range.1
+    );
     for t in &last.turns {
-        out += &format!("turn      t = {:.9} s, {:?}, lh = {:.6}\n", t.t, t.kind, t.lh);
+        out += &format!(
+            "turn      t = {:.9} s, {:?}, lh = {:.6}\n",
+            t.t, t.kind, t.lh
+        );
     }
     out += &format!(
         "solver    {} steps, {} rhs evals (+{} for Jacobians), {} Jacobians, {} linear setups, {} error-test fails, {} nonlinear fails\n",

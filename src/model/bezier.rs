@@ -63,7 +63,15 @@ impl CubicSegment {
         };
         let (ax, bx, cx) = coeffs(0);
         let (ay, by, cy) = coeffs(1);
-        CubicSegment { points: p, ax, bx, cx, ay, by, cy }
+        CubicSegment {
+            points: p,
+            ax,
+            bx,
+            cx,
+            ay,
+            by,
+            cy,
+        }
     }
 
     #[inline]
@@ -151,7 +159,10 @@ impl CompositeCurve {
         left: Extension,
         right: Extension,
     ) -> Result<Self, CurveError> {
-        let err = |message: String| CurveError { curve: name.to_string(), message };
+        let err = |message: String| CurveError {
+            curve: name.to_string(),
+            message,
+        };
         if points.len() < 4 || (points.len() - 1) % 3 != 0 {
             return Err(err(format!(
                 "needs 3n+1 control points (4, 7, 10, ...), got {}",
@@ -207,7 +218,10 @@ impl CompositeCurve {
 
     /// x of the first and last control point.
     pub fn domain(&self) -> (f64, f64) {
-        (self.segments[0].points[0][0], self.segments.last().unwrap().points[3][0])
+        (
+            self.segments[0].points[0][0],
+            self.segments.last().unwrap().points[3][0],
+        )
     }
 
     /// x of every segment end (including the outer ends): where derivatives may jump.

@@ -21,8 +21,11 @@ pub enum CurveKind {
 }
 
 impl CurveKind {
-    pub const ALL: [CurveKind; 3] =
-        [CurveKind::ForceVelocity, CurveKind::ActiveForceLength, CurveKind::PassiveForceLength];
+    pub const ALL: [CurveKind; 3] = [
+        CurveKind::ForceVelocity,
+        CurveKind::ActiveForceLength,
+        CurveKind::PassiveForceLength,
+    ];
 
     pub fn name(self) -> &'static str {
         match self {
@@ -91,7 +94,10 @@ fn check_point(
         };
         return Err(CurveError {
             curve: kind.name().to_string(),
-            message: format!("point {index} is ({}, {}) but must be {want} ({why})", p[0], p[1]),
+            message: format!(
+                "point {index} is ({}, {}) but must be {want} ({why})",
+                p[0], p[1]
+            ),
         });
     }
     Ok(())
@@ -102,7 +108,11 @@ pub fn build_curve(kind: CurveKind, points: &[Point]) -> Result<CompositeCurve, 
     if points.len() != kind.n_points() {
         return Err(CurveError {
             curve: kind.name().to_string(),
-            message: format!("needs {} control points, got {}", kind.n_points(), points.len()),
+            message: format!(
+                "needs {} control points, got {}",
+                kind.n_points(),
+                points.len()
+            ),
         });
     }
     let (left, right) = match kind {
@@ -114,13 +124,34 @@ pub fn build_curve(kind: CurveKind, points: &[Point]) -> Result<CompositeCurve, 
     let curve = CompositeCurve::new(kind.name(), points, left, right)?;
     match kind {
         CurveKind::ForceVelocity => {
-            check_point(kind, points, 0, Some(-1.0), Some(0.0), "zero force at vh = -1")?;
-            check_point(kind, points, 3, Some(0.0), Some(1.0), "isometric: F = F0 at vh = 0")?;
+            check_point(
+                kind,
+                points,
+                0,
+                Some(-1.0),
+                Some(0.0),
+                "zero force at vh = -1",
+            )?;
+            check_point(
+                kind,
+                points,
+                3,
+                Some(0.0),
+                Some(1.0),
+                "isometric: F = F0 at vh = 0",
+            )?;
             check_point(kind, points, 6, Some(1.0), None, "eccentric end at vh = 1")?;
         }
         CurveKind::ActiveForceLength => {
             check_point(kind, points, 0, None, Some(0.0), "FA = 0 outside the curve")?;
-            check_point(kind, points, 3, Some(1.0), Some(1.0), "optimum: F = F0 at l = l0")?;
+            check_point(
+                kind,
+                points,
+                3,
+                Some(1.0),
+                Some(1.0),
+                "optimum: F = F0 at l = l0",
+            )?;
             check_point(kind, points, 6, None, Some(0.0), "FA = 0 outside the curve")?;
         }
         CurveKind::PassiveForceLength => {

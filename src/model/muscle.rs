@@ -88,7 +88,12 @@ pub struct ForceParts {
 
 impl Muscle {
     pub fn new(params: MuscleParams, activation: Activation, curves: MuscleCurves) -> Self {
-        Muscle { geometry: params.geometry(), params, activation, curves }
+        Muscle {
+            geometry: params.geometry(),
+            params,
+            activation,
+            curves,
+        }
     }
 
     /// Force at activation a, length l_m (m) and velocity v_m (m/s, shortening < 0).
@@ -100,6 +105,16 @@ impl Muscle {
         let (fa, dfa) = self.curves.active_force_length.eval(lh);
         let (fv, dfv) = self.curves.force_velocity.eval(vh);
         let (fp, dfp) = self.curves.passive_force_length.eval(lh);
-        ForceParts { lh, vh, fa, dfa, fv, dfv, fp, dfp, force: g.f0 * (a * fa * fv + fp) }
+        ForceParts {
+            lh,
+            vh,
+            fa,
+            dfa,
+            fv,
+            dfv,
+            fp,
+            dfp,
+            force: g.f0 * (a * fa * fv + fp),
+        }
     }
 }

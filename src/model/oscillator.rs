@@ -33,9 +33,14 @@ impl Oscillator {
         let omega_n = 2.0 * std::f64::consts::PI * c1 * f_d;
         let k_root = m_root * omega_n * omega_n;
         let b_root = 2.0 * m_root * omega_n; // = 4 pi m c1 f_d
-        // l_tot = 2 l0, so l_tot - l0 = l0.
+                                             // l_tot = 2 l0, so l_tot - l0 = l0.
         let x0_root = c3 * l0_root;
-        Oscillator { m: lambda * m_root, k: lambda * k_root, b: lambda * b_root, x0: lambda * x0_root }
+        Oscillator {
+            m: lambda * m_root,
+            k: lambda * k_root,
+            b: lambda * b_root,
+            x0: lambda * x0_root,
+        }
     }
 
     /// Natural angular frequency sqrt(k/m) (rad/s).

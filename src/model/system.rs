@@ -24,41 +24,106 @@ pub struct MuscleOscillator {
 }
 
 pub const OBSERVABLES: [Quantity; 11] = [
-    Quantity { name: "a", units: "1", long_name: "muscle activation" },
-    Quantity { name: "l_m", units: "m", long_name: "muscle length" },
-    Quantity { name: "v_m", units: "m s-1", long_name: "muscle velocity (shortening < 0)" },
-    Quantity { name: "F_m", units: "N", long_name: "muscle force" },
-    Quantity { name: "FA", units: "1", long_name: "active force-length factor" },
-    Quantity { name: "FV", units: "1", long_name: "force-velocity factor" },
-    Quantity { name: "FP", units: "1", long_name: "passive force-length factor" },
-    Quantity { name: "power", units: "W", long_name: "power delivered by the muscle, F_m xdot" },
-    Quantity { name: "lh", units: "1", long_name: "normalised muscle length l_m/l0" },
-    Quantity { name: "vh", units: "1", long_name: "normalised muscle velocity v_m/(l0 eps0)" },
-    Quantity { name: "F_norm", units: "1", long_name: "normalised muscle force F_m/F0" },
+    Quantity {
+        name: "a",
+        units: "1",
+        long_name: "muscle activation",
+    },
+    Quantity {
+        name: "l_m",
+        units: "m",
+        long_name: "muscle length",
+    },
+    Quantity {
+        name: "v_m",
+        units: "m s-1",
+        long_name: "muscle velocity (shortening < 0)",
+    },
+    Quantity {
+        name: "F_m",
+        units: "N",
+        long_name: "muscle force",
+    },
+    Quantity {
+        name: "FA",
+        units: "1",
+        long_name: "active force-length factor",
+    },
+    Quantity {
+        name: "FV",
+        units: "1",
+        long_name: "force-velocity factor",
+    },
+    Quantity {
+        name: "FP",
+        units: "1",
+        long_name: "passive force-length factor",
+    },
+    Quantity {
+        name: "power",
+        units: "W",
+        long_name: "power delivered by the muscle, F_m xdot",
+    },
+    Quantity {
+        name: "lh",
+        units: "1",
+        long_name: "normalised muscle length l_m/l0",
+    },
+    Quantity {
+        name: "vh",
+        units: "1",
+        long_name: "normalised muscle velocity v_m/(l0 eps0)",
+    },
+    Quantity {
+        name: "F_norm",
+        units: "1",
+        long_name: "normalised muscle force F_m/F0",
+    },
 ];
 
 impl MuscleOscillator {
     pub fn new(muscle: Muscle, oscillator: Oscillator) -> Self {
         let g = muscle.geometry;
         let states = [
-            StateVar { quantity: Quantity { name: "a", units: "1", long_name: "muscle activation" }, scale: 1.0 },
             StateVar {
-                quantity: Quantity { name: "x", units: "m", long_name: "oscillator position" },
+                quantity: Quantity {
+                    name: "a",
+                    units: "1",
+                    long_name: "muscle activation",
+                },
+                scale: 1.0,
+            },
+            StateVar {
+                quantity: Quantity {
+                    name: "x",
+                    units: "m",
+                    long_name: "oscillator position",
+                },
                 scale: g.l0,
             },
             StateVar {
-                quantity: Quantity { name: "xdot", units: "m s-1", long_name: "oscillator velocity" },
+                quantity: Quantity {
+                    name: "xdot",
+                    units: "m s-1",
+                    long_name: "oscillator velocity",
+                },
                 scale: g.v_scale,
             },
         ];
         let mut roots = Vec::new();
         let mut lh_breaks = Vec::new();
-        for curve in [&muscle.curves.active_force_length, &muscle.curves.passive_force_length] {
+        for curve in [
+            &muscle.curves.active_force_length,
+            &muscle.curves.passive_force_length,
+        ] {
             for c in curve.breakpoints() {
                 // One root function per distinct length, however many curves break there.
                 if !lh_breaks.contains(&c) {
                     lh_breaks.push(c);
-                    roots.push(RootSpec { name: format!("lh = {c} ({})", curve.name), turn: false });
+                    roots.push(RootSpec {
+                        name: format!("lh = {c} ({})", curve.name),
+                        turn: false,
+                    });
                 }
             }
         }
@@ -72,9 +137,19 @@ impl MuscleOscillator {
         }
         if !vh_breaks.contains(&0.0) {
             vh_breaks.push(0.0);
-            roots.push(RootSpec { name: "vh = 0 (turn)".into(), turn: true });
+            roots.push(RootSpec {
+                name: "vh = 0 (turn)".into(),
+                turn: true,
+            });
         }
-        MuscleOscillator { muscle, oscillator, states, roots, lh_breaks, vh_breaks }
+        MuscleOscillator {
+            muscle,
+            oscillator,
+            states,
+            roots,
+            lh_breaks,
+            vh_breaks,
+        }
     }
 
     #[inline]

@@ -88,7 +88,14 @@ struct Run<'a, M: Model + ?Sized> {
 }
 
 impl<M: Model + ?Sized> Run<'_, M> {
-    fn record_sample(&mut self, log: &mut CycleLog, n: u32, t: f64, u: f64, from_dense: bool) -> Result<(), Error> {
+    fn record_sample(
+        &mut self,
+        log: &mut CycleLog,
+        n: u32,
+        t: f64,
+        u: f64,
+        from_dense: bool,
+    ) -> Result<(), Error> {
         if from_dense {
             self.cv.dense_y(t, &mut self.y_tmp)?;
         } else {
@@ -186,7 +193,12 @@ pub fn simulate<M: Model + ?Sized>(model: &M, settings: &Settings) -> Result<Run
     let watched: Vec<usize> = (0..model.roots().len())
         .filter(|&i| settings.kink_restart || model.roots()[i].turn)
         .collect();
-    let driven = Driven { model, u: wave.u_max, watched, g_all: vec![0.0; model.roots().len()] };
+    let driven = Driven {
+        model,
+        u: wave.u_max,
+        watched,
+        g_all: vec![0.0; model.roots().len()],
+    };
     let cv = Cvode::new(driven, 0.0, &y0, &[0.0], &settings.solver)?;
     let mut run = Run {
         cv,
@@ -200,10 +212,14 @@ pub fn simulate<M: Model + ?Sized>(model: &M, settings: &Settings) -> Result<Run
     };
 
     let nsamp = settings.samples_per_cycle;
-    let on_phases: Vec<f64> =
-        (0..nsamp).map(|j| j as f64 / nsamp as f64).filter(|&p| p < wave.duty).collect();
-    let off_phases: Vec<f64> =
-        (0..nsamp).map(|j| j as f64 / nsamp as f64).filter(|&p| p >= wave.duty).collect();
+    let on_phases: Vec<f64> = (0..nsamp)
+        .map(|j| j as f64 / nsamp as f64)
+        .filter(|&p| p < wave.duty)
+        .collect();
+    let off_phases: Vec<f64> = (0..nsamp)
+        .map(|j| j as f64 / nsamp as f64)
+        .filter(|&p| p >= wave.duty)
+        .collect();
 
     let mut cycles: Vec<CycleRecord> = Vec::new();
     let mut whole = settings.whole_run.then(|| TimeSeries::new(quantities));

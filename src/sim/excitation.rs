@@ -24,7 +24,11 @@ impl SquareWave {
 
     /// Start of the on-phase of cycle n, its end (the falling edge), and the end of the cycle.
     pub fn edges(&self, n: u32) -> (f64, f64, f64) {
-        (self.time(n, 0.0), self.time(n, self.duty), self.time(n + 1, 0.0))
+        (
+            self.time(n, 0.0),
+            self.time(n, self.duty),
+            self.time(n + 1, 0.0),
+        )
     }
 
     /// u at phase `phase` in [0, 1) of a cycle.

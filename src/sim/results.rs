@@ -106,7 +106,10 @@ impl TimeSeries {
 
     /// The column of the named quantity.
     pub fn column(&self, name: &str) -> Option<&[f64]> {
-        self.quantities.iter().position(|q| q.name == name).map(|i| self.columns[i].as_slice())
+        self.quantities
+            .iter()
+            .position(|q| q.name == name)
+            .map(|i| self.columns[i].as_slice())
     }
 }
 
