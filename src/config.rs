@@ -12,6 +12,7 @@ use crate::model::bezier::Point;
 use crate::model::curves::{build_curve, CurveKind, MuscleCurves};
 use crate::model::muscle::{Muscle, MuscleParams};
 use crate::model::oscillator::Oscillator;
+use crate::model::physio::{ActiveForceLengthParams, ForceVelocityParams, PassiveForceLengthParams};
 use crate::model::system::MuscleOscillator;
 use crate::model::Model;
 use crate::sim::excitation::SquareWave;
@@ -131,40 +132,100 @@ impl Default for ScalingSection {
     }
 }
 
-/// `[curves.NAME]`: control points.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct CurveSpec {
-    pub points: Vec<Point>,
+/// `[curves.NAME]`: either the control points (`points = [[x, y], ...]`, the exchange
+/// format) or the physiological parameters of [`crate::model::physio`] from which they are
+/// computed.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum CurveSpec<P> {
+    Points { points: Vec<Point> },
+    Params(P),
+}
+
+impl<'de, P: serde::de::DeserializeOwned> Deserialize<'de> for CurveSpec<P> {
+    // By hand, so that errors name the key (an untagged enum would only say "no variant").
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        use serde::de::Error as _;
+        let table = toml::Table::deserialize(d)?;
+        fn inner<T: serde::de::DeserializeOwned>(v: toml::Value) -> Result<T, String> {
+            serde_path_to_error::deserialize(v).map_err(|e| {
+                let path = e.path().to_string();
+                let msg = e.into_inner().message().trim().replace('\n', " ");
+                if path == "." {
+                    msg
+                } else {
+                    format!("{path}: {msg}")
+                }
+            })
+        }
+        if let Some(points) = table.get("points") {
+            if let Some(k) = table.keys().find(|k| *k != "points") {
+                return Err(D::Error::custom(format!(
+                    "`{k}`: give either `points` or the physiological parameters, not both"
+                )));
+            }
+            let points = inner(points.clone()).map_err(|m| {
+                D::Error::custom(if m.starts_with('[') { format!("points{m}") } else { format!("points: {m}") })
+            })?;
+            return Ok(CurveSpec::Points { points });
+        }
+        Ok(CurveSpec::Params(inner(toml::Value::Table(table)).map_err(D::Error::custom)?))
+    }
+}
+
+impl<P> CurveSpec<P> {
+    /// The control points, given or computed.
+    pub fn points(&self, compute: impl Fn(&P) -> Result<Vec<Point>, String>) -> Result<Vec<Point>, String> {
+        match self {
+            CurveSpec::Points { points } => Ok(points.clone()),
+            CurveSpec::Params(p) => compute(p),
+        }
+    }
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct CurvesSection {
-    pub force_velocity: CurveSpec,
-    pub active_force_length: CurveSpec,
-    pub passive_force_length: CurveSpec,
+    pub force_velocity: CurveSpec<ForceVelocityParams>,
+    pub active_force_length: CurveSpec<ActiveForceLengthParams>,
+    pub passive_force_length: CurveSpec<PassiveForceLengthParams>,
 }
 
 impl Default for CurvesSection {
     fn default() -> Self {
-        let spec = |k: CurveKind| CurveSpec {
-            points: k.default_points(),
-        };
         CurvesSection {
-            force_velocity: spec(CurveKind::ForceVelocity),
-            active_force_length: spec(CurveKind::ActiveForceLength),
-            passive_force_length: spec(CurveKind::PassiveForceLength),
+            force_velocity: CurveSpec::Points { points: CurveKind::ForceVelocity.default_points() },
+            active_force_length: CurveSpec::Points {
+                points: CurveKind::ActiveForceLength.default_points(),
+            },
+            passive_force_length: CurveSpec::Points {
+                points: CurveKind::PassiveForceLength.default_points(),
+            },
         }
     }
 }
 
 impl CurvesSection {
-    pub fn get(&self, kind: CurveKind) -> &CurveSpec {
+    /// The control points of a curve: given, or computed from its parameters. Errors name the
+    /// parameter and what it may be.
+    pub fn points(&self, kind: CurveKind) -> Result<Vec<Point>, String> {
         match kind {
-            CurveKind::ForceVelocity => &self.force_velocity,
-            CurveKind::ActiveForceLength => &self.active_force_length,
-            CurveKind::PassiveForceLength => &self.passive_force_length,
+            CurveKind::ForceVelocity => self.force_velocity.points(ForceVelocityParams::control_points),
+            CurveKind::ActiveForceLength => {
+                self.active_force_length.points(ActiveForceLengthParams::control_points)
+            }
+            CurveKind::PassiveForceLength => {
+                self.passive_force_length.points(PassiveForceLengthParams::control_points)
+            }
+        }
+    }
+
+    /// Whether a curve is given by its parameters (else by its points).
+    pub fn is_parametric(&self, kind: CurveKind) -> bool {
+        match kind {
+            CurveKind::ForceVelocity => matches!(self.force_velocity, CurveSpec::Params(_)),
+            CurveKind::ActiveForceLength => matches!(self.active_force_length, CurveSpec::Params(_)),
+            CurveKind::PassiveForceLength => matches!(self.passive_force_length, CurveSpec::Params(_)),
         }
     }
 }
@@ -439,10 +500,14 @@ impl LoadedConfig {
         }
         positive("scaling.lambda", c.scaling.lambda)?;
         for kind in CurveKind::ALL {
-            build_curve(kind, &c.curves.get(kind).points).map_err(|err| Error::Config {
-                file: self.origin(&format!("curves.{}.points", kind.name())),
-                message: format!("curves.{}.points: {}", kind.name(), err.message),
-            })?;
+            let key = if c.curves.is_parametric(kind) {
+                format!("curves.{}", kind.name())
+            } else {
+                format!("curves.{}.points", kind.name())
+            };
+            let err = |message: String| Error::Config { file: self.origin(&key), message: format!("{key}: {message}") };
+            let points = c.curves.points(kind).map_err(err)?;
+            build_curve(kind, &points).map_err(|e| err(e.message))?;
         }
         let v = &c.solver;
         if !(v.rtol.is_finite() && v.rtol > 0.0 && v.rtol < 1.0) {
@@ -549,10 +614,11 @@ impl LoadedConfig {
             strain_rate_max: m.strain_rate_max,
             lambda: c.scaling.lambda,
         };
+        let pts = |k| c.curves.points(k).map_err(|m| Error::Config { file: self.source_name.clone(), message: m });
         let curves = MuscleCurves::new(
-            &c.curves.force_velocity.points,
-            &c.curves.active_force_length.points,
-            &c.curves.passive_force_length.points,
+            &pts(CurveKind::ForceVelocity)?,
+            &pts(CurveKind::ActiveForceLength)?,
+            &pts(CurveKind::PassiveForceLength)?,
         )
         .map_err(|e| Error::Config {
             file: self.source_name.clone(),
@@ -576,7 +642,13 @@ impl LoadedConfig {
         Ok(MuscleOscillator::new(
             Muscle::new(params, activation, curves),
             oscillator,
-        ))
+        )
+        .with_coefficients(crate::model::system::OscillatorCoefficients {
+            c1: o.c1,
+            c2: o.c2,
+            c3: o.c3,
+            f_d: self.f_d(),
+        }))
     }
 
     /// Simulation settings for `model`: absolute tolerances are `solver.atol` times each

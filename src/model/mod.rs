@@ -6,6 +6,7 @@ pub mod bezier;
 pub mod curves;
 pub mod muscle;
 pub mod oscillator;
+pub mod physio;
 pub mod system;
 
 use nalgebra::DMatrixViewMut;
@@ -61,4 +62,28 @@ pub trait Model: Send + Sync {
     /// Derived quantities reported in time series.
     fn observables(&self) -> &[Quantity];
     fn observe(&self, y: &[f64], u: f64, out: &mut [f64]);
+
+    /// Parameters the right-hand side can be differentiated by (analytically), named as in
+    /// the config (e.g. "c1"); "u" is the excitation itself. Empty by default.
+    fn param_names(&self) -> Vec<&'static str> {
+        Vec::new()
+    }
+    /// d(rhs)/d(theta_k) at (y, u), theta_k the k-th of [`Model::param_names`].
+    fn d_rhs_d_param(&self, _k: usize, _y: &[f64], _u: f64, out: &mut [f64]) {
+        out.fill(0.0);
+    }
+    /// d(power)/dy at (y, u). The default is a central difference (step 1e-7 of each state's
+    /// scale); formulations override it analytically.
+    fn d_power_dy(&self, y: &[f64], u: f64, out: &mut [f64]) {
+        let mut yp = y.to_vec();
+        for (i, sv) in self.states().iter().enumerate() {
+            let h = 1e-7 * sv.scale;
+            yp[i] = y[i] + h;
+            let p = self.power(&yp, u);
+            yp[i] = y[i] - h;
+            let m = self.power(&yp, u);
+            yp[i] = y[i];
+            out[i] = (p - m) / (2.0 * h);
+        }
+    }
 }
