@@ -1,5 +1,6 @@
 //! The `workloop` command line: one module per subcommand.
 
+mod curves;
 mod simulate;
 
 use clap::{Parser, Subcommand};
@@ -20,12 +21,15 @@ struct Cli {
 enum Command {
     /// Simulate until the cycle is steady; report P*, the work loop and solver statistics.
     Simulate(simulate::Args),
+    /// Print the curves' control points as TOML and plot the curves (like the paper's Fig 2).
+    Curves(curves::Args),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let outcome = match cli.command {
         Command::Simulate(a) => simulate::run(a),
+        Command::Curves(a) => curves::run(a),
     };
     match outcome {
         Ok(code) => ExitCode::from(code),

@@ -3,3 +3,4 @@
 pub mod atomic;
 pub mod hdf5;
 pub mod report;
+pub mod plot;

@@ -1,0 +1,191 @@
+//! Figures as PNG and SVG, drawn with plotters and the DejaVu Sans font shipped in
+//! `assets/fonts` (no system font libraries needed). Each file is rendered in memory and
+//! written under a temporary name, then renamed, like every other output.
+
+use crate::error::Error;
+use crate::io::atomic::AtomicOutput;
+use plotters::prelude::*;
+use plotters::style::{register_font, FontStyle};
+use std::path::{Path, PathBuf};
+use std::sync::Once;
+
+static FONT: Once = Once::new();
+
+fn register() {
+    FONT.call_once(|| {
+        let bytes: &'static [u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+        // Only fails on a malformed font, which the shipped one is not.
+        let _ = register_font("sans-serif", FontStyle::Normal, bytes);
+    });
+}
+
+/// How a series is drawn.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Mark {
+    Line,
+    /// Markers only (data, control points).
+    Points,
+    /// A line with markers at its vertices (a control polygon).
+    LinePoints,
+}
+
+#[derive(Clone, Debug)]
+pub struct Series {
+    pub label: String,
+    pub points: Vec<(f64, f64)>,
+    pub mark: Mark,
+    /// Index into the palette.
+    pub color: usize,
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct Panel {
+    pub title: String,
+    pub x_label: String,
+    pub y_label: String,
+    pub series: Vec<Series>,
+    /// Log scale on y (values must be > 0).
+    pub log_y: bool,
+}
+
+/// Panels laid out on a grid, `cols` wide.
+#[derive(Clone, Debug)]
+pub struct Figure {
+    pub panels: Vec<Panel>,
+    pub cols: usize,
+    /// Size of one panel in pixels.
+    pub panel_size: (u32, u32),
+}
+
+const PALETTE: [RGBColor; 6] = [
+    RGBColor(0, 0, 0),
+    RGBColor(200, 30, 30),
+    RGBColor(30, 90, 200),
+    RGBColor(20, 140, 60),
+    RGBColor(150, 150, 150),
+    RGBColor(220, 130, 0),
+];
+
+fn bounds(panel: &Panel) -> ((f64, f64), (f64, f64)) {
+    let mut x = (f64::INFINITY, f64::NEG_INFINITY);
+    let mut y = (f64::INFINITY, f64::NEG_INFINITY);
+    for s in &panel.series {
+        for &(a, b) in &s.points {
+            if a.is_finite() && b.is_finite() && (!panel.log_y || b > 0.0) {
+                x = (x.0.min(a), x.1.max(a));
+                y = (y.0.min(b), y.1.max(b));
+            }
+        }
+    }
+    let pad = |(lo, hi): (f64, f64), log: bool| {
+        if !lo.is_finite() {
+            return (0.0, 1.0);
+        }
+        if log {
+            return (lo / 2.0, hi * 2.0);
+        }
+        let span = if hi > lo { hi - lo } else { lo.abs().max(1.0) };
+        (lo - 0.05 * span, hi + 0.05 * span)
+    };
+    (pad(x, false), pad(y, panel.log_y))
+}
+
+fn draw<DB: DrawingBackend>(root: DrawingArea<DB, plotters::coord::Shift>, fig: &Figure) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let rows = fig.panels.len().div_ceil(fig.cols);
+    let areas = root.split_evenly((rows, fig.cols));
+    for (panel, area) in fig.panels.iter().zip(areas) {
+        let ((x0, x1), (y0, y1)) = bounds(panel);
+        let mut builder = ChartBuilder::on(&area);
+        builder
+            .caption(&panel.title, ("sans-serif", 16))
+            .margin(8)
+            .x_label_area_size(36)
+            .y_label_area_size(56);
+        macro_rules! body {
+            ($chart:expr) => {{
+                let mut chart = $chart;
+                chart
+                    .configure_mesh()
+                    .x_desc(panel.x_label.as_str())
+                    .y_desc(panel.y_label.as_str())
+                    .label_style(("sans-serif", 12))
+                    .axis_desc_style(("sans-serif", 13))
+                    .light_line_style(WHITE)
+                    .draw()
+                    .map_err(|e| e.to_string())?;
+                let mut labelled = false;
+                for s in &panel.series {
+                    let color = PALETTE[s.color % PALETTE.len()];
+                    let pts: Vec<(f64, f64)> =
+                        s.points.iter().copied().filter(|p| p.0.is_finite() && p.1.is_finite()).collect();
+                    if matches!(s.mark, Mark::Line | Mark::LinePoints) {
+                        let a = chart
+                            .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
+                            .map_err(|e| e.to_string())?;
+                        if !s.label.is_empty() {
+                            a.label(s.label.as_str()).legend(move |(x, y)| {
+                                PathElement::new(vec![(x, y), (x + 16, y)], color.stroke_width(2))
+                            });
+                            labelled = true;
+                        }
+                    }
+                    if matches!(s.mark, Mark::Points | Mark::LinePoints) {
+                        let a = chart
+                            .draw_series(pts.iter().map(|&p| Cross::new(p, 4, color.stroke_width(2))))
+                            .map_err(|e| e.to_string())?;
+                        if s.mark == Mark::Points && !s.label.is_empty() {
+                            a.label(s.label.as_str())
+                                .legend(move |(x, y)| Cross::new((x + 8, y), 4, color.stroke_width(2)));
+                            labelled = true;
+                        }
+                    }
+                }
+                if labelled {
+                    chart
+                        .configure_series_labels()
+                        .position(SeriesLabelPosition::UpperLeft)
+                        .label_font(("sans-serif", 12))
+                        .background_style(WHITE.mix(0.8))
+                        .border_style(BLACK)
+                        .draw()
+                        .map_err(|e| e.to_string())?;
+                }
+            }};
+        }
+        if panel.log_y {
+            body!(builder.build_cartesian_2d(x0..x1, (y0..y1).log_scale()).map_err(|e| e.to_string())?);
+        } else {
+            body!(builder.build_cartesian_2d(x0..x1, y0..y1).map_err(|e| e.to_string())?);
+        }
+    }
+    root.present().map_err(|e| e.to_string())?;
+    Ok(())
+}
+
+/// Writes `stem.png` and `stem.svg`. Returns the two paths.
+pub fn save(fig: &Figure, stem: &Path, force: bool) -> Result<Vec<PathBuf>, Error> {
+    register();
+    let rows = fig.panels.len().div_ceil(fig.cols) as u32;
+    let size = (fig.panel_size.0 * fig.cols as u32, fig.panel_size.1 * rows);
+    let png = stem.with_extension("png");
+    let svg = stem.with_extension("svg");
+    let (out_png, out_svg) = (AtomicOutput::prepare(&png, force)?, AtomicOutput::prepare(&svg, force)?);
+    let fail = |path: &Path, m: String| Error::Output { path: path.display().to_string(), message: m };
+
+    let mut buf = vec![0u8; (size.0 * size.1 * 3) as usize];
+    draw(BitMapBackend::with_buffer(&mut buf, size).into_drawing_area(), fig).map_err(|m| fail(&png, m))?;
+    image::save_buffer_with_format(out_png.tmp_path(), &buf, size.0, size.1, image::ColorType::Rgb8, image::ImageFormat::Png)
+        .map_err(|e| fail(&png, e.to_string()))?;
+
+    let mut text = String::new();
+    draw(SVGBackend::with_string(&mut text, size).into_drawing_area(), fig).map_err(|m| fail(&svg, m))?;
+    std::fs::write(out_svg.tmp_path(), text).map_err(|e| fail(&svg, e.to_string()))?;
+
+    out_png.commit()?;
+    out_svg.commit()?;
+    Ok(vec![png, svg])
+}
