@@ -10,6 +10,7 @@ pub mod config;
 pub mod error;
 #[allow(unsafe_code)]
 pub mod ffi;
+pub mod fit;
 pub mod io;
 pub mod model;
 pub mod sim;

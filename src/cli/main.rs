@@ -1,6 +1,7 @@
 //! The `workloop` command line: one module per subcommand.
 
 mod curves;
+mod fit;
 mod simulate;
 
 use clap::{Parser, Subcommand};
@@ -23,6 +24,8 @@ enum Command {
     Simulate(simulate::Args),
     /// Print the curves' control points as TOML and plot the curves (like the paper's Fig 2).
     Curves(curves::Args),
+    /// Fit a curve's physiological parameters to (x, y) data by global optimisation.
+    Fit(fit::Args),
 }
 
 fn main() -> ExitCode {
@@ -30,6 +33,7 @@ fn main() -> ExitCode {
     let outcome = match cli.command {
         Command::Simulate(a) => simulate::run(a),
         Command::Curves(a) => curves::run(a),
+        Command::Fit(a) => fit::run(a),
     };
     match outcome {
         Ok(code) => ExitCode::from(code),

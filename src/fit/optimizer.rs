@@ -1,0 +1,97 @@
+//! Bounded global maximisation by CMA-ES (the `cmaes` crate), shared by curve fitting and the
+//! oscillator optimisation.
+//!
+//! The search runs in the unit cube, mapped linearly onto the bounds. A candidate outside the
+//! cube is evaluated at its projection onto the cube, and the squared distance is added as a
+//! penalty. The objective is therefore never evaluated out of bounds, and the optimum lies
+//! inside them.
+
+use cmaes::{CMAESOptions, DVector};
+use std::sync::Mutex;
+
+/// One bounded parameter.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Bound {
+    pub name: String,
+    pub lo: f64,
+    pub hi: f64,
+}
+
+/// The result of a maximisation.
+#[derive(Clone, Debug)]
+pub struct Maximum {
+    pub x: Vec<f64>,
+    pub value: f64,
+    pub evaluations: usize,
+    /// Best value so far after each generation.
+    pub history: Vec<(usize, f64)>,
+}
+
+fn project(z: &DVector<f64>) -> (Vec<f64>, f64) {
+    let mut penalty = 0.0;
+    let zc = z
+        .iter()
+        .map(|&v| {
+            let c = v.clamp(0.0, 1.0);
+            penalty += (v - c) * (v - c);
+            c
+        })
+        .collect();
+    (zc, penalty)
+}
+
+fn to_bounds(z: &[f64], bounds: &[Bound]) -> Vec<f64> {
+    z.iter().zip(bounds).map(|(v, b)| b.lo + v * (b.hi - b.lo)).collect()
+}
+
+/// Maximises `f` over the box `bounds` from `start` (inside the box). `scale` sets the size of
+/// a penalty unit (about the spread of f expected). With `parallel`, each generation is
+/// evaluated on the rayon pool. `on_generation` sees (evaluations, best so far).
+pub fn maximize<F>(
+    f: F,
+    bounds: &[Bound],
+    start: &[f64],
+    seed: u64,
+    max_evals: usize,
+    scale: f64,
+    parallel: bool,
+    on_generation: &(dyn Fn(usize, f64) + Sync),
+) -> Maximum
+where
+    F: Fn(&[f64]) -> f64 + Sync,
+{
+    let z0: Vec<f64> = start.iter().zip(bounds).map(|(x, b)| (x - b.lo) / (b.hi - b.lo)).collect();
+    let best = Mutex::new((f64::NEG_INFINITY, z0.clone(), 0usize));
+    // CMA-ES minimises; failures (NaN) count as very bad rather than stopping the search.
+    let objective = |z: &DVector<f64>| {
+        let (zc, penalty) = project(z);
+        let v = f(&to_bounds(&zc, bounds));
+        let v = if v.is_finite() { v } else { -1e30 };
+        let mut b = best.lock().unwrap();
+        b.2 += 1;
+        if penalty == 0.0 && v > b.0 {
+            *b = (v, zc, b.2);
+        }
+        -(v - scale * 1e3 * penalty)
+    };
+    let mut history = Vec::new();
+    let mut state = CMAESOptions::new(z0, 0.25)
+        .seed(seed)
+        .max_function_evals(max_evals)
+        .tol_fun(1e-14 * scale.max(1e-300))
+        .tol_x(1e-12)
+        .build(objective)
+        .expect("valid CMA-ES options");
+    loop {
+        let done = if parallel { state.next_parallel() } else { state.next() };
+        let (v, _, n) = best.lock().unwrap().clone();
+        history.push((n, v));
+        on_generation(n, v);
+        if done.is_some() {
+            break;
+        }
+    }
+    drop(state);
+    let (value, z, evaluations) = best.into_inner().unwrap();
+    Maximum { x: to_bounds(&z, bounds), value, evaluations, history }
+}
