@@ -28,6 +28,10 @@ pub struct Args {
     /// Exit 0 even if the cycle limit is reached before the cycle is steady.
     #[arg(long)]
     allow_unsteady: bool,
+    /// Also compute dP*/dtheta for c1, c2, c3, f_d, D, u_max, f at the steady cycle (forward
+    /// sensitivities); shown in the summary and as a "gradient" object in --json.
+    #[arg(long)]
+    gradient: bool,
 }
 
 pub fn run(a: Args) -> Result<u8, Error> {
@@ -49,10 +53,73 @@ pub fn run(a: Args) -> Result<u8, Error> {
             eprintln!("wrote {}", path.display());
         }
     }
+    let gradient = if a.gradient && result.steady {
+        let y_star = result.last().state_start.clone();
+        let retune = loaded.config.oscillator.retune;
+        let params = workloop::reference::ParamSens { retune };
+        Some(workloop::reference::gradient(
+            &model, &settings, &y_star, params,
+        )?)
+    } else {
+        if a.gradient {
+            eprintln!("workloop: no gradient: the run is not steady");
+        }
+        None
+    };
     if a.json {
-        println!("{}", report::json_summary(&model, &result));
+        let mut v = report::json_summary(&model, &result);
+        if let Some(sh) = &result.shooting {
+            v["shooting"] = serde_json::to_value(sh).expect("serialises");
+        }
+        if let Some(g) = &gradient {
+            let mut o = serde_json::Map::new();
+            for (n, d) in g.names.iter().zip(&g.d_p_star) {
+                o.insert(format!("d_p_star_d_{n}"), serde_json::json!(d));
+            }
+            o.insert(
+                "units".into(),
+                serde_json::json!(
+                    "W kg-1 per unit of each parameter (c2 in kg/N, f_d and f in Hz)"
+                ),
+            );
+            o.insert("method".into(), serde_json::json!("CVODES forward sensitivities at the steady cycle, dy*/dtheta = (I - M)^-1 dy(T)/dtheta"));
+            v["gradient"] = serde_json::Value::Object(o);
+        }
+        println!("{v}");
     } else {
         print!("{}", report::human_summary(&result));
+        if let Some(sh) = &result.shooting {
+            if sh.converged {
+                let mult: Vec<String> = sh
+                    .floquet
+                    .iter()
+                    .map(|(re, im)| {
+                        if *im == 0.0 {
+                            format!("{re:.3e}")
+                        } else {
+                            format!("{re:.3e}{im:+.3e}i")
+                        }
+                    })
+                    .collect();
+                println!(
+                    "shooting  Newton converged in {} periods (residuals {}); Floquet multipliers [{}]: {}",
+                    sh.periods,
+                    sh.residuals.iter().map(|r| format!("{r:.1e}")).collect::<Vec<_>>().join(", "),
+                    mult.join(", "),
+                    if sh.stable { "stable" } else { "UNSTABLE" }
+                );
+            } else {
+                println!(
+                    "shooting  FAILED ({}); the cycle was found by plain cycling",
+                    sh.message
+                );
+            }
+        }
+        if let Some(g) = &gradient {
+            for (n, d) in g.names.iter().zip(&g.d_p_star) {
+                println!("dP*/d{n:<6} {d:.10e}");
+            }
+        }
     }
     if !result.steady {
         eprintln!(

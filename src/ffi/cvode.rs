@@ -20,6 +20,17 @@ pub trait OdeSystem {
     fn jacobian(&mut self, t: f64, y: &[f64], jac: &mut nalgebra::DMatrixViewMut<'_, f64>);
     fn quadrature_rhs(&mut self, t: f64, y: &[f64], qdot: &mut [f64]);
     fn roots(&mut self, t: f64, y: &[f64], g: &mut [f64]);
+    /// Right-hand side of forward sensitivity `is`: sdot = J(t, y) s + df/dp_is (see
+    /// [`Cvode::sens_init`]). The default is J s from [`OdeSystem::jacobian`], right for
+    /// sensitivities with respect to the initial state (no parameter term); systems with
+    /// parameters override it (analytic, never difference quotients).
+    fn sens_rhs(&mut self, t: f64, y: &[f64], _is: usize, s: &[f64], sdot: &mut [f64]) {
+        let n = y.len();
+        let mut jac = nalgebra::DMatrix::<f64>::zeros(n, n);
+        self.jacobian(t, y, &mut jac.as_view_mut());
+        let js = &jac * nalgebra::DVector::from_column_slice(s);
+        sdot.copy_from_slice(js.as_slice());
+    }
 }
 
 /// Linear multistep method.
@@ -407,6 +418,32 @@ extern "C" fn jac_trampoline<S: OdeSystem>(
     }
 }
 
+extern "C" fn sens_trampoline<S: OdeSystem>(
+    _ns: c_int,
+    t: sys::realtype,
+    y: sys::N_Vector,
+    _ydot: sys::N_Vector,
+    is: c_int,
+    ys: sys::N_Vector,
+    ysdot: sys::N_Vector,
+    ud: *mut c_void,
+    _tmp1: sys::N_Vector,
+    _tmp2: sys::N_Vector,
+) -> c_int {
+    // SAFETY: y, yS and ySdot are serial vectors of length n (clones of our y template).
+    unsafe {
+        guarded::<S>(ud, "sens_rhs", t, |s, n, _, _| {
+            s.sens_rhs(
+                t,
+                nv_slice(y, n),
+                is as usize,
+                nv_slice(ys, n),
+                nv_slice_mut(ysdot, n),
+            )
+        })
+    }
+}
+
 /// Stores SUNDIALS' messages instead of printing them to stderr.
 extern "C" fn err_handler<S: OdeSystem>(
     error_code: c_int,
@@ -439,11 +476,39 @@ extern "C" fn err_handler<S: OdeSystem>(
 
 // ---------------------------------------------------------------------------------------------
 
+/// The vectors of the forward sensitivities: CVODES copies what it is given at init, so
+/// these are our own buffers (initial values, tolerances, and the targets of CVodeGetSens).
+struct Sensitivities {
+    ns: usize,
+    s: Vec<NVector>,
+    /// Kept alive for CVodeSensSVtolerances (CVODES clones them, but owning them is harmless).
+    _atol: Vec<NVector>,
+}
+
+impl Sensitivities {
+    fn ptrs(&self) -> Vec<sys::N_Vector> {
+        self.s.iter().map(|v| v.v).collect()
+    }
+}
+
+/// Options of the forward sensitivities.
+#[derive(Clone, Debug)]
+pub struct SensOptions {
+    /// Relative tolerance of the sensitivities.
+    pub rtol: f64,
+    /// Absolute tolerances, one vector (length n) per sensitivity.
+    pub atol: Vec<Vec<f64>>,
+    /// Include the sensitivities in the error test (CVodeSetSensErrCon).
+    pub err_con: bool,
+}
+
 /// One CVODES integrator owning its system.
 pub struct Cvode<S: OdeSystem> {
     // Declaration order is drop order: CVODE memory first (it points at everything below),
     // then solvers and vectors, the user data, and the context last.
     mem: CvodeMem,
+    /// Forward sensitivities (CVodeSensInit1), when enabled.
+    sens: Option<Sensitivities>,
     nls: Option<NonlinearSolver>,
     ls: Option<LinearSolver>,
     mat: Option<DenseMatrix>,
@@ -590,6 +655,7 @@ impl<S: OdeSystem> Cvode<S> {
 
         let mut cv = Cvode {
             mem,
+            sens: None,
             nls,
             ls,
             mat,
@@ -733,6 +799,119 @@ impl<S: OdeSystem> Cvode<S> {
             self.ck(FlagKind::Cvode, "CVodeQuadReInit", f, t0)?;
         }
         Ok(())
+    }
+
+    /// Turns on forward sensitivities (CVodeSensInit1, staggered corrector) with the analytic
+    /// sensitivity right-hand side [`OdeSystem::sens_rhs`] and initial values `s0` (one vector
+    /// of length n per sensitivity). Call once, right after construction or a reinit.
+    pub fn sens_init(&mut self, s0: &[Vec<f64>], opts: &SensOptions) -> Result<()> {
+        use FlagKind::Cvode as C;
+        let ns = s0.len();
+        if ns == 0 {
+            return Err(CvodeError::Dimension {
+                what: "sensitivities (at least 1)",
+                expected: 1,
+                got: 0,
+            });
+        }
+        expect_len("sensitivity atol", ns, opts.atol.len())?;
+        let mut s = Vec::with_capacity(ns);
+        let mut atol = Vec::with_capacity(ns);
+        for (v, a) in s0.iter().zip(&opts.atol) {
+            expect_len("s0", self.n, v.len())?;
+            expect_len("sensitivity atol", self.n, a.len())?;
+            s.push(NVector::from_slice(v, &self._ctx, "N_VNew_Serial (sens)")?);
+            atol.push(NVector::from_slice(
+                a,
+                &self._ctx,
+                "N_VNew_Serial (sens atol)",
+            )?);
+        }
+        let sens = Sensitivities { ns, s, _atol: atol };
+        let mut ps = sens.ptrs();
+        let mut pa: Vec<sys::N_Vector> = sens._atol.iter().map(|v| v.v).collect();
+        let (mem, t0) = (self.mem.0, self.t);
+        // SAFETY: live memory block; ns serial vectors of length n, copied by CVODES.
+        let f = unsafe {
+            sys::CVodeSensInit1(
+                mem,
+                ns as c_int,
+                sys::CV_STAGGERED,
+                Some(sens_trampoline::<S>),
+                ps.as_mut_ptr(),
+            )
+        };
+        self.sens = Some(sens);
+        self.ck(C, "CVodeSensInit1", f, t0)?;
+        // SAFETY: as above.
+        let f = unsafe { sys::CVodeSensSVtolerances(mem, opts.rtol, pa.as_mut_ptr()) };
+        self.ck(C, "CVodeSensSVtolerances", f, t0)?;
+        let f = unsafe { sys::CVodeSetSensErrCon(mem, opts.err_con as c_int) };
+        self.ck(C, "CVodeSetSensErrCon", f, t0)?;
+        Ok(())
+    }
+
+    /// Number of forward sensitivities (0 when not enabled).
+    pub fn n_sens(&self) -> usize {
+        self.sens.as_ref().map_or(0, |s| s.ns)
+    }
+
+    /// Restart with sensitivities: [`Cvode::reinit`] then CVodeSensReInit(s0).
+    pub fn reinit_sens(&mut self, t0: f64, y0: &[f64], q0: &[f64], s0: &[Vec<f64>]) -> Result<()> {
+        self.reinit(t0, y0, q0)?;
+        let n = self.n;
+        let Some(sens) = self.sens.as_mut() else {
+            return Err(CvodeError::Dimension {
+                what: "sensitivities (sens_init not called)",
+                expected: s0.len(),
+                got: 0,
+            });
+        };
+        expect_len("s0", sens.ns, s0.len())?;
+        for (v, src) in sens.s.iter_mut().zip(s0) {
+            expect_len("s0", n, src.len())?;
+            v.as_mut_slice().copy_from_slice(src);
+        }
+        let mut ps = sens.ptrs();
+        // SAFETY: live memory block; our vectors, copied by CVODES.
+        let f = unsafe { sys::CVodeSensReInit(self.mem.0, sys::CV_STAGGERED, ps.as_mut_ptr()) };
+        self.ck(FlagKind::Cvode, "CVodeSensReInit", f, t0)?;
+        Ok(())
+    }
+
+    /// Sensitivities at the last return time (CVodeGetSens), one vector per sensitivity.
+    pub fn sens(&mut self) -> Result<Vec<Vec<f64>>> {
+        let Some(sens) = self.sens.as_ref() else {
+            return Ok(vec![]);
+        };
+        if self.steps_in_segment()? == 0 {
+            return Ok(sens.s.iter().map(|v| v.as_slice().to_vec()).collect());
+        }
+        let mut ps = sens.ptrs();
+        let mut tret = 0.0;
+        // SAFETY: live memory block; ns vectors of length n owned by self.
+        let f = unsafe { sys::CVodeGetSens(self.mem.0, &mut tret, ps.as_mut_ptr()) };
+        self.ck(FlagKind::Cvode, "CVodeGetSens", f, self.t)?;
+        let sens = self.sens.as_ref().expect("checked above");
+        Ok(sens.s.iter().map(|v| v.as_slice().to_vec()).collect())
+    }
+
+    /// Dense output of the sensitivities at t inside the last step (CVodeGetSensDky, k = 0).
+    pub fn dense_sens(&mut self, t: f64) -> Result<Vec<Vec<f64>>> {
+        if self.sens.is_none() {
+            return Ok(vec![]);
+        }
+        if !self.dense_check("dense_sens", t)? {
+            let sens = self.sens.as_ref().expect("checked above");
+            return Ok(sens.s.iter().map(|v| v.as_slice().to_vec()).collect());
+        }
+        let sens = self.sens.as_ref().expect("checked above");
+        let mut ps = sens.ptrs();
+        // SAFETY: live memory block; ns vectors of length n owned by self.
+        let f = unsafe { sys::CVodeGetSensDky(self.mem.0, t, 0, ps.as_mut_ptr()) };
+        self.ck(FlagKind::Cvode, "CVodeGetSensDky", f, t)?;
+        let sens = self.sens.as_ref().expect("checked above");
+        Ok(sens.s.iter().map(|v| v.as_slice().to_vec()).collect())
     }
 
     pub fn set_stop_time(&mut self, tstop: f64) -> Result<()> {

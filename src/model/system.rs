@@ -13,9 +13,22 @@ use super::oscillator::Oscillator;
 use super::{Model, Quantity, RootSpec, StateVar};
 use nalgebra::DMatrixViewMut;
 
+/// The oscillator's coefficients (Eqs 17-23), kept so the right-hand side can be
+/// differentiated by them ([`Model::d_rhs_d_param`]).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct OscillatorCoefficients {
+    pub c1: f64,
+    pub c2: f64,
+    pub c3: f64,
+    pub f_d: f64,
+}
+
 pub struct MuscleOscillator {
     pub muscle: Muscle,
     pub oscillator: Oscillator,
+    /// The coefficients the oscillator was built from; None: no parameter derivatives
+    /// (only "u").
+    pub coefficients: Option<OscillatorCoefficients>,
     states: [StateVar; 3],
     roots: Vec<RootSpec>,
     /// Root functions: g = lh - c for these c, then g = vh - c.
@@ -145,11 +158,18 @@ impl MuscleOscillator {
         MuscleOscillator {
             muscle,
             oscillator,
+            coefficients: None,
             states,
             roots,
             lh_breaks,
             vh_breaks,
         }
+    }
+
+    /// Records the coefficients the oscillator was built from (enables their derivatives).
+    pub fn with_coefficients(mut self, c: OscillatorCoefficients) -> Self {
+        self.coefficients = Some(c);
+        self
     }
 
     #[inline]
@@ -229,6 +249,53 @@ impl Model for MuscleOscillator {
 
     fn observables(&self) -> &[Quantity] {
         &OBSERVABLES
+    }
+
+    fn param_names(&self) -> Vec<&'static str> {
+        if self.coefficients.is_some() {
+            vec!["u", "c1", "c2", "c3", "f_d"]
+        } else {
+            vec!["u"]
+        }
+    }
+
+    /// ydot2 = F/m - w^2 (x - x0) - 2 w xdot with w = 2 pi c1 f_d, m proportional to c2 and
+    /// x0 = c3 l0 (scaled l0: l_tot - l0 = l0); da/dt depends on u.
+    fn d_rhs_d_param(&self, k: usize, y: &[f64], u: f64, out: &mut [f64]) {
+        out.fill(0.0);
+        let act = &self.muscle.activation;
+        if k == 0 {
+            out[0] = (1.0 - y[0] * (1.0 - act.beta)) / act.tau_act;
+            return;
+        }
+        let Some(c) = self.coefficients else { return };
+        let o = &self.oscillator;
+        let w = o.omega_n();
+        let d_dw = -2.0 * w * (y[1] - o.x0) - 2.0 * y[2];
+        let two_pi = 2.0 * std::f64::consts::PI;
+        out[2] = match k {
+            1 => d_dw * two_pi * c.f_d,
+            2 => {
+                let (l_m, v_m) = self.length_velocity(y);
+                -self.muscle.force(y[0], l_m, v_m).force / (o.m * c.c2)
+            }
+            3 => w * w * self.muscle.geometry.l0,
+            4 => d_dw * two_pi * c.c1,
+            _ => 0.0,
+        };
+        let _ = u;
+    }
+
+    /// power = F_m xdot: dF_m/da = F0 FA FV, dF_m/dx = -F0 (a FA' FV + FP') / l0,
+    /// dF_m/dxdot = -F0 a FA FV' / (l0 eps0).
+    fn d_power_dy(&self, y: &[f64], _u: f64, out: &mut [f64]) {
+        let (l_m, v_m) = self.length_velocity(y);
+        let f = self.muscle.force(y[0], l_m, v_m);
+        let g = &self.muscle.geometry;
+        let a = y[0];
+        out[0] = g.f0 * f.fa * f.fv * y[2];
+        out[1] = -g.f0 * (a * f.dfa * f.fv + f.dfp) / g.l0 * y[2];
+        out[2] = -g.f0 * a * f.fa * f.dfv / g.v_scale * y[2] + f.force;
     }
 
     fn observe(&self, y: &[f64], _u: f64, out: &mut [f64]) {

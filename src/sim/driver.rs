@@ -29,6 +29,20 @@ pub struct Settings {
     /// Locate the curve breakpoints and restart there; false: step through them under
     /// error control (turns are located and restarted at either way).
     pub kink_restart: bool,
+    /// How the steady cycle is found.
+    pub periodic: Periodic,
+}
+
+/// How the steady cycle is found (`solver.periodic`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Periodic {
+    /// Cycle after cycle from the initial state until the steady-state criterion holds.
+    #[default]
+    Cycling,
+    /// Newton shooting on the one-period map (monodromy matrix from forward sensitivities),
+    /// then two cycles from the fixed point for the records; plain cycling when Newton fails.
+    Shooting,
 }
 
 /// The model under a given excitation, as CVODE sees it.
@@ -177,13 +191,51 @@ impl<M: Model + ?Sized> Run<'_, M> {
     }
 }
 
-/// Simulates `model` under `settings` from its initial state until the cycle is steady or the
-/// cycle limit is reached (then `steady` is false: the caller decides what that means).
+/// Simulates `model` under `settings` until the cycle is steady or the cycle limit is reached
+/// (then `steady` is false: the caller decides what that means). With `Periodic::Shooting`
+/// the steady cycle's start is found by Newton shooting from the initial state and the
+/// records come from cycling from there; if Newton fails, the run says so on stderr and in
+/// `RunResult::shooting` and falls back to plain cycling from the initial state.
 pub fn simulate<M: Model + ?Sized>(model: &M, settings: &Settings) -> Result<RunResult, Error> {
+    let y0 = model.initial_state();
+    if settings.periodic == Periodic::Cycling {
+        return simulate_from(model, settings, &y0, model.initial_state_description());
+    }
+    let started = Instant::now();
+    let opts = crate::reference::ShootingOptions::new(settings.steady_tol);
+    let sh = crate::reference::shoot(model, settings, &y0, &opts);
+    let mut result = if sh.converged {
+        let mut cycling = settings.clone();
+        cycling.min_cycles = cycling.min_cycles.max(2);
+        let desc = format!(
+            "the periodic orbit's state at cycle start, found by Newton shooting ({} periods) from {}",
+            sh.periods,
+            model.initial_state_description()
+        );
+        simulate_from(model, &cycling, &sh.state, desc)?
+    } else {
+        eprintln!(
+            "workloop: Newton shooting failed ({}); falling back to plain cycling",
+            sh.message
+        );
+        simulate_from(model, settings, &y0, model.initial_state_description())?
+    };
+    result.shooting = Some(sh);
+    result.wall_time_s = started.elapsed().as_secs_f64();
+    Ok(result)
+}
+
+/// Plain cycling from `y0` at t = 0 (the start of an on-phase), described by `description`.
+pub fn simulate_from<M: Model + ?Sized>(
+    model: &M,
+    settings: &Settings,
+    y0: &[f64],
+    description: String,
+) -> Result<RunResult, Error> {
     let started = Instant::now();
     let wave = settings.wave;
     let scales: Vec<f64> = model.states().iter().map(|s| s.scale).collect();
-    let y0 = model.initial_state();
+    let y0 = y0.to_vec();
     let f = wave.frequency;
     let mass = model.muscle_mass();
     let quantities = model.observables();
@@ -310,7 +362,8 @@ pub fn simulate<M: Model + ?Sized>(model: &M, settings: &Settings) -> Result<Run
         edge_restarts,
         root_restarts: run.root_restarts,
         initial_state: y0,
-        initial_state_description: model.initial_state_description(),
+        initial_state_description: description,
+        shooting: None,
         wall_time_s: started.elapsed().as_secs_f64(),
     })
 }

@@ -5,5 +5,5 @@ pub mod driver;
 pub mod excitation;
 pub mod results;
 
-pub use driver::{simulate, Settings};
+pub use driver::{simulate, simulate_from, Periodic, Settings};
 pub use results::{CycleRecord, RunResult, TimeSeries, Turn, TurnKind};

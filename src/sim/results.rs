@@ -132,6 +132,9 @@ pub struct RunResult {
     pub initial_state: Vec<f64>,
     pub initial_state_description: String,
     pub wall_time_s: f64,
+    /// With `solver.periodic = "shooting"`: the Newton shooting (when it did not converge,
+    /// the run fell back to plain cycling from the initial state).
+    pub shooting: Option<crate::reference::ShootingResult>,
 }
 
 impl RunResult {

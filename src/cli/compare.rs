@@ -1,0 +1,42 @@
+//! `workloop compare REFERENCE.h5 OTHER`: max and RMS errors per state of another integrator's
+//! output against a reference (formats: `workloop::reference::compare`).
+
+use std::path::PathBuf;
+use workloop::reference::compare::compare_files;
+use workloop::Error;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// A reference file written by `workloop reference`.
+    reference: PathBuf,
+    /// The other integrator's output at the reference's times: CSV (header t,a,x,xdot) or
+    /// HDF5 (.h5/.hdf5/.nc: datasets t or time and the states, at the root or in /series).
+    other: PathBuf,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn run(a: Args) -> Result<u8, Error> {
+    let cols = compare_files(&a.reference, &a.other)?;
+    if a.json {
+        println!("{}", serde_json::to_string(&cols).expect("serialises"));
+    } else {
+        println!(
+            "state   max abs error  at t (s)       RMS error      max rel error  reference error"
+        );
+        for c in &cols {
+            println!(
+                "{:<7} {:<14.6e} {:<14.6} {:<14.6e} {:<14.6e} {}",
+                c.name,
+                c.max_abs,
+                c.t_max,
+                c.rms,
+                c.max_rel,
+                c.reference_error
+                    .map_or("-".to_string(), |e| format!("{e:.1e}"))
+            );
+        }
+    }
+    Ok(0)
+}

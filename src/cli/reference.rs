@@ -1,0 +1,132 @@
+//! `workloop reference`: the steady cycle and the run at the user's times on a ladder of
+//! tolerances, each number with its estimated error and correct digits.
+
+use std::path::PathBuf;
+use workloop::config::LoadedConfig;
+use workloop::io::atomic::AtomicOutput;
+use workloop::model::Model;
+use workloop::reference::file::{parse_times, write_reference};
+use workloop::reference::ladder::{reference, DEFAULT_RTOLS};
+use workloop::Error;
+
+/// Exit status when some ladder did not converge (the numbers are written, flagged).
+pub const EXIT_NOT_CERTIFIED: u8 = 4;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// The TOML configuration.
+    config: PathBuf,
+    /// Override a config key: SECTION.KEY=VALUE (VALUE is TOML; a bare word is a string).
+    #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
+    set: Vec<String>,
+    /// Write the reference to this HDF5 file.
+    #[arg(short = 'o', long = "output", value_name = "FILE.h5")]
+    output: Option<PathBuf>,
+    /// Overwrite an existing output file.
+    #[arg(long)]
+    force: bool,
+    /// Output times (s, from the initial state at t = 0): a comma-separated list or a file of
+    /// numbers. Default: output.samples_per_cycle uniform times per cycle over 3 cycles.
+    #[arg(long, value_name = "LIST|FILE")]
+    times: Option<String>,
+    /// The tolerance ladder, loosest first (default 1e-6,1e-7,...,1e-12).
+    #[arg(long, value_name = "LIST", value_delimiter = ',')]
+    rtols: Vec<f64>,
+    /// Print one JSON object instead of the human summary.
+    #[arg(long)]
+    json: bool,
+}
+
+fn line(name: &str, units: &str, e: &workloop::reference::ladder::Estimate) -> String {
+    if e.converged {
+        format!(
+            "{name:<14} {:.15e} {units} +- {:.1e}  ({} correct digits)\n",
+            e.value, e.error, e.digits
+        )
+    } else {
+        format!(
+            "{name:<14} {:.15e} {units}  NOT CERTIFIED (the ladder does not converge)\n",
+            e.value
+        )
+    }
+}
+
+pub fn run(a: Args) -> Result<u8, Error> {
+    let loaded = LoadedConfig::from_file(&a.config, &a.set)?;
+    let model = loaded.build_model()?;
+    let settings = loaded.settings(&model);
+    let times = match &a.times {
+        Some(t) => parse_times(t)?,
+        None => {
+            let n = loaded.config.output.samples_per_cycle;
+            (0..3 * n)
+                .map(|k| settings.wave.time(k / n, (k % n) as f64 / n as f64))
+                .collect()
+        }
+    };
+    let rtols: Vec<f64> = if a.rtols.is_empty() {
+        DEFAULT_RTOLS.to_vec()
+    } else {
+        a.rtols.clone()
+    };
+    if rtols.len() < 3 || rtols.iter().any(|r| !(*r > 0.0 && *r < 1.0)) {
+        return Err(Error::Config {
+            file: "--rtols".into(),
+            message: "give at least 3 tolerances in (0, 1), loosest first".into(),
+        });
+    }
+    let out = a
+        .output
+        .as_deref()
+        .map(|p| AtomicOutput::prepare(p, a.force))
+        .transpose()?;
+    let r = reference(&model, &settings, &rtols, &times)?;
+    for w in &r.warnings {
+        eprintln!("workloop: warning: {w}");
+    }
+    if let Some(out) = out {
+        write_reference(out.tmp_path(), &loaded, &model, &r)?;
+        let path = out.path().to_path_buf();
+        out.commit()?;
+        if !a.json {
+            eprintln!("wrote {}", path.display());
+        }
+    }
+    if a.json {
+        println!("{}", serde_json::to_string(&r).expect("serialises"));
+    } else {
+        let mut s = String::new();
+        s += &line("P*", "W/kg", &r.p_star);
+        s += &line("work", "J", &r.work);
+        for (i, sv) in model.states().iter().enumerate() {
+            s += &line(
+                &format!("start {}", sv.quantity.name),
+                sv.quantity.units,
+                &r.cycle_start[i],
+            );
+        }
+        for (i, sv) in model.states().iter().enumerate() {
+            let e = &r.series_summary[i];
+            if e.converged {
+                s += &format!(
+                    "series {:<7} max error {:.1e} {} over {} times ({} correct digits of max |{}| = {:.3e})\n",
+                    sv.quantity.name, e.error, sv.quantity.units, r.times.len(), e.digits, sv.quantity.name, e.magnitude
+                );
+            } else {
+                s += &format!(
+                    "series {:<7} NOT CERTIFIED (the ladder does not converge)\n",
+                    sv.quantity.name
+                );
+            }
+        }
+        s += "ladder         rtol      P* (W/kg)              method    periods\n";
+        for g in &r.rungs {
+            s += &format!(
+                "               {:<9.0e} {:<22.15} {:<9} {}\n",
+                g.rtol, g.p_star, g.method, g.periods
+            );
+        }
+        print!("{s}");
+    }
+    Ok(if r.converged { 0 } else { EXIT_NOT_CERTIFIED })
+}

@@ -1,0 +1,306 @@
+//! The reference file (HDF5, netCDF-4 compatible like the run output) and the output times.
+//!
+//! ```text
+//! /                 attributes:
+//!                     title, software, sundials_version, model   str
+//!                     format         str   "workloop-reference 1"
+//!                     initial_state  str   the initial state of the run at the output times
+//!                     converged      u8    1 if every ladder converged, else 0 (then see warnings)
+//!                     warnings       str   one line per quantity whose ladder did not converge
+//!                     p_star, p_star_error (W kg-1) f64, p_star_digits i64
+//!                     work, work_error (J) f64, work_digits i64
+//! /config           attributes (str): input, effective, overrides
+//! /ladder           rung(rung) i64 (dimension scale); rtol(rung), p_star(rung) W kg-1,
+//!                   work(rung) J, periods(rung) i64 (periods simulated to find the cycle),
+//!                   shooting(rung) u8 (1: Newton shooting, 0: fell back to cycling)
+//! /cycle_start      state(state) i64 (dimension scale), value(state), error(state),
+//!                   digits(state) i64; attribute names (str, space separated, e.g. "a x xdot")
+//! /series           the run from the initial state at the user's times, from dense output:
+//!                   time(time) s (dimension scale); <s>(time) for every state s (a, x, xdot)
+//!                   with units, long_name, and attributes error (f64, the bound over all
+//!                   times), digits (i64, relative to the largest |value|), converged (u8);
+//!                   attribute names (str) on the group: the state names in order
+//! ```
+
+use crate::config::LoadedConfig;
+use crate::error::Error;
+use crate::io::hdf5::{
+    array_attr, dimension, flag, group, num_attr, str_attr, variable, MODEL_REFERENCE,
+};
+use crate::model::Model;
+use crate::reference::ladder::Reference;
+use ::hdf5::File;
+use std::path::Path;
+
+pub const FORMAT: &str = "workloop-reference 1";
+
+/// Parses `--times`: the name of an existing file, or a comma-separated list. A file holds
+/// numbers separated by commas, spaces or newlines; `#` starts a comment. The times (s,
+/// absolute, from the initial state at t = 0) must be finite and >= 0; they are sorted.
+pub fn parse_times(arg: &str) -> Result<Vec<f64>, Error> {
+    let path = Path::new(arg);
+    let (text, source) = if path.is_file() {
+        (
+            std::fs::read_to_string(path).map_err(|e| Error::Input {
+                path: arg.into(),
+                message: format!("cannot read times: {e}"),
+            })?,
+            arg.to_string(),
+        )
+    } else {
+        (arg.to_string(), "--times".to_string())
+    };
+    let mut times = Vec::new();
+    for line in text.lines() {
+        let line = line.split('#').next().unwrap_or("");
+        for tok in line.split(|c: char| c == ',' || c.is_whitespace()) {
+            if tok.is_empty() {
+                continue;
+            }
+            let t: f64 = tok.parse().map_err(|_| Error::Input {
+                path: source.clone(),
+                message: format!("`{tok}` is not a time (a number of seconds)"),
+            })?;
+            if !t.is_finite() || t < 0.0 {
+                return Err(Error::Input {
+                    path: source.clone(),
+                    message: format!("time {tok} must be finite and >= 0"),
+                });
+            }
+            times.push(t);
+        }
+    }
+    if times.is_empty() {
+        return Err(Error::Input {
+            path: source,
+            message: "no times given".into(),
+        });
+    }
+    times.sort_by(f64::total_cmp);
+    Ok(times)
+}
+
+/// Writes the reference into `path` (created or truncated).
+pub fn write_reference(
+    path: &Path,
+    config: &LoadedConfig,
+    model: &dyn Model,
+    r: &Reference,
+) -> Result<(), Error> {
+    let fail = |message: String| Error::Hdf5 {
+        path: path.display().to_string(),
+        message,
+    };
+    let file = File::with_options()
+        .with_fcpl(|p| p.obj_track_times(false))
+        .create(path)
+        .map_err(|e| fail(format!("cannot create the file: {e}")))?;
+    write_all(&file, config, model, r).map_err(|e| fail(e.to_string()))?;
+    file.close()
+        .map_err(|e| fail(format!("cannot close the file: {e}")))
+}
+
+fn write_all(
+    file: &File,
+    config: &LoadedConfig,
+    model: &dyn Model,
+    r: &Reference,
+) -> ::hdf5::Result<()> {
+    str_attr(
+        file,
+        "title",
+        "Reference solution of the muscle-oscillator work loop, with certified error estimates",
+    )?;
+    str_attr(
+        file,
+        "software",
+        &format!("workloop {}", env!("CARGO_PKG_VERSION")),
+    )?;
+    str_attr(file, "sundials_version", crate::ffi::SUNDIALS_VERSION)?;
+    str_attr(file, "model", MODEL_REFERENCE)?;
+    str_attr(file, "format", FORMAT)?;
+    str_attr(file, "initial_state", &model.initial_state_description())?;
+    num_attr(file, "converged", flag(r.converged))?;
+    str_attr(file, "warnings", &r.warnings.join("\n"))?;
+    num_attr(file, "p_star", r.p_star.value)?;
+    num_attr(file, "p_star_error", r.p_star.error)?;
+    num_attr(file, "p_star_digits", r.p_star.digits as i64)?;
+    num_attr(file, "work", r.work.value)?;
+    num_attr(file, "work_error", r.work.error)?;
+    num_attr(file, "work_digits", r.work.digits as i64)?;
+
+    let g = group(file, "config")?;
+    str_attr(&g, "input", &config.source_text)?;
+    str_attr(&g, "effective", &config.effective_toml())?;
+    str_attr(&g, "overrides", &config.overrides.join("\n"))?;
+
+    let g = group(file, "ladder")?;
+    let idx: Vec<i64> = (0..r.rungs.len() as i64).collect();
+    let dim = dimension(
+        &g,
+        "rung",
+        &idx,
+        "1",
+        "rung of the tolerance ladder, loosest first",
+    )?;
+    let col = |f: &dyn Fn(&crate::reference::ladder::Rung) -> f64| {
+        r.rungs.iter().map(f).collect::<Vec<f64>>()
+    };
+    variable(
+        &g,
+        &dim,
+        "rtol",
+        &col(&|x| x.rtol),
+        "1",
+        "relative tolerance (= absolute, in units of each quantity's scale)",
+    )?;
+    variable(
+        &g,
+        &dim,
+        "p_star",
+        &col(&|x| x.p_star),
+        "W kg-1",
+        "P* at this rung",
+    )?;
+    variable(
+        &g,
+        &dim,
+        "work",
+        &col(&|x| x.work),
+        "J",
+        "work per cycle at this rung",
+    )?;
+    let periods: Vec<i64> = r.rungs.iter().map(|x| x.periods as i64).collect();
+    variable(
+        &g,
+        &dim,
+        "periods",
+        &periods,
+        "1",
+        "periods simulated to find the steady cycle",
+    )?;
+    let shooting: Vec<u8> = r
+        .rungs
+        .iter()
+        .map(|x| flag(x.method == "shooting"))
+        .collect();
+    variable(
+        &g,
+        &dim,
+        "shooting",
+        &shooting,
+        "1",
+        "1: Newton shooting, 0: plain cycling",
+    )?;
+
+    let states = model.states();
+    let names: Vec<&str> = states.iter().map(|s| s.quantity.name).collect();
+    let g = group(file, "cycle_start")?;
+    str_attr(&g, "names", &names.join(" "))?;
+    let idx: Vec<i64> = (0..states.len() as i64).collect();
+    let dim = dimension(&g, "state", &idx, "1", "state component index")?;
+    variable(
+        &g,
+        &dim,
+        "value",
+        &r.cycle_start.iter().map(|e| e.value).collect::<Vec<_>>(),
+        "",
+        "state at the start of the steady cycle (units of each state)",
+    )?;
+    variable(
+        &g,
+        &dim,
+        "error",
+        &r.cycle_start.iter().map(|e| e.error).collect::<Vec<_>>(),
+        "",
+        "estimated error",
+    )?;
+    variable(
+        &g,
+        &dim,
+        "digits",
+        &r.cycle_start
+            .iter()
+            .map(|e| e.digits as i64)
+            .collect::<Vec<_>>(),
+        "1",
+        "correct digits relative to max(|value|, scale)",
+    )?;
+
+    let g = group(file, "series")?;
+    str_attr(&g, "names", &names.join(" "))?;
+    let dim = dimension(&g, "time", &r.times, "s", "time from the initial state")?;
+    let tight = r.rungs.last().map(|x| x.series.clone()).unwrap_or_default();
+    for (i, sv) in states.iter().enumerate() {
+        let data: Vec<f64> = tight.iter().map(|y| y[i]).collect();
+        let ds = variable(
+            &g,
+            &dim,
+            sv.quantity.name,
+            &data,
+            sv.quantity.units,
+            sv.quantity.long_name,
+        )?;
+        let e = &r.series_summary[i];
+        num_attr(&ds, "error", e.error)?;
+        num_attr(&ds, "digits", e.digits as i64)?;
+        num_attr(&ds, "converged", flag(e.converged))?;
+    }
+    array_attr(file, "rtols", &col(&|x| x.rtol))?;
+    Ok(())
+}
+
+/// A time series of named state columns (a reference's or another integrator's).
+#[derive(Clone, Debug, Default)]
+pub struct StateSeries {
+    pub t: Vec<f64>,
+    pub names: Vec<String>,
+    pub columns: Vec<Vec<f64>>,
+    /// Per column: the certified error bound (references only).
+    pub error: Vec<Option<f64>>,
+}
+
+fn h5err(path: &Path) -> impl Fn(::hdf5::Error) -> Error + '_ {
+    move |e| Error::Input {
+        path: path.display().to_string(),
+        message: format!("HDF5: {e}"),
+    }
+}
+
+/// Reads the /series of a reference file.
+pub fn read_reference(path: &Path) -> Result<StateSeries, Error> {
+    let e = h5err(path);
+    let file = File::open(path).map_err(&e)?;
+    let format: String = file
+        .attr("format")
+        .and_then(|a| a.read_scalar::<::hdf5::types::VarLenUnicode>())
+        .map(|s| s.as_str().to_string())
+        .unwrap_or_default();
+    if format != FORMAT {
+        return Err(Error::Input {
+            path: path.display().to_string(),
+            message: format!(
+                "not a workloop reference file (format attribute `{format}`, expected `{FORMAT}`)"
+            ),
+        });
+    }
+    let g = file.group("series").map_err(&e)?;
+    let names: String = g
+        .attr("names")
+        .and_then(|a| a.read_scalar::<::hdf5::types::VarLenUnicode>())
+        .map(|s| s.as_str().to_string())
+        .map_err(&e)?;
+    let t: Vec<f64> = g.dataset("time").and_then(|d| d.read_raw()).map_err(&e)?;
+    let mut out = StateSeries {
+        t,
+        ..Default::default()
+    };
+    for name in names.split_whitespace() {
+        let ds = g.dataset(name).map_err(&e)?;
+        out.columns.push(ds.read_raw().map_err(&e)?);
+        out.error
+            .push(ds.attr("error").and_then(|a| a.read_scalar::<f64>()).ok());
+        out.names.push(name.to_string());
+    }
+    Ok(out)
+}

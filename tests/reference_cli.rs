@@ -1,0 +1,191 @@
+//! `workloop reference`, `workloop compare` and `simulate` with shooting and gradients, through
+//! the real binary.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use workloop::config::LoadedConfig;
+use workloop::reference::file::read_reference;
+use workloop::reference::ladder::rung_settings;
+use workloop::reference::trajectory;
+
+const BIN: &str = env!("CARGO_BIN_EXE_workloop");
+const TIMES: &str = "0,0.05,0.1,0.25,0.5,0.75,1,1.3,1.5,2,2.5";
+
+fn example() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/root.toml")
+}
+
+fn run(dir: &Path, args: &[&str]) -> Output {
+    Command::new(BIN)
+        .current_dir(dir)
+        .args(args)
+        .output()
+        .expect("run the workloop binary")
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+fn make_reference(dir: &Path) -> PathBuf {
+    let ex = example();
+    let o = run(
+        dir,
+        &[
+            "reference",
+            ex.to_str().unwrap(),
+            "-o",
+            "ref.h5",
+            "--times",
+            TIMES,
+            "--rtols",
+            "1e-7,1e-8,1e-9,1e-10",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let out = text(&o.stdout);
+    assert!(
+        out.contains("P*") && out.contains("correct digits"),
+        "{out}"
+    );
+    dir.join("ref.h5")
+}
+
+fn write_csv(path: &Path, t: &[f64], cols: &[Vec<f64>]) {
+    let mut s = String::from("# test integrator\nt,a,x,xdot,extra\n");
+    for k in 0..t.len() {
+        s += &format!(
+            "{:e},{:e},{:e},{:e},1\n",
+            t[k], cols[0][k], cols[1][k], cols[2][k]
+        );
+    }
+    std::fs::write(path, s).unwrap();
+}
+
+#[test]
+fn reference_then_compare_csv_and_hdf5() {
+    let dir = tempfile::tempdir().unwrap();
+    let refp = make_reference(dir.path());
+    let r = read_reference(&refp).unwrap();
+    assert_eq!(r.names, ["a", "x", "xdot"]);
+    assert_eq!(r.t.len(), 11);
+    assert!(r.error.iter().all(|e| e.unwrap() < 1e-7));
+
+    // Against itself (HDF5): zero.
+    let o = run(dir.path(), &["compare", "ref.h5", "ref.h5", "--json"]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    for c in v.as_array().unwrap() {
+        assert_eq!(c["max_abs"].as_f64().unwrap(), 0.0);
+    }
+
+    // A perturbed copy (CSV): exactly the perturbation.
+    let mut cols = r.columns.clone();
+    cols[0][3] += 1e-3;
+    write_csv(&dir.path().join("other.csv"), &r.t, &cols);
+    let o = run(dir.path(), &["compare", "ref.h5", "other.csv", "--json"]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let a = &v[0];
+    assert_eq!(a["name"], "a");
+    assert!((a["max_abs"].as_f64().unwrap() - 1e-3).abs() < 1e-12);
+    assert_eq!(a["t_max"].as_f64().unwrap(), r.t[3]);
+    assert!((a["rms"].as_f64().unwrap() - 1e-3 / (11f64).sqrt()).abs() < 1e-12);
+    assert!(v[1]["max_abs"].as_f64().unwrap() < 1e-15);
+
+    // A looser integrator: its error is resolved by the reference.
+    let lc = LoadedConfig::from_file(&example(), &[]).unwrap();
+    let model = lc.build_model().unwrap();
+    let loose = rung_settings(&model, &lc.settings(&model), 1e-5);
+    let y = trajectory(&model, &loose, &[0.0, 0.02, 0.0], &r.t).unwrap();
+    let y0 = workloop::model::Model::initial_state(&model);
+    assert_eq!(y0, [0.0, 0.02, 0.0]);
+    let cols: Vec<Vec<f64>> = (0..3).map(|i| y.iter().map(|s| s[i]).collect()).collect();
+    write_csv(&dir.path().join("loose.csv"), &r.t, &cols);
+    let o = run(dir.path(), &["compare", "ref.h5", "loose.csv"]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let out = text(&o.stdout);
+    assert!(
+        out.contains("max abs error") && out.lines().count() == 4,
+        "{out}"
+    );
+
+    // Wrong times are refused, naming the first mismatch.
+    let mut t = r.t.clone();
+    t[5] += 0.01;
+    write_csv(&dir.path().join("bad.csv"), &t, &r.columns);
+    let o = run(dir.path(), &["compare", "ref.h5", "bad.csv"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o.stderr).contains("time 5"), "{}", text(&o.stderr));
+}
+
+#[test]
+fn times_from_a_file_and_a_non_converging_ladder_is_flagged() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("times.txt"),
+        "# output times\n0.3 0.1\n0.2, 0.6\n",
+    )
+    .unwrap();
+    let ex = example();
+    // Tightest first: the differences grow, which the ladder must not certify.
+    let o = run(
+        dir.path(),
+        &[
+            "reference",
+            ex.to_str().unwrap(),
+            "-o",
+            "r.h5",
+            "--times",
+            "times.txt",
+            "--rtols",
+            "1e-9,1e-7,1e-5",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(4), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stderr).contains("does not converge"),
+        "{}",
+        text(&o.stderr)
+    );
+    assert!(
+        text(&o.stdout).contains("NOT CERTIFIED"),
+        "{}",
+        text(&o.stdout)
+    );
+    let r = read_reference(&dir.path().join("r.h5")).unwrap();
+    assert_eq!(r.t, [0.1, 0.2, 0.3, 0.6]);
+    let f = hdf5::File::open(dir.path().join("r.h5")).unwrap();
+    assert_eq!(f.attr("converged").unwrap().read_scalar::<u8>().unwrap(), 0);
+}
+
+#[test]
+fn simulate_with_shooting_and_gradient() {
+    let dir = tempfile::tempdir().unwrap();
+    let ex = example();
+    let o = run(
+        dir.path(),
+        &[
+            "simulate",
+            ex.to_str().unwrap(),
+            "--set",
+            "solver.periodic=shooting",
+            "--gradient",
+            "--json",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["shooting"]["converged"], true);
+    assert_eq!(v["shooting"]["stable"], true);
+    assert_eq!(v["shooting"]["floquet"].as_array().unwrap().len(), 3);
+    let g = v["gradient"].as_object().unwrap();
+    for p in ["c1", "c2", "c3", "f_d", "D", "u_max", "f"] {
+        assert!(g[&format!("d_p_star_d_{p}")].as_f64().unwrap().is_finite());
+    }
+    let o = run(dir.path(), &["simulate", ex.to_str().unwrap(), "--json"]);
+    let c: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let (ps, pc) = (v["p_star"].as_f64().unwrap(), c["p_star"].as_f64().unwrap());
+    assert!((ps - pc).abs() / pc < 1e-8, "{ps} vs {pc}");
+    assert!(c.get("shooting").is_none());
+}

@@ -1,0 +1,90 @@
+//! The certified error estimates are honest: on configs where a much tighter run is
+//! available, the true error of every reported value is below its estimate.
+
+use workloop::config::LoadedConfig;
+use workloop::model::Model;
+use workloop::reference::ladder::{estimate, reference, rung, rung_settings};
+
+fn honest(sets: &[&str]) {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    let lc = LoadedConfig::from_text("", "test", &sets).unwrap();
+    let model = lc.build_model().unwrap();
+    let base = lc.settings(&model);
+    let times: Vec<f64> = (0..120)
+        .map(|k| k as f64 * 0.0251)
+        .chain([0.5, 1.0])
+        .collect::<Vec<_>>();
+    let mut times = times;
+    times.sort_by(f64::total_cmp);
+    let r = reference(&model, &base, &[1e-6, 1e-7, 1e-8, 1e-9], &times).unwrap();
+    let truth = rung(&model, &rung_settings(&model, &base, 1e-12), &times).unwrap();
+    assert!(r.converged, "{sets:?}: {:?}", r.warnings);
+    let ok = |what: &str, e: &workloop::reference::ladder::Estimate, t: f64| {
+        let true_err = (e.value - t).abs();
+        assert!(
+            true_err <= e.error,
+            "{sets:?}: {what}: true error {true_err:e} > estimate {:e}",
+            e.error
+        );
+    };
+    ok("P*", &r.p_star, truth.p_star);
+    ok("work", &r.work, truth.work);
+    eprintln!(
+        "{sets:?}: P* = {} +- {:.1e} ({} digits; true error {:.1e})",
+        r.p_star.value,
+        r.p_star.error,
+        r.p_star.digits,
+        (r.p_star.value - truth.p_star).abs()
+    );
+    for g in &r.rungs {
+        eprintln!(
+            "{sets:?}: rtol {:e}: P* {} ({} by {} periods)",
+            g.rtol, g.p_star, g.method, g.periods
+        );
+    }
+    for (i, e) in r.cycle_start.iter().enumerate() {
+        ok(&format!("cycle start {i}"), e, truth.cycle_start[i]);
+    }
+    let mut worst_ratio: f64 = 0.0;
+    let tight = &r.rungs.last().unwrap().series;
+    for (i, e) in r.series_summary.iter().enumerate() {
+        for k in 0..times.len() {
+            let true_err = (tight[k][i] - truth.series[k][i]).abs();
+            assert!(
+                true_err <= e.error,
+                "{sets:?}: state {i} at t = {}: true error {true_err:e} > estimate {:e}",
+                times[k],
+                e.error
+            );
+            worst_ratio = worst_ratio.max(true_err / e.error);
+        }
+        eprintln!(
+            "{sets:?}: series {}: error bound {:.1e} ({} digits)",
+            model.states()[i].quantity.name,
+            e.error,
+            e.digits
+        );
+    }
+    eprintln!("{sets:?}: worst true/estimated error ratio over the series {worst_ratio:.2}");
+}
+
+#[test]
+fn estimate_is_honest_default() {
+    honest(&[]);
+}
+
+#[test]
+fn estimate_is_honest_stiff() {
+    honest(&["muscle.strain_rate_max=0.05", "muscle.tau_act=0.025"]);
+}
+
+#[test]
+fn non_converging_ladder_is_flagged() {
+    let e = estimate(&[1.0, 1.001, 0.999, 1.002, 0.998], 1.0);
+    assert!(!e.converged);
+    let e = estimate(&[1.0, 1.0 + 1e-4, 1.0 + 1.1e-4, 1.0 + 1.11e-4], 1.0);
+    assert!(e.converged);
+    assert!(e.error >= 1e-6 && e.digits == 5, "{e:?}");
+    // Two rungs cannot back anything.
+    assert!(!estimate(&[1.0, 1.0], 1.0).converged);
+}

@@ -1,0 +1,38 @@
+//! Polishing an optimum of P* with its exact gradient.
+
+use workloop::config::LoadedConfig;
+use workloop::reference::polish::polish;
+
+#[test]
+fn polish_reaches_a_stationary_point_and_raises_p_star() {
+    let sets: Vec<String> = ["solver.rtol=1e-10", "solver.steady_tol=1e-8"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    let lc = LoadedConfig::from_text("", "test", &sets).unwrap();
+    let r = polish(&lc, &["c3", "D"], &[(0.0, 1.5), (0.05, 0.95)], 40, 1e-6).unwrap();
+    eprintln!("{r:?}");
+    assert!(r.converged, "{}", r.message);
+    assert!(r.p_star > r.p_star_start);
+    assert!(r.scaled_gradient < 1e-6);
+}
+
+#[test]
+fn polish_four_oscillator_parameters() {
+    let sets: Vec<String> = ["solver.rtol=1e-10", "solver.steady_tol=1e-8"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    let lc = LoadedConfig::from_text("", "test", &sets).unwrap();
+    let r = polish(
+        &lc,
+        &["c1", "c2", "c3", "D"],
+        &[(0.2, 3.0), (0.05, 5.0), (0.0, 1.5), (0.05, 0.95)],
+        60,
+        1e-6,
+    )
+    .unwrap();
+    eprintln!("{r:?}");
+    assert!(r.converged, "{}", r.message);
+    assert!(r.p_star > r.p_star_start);
+}
