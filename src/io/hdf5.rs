@@ -92,7 +92,7 @@ use crate::model::system::MuscleOscillator;
 use crate::model::Model;
 use crate::sim::{RunResult, Settings, TimeSeries, TurnKind};
 
-type H5Result<T> = ::hdf5::Result<T>;
+pub(crate) type H5Result<T> = ::hdf5::Result<T>;
 
 /// The paper the model comes from, as stored in the root attribute `model`.
 pub const MODEL_REFERENCE: &str = "Ross, Nigam & Wakeling 2018, PLoS Comput Biol 14(4): e1006123";
@@ -122,8 +122,9 @@ pub fn write_run(
         .map_err(|e| fail(format!("cannot close the file: {e}")))
 }
 
-fn write_all(
-    file: &File,
+/// Everything of one run into `file` (the file's root, or a group of a larger file).
+pub(crate) fn write_all(
+    file: &Group,
     config: &LoadedConfig,
     model: &MuscleOscillator,
     settings: &Settings,
@@ -147,7 +148,10 @@ fn write_all(
 // Building blocks.
 
 /// `what` failed: prefixes the error with the object it was about.
-fn context<T, E: std::fmt::Display>(r: Result<T, E>, what: impl FnOnce() -> String) -> H5Result<T> {
+pub(crate) fn context<T, E: std::fmt::Display>(
+    r: Result<T, E>,
+    what: impl FnOnce() -> String,
+) -> H5Result<T> {
     r.map_err(|e| ::hdf5::Error::from(format!("{}: {e}", what())))
 }
 
@@ -160,7 +164,7 @@ fn child_path(loc: &Location, name: &str) -> String {
     }
 }
 
-fn group(parent: &Group, name: &str) -> H5Result<Group> {
+pub(crate) fn group(parent: &Group, name: &str) -> H5Result<Group> {
     context(
         parent
             .create_group_builder()
@@ -170,20 +174,20 @@ fn group(parent: &Group, name: &str) -> H5Result<Group> {
     )
 }
 
-fn str_attr(loc: &Location, name: &str, value: &str) -> H5Result<()> {
+pub(crate) fn str_attr(loc: &Location, name: &str, value: &str) -> H5Result<()> {
     let what = || format!("attribute {name} of {}", loc.name());
     let v: VarLenUnicode = context(value.parse::<VarLenUnicode>(), what)?;
     let attr = context(loc.new_attr::<VarLenUnicode>().shape(()).create(name), what)?;
     context(attr.write_scalar(&v), what)
 }
 
-fn num_attr<T: H5Type>(loc: &Location, name: &str, value: T) -> H5Result<()> {
+pub(crate) fn num_attr<T: H5Type>(loc: &Location, name: &str, value: T) -> H5Result<()> {
     let what = || format!("attribute {name} of {}", loc.name());
     let attr = context(loc.new_attr::<T>().shape(()).create(name), what)?;
     context(attr.write_scalar(&value), what)
 }
 
-fn array_attr<T: H5Type>(loc: &Location, name: &str, values: &[T]) -> H5Result<()> {
+pub(crate) fn array_attr<T: H5Type>(loc: &Location, name: &str, values: &[T]) -> H5Result<()> {
     context(
         loc.new_attr_builder().with_data(values).create(name),
         || format!("attribute {name} of {}", loc.name()),
@@ -191,7 +195,7 @@ fn array_attr<T: H5Type>(loc: &Location, name: &str, values: &[T]) -> H5Result<(
     .map(drop)
 }
 
-fn cf_attrs(ds: &Dataset, units: &str, long_name: &str) -> H5Result<()> {
+pub(crate) fn cf_attrs(ds: &Dataset, units: &str, long_name: &str) -> H5Result<()> {
     str_attr(ds, "units", units)?;
     str_attr(ds, "long_name", long_name)
 }
@@ -211,7 +215,7 @@ fn scalar<T: H5Type>(
 }
 
 /// A 1-D contiguous dataset with CF attributes (contiguous also when empty: no chunk index).
-fn dataset<T: H5Type>(
+pub(crate) fn dataset<T: H5Type>(
     g: &Group,
     name: &str,
     data: &[T],
@@ -236,7 +240,7 @@ fn dataset<T: H5Type>(
 }
 
 /// A dimension: a 1-D dataset named like the dimension and marked as its scale.
-fn dimension<T: H5Type>(
+pub(crate) fn dimension<T: H5Type>(
     g: &Group,
     name: &str,
     data: &[T],
@@ -251,7 +255,7 @@ fn dimension<T: H5Type>(
 }
 
 /// A variable along dimension `dim` (its scale attached on axis 0).
-fn variable<T: H5Type>(
+pub(crate) fn variable<T: H5Type>(
     g: &Group,
     dim: &Dataset,
     name: &str,
@@ -270,14 +274,14 @@ fn index_vec(n: usize) -> Vec<i64> {
     (0..n as i64).collect()
 }
 
-fn flag(b: bool) -> u8 {
+pub(crate) fn flag(b: bool) -> u8 {
     u8::from(b)
 }
 
 // ---------------------------------------------------------------------------------------------
 // The groups.
 
-fn write_root_attrs(file: &File, result: &RunResult) -> H5Result<()> {
+fn write_root_attrs(file: &Group, result: &RunResult) -> H5Result<()> {
     let last = result.last();
     str_attr(
         file,
@@ -303,7 +307,7 @@ fn write_root_attrs(file: &File, result: &RunResult) -> H5Result<()> {
     str_attr(file, "initial_state", &result.initial_state_description)
 }
 
-fn write_config(file: &File, config: &LoadedConfig) -> H5Result<()> {
+fn write_config(file: &Group, config: &LoadedConfig) -> H5Result<()> {
     let g = group(file, "config")?;
     str_attr(&g, "input", &config.source_text)?;
     str_attr(&g, "effective", &config.effective_toml())?;
@@ -311,7 +315,7 @@ fn write_config(file: &File, config: &LoadedConfig) -> H5Result<()> {
 }
 
 fn write_parameters(
-    file: &File,
+    file: &Group,
     config: &LoadedConfig,
     model: &MuscleOscillator,
     settings: &Settings,
@@ -415,7 +419,7 @@ fn write_parameters(
     Ok(())
 }
 
-fn write_curves(file: &File, model: &MuscleOscillator) -> H5Result<()> {
+fn write_curves(file: &Group, model: &MuscleOscillator) -> H5Result<()> {
     let curves = group(file, "curves")?;
     for kind in CurveKind::ALL {
         let (x_name, y_name) = match kind {
@@ -474,7 +478,7 @@ fn serde_name<T: serde::Serialize>(value: &T) -> H5Result<String> {
 }
 
 fn write_solver(
-    file: &File,
+    file: &Group,
     config: &LoadedConfig,
     settings: &Settings,
     result: &RunResult,
@@ -555,7 +559,7 @@ fn write_solver(
     Ok(())
 }
 
-fn write_series(file: &File, name: &str, series: &TimeSeries) -> H5Result<()> {
+pub(crate) fn write_series(file: &Group, name: &str, series: &TimeSeries) -> H5Result<()> {
     let g = group(file, name)?;
     let n = series.t.len();
     let same_length = series.u.len() == n
@@ -585,7 +589,7 @@ fn write_series(file: &File, name: &str, series: &TimeSeries) -> H5Result<()> {
     Ok(())
 }
 
-fn write_cycles(file: &File, model: &MuscleOscillator, result: &RunResult) -> H5Result<()> {
+fn write_cycles(file: &Group, model: &MuscleOscillator, result: &RunResult) -> H5Result<()> {
     let g = group(file, "cycles")?;
     let cs = &result.cycles;
     let col = |f: &dyn Fn(&crate::sim::CycleRecord) -> f64| cs.iter().map(f).collect::<Vec<f64>>();
@@ -702,7 +706,7 @@ fn write_cycles(file: &File, model: &MuscleOscillator, result: &RunResult) -> H5
     Ok(())
 }
 
-fn write_turns(file: &File, result: &RunResult) -> H5Result<()> {
+fn write_turns(file: &Group, result: &RunResult) -> H5Result<()> {
     let g = group(file, "turns")?;
     let (mut t, mut cycle, mut kind, mut lh) = (vec![], vec![], vec![], vec![]);
     for c in &result.cycles {

@@ -1,0 +1,152 @@
+//! `workloop sweep`.
+
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
+use workloop::sweep::{run_sweep, Options, Progress, Shard, Sweep};
+use workloop::Error;
+
+/// Exit status when some runs failed or were not steady (the file is written).
+pub const EXIT_RUNS_FAILED: u8 = 3;
+/// Exit status after an interruption (the journal and a partial file are written).
+pub const EXIT_INTERRUPTED: u8 = 130;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// The sweep spec (TOML): a base config and the axes to vary.
+    spec: PathBuf,
+    /// The HDF5 file to write (a journal OUT.h5.journal lives next to it while running).
+    #[arg(short = 'o', long = "output", value_name = "FILE.h5")]
+    output: PathBuf,
+    /// Worker threads (default: all cores).
+    #[arg(long, value_name = "N")]
+    threads: Option<usize>,
+    /// Run only block I of the runs (default: $SLURM_ARRAY_TASK_ID); needs --shard-count.
+    #[arg(long, value_name = "I")]
+    shard_index: Option<u64>,
+    /// Number of shards the runs are split into (always explicit).
+    #[arg(long, value_name = "K")]
+    shard_count: Option<u64>,
+    /// Finish an interrupted sweep from its journal (starts afresh when there is none).
+    #[arg(long)]
+    resume: bool,
+    /// Overwrite an existing output (and discard a journal).
+    #[arg(long)]
+    force: bool,
+    /// Also store each run's steady cycle under /series/run_<i>.
+    #[arg(long)]
+    save_series: bool,
+    /// Also store the results reshaped along the grid axes under /grid (whole sweeps only).
+    #[arg(long)]
+    grid: bool,
+    /// No progress display and no summary line.
+    #[arg(long, short = 'q')]
+    quiet: bool,
+    /// Exit 0 even if some runs failed or were not steady (they are recorded in the file).
+    #[arg(long)]
+    allow_failures: bool,
+    /// Seconds between progress lines when stderr is not a terminal.
+    #[arg(long, value_name = "S", default_value_t = 10.0)]
+    progress_interval: f64,
+    /// Least seconds between partial output files while running.
+    #[arg(long, value_name = "S", default_value_t = 30.0)]
+    checkpoint_interval: f64,
+}
+
+fn bad(flag: &str, message: String) -> Error {
+    Error::Config {
+        file: flag.into(),
+        message,
+    }
+}
+
+fn seconds(flag: &str, v: f64) -> Result<Duration, Error> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(Duration::from_secs_f64(v))
+    } else {
+        Err(bad(flag, format!("{v}: must be a number of seconds >= 0")))
+    }
+}
+
+pub fn run(a: Args) -> Result<u8, Error> {
+    let shard = match (a.shard_index, a.shard_count) {
+        (None, None) => Shard::WHOLE,
+        (Some(_), None) => {
+            return Err(bad(
+                "--shard-index",
+                "needs --shard-count K (the shard count is always explicit)".into(),
+            ))
+        }
+        (index, Some(count)) => {
+            let index =
+                match index {
+                    Some(i) => i,
+                    None => match std::env::var("SLURM_ARRAY_TASK_ID") {
+                        Ok(v) => v.trim().parse().map_err(|_| {
+                            bad(
+                                "SLURM_ARRAY_TASK_ID",
+                                format!("{v:?}: expected a shard index 0..{count}"),
+                            )
+                        })?,
+                        Err(_) => return Err(bad(
+                            "--shard-count",
+                            "needs --shard-index I (or SLURM_ARRAY_TASK_ID in a Slurm array job)"
+                                .into(),
+                        )),
+                    },
+                };
+            if count == 0 || index >= count {
+                return Err(bad(
+                    "--shard-index",
+                    format!("{index} of --shard-count {count}: must be in 0..{count} (and the count >= 1)"),
+                ));
+            }
+            Shard { index, count }
+        }
+    };
+    if a.threads == Some(0) {
+        return Err(bad("--threads", "0: must be >= 1".into()));
+    }
+    let sweep = Sweep::from_file(&a.spec)?;
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        // The first Ctrl-C (or SIGTERM, as Slurm sends at a time limit or scancel) stops starting
+        // runs: the journal and a partial file are written; a second one exits at once (the
+        // journal holds every finished run anyway).
+        let _ = ctrlc::set_handler(move || {
+            if stop.swap(true, Ordering::SeqCst) {
+                std::process::exit(EXIT_INTERRUPTED as i32);
+            }
+        });
+    }
+    let opts = Options {
+        threads: a.threads.unwrap_or(0),
+        shard,
+        save_series: a.save_series,
+        grid: a.grid,
+        resume: a.resume,
+        force: a.force,
+        progress: if a.quiet {
+            Progress::Quiet
+        } else {
+            Progress::Auto {
+                interval: seconds("--progress-interval", a.progress_interval)?,
+            }
+        },
+        checkpoint: seconds("--checkpoint-interval", a.checkpoint_interval)?,
+        stop,
+    };
+    let summary = run_sweep(&sweep, &a.output, &opts)?;
+    if !a.quiet || summary.interrupted {
+        eprintln!("{}", summary.line());
+    }
+    Ok(if summary.interrupted {
+        EXIT_INTERRUPTED
+    } else if summary.failures() > 0 && !a.allow_failures {
+        EXIT_RUNS_FAILED
+    } else {
+        0
+    })
+}

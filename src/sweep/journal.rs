@@ -1,0 +1,159 @@
+//! The append-only journal of finished runs, `OUT.h5.journal` next to the output.
+//!
+//! Line 1 is a JSON header naming the sweep (spec hash, run count, shard, series flag); every
+//! further line is one finished [`Row`] as JSON, floats as their IEEE bits (exact). Each row is
+//! written with one `write` call as soon as it is known (so it survives `kill -9` of the
+//! process: it is in the kernel), and the file is fsynced at least once a second and at the
+//! end (so it survives a crash of the machine up to the last second). A torn last line (a
+//! crash in the middle of a write) is dropped on reading and cut off before appending.
+
+use super::row::Row;
+use crate::error::Error;
+use serde::{Deserialize, Serialize};
+use std::fs::{File, OpenOptions};
+use std::io::{BufRead, BufReader, Write};
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Header {
+    pub workloop_sweep_journal: u32,
+    pub spec_hash: String,
+    pub runs: u64,
+    pub shard_index: u64,
+    pub shard_count: u64,
+    pub save_series: bool,
+}
+
+pub struct Journal {
+    file: File,
+    path: PathBuf,
+    last_sync: Instant,
+}
+
+/// The journal path of an output file: `OUT.h5` -> `OUT.h5.journal`.
+pub fn journal_path(output: &Path) -> PathBuf {
+    let mut p = output.as_os_str().to_owned();
+    p.push(".journal");
+    PathBuf::from(p)
+}
+
+fn err(path: &Path, message: String) -> Error {
+    Error::Output {
+        path: path.display().to_string(),
+        message,
+    }
+}
+
+impl Journal {
+    /// Creates (truncates) the journal with its header, durably.
+    pub fn create(path: &Path, header: &Header) -> Result<Journal, Error> {
+        let mut file = OpenOptions::new()
+            .write(true)
+            .create(true)
+            .truncate(true)
+            .open(path)
+            .map_err(|e| err(path, format!("cannot create the journal: {e}")))?;
+        let mut line = serde_json::to_string(header).expect("header serialises");
+        line.push('\n');
+        file.write_all(line.as_bytes())
+            .and_then(|()| file.sync_all())
+            .map_err(|e| err(path, format!("cannot write the journal: {e}")))?;
+        if let Some(dir) = path.parent() {
+            let dir = if dir.as_os_str().is_empty() {
+                Path::new(".")
+            } else {
+                dir
+            };
+            if let Ok(d) = File::open(dir) {
+                let _ = d.sync_all();
+            }
+        }
+        Ok(Journal {
+            file,
+            path: path.to_path_buf(),
+            last_sync: Instant::now(),
+        })
+    }
+
+    /// Reads a journal: its header and rows (a torn last line dropped), and opens it for
+    /// appending after the last complete line.
+    pub fn open(path: &Path) -> Result<(Journal, Header, Vec<Row>), Error> {
+        let f = File::open(path).map_err(|e| err(path, format!("cannot read the journal: {e}")))?;
+        let mut reader = BufReader::new(f);
+        let mut good_len: u64 = 0;
+        let mut header: Option<Header> = None;
+        let mut rows = Vec::new();
+        let mut line = String::new();
+        let mut lineno = 0;
+        loop {
+            line.clear();
+            let n = reader
+                .read_line(&mut line)
+                .map_err(|e| err(path, format!("cannot read the journal: {e}")))?;
+            if n == 0 {
+                break;
+            }
+            lineno += 1;
+            if !line.ends_with('\n') {
+                break; // torn by a crash: dropped
+            }
+            if header.is_none() {
+                header = Some(serde_json::from_str(&line).map_err(|e| {
+                    err(
+                        path,
+                        format!("is not a workloop sweep journal (line 1: {e})"),
+                    )
+                })?);
+            } else {
+                let row: Row = serde_json::from_str(&line)
+                    .map_err(|e| err(path, format!("journal line {lineno} is damaged: {e}")))?;
+                rows.push(row);
+            }
+            good_len += n as u64;
+        }
+        let header =
+            header.ok_or_else(|| err(path, "the journal is empty (no header line)".into()))?;
+        let file = OpenOptions::new()
+            .write(true)
+            .open(path)
+            .map_err(|e| err(path, format!("cannot open the journal for appending: {e}")))?;
+        file.set_len(good_len)
+            .map_err(|e| err(path, format!("cannot truncate the journal: {e}")))?;
+        let mut j = Journal {
+            file,
+            path: path.to_path_buf(),
+            last_sync: Instant::now(),
+        };
+        use std::io::Seek;
+        j.file
+            .seek(std::io::SeekFrom::End(0))
+            .map_err(|e| err(path, format!("cannot seek in the journal: {e}")))?;
+        Ok((j, header, rows))
+    }
+
+    /// Appends one row (one write call); fsyncs if the last fsync is over a second old.
+    pub fn append(&mut self, row: &Row) -> Result<(), Error> {
+        let mut line = serde_json::to_string(row).expect("row serialises");
+        line.push('\n');
+        self.file
+            .write_all(line.as_bytes())
+            .map_err(|e| err(&self.path, format!("cannot append to the journal: {e}")))?;
+        if self.last_sync.elapsed() >= Duration::from_secs(1) {
+            self.sync()?;
+        }
+        Ok(())
+    }
+
+    pub fn sync(&mut self) -> Result<(), Error> {
+        self.file
+            .sync_data()
+            .map_err(|e| err(&self.path, format!("cannot flush the journal: {e}")))?;
+        self.last_sync = Instant::now();
+        Ok(())
+    }
+
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+}

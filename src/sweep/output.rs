@@ -1,0 +1,507 @@
+//! The HDF5 file of a sweep (or of one shard of it), and reading it back for `merge` and
+//! `missing`.
+//!
+//! Built with the helpers of [`crate::io::hdf5`] (dimension scales, CF `units`/`long_name`),
+//! so xarray opens `/runs` with the dimension `run`. Layout:
+//!
+//! ```text
+//! /             attributes: title, software, sundials_version, model (str);
+//!                 spec_hash (str)      identity of the sweep (spec + base config texts)
+//!                 runs (i64)           runs in the whole sweep
+//!                 shard_index, shard_count (i64)   0 and 1 for a whole sweep or a merge
+//!                 run_start, run_stop (i64)        the block of runs this file holds
+//!                 complete (u8)        1 when no run of the block is pending
+//!                 ok, not_steady, failed, pending (i64)   counts of the rows' status
+//!                 save_series (u8)
+//! /spec         attributes (str): input (the spec's text), base (the base config's text)
+//! /runs         one row per run of the block:
+//!                 run(run)        i64  global run index (dimension scale)
+//!                 <KEY>(run)      the value of each varied config key, named by the key
+//!                                 (f64, i64, u8 for booleans, or str), e.g. excitation.u_max
+//!                 status(run)     str  ok | not_steady | failed | pending
+//!                 error(run)      str  why the run failed or is not steady ("" when ok)
+//!                 steady(run)     u8   1 when status is ok
+//!                 p_star, work, residual, p_star_change, lh_min, lh_max, vh_min, vh_max (f64;
+//!                                 NaN when failed or pending)
+//!                 cycles, steady_cycle, steps, rhs_evals, rhs_evals_jac, jac_evals,
+//!                 lin_setups, err_test_fails, nonlin_iters, nonlin_conv_fails, root_evals,
+//!                 quad_rhs_evals, reinits, edge_restarts, root_restarts (i64; -1 when not
+//!                                 available)
+//! /grid         (with --grid, whole sweeps only) the same result variables reshaped to the
+//!               grid: one dimension per axis, in the spec's order. A single-key axis is a
+//!               dimension named like its key (or its `name`) whose values are the key's
+//!               values; a zipped axis is a dimension named by its `name` (default axisN),
+//!               index 0..n-1, with one coordinate variable per zipped key along it.
+//! /series/run_<i>   (with --save-series) the steady (last) cycle of run i, laid out as
+//!               /steady_cycle of `workloop simulate` (time dimension, u, observables, cycle).
+//! ```
+//!
+//! Nothing time-dependent is stored (no wall times, no timestamps), so the same rows give the
+//! same file: a resumed or merged sweep equals an uninterrupted one run for run.
+
+use super::row::{Row, Series, Status, FLOAT_COLUMNS, INT_COLUMNS};
+use super::spec::{shard_range, Sweep, ValueKind};
+use crate::error::Error;
+use crate::ffi::h5ds;
+use crate::io::hdf5::{
+    cf_attrs, context, dimension, group, num_attr, str_attr, variable, write_series, H5Result,
+    MODEL_REFERENCE,
+};
+use crate::model::Model;
+use crate::sim::TimeSeries;
+use ::hdf5::types::VarLenUnicode;
+use ::hdf5::{Dataset, File, Group, H5Type};
+use ndarray::{ArrayD, IxDyn};
+use std::path::Path;
+
+/// Which block of the sweep a file holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Shard {
+    pub index: u64,
+    pub count: u64,
+}
+
+impl Shard {
+    pub const WHOLE: Shard = Shard { index: 0, count: 1 };
+    pub fn range(self, runs: u64) -> (u64, u64) {
+        shard_range(runs, self.index, self.count)
+    }
+}
+
+fn vlen(s: &str) -> H5Result<VarLenUnicode> {
+    context(s.parse::<VarLenUnicode>(), || format!("string {s:?}"))
+}
+
+fn vlens(v: &[&str]) -> H5Result<Vec<VarLenUnicode>> {
+    v.iter().map(|s| vlen(s)).collect()
+}
+
+/// The observables of the sweep's model (the time-series columns).
+pub fn observables(sweep: &Sweep) -> Result<Vec<crate::model::Quantity>, Error> {
+    Ok(sweep.config(0)?.build_model()?.observables().to_vec())
+}
+
+/// Writes the rows of `shard` (`rows[i]` is run `start + i`; `None` is pending) to `path`.
+pub fn write_sweep(
+    path: &Path,
+    sweep: &Sweep,
+    shard: Shard,
+    rows: &[Option<Row>],
+    save_series: bool,
+    grid: bool,
+) -> Result<(), Error> {
+    let fail = |message: String| Error::Hdf5 {
+        path: path.display().to_string(),
+        message,
+    };
+    let (start, stop) = shard.range(sweep.runs);
+    assert_eq!(rows.len() as u64, stop - start, "rows of the whole block");
+    let quantities = if save_series {
+        observables(sweep)?
+    } else {
+        vec![]
+    };
+    let file = File::with_options()
+        .with_fcpl(|p| p.obj_track_times(false))
+        .create(path)
+        .map_err(|e| fail(format!("cannot create the file: {e}")))?;
+    write_all(&file, sweep, shard, rows, save_series, grid, &quantities)
+        .map_err(|e| fail(e.to_string()))?;
+    file.close()
+        .map_err(|e| fail(format!("cannot close the file: {e}")))
+}
+
+fn write_all(
+    file: &File,
+    sweep: &Sweep,
+    shard: Shard,
+    rows: &[Option<Row>],
+    save_series: bool,
+    grid: bool,
+    quantities: &[crate::model::Quantity],
+) -> H5Result<()> {
+    let (start, stop) = shard.range(sweep.runs);
+    let count = |s: Status| -> i64 {
+        rows.iter()
+            .filter(|r| r.as_ref().map_or(Status::Pending, |r| r.status) == s)
+            .count() as i64
+    };
+    str_attr(
+        file,
+        "title",
+        "Sweep of work loops of a Hill-type muscle in series with a critically damped oscillator",
+    )?;
+    str_attr(
+        file,
+        "software",
+        &format!("workloop {}", env!("CARGO_PKG_VERSION")),
+    )?;
+    str_attr(file, "sundials_version", crate::ffi::SUNDIALS_VERSION)?;
+    str_attr(file, "model", MODEL_REFERENCE)?;
+    str_attr(file, "spec_hash", &sweep.hash)?;
+    num_attr(file, "runs", sweep.runs as i64)?;
+    num_attr(file, "shard_index", shard.index as i64)?;
+    num_attr(file, "shard_count", shard.count as i64)?;
+    num_attr(file, "run_start", start as i64)?;
+    num_attr(file, "run_stop", stop as i64)?;
+    let pending = count(Status::Pending);
+    num_attr(file, "complete", u8::from(pending == 0))?;
+    num_attr(file, "ok", count(Status::Ok))?;
+    num_attr(file, "not_steady", count(Status::NotSteady))?;
+    num_attr(file, "failed", count(Status::Failed))?;
+    num_attr(file, "pending", pending)?;
+    num_attr(file, "save_series", u8::from(save_series))?;
+    let spec = group(file, "spec")?;
+    str_attr(&spec, "input", &sweep.spec_text)?;
+    str_attr(&spec, "base", &sweep.base_text)?;
+
+    let g = group(file, "runs")?;
+    let runs: Vec<i64> = (start as i64..stop as i64).collect();
+    let run = dimension(&g, "run", &runs, "1", "run index in the sweep (from 0)")?;
+    // The varied keys.
+    for (k, a) in sweep.axes.iter().enumerate() {
+        for d in &a.dims {
+            let idx: Vec<usize> = (start..stop).map(|i| sweep.indices(i)[k]).collect();
+            let long = format!("config key {} (varied)", d.key);
+            key_variable(&g, &run, &d.key, d, &idx, &long)?;
+        }
+    }
+    columns(&g, &[&run], rows)?;
+
+    if grid {
+        if shard.count != 1 {
+            return Err(::hdf5::Error::from(
+                "--grid needs the whole sweep (merge the shards with --grid)",
+            ));
+        }
+        let gg = group(file, "grid")?;
+        let mut scales = Vec::new();
+        for a in &sweep.axes {
+            let all: Vec<usize> = (0..a.len()).collect();
+            if a.zipped {
+                let idx: Vec<i64> = (0..a.len() as i64).collect();
+                let dim = dimension(
+                    &gg,
+                    &a.name,
+                    &idx,
+                    "1",
+                    &format!("index along the zipped axis {}", a.name),
+                )?;
+                for d in &a.dims {
+                    key_variable(
+                        &gg,
+                        &dim,
+                        &d.key,
+                        d,
+                        &all,
+                        &format!("config key {} (zipped along {})", d.key, a.name),
+                    )?;
+                }
+                scales.push(dim);
+            } else {
+                let d = &a.dims[0];
+                let ds = key_variable_raw(&gg, &a.name, d, &all)?;
+                cf_attrs(&ds, "1", &format!("config key {} (varied)", d.key))?;
+                context(h5ds::set_scale(&ds, &a.name), || {
+                    format!("marking {} as a dimension scale", ds.name())
+                })?;
+                scales.push(ds);
+            }
+        }
+        let refs: Vec<&Dataset> = scales.iter().collect();
+        columns(&gg, &refs, rows)?;
+    }
+
+    if save_series {
+        let sg = group(file, "series")?;
+        let width = (sweep.runs.max(1) - 1).to_string().len();
+        for r in rows.iter().flatten() {
+            if let Some(s) = &r.series {
+                let ts = TimeSeries {
+                    quantities: quantities.to_vec(),
+                    t: s.t.clone(),
+                    u: s.u.clone(),
+                    cycle: s.cycle.clone(),
+                    columns: s.columns.clone(),
+                };
+                write_series(&sg, &format!("run_{:0width$}", r.run), &ts)?;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// An N-D dataset (contiguous) with its scales attached on each axis.
+fn nd_variable<T: H5Type>(
+    g: &Group,
+    dims: &[&Dataset],
+    name: &str,
+    data: Vec<T>,
+    units: &str,
+    long_name: &str,
+) -> H5Result<()> {
+    if dims.len() == 1 {
+        variable(g, dims[0], name, &data, units, long_name)?;
+        return Ok(());
+    }
+    let shape: Vec<usize> = dims.iter().map(|d| d.size()).collect();
+    let arr = context(ArrayD::from_shape_vec(IxDyn(&shape), data), || {
+        format!("shaping {name} to the grid")
+    })?;
+    let ds = context(
+        g.new_dataset_builder()
+            .no_chunk()
+            .with_data(&arr)
+            .create(name),
+        || format!("creating dataset {name}"),
+    )?;
+    cf_attrs(&ds, units, long_name)?;
+    for (k, d) in dims.iter().enumerate() {
+        context(h5ds::attach_scale(&ds, d, k as u32), || {
+            format!("attaching dimension {} to {}", d.name(), ds.name())
+        })?;
+    }
+    Ok(())
+}
+
+/// The result columns along `dims` (rows in run order).
+fn columns(g: &Group, dims: &[&Dataset], rows: &[Option<Row>]) -> H5Result<()> {
+    let status: Vec<&str> = rows
+        .iter()
+        .map(|r| r.as_ref().map_or(Status::Pending, |r| r.status).name())
+        .collect();
+    let error: Vec<&str> = rows
+        .iter()
+        .map(|r| r.as_ref().map_or("", |r| r.error.as_str()))
+        .collect();
+    nd_variable(
+        g,
+        dims,
+        "status",
+        vlens(&status)?,
+        "1",
+        "how the run ended: ok, not_steady, failed or pending",
+    )?;
+    nd_variable(
+        g,
+        dims,
+        "error",
+        vlens(&error)?,
+        "1",
+        "why the run failed or is not steady (empty when ok)",
+    )?;
+    let steady: Vec<u8> = status.iter().map(|s| u8::from(*s == "ok")).collect();
+    nd_variable(
+        g,
+        dims,
+        "steady",
+        steady,
+        "1",
+        "1 when the steady-state criterion was met",
+    )?;
+    for (c, (name, units, long)) in FLOAT_COLUMNS.iter().enumerate() {
+        let v: Vec<f64> = rows
+            .iter()
+            .map(|r| r.as_ref().map_or(f64::NAN, |r| r.floats[c]))
+            .collect();
+        nd_variable(g, dims, name, v, units, long)?;
+    }
+    for (c, (name, long)) in INT_COLUMNS.iter().enumerate() {
+        let v: Vec<i64> = rows
+            .iter()
+            .map(|r| r.as_ref().map_or(-1, |r| r.ints[c]))
+            .collect();
+        nd_variable(g, dims, name, v, "1", long)?;
+    }
+    Ok(())
+}
+
+fn key_variable_raw(
+    g: &Group,
+    name: &str,
+    d: &super::spec::Dim,
+    idx: &[usize],
+) -> H5Result<Dataset> {
+    let builder = || g.new_dataset_builder().no_chunk();
+    let what = || format!("creating dataset {name}");
+    Ok(match d.kind {
+        ValueKind::Float => {
+            let v: Vec<f64> = idx.iter().map(|&j| d.floats()[j]).collect();
+            context(builder().with_data(&v).create(name), what)?
+        }
+        ValueKind::Integer => {
+            let v: Vec<i64> = idx
+                .iter()
+                .map(|&j| d.values[j].as_integer().unwrap_or(0))
+                .collect();
+            context(builder().with_data(&v).create(name), what)?
+        }
+        ValueKind::Bool => {
+            let v: Vec<u8> = idx
+                .iter()
+                .map(|&j| u8::from(d.values[j].as_bool().unwrap_or(false)))
+                .collect();
+            context(builder().with_data(&v).create(name), what)?
+        }
+        ValueKind::Str => {
+            let v: Vec<VarLenUnicode> = idx
+                .iter()
+                .map(|&j| vlen(d.values[j].as_str().unwrap_or("")))
+                .collect::<H5Result<_>>()?;
+            context(builder().with_data(&v).create(name), what)?
+        }
+    })
+}
+
+fn key_variable(
+    g: &Group,
+    dim: &Dataset,
+    name: &str,
+    d: &super::spec::Dim,
+    idx: &[usize],
+    long_name: &str,
+) -> H5Result<()> {
+    let ds = key_variable_raw(g, name, d, idx)?;
+    cf_attrs(&ds, "1", long_name)?;
+    context(h5ds::attach_scale(&ds, dim, 0), || {
+        format!("attaching dimension {} to {}", dim.name(), ds.name())
+    })
+}
+
+/// A sweep file read back.
+#[derive(Debug)]
+pub struct SweepFile {
+    pub spec_hash: String,
+    pub runs: u64,
+    pub shard: Shard,
+    pub run_start: u64,
+    pub run_stop: u64,
+    pub complete: bool,
+    pub save_series: bool,
+    pub spec_text: String,
+    pub base_text: String,
+    /// The rows that are not pending, in run order (only when asked for).
+    pub rows: Vec<Row>,
+}
+
+fn read_attr_str(loc: &::hdf5::Location, name: &str) -> H5Result<String> {
+    let v: VarLenUnicode = loc.attr(name)?.read_scalar()?;
+    Ok(v.as_str().to_string())
+}
+
+fn read_attr_i64(loc: &::hdf5::Location, name: &str) -> H5Result<i64> {
+    loc.attr(name)?.read_scalar::<i64>()
+}
+
+/// Reads a sweep file's identity (and its rows when `rows`); an error says the file is not
+/// a workloop sweep file.
+pub fn read_sweep(path: &Path, rows: bool) -> Result<SweepFile, Error> {
+    let bad = |m: String| Error::Input {
+        path: path.display().to_string(),
+        message: m,
+    };
+    let file = File::open(path).map_err(|e| bad(format!("cannot open as HDF5: {e}")))?;
+    let head = (|| -> H5Result<SweepFile> {
+        let spec = file.group("spec")?;
+        Ok(SweepFile {
+            spec_hash: read_attr_str(&file, "spec_hash")?,
+            runs: read_attr_i64(&file, "runs")? as u64,
+            shard: Shard {
+                index: read_attr_i64(&file, "shard_index")? as u64,
+                count: read_attr_i64(&file, "shard_count")? as u64,
+            },
+            run_start: read_attr_i64(&file, "run_start")? as u64,
+            run_stop: read_attr_i64(&file, "run_stop")? as u64,
+            complete: file.attr("complete")?.read_scalar::<u8>()? == 1,
+            save_series: file.attr("save_series")?.read_scalar::<u8>()? == 1,
+            spec_text: read_attr_str(&spec, "input")?,
+            base_text: read_attr_str(&spec, "base")?,
+            rows: vec![],
+        })
+    })()
+    .map_err(|e| bad(format!("is not a workloop sweep file: {e}")))?;
+    let mut out = head;
+    if rows {
+        out.rows = read_rows(&file, out.save_series)
+            .map_err(|e| bad(format!("cannot read its rows: {e}")))?;
+    }
+    Ok(out)
+}
+
+fn read_rows(file: &File, save_series: bool) -> H5Result<Vec<Row>> {
+    let g = file.group("runs")?;
+    let run: Vec<i64> = g.dataset("run")?.read_raw()?;
+    let status: Vec<VarLenUnicode> = g.dataset("status")?.read_raw()?;
+    let error: Vec<VarLenUnicode> = g.dataset("error")?.read_raw()?;
+    let floats: Vec<Vec<f64>> = FLOAT_COLUMNS
+        .iter()
+        .map(|(n, _, _)| g.dataset(n)?.read_raw::<f64>())
+        .collect::<H5Result<_>>()?;
+    let ints: Vec<Vec<i64>> = INT_COLUMNS
+        .iter()
+        .map(|(n, _)| g.dataset(n)?.read_raw::<i64>())
+        .collect::<H5Result<_>>()?;
+    let series_group = if save_series {
+        Some(file.group("series")?)
+    } else {
+        None
+    };
+    let names = series_group
+        .as_ref()
+        .map(|s| s.member_names())
+        .transpose()?
+        .unwrap_or_default();
+    let mut rows = Vec::new();
+    for (i, &r) in run.iter().enumerate() {
+        let st = Status::from_name(status[i].as_str()).ok_or_else(|| {
+            ::hdf5::Error::from(format!("run {r}: unknown status {}", status[i].as_str()))
+        })?;
+        if st == Status::Pending {
+            continue;
+        }
+        let series = match &series_group {
+            Some(sg) => {
+                let name = names.iter().find(|n| {
+                    n.strip_prefix("run_")
+                        .and_then(|x| x.parse::<u64>().ok())
+                        .is_some_and(|x| x == r as u64)
+                });
+                match name {
+                    Some(n) => Some(read_series(&sg.group(n)?)?),
+                    None => None,
+                }
+            }
+            None => None,
+        };
+        rows.push(Row {
+            run: r as u64,
+            status: st,
+            error: error[i].as_str().to_string(),
+            floats: floats.iter().map(|c| c[i]).collect(),
+            ints: ints.iter().map(|c| c[i]).collect(),
+            series,
+        });
+    }
+    Ok(rows)
+}
+
+fn read_series(g: &Group) -> H5Result<Series> {
+    let t: Vec<f64> = g.dataset("time")?.read_raw()?;
+    let u: Vec<f64> = g.dataset("u")?.read_raw()?;
+    let cycle: Vec<i64> = g.dataset("cycle")?.read_raw()?;
+    // The observables, in the model's order (the file's member order is alphabetical).
+    let model = crate::config::LoadedConfig::defaults()
+        .build_model()
+        .map_err(|e| ::hdf5::Error::from(e.to_string()))?;
+    let columns = model
+        .observables()
+        .iter()
+        .map(|q| g.dataset(q.name)?.read_raw::<f64>())
+        .collect::<H5Result<_>>()?;
+    Ok(Series {
+        t,
+        u,
+        cycle: cycle.into_iter().map(|c| c as u32).collect(),
+        columns,
+    })
+}

@@ -1,0 +1,236 @@
+//! One row of a sweep's results table: what a run produced, or why it failed.
+
+use crate::sim::RunResult;
+use serde::{Deserialize, Serialize};
+
+/// How a run ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Status {
+    /// Steady within the cycle limit.
+    Ok,
+    /// The cycle limit was reached before the cycle was steady (values are the last cycle's).
+    NotSteady,
+    /// The run failed (solver error, panic): no values.
+    Failed,
+    /// Not run yet (only in a partial file).
+    Pending,
+}
+
+impl Status {
+    pub fn name(self) -> &'static str {
+        match self {
+            Status::Ok => "ok",
+            Status::NotSteady => "not_steady",
+            Status::Failed => "failed",
+            Status::Pending => "pending",
+        }
+    }
+    pub fn from_name(s: &str) -> Option<Status> {
+        [
+            Status::Ok,
+            Status::NotSteady,
+            Status::Failed,
+            Status::Pending,
+        ]
+        .into_iter()
+        .find(|x| x.name() == s)
+    }
+}
+
+/// The f64 columns: name, units, long_name.
+pub const FLOAT_COLUMNS: [(&str, &str, &str); 8] = [
+    ("p_star", "W kg-1", "P* = f W / m_m of the last cycle"),
+    ("work", "J", "work done by the muscle over the last cycle"),
+    (
+        "residual",
+        "1",
+        "max scaled state change over the last cycle",
+    ),
+    (
+        "p_star_change",
+        "1",
+        "relative change of P* from the cycle before the last",
+    ),
+    (
+        "lh_min",
+        "1",
+        "smallest normalised length lh of the last cycle",
+    ),
+    (
+        "lh_max",
+        "1",
+        "largest normalised length lh of the last cycle",
+    ),
+    (
+        "vh_min",
+        "1",
+        "smallest normalised velocity vh of the last cycle (samples)",
+    ),
+    (
+        "vh_max",
+        "1",
+        "largest normalised velocity vh of the last cycle (samples)",
+    ),
+];
+
+/// The i64 columns: name, long_name (units "1"). -1 where a value is not available.
+pub const INT_COLUMNS: [(&str, &str); 15] = [
+    ("cycles", "number of cycles simulated"),
+    (
+        "steady_cycle",
+        "first cycle that met the steady-state criterion (-1: none)",
+    ),
+    ("steps", "internal steps taken"),
+    ("rhs_evals", "right-hand side evaluations"),
+    (
+        "rhs_evals_jac",
+        "right-hand side evaluations for difference-quotient Jacobians",
+    ),
+    ("jac_evals", "Jacobian evaluations"),
+    ("lin_setups", "linear solver setups"),
+    ("err_test_fails", "local error test failures"),
+    ("nonlin_iters", "nonlinear solver iterations"),
+    ("nonlin_conv_fails", "nonlinear solver convergence failures"),
+    ("root_evals", "root function evaluations"),
+    ("quad_rhs_evals", "quadrature right-hand side evaluations"),
+    ("reinits", "integrator reinitialisations (CVodeReInit)"),
+    ("edge_restarts", "integrator restarts at excitation edges"),
+    (
+        "root_restarts",
+        "integrator restarts at located roots (curve breakpoints and turns)",
+    ),
+];
+
+/// The steady (last) cycle's time series of a run, values only (the quantities are the
+/// model's observables, the same for every run).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Series {
+    #[serde(with = "bits_vec")]
+    pub t: Vec<f64>,
+    #[serde(with = "bits_vec")]
+    pub u: Vec<f64>,
+    pub cycle: Vec<u32>,
+    #[serde(with = "bits_vecs")]
+    pub columns: Vec<Vec<f64>>,
+}
+
+/// One run's results. Floats are kept bit for bit (the journal stores their bits).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Row {
+    pub run: u64,
+    pub status: Status,
+    pub error: String,
+    #[serde(with = "bits_vec")]
+    pub floats: Vec<f64>,
+    pub ints: Vec<i64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub series: Option<Series>,
+}
+
+impl Row {
+    /// A row without values.
+    pub fn empty(run: u64, status: Status, error: String) -> Row {
+        Row {
+            run,
+            status,
+            error,
+            floats: vec![f64::NAN; FLOAT_COLUMNS.len()],
+            ints: vec![-1; INT_COLUMNS.len()],
+            series: None,
+        }
+    }
+
+    pub fn from_result(run: u64, r: &RunResult, save_series: bool) -> Row {
+        let last = r.last();
+        let s = &r.stats;
+        let i = |v: u64| i64::try_from(v).unwrap_or(i64::MAX);
+        let (status, error) = if r.steady {
+            (Status::Ok, String::new())
+        } else {
+            (
+                Status::NotSteady,
+                format!(
+                    "not steady within {} cycles (residual {:.3e}, P* change {:.3e})",
+                    r.cycles.len(),
+                    last.residual,
+                    last.p_star_change
+                ),
+            )
+        };
+        Row {
+            run,
+            status,
+            error,
+            floats: vec![
+                last.p_star,
+                last.work,
+                last.residual,
+                last.p_star_change,
+                last.lh_range.0,
+                last.lh_range.1,
+                last.vh_range.0,
+                last.vh_range.1,
+            ],
+            ints: vec![
+                r.cycles.len() as i64,
+                r.steady_cycle.map_or(-1, i64::from),
+                s.steps,
+                s.rhs_evals,
+                s.rhs_evals_jac,
+                s.jac_evals,
+                s.lin_setups,
+                s.err_test_fails,
+                s.nonlin_iters,
+                s.nonlin_conv_fails,
+                s.root_evals,
+                s.quad_rhs_evals,
+                s.reinits,
+                i(r.edge_restarts),
+                i(r.root_restarts),
+            ],
+            series: save_series.then(|| Series {
+                t: r.steady_series.t.clone(),
+                u: r.steady_series.u.clone(),
+                cycle: r.steady_series.cycle.clone(),
+                columns: r.steady_series.columns.clone(),
+            }),
+        }
+    }
+
+    pub fn failed(&self) -> bool {
+        matches!(self.status, Status::Failed | Status::NotSteady)
+    }
+}
+
+mod bits_vec {
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+    pub fn serialize<S: Serializer>(v: &[f64], s: S) -> Result<S::Ok, S::Error> {
+        v.iter()
+            .map(|x| x.to_bits())
+            .collect::<Vec<u64>>()
+            .serialize(s)
+    }
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+        Ok(Vec::<u64>::deserialize(d)?
+            .into_iter()
+            .map(f64::from_bits)
+            .collect())
+    }
+}
+
+mod bits_vecs {
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+    pub fn serialize<S: Serializer>(v: &[Vec<f64>], s: S) -> Result<S::Ok, S::Error> {
+        v.iter()
+            .map(|c| c.iter().map(|x| x.to_bits()).collect::<Vec<u64>>())
+            .collect::<Vec<_>>()
+            .serialize(s)
+    }
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<Vec<f64>>, D::Error> {
+        Ok(Vec::<Vec<u64>>::deserialize(d)?
+            .into_iter()
+            .map(|c| c.into_iter().map(f64::from_bits).collect())
+            .collect())
+    }
+}

@@ -1,0 +1,413 @@
+//! Running a sweep: runs spread over a rayon pool (each `simulate` owns its own SUNDIALS
+//! context), one writer (this thread) that appends every finished row to the journal, keeps
+//! the progress display, and writes the HDF5 file.
+//!
+//! Durability: the journal (see [`super::journal`]) is the record; the HDF5 file is built
+//! from it. While the sweep runs, a partial file (pending rows marked `pending`, root
+//! attribute `complete = 0`) is written atomically at the start and then every
+//! `checkpoint` interval, so after Ctrl-C or `kill -9` the output is always a readable file;
+//! `--resume` reads the journal and runs only what is missing. The final file is built from
+//! the rows in run order and holds no wall time, so it equals an uninterrupted sweep's.
+
+use super::journal::{journal_path, Header, Journal};
+use super::output::{write_sweep, Shard};
+use super::row::{Row, Status};
+use super::spec::Sweep;
+use crate::error::Error;
+use crate::io::atomic::AtomicOutput;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// How progress is shown (on stderr).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Progress {
+    /// A bar with rate and ETA on a terminal, a plain line every `interval` otherwise.
+    Auto {
+        interval: Duration,
+    },
+    Quiet,
+}
+
+#[derive(Clone, Debug)]
+pub struct Options {
+    /// Worker threads (0: all cores).
+    pub threads: usize,
+    pub shard: Shard,
+    pub save_series: bool,
+    pub grid: bool,
+    pub resume: bool,
+    pub force: bool,
+    pub progress: Progress,
+    /// Least time between partial files.
+    pub checkpoint: Duration,
+    /// Set (e.g. by a Ctrl-C handler) to stop: no new runs start; the journal and a partial
+    /// file are written.
+    pub stop: Arc<AtomicBool>,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            threads: 0,
+            shard: Shard::WHOLE,
+            save_series: false,
+            grid: false,
+            resume: false,
+            force: false,
+            progress: Progress::Quiet,
+            checkpoint: Duration::from_secs(30),
+            stop: Arc::new(AtomicBool::new(false)),
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Summary {
+    /// Runs in this block (shard).
+    pub runs: u64,
+    /// Runs done now (from the journal and this invocation).
+    pub done: u64,
+    /// Done in this invocation.
+    pub ran: u64,
+    pub ok: u64,
+    pub not_steady: u64,
+    pub failed: u64,
+    pub interrupted: bool,
+    pub output: PathBuf,
+    pub seconds: f64,
+}
+
+impl Summary {
+    pub fn failures(&self) -> u64 {
+        self.not_steady + self.failed
+    }
+
+    pub fn line(&self) -> String {
+        let rate = if self.seconds > 0.0 {
+            self.ran as f64 / self.seconds
+        } else {
+            0.0
+        };
+        let head = if self.interrupted {
+            format!(
+                "sweep interrupted: {} of {} runs done; finish with --resume",
+                self.done, self.runs
+            )
+        } else {
+            format!("sweep: {} runs", self.runs)
+        };
+        format!(
+            "{head}, {} ok, {} failed ({} not steady, {} solver errors); {} ran in {:.1} s ({:.1} runs/s); wrote {}",
+            self.ok,
+            self.failures(),
+            self.not_steady,
+            self.failed,
+            self.ran,
+            self.seconds,
+            rate,
+            self.output.display()
+        )
+    }
+}
+
+/// Runs one simulation of the sweep; every failure becomes a row.
+pub fn run_one(sweep: &Sweep, run: u64, save_series: bool) -> Row {
+    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        let config = sweep.config(run)?;
+        let model = config.build_model()?;
+        let settings = config.settings(&model);
+        crate::sim::simulate(&model, &settings)
+    }));
+    match outcome {
+        Ok(Ok(r)) => Row::from_result(run, &r, save_series),
+        Ok(Err(e)) => Row::empty(run, Status::Failed, e.to_string()),
+        Err(p) => {
+            let msg = p
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| p.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown".into());
+            Row::empty(run, Status::Failed, format!("panic: {msg}"))
+        }
+    }
+}
+
+fn bad_output(path: &Path, message: String) -> Error {
+    Error::Output {
+        path: path.display().to_string(),
+        message,
+    }
+}
+
+/// Writes the file of `rows` atomically onto `out`.
+fn write_file(
+    out: &Path,
+    sweep: &Sweep,
+    opts: &Options,
+    rows: &[Option<Row>],
+    grid: bool,
+) -> Result<(), Error> {
+    let atomic = AtomicOutput::prepare(out, true)?;
+    write_sweep(
+        atomic.tmp_path(),
+        sweep,
+        opts.shard,
+        rows,
+        opts.save_series,
+        grid,
+    )?;
+    atomic.commit()
+}
+
+/// The plain or bar progress display.
+struct Display {
+    bar: Option<indicatif::ProgressBar>,
+    plain_every: Option<Duration>,
+    last_plain: Instant,
+    started: Instant,
+    total: u64,
+    done: u64,
+    ran: u64,
+    failed: u64,
+}
+
+impl Display {
+    fn new(p: Progress, total: u64, done: u64, failed: u64) -> Display {
+        let (bar, plain_every) = match p {
+            Progress::Quiet => (None, None),
+            Progress::Auto { .. } if std::io::stderr().is_terminal() => {
+                let bar = indicatif::ProgressBar::new(total);
+                bar.set_style(
+                    indicatif::ProgressStyle::with_template(
+                        "{bar:40.cyan/blue} {pos}/{len} runs  {per_sec}  ETA {eta}  {msg}",
+                    )
+                    .expect("valid template"),
+                );
+                bar.set_position(done);
+                bar.reset_eta();
+                bar.set_message(format!("{failed} failed"));
+                (Some(bar), None)
+            }
+            Progress::Auto { interval } => (None, Some(interval)),
+        };
+        Display {
+            bar,
+            plain_every,
+            last_plain: Instant::now(),
+            started: Instant::now(),
+            total,
+            done,
+            ran: 0,
+            failed,
+        }
+    }
+
+    fn tick(&mut self, failed: bool) {
+        self.done += 1;
+        self.ran += 1;
+        self.failed += u64::from(failed);
+        if let Some(b) = &self.bar {
+            b.inc(1);
+            if failed {
+                b.set_message(format!("{} failed", self.failed));
+            }
+        }
+        if let Some(every) = self.plain_every {
+            if self.last_plain.elapsed() >= every {
+                self.last_plain = Instant::now();
+                let secs = self.started.elapsed().as_secs_f64();
+                let rate = self.ran as f64 / secs.max(1e-9);
+                let eta = (self.total - self.done) as f64 / rate.max(1e-12);
+                eprintln!(
+                    "sweep: {}/{} runs done ({} failed), {:.1} runs/s, ETA {:.0} s",
+                    self.done, self.total, self.failed, rate, eta
+                );
+            }
+        }
+    }
+
+    fn finish(&self) {
+        if let Some(b) = &self.bar {
+            b.finish_and_clear();
+        }
+    }
+}
+
+/// Runs (or resumes) the block `opts.shard` of `sweep` into `out`.
+pub fn run_sweep(sweep: &Sweep, out: &Path, opts: &Options) -> Result<Summary, Error> {
+    let started = Instant::now();
+    let Shard { index, count } = opts.shard;
+    if count == 0 || index >= count {
+        return Err(Error::Config {
+            file: "--shard-index/--shard-count".into(),
+            message: format!(
+                "shard index {index} of {count}: need shard-count >= 1 and 0 <= shard-index < shard-count"
+            ),
+        });
+    }
+    if opts.grid && count != 1 {
+        return Err(Error::Config {
+            file: "--grid".into(),
+            message: "needs the whole sweep; for shards, pass --grid to `workloop merge`".into(),
+        });
+    }
+    let (start, stop) = opts.shard.range(sweep.runs);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(opts.threads)
+        .build()
+        .map_err(|e| Error::Config {
+            file: "--threads".into(),
+            message: format!("cannot start {} threads: {e}", opts.threads),
+        })?;
+    // Every run's config must be valid before anything is written.
+    pool.install(|| sweep.check_all(0, sweep.runs))?;
+
+    let jpath = journal_path(out);
+    let header = Header {
+        workloop_sweep_journal: 1,
+        spec_hash: sweep.hash.clone(),
+        runs: sweep.runs,
+        shard_index: index,
+        shard_count: count,
+        save_series: opts.save_series,
+    };
+    let journal_exists = std::fs::symlink_metadata(&jpath).is_ok();
+    let out_exists = std::fs::symlink_metadata(out).is_ok();
+    if journal_exists && !opts.resume && !opts.force {
+        return Err(bad_output(
+            out,
+            format!(
+                "the journal {} of an interrupted sweep exists; pass --resume to finish it or --force to start over",
+                jpath.display()
+            ),
+        ));
+    }
+    if out_exists && !journal_exists && !opts.force {
+        if opts.resume {
+            // A finished file: resuming is a no-op if it is this sweep's and complete.
+            if let Ok(f) = super::output::read_sweep(out, false) {
+                if f.spec_hash == sweep.hash && f.shard == opts.shard && f.complete {
+                    let mut rows = super::output::read_sweep(out, true)?.rows;
+                    rows.retain(|r| r.run >= start && r.run < stop);
+                    return Ok(summarise(&rows, stop - start, 0, false, out, started));
+                }
+            }
+        }
+        return Err(bad_output(out, "exists; pass --force to overwrite".into()));
+    }
+    // Claim the output (proves the directory is writable) before any work.
+    drop(AtomicOutput::prepare(out, true)?);
+
+    let mut rows: Vec<Option<Row>> = vec![None; (stop - start) as usize];
+    let mut journal = if journal_exists && opts.resume {
+        let (j, h, old) = Journal::open(&jpath)?;
+        if h != header {
+            return Err(bad_output(
+                out,
+                format!(
+                    "the journal {} is of another sweep or shard (spec hash {}, shard {} of {}, series {}); this is spec hash {}, shard {index} of {count}, series {}; pass --force to start over",
+                    jpath.display(), h.spec_hash, h.shard_index, h.shard_count, h.save_series, sweep.hash, opts.save_series
+                ),
+            ));
+        }
+        for r in old {
+            if r.run >= start && r.run < stop && rows[(r.run - start) as usize].is_none() {
+                let i = (r.run - start) as usize;
+                rows[i] = Some(r);
+            }
+        }
+        j
+    } else {
+        Journal::create(&jpath, &header)?
+    };
+
+    let pending: Vec<u64> = (start..stop)
+        .filter(|&i| rows[(i - start) as usize].is_none())
+        .collect();
+    let done0 = (stop - start) - pending.len() as u64;
+    let failed0 = rows.iter().flatten().filter(|r| r.failed()).count() as u64;
+    let mut display = Display::new(opts.progress, stop - start, done0, failed0);
+
+    // A readable (partial) file from the start.
+    write_file(out, sweep, opts, &rows, false)?;
+    let mut last_checkpoint = Instant::now();
+    let mut checkpoint_cost = Duration::ZERO;
+
+    let (tx, rx) = std::sync::mpsc::sync_channel::<Row>(1024);
+    let stop_flag = opts.stop.clone();
+    let save_series = opts.save_series;
+    let mut ran = 0u64;
+    let outcome: Result<(), Error> = std::thread::scope(|s| {
+        let pending = &pending;
+        let pool = &pool;
+        s.spawn(move || {
+            use rayon::prelude::*;
+            pool.install(|| {
+                pending.par_iter().for_each_with(tx, |tx, &i| {
+                    if stop_flag.load(Ordering::SeqCst) {
+                        return;
+                    }
+                    let _ = tx.send(run_one(sweep, i, save_series));
+                })
+            })
+        });
+        for row in rx.iter() {
+            journal.append(&row)?;
+            display.tick(row.failed());
+            ran += 1;
+            let i = (row.run - start) as usize;
+            rows[i] = Some(row);
+            if last_checkpoint.elapsed() >= opts.checkpoint.max(checkpoint_cost * 10) {
+                let t = Instant::now();
+                write_file(out, sweep, opts, &rows, false)?;
+                checkpoint_cost = t.elapsed();
+                last_checkpoint = Instant::now();
+            }
+        }
+        Ok(())
+    });
+    display.finish();
+    // Whatever happened, the journal is made durable.
+    journal.sync()?;
+    outcome?;
+    let complete = rows.iter().all(Option::is_some);
+    let interrupted = !complete;
+    write_file(out, sweep, opts, &rows, opts.grid && complete)?;
+    if complete {
+        let _ = std::fs::remove_file(&jpath);
+    }
+    let finished: Vec<Row> = rows.into_iter().flatten().collect();
+    Ok(summarise(
+        &finished,
+        stop - start,
+        ran,
+        interrupted,
+        out,
+        started,
+    ))
+}
+
+fn summarise(
+    rows: &[Row],
+    runs: u64,
+    ran: u64,
+    interrupted: bool,
+    out: &Path,
+    started: Instant,
+) -> Summary {
+    let n = |s: Status| rows.iter().filter(|r| r.status == s).count() as u64;
+    Summary {
+        runs,
+        done: rows.len() as u64,
+        ran,
+        ok: n(Status::Ok),
+        not_steady: n(Status::NotSteady),
+        failed: n(Status::Failed),
+        interrupted,
+        output: out.to_path_buf(),
+        seconds: started.elapsed().as_secs_f64(),
+    }
+}
