@@ -12,7 +12,9 @@ use crate::model::bezier::Point;
 use crate::model::curves::{build_curve, CurveKind, MuscleCurves};
 use crate::model::muscle::{Muscle, MuscleParams};
 use crate::model::oscillator::Oscillator;
-use crate::model::physio::{ActiveForceLengthParams, ForceVelocityParams, PassiveForceLengthParams};
+use crate::model::physio::{
+    ActiveForceLengthParams, ForceVelocityParams, PassiveForceLengthParams,
+};
 use crate::model::system::MuscleOscillator;
 use crate::model::Model;
 use crate::sim::excitation::SquareWave;
@@ -82,14 +84,16 @@ pub struct OscillatorSection {
     pub retune: bool,
 }
 
-pub const DEFAULT_F_D: f64 = 1.0;
+/// The default oscillator and duty cycle are the output of
+/// `workloop optimize --seed 1 --max-evals 3000` (README, "Reproducing the defaults").
+pub const DEFAULT_F_D: f64 = 0.42005301440688325;
 
 impl Default for OscillatorSection {
     fn default() -> Self {
         OscillatorSection {
-            c1: 1.0,
-            c2: 1.0,
-            c3: 0.5,
+            c1: 2.1070944047179134,
+            c2: 0.8068494931906262,
+            c3: 0.0,
             f_d: None,
             retune: false,
         }
@@ -112,7 +116,7 @@ impl Default for ExcitationSection {
     fn default() -> Self {
         ExcitationSection {
             frequency: 1.0,
-            duty: 0.5,
+            duty: 0.5942568128673305,
             u_max: 1.0,
         }
     }
@@ -165,17 +169,26 @@ impl<'de, P: serde::de::DeserializeOwned> Deserialize<'de> for CurveSpec<P> {
                 )));
             }
             let points = inner(points.clone()).map_err(|m| {
-                D::Error::custom(if m.starts_with('[') { format!("points{m}") } else { format!("points: {m}") })
+                D::Error::custom(if m.starts_with('[') {
+                    format!("points{m}")
+                } else {
+                    format!("points: {m}")
+                })
             })?;
             return Ok(CurveSpec::Points { points });
         }
-        Ok(CurveSpec::Params(inner(toml::Value::Table(table)).map_err(D::Error::custom)?))
+        Ok(CurveSpec::Params(
+            inner(toml::Value::Table(table)).map_err(D::Error::custom)?,
+        ))
     }
 }
 
 impl<P> CurveSpec<P> {
     /// The control points, given or computed.
-    pub fn points(&self, compute: impl Fn(&P) -> Result<Vec<Point>, String>) -> Result<Vec<Point>, String> {
+    pub fn points(
+        &self,
+        compute: impl Fn(&P) -> Result<Vec<Point>, String>,
+    ) -> Result<Vec<Point>, String> {
         match self {
             CurveSpec::Points { points } => Ok(points.clone()),
             CurveSpec::Params(p) => compute(p),
@@ -194,7 +207,9 @@ pub struct CurvesSection {
 impl Default for CurvesSection {
     fn default() -> Self {
         CurvesSection {
-            force_velocity: CurveSpec::Points { points: CurveKind::ForceVelocity.default_points() },
+            force_velocity: CurveSpec::Points {
+                points: CurveKind::ForceVelocity.default_points(),
+            },
             active_force_length: CurveSpec::Points {
                 points: CurveKind::ActiveForceLength.default_points(),
             },
@@ -210,13 +225,15 @@ impl CurvesSection {
     /// parameter and what it may be.
     pub fn points(&self, kind: CurveKind) -> Result<Vec<Point>, String> {
         match kind {
-            CurveKind::ForceVelocity => self.force_velocity.points(ForceVelocityParams::control_points),
-            CurveKind::ActiveForceLength => {
-                self.active_force_length.points(ActiveForceLengthParams::control_points)
-            }
-            CurveKind::PassiveForceLength => {
-                self.passive_force_length.points(PassiveForceLengthParams::control_points)
-            }
+            CurveKind::ForceVelocity => self
+                .force_velocity
+                .points(ForceVelocityParams::control_points),
+            CurveKind::ActiveForceLength => self
+                .active_force_length
+                .points(ActiveForceLengthParams::control_points),
+            CurveKind::PassiveForceLength => self
+                .passive_force_length
+                .points(PassiveForceLengthParams::control_points),
         }
     }
 
@@ -224,8 +241,12 @@ impl CurvesSection {
     pub fn is_parametric(&self, kind: CurveKind) -> bool {
         match kind {
             CurveKind::ForceVelocity => matches!(self.force_velocity, CurveSpec::Params(_)),
-            CurveKind::ActiveForceLength => matches!(self.active_force_length, CurveSpec::Params(_)),
-            CurveKind::PassiveForceLength => matches!(self.passive_force_length, CurveSpec::Params(_)),
+            CurveKind::ActiveForceLength => {
+                matches!(self.active_force_length, CurveSpec::Params(_))
+            }
+            CurveKind::PassiveForceLength => {
+                matches!(self.passive_force_length, CurveSpec::Params(_))
+            }
         }
     }
 }
@@ -254,6 +275,10 @@ pub struct SolverSection {
     /// false the integrator steps through them under error control. Turns (v_m = 0) are
     /// located and restarted at either way.
     pub kink_restart: bool,
+    /// How the steady cycle is found: "cycling" (cycle after cycle from rest) or "shooting"
+    /// (Newton on the one-period map with the monodromy matrix from forward sensitivities;
+    /// falls back to cycling, saying so, when Newton fails).
+    pub periodic: crate::sim::Periodic,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_order: Option<i32>,
     /// Largest step, in units of the cycle period.
@@ -274,6 +299,7 @@ impl Default for SolverSection {
             max_steps: 100_000,
             quad_err_con: true,
             kink_restart: true,
+            periodic: crate::sim::Periodic::Cycling,
             max_order: None,
             max_step: None,
         }
@@ -505,7 +531,10 @@ impl LoadedConfig {
             } else {
                 format!("curves.{}.points", kind.name())
             };
-            let err = |message: String| Error::Config { file: self.origin(&key), message: format!("{key}: {message}") };
+            let err = |message: String| Error::Config {
+                file: self.origin(&key),
+                message: format!("{key}: {message}"),
+            };
             let points = c.curves.points(kind).map_err(err)?;
             build_curve(kind, &points).map_err(|e| err(e.message))?;
         }
@@ -614,7 +643,12 @@ impl LoadedConfig {
             strain_rate_max: m.strain_rate_max,
             lambda: c.scaling.lambda,
         };
-        let pts = |k| c.curves.points(k).map_err(|m| Error::Config { file: self.source_name.clone(), message: m });
+        let pts = |k| {
+            c.curves.points(k).map_err(|m| Error::Config {
+                file: self.source_name.clone(),
+                message: m,
+            })
+        };
         let curves = MuscleCurves::new(
             &pts(CurveKind::ForceVelocity)?,
             &pts(CurveKind::ActiveForceLength)?,
@@ -639,16 +673,15 @@ impl LoadedConfig {
             root.l0,
             params.lambda,
         );
-        Ok(MuscleOscillator::new(
-            Muscle::new(params, activation, curves),
-            oscillator,
+        Ok(
+            MuscleOscillator::new(Muscle::new(params, activation, curves), oscillator)
+                .with_coefficients(crate::model::system::OscillatorCoefficients {
+                    c1: o.c1,
+                    c2: o.c2,
+                    c3: o.c3,
+                    f_d: self.f_d(),
+                }),
         )
-        .with_coefficients(crate::model::system::OscillatorCoefficients {
-            c1: o.c1,
-            c2: o.c2,
-            c3: o.c3,
-            f_d: self.f_d(),
-        }))
     }
 
     /// Simulation settings for `model`: absolute tolerances are `solver.atol` times each
@@ -685,6 +718,7 @@ impl LoadedConfig {
             samples_per_cycle: c.output.samples_per_cycle,
             whole_run: c.output.whole_run,
             kink_restart: v.kink_restart,
+            periodic: v.periodic,
         }
     }
 

@@ -13,7 +13,10 @@ pub mod ffi;
 pub mod fit;
 pub mod io;
 pub mod model;
+pub mod paper;
+pub mod reference;
 pub mod sim;
+pub mod sweep;
 
 pub use error::Error;
 

@@ -380,13 +380,21 @@ fn steady_cycle_has_two_turns_and_positive_work() {
 
 /// The stiff, slow muscle (eps0 = 0.05 1/s) lengthens past vh = 1, the end of the FV curve:
 /// the crossings are located and restarted at, and P* converges as on smooth problems.
-/// (Measured: stepping through the kinks instead leaves an error 50x larger at rtol 1e-10.)
+/// The oscillator is pinned (c1 = c2 = 1, c3 = 0.5, f_d = 1 Hz, D = 0.5): on it, stepping
+/// through the kinks instead was measured to leave a 50x larger error at rtol 1e-10. (With
+/// the shipped oscillator P* of this muscle is a small difference of large works, 0.14 W/kg,
+/// and its relative error is dominated by that cancellation, with or without restarts.)
 #[test]
 fn kinks_are_located_and_accuracy_kept() {
     let p = |rtol: &str, restart: bool| {
         let (_, r) = run(&[
             "muscle.strain_rate_max=0.05",
             "muscle.tau_act=0.025",
+            "oscillator.c1=1",
+            "oscillator.c2=1",
+            "oscillator.c3=0.5",
+            "oscillator.f_d=1",
+            "excitation.duty=0.5",
             &format!("solver.rtol={rtol}"),
             &format!("solver.atol={rtol}"),
             "solver.steady_tol=1e-6",

@@ -3,7 +3,9 @@
 use rand::{Rng, SeedableRng};
 use workloop::model::bezier::CompositeCurve;
 use workloop::model::curves::{build_curve, CurveKind};
-use workloop::model::physio::{ActiveForceLengthParams, ForceVelocityParams, PassiveForceLengthParams};
+use workloop::model::physio::{
+    ActiveForceLengthParams, ForceVelocityParams, PassiveForceLengthParams,
+};
 
 /// dy/dx at the start (t = 0) or end (t = 1) of segment k.
 fn slope(c: &CompositeCurve, k: usize, t: f64) -> f64 {
@@ -69,7 +71,10 @@ fn random_force_length_curves_meet_the_constraints() {
             stiffness: rng.random_range(0.1..20.0),
             shape: [rng.random_range(0.01..1.0), rng.random_range(0.01..0.99)],
         };
-        let q = PassiveForceLengthParams { l_end: q.l_start + rng.random_range(0.1..1.5), ..q };
+        let q = PassiveForceLengthParams {
+            l_end: q.l_start + rng.random_range(0.1..1.5),
+            ..q
+        };
         let c = build_curve(CurveKind::PassiveForceLength, &q.control_points().unwrap()).unwrap();
         assert_eq!(c.value(q.l_start), 0.0);
         assert!(slope(&c, 0, 0.0).abs() < 1e-12);
@@ -89,16 +94,47 @@ fn random_force_length_curves_meet_the_constraints() {
 
 #[test]
 fn impossible_parameters_are_rejected_by_name() {
-    let fv = ForceVelocityParams { slope_isometric: 4.0, curvature: 1.2, f_max: 1.5, eccentric_shape: [0.5, 0.5] };
+    let fv = ForceVelocityParams {
+        slope_isometric: 4.0,
+        curvature: 1.2,
+        f_max: 1.5,
+        eccentric_shape: [0.5, 0.5],
+    };
     assert!(fv.control_points().unwrap_err().contains("curvature = 1.2"));
-    let fv = ForceVelocityParams { f_max: 0.9, curvature: 0.5, ..fv };
+    let fv = ForceVelocityParams {
+        f_max: 0.9,
+        curvature: 0.5,
+        ..fv
+    };
     assert!(fv.control_points().unwrap_err().contains("f_max = 0.9"));
-    let fa = ActiveForceLengthParams { l_min: 0.4, l_max: 1.6, ascending_shape: [0.7, 0.5], descending_shape: [0.3, 0.3] };
-    assert!(fa.control_points().unwrap_err().contains("ascending_shape = [0.7, 0.5]"));
-    let fa = ActiveForceLengthParams { l_min: 1.1, ascending_shape: [0.3, 0.3], ..fa };
+    let fa = ActiveForceLengthParams {
+        l_min: 0.4,
+        l_max: 1.6,
+        ascending_shape: [0.7, 0.5],
+        descending_shape: [0.3, 0.3],
+    };
+    assert!(fa
+        .control_points()
+        .unwrap_err()
+        .contains("ascending_shape = [0.7, 0.5]"));
+    let fa = ActiveForceLengthParams {
+        l_min: 1.1,
+        ascending_shape: [0.3, 0.3],
+        ..fa
+    };
     assert!(fa.control_points().unwrap_err().contains("l_min = 1.1"));
-    let fp = PassiveForceLengthParams { l_start: 1.0, l_end: 0.9, f_end: 1.0, stiffness: 2.0, shape: [0.5, 0.5] };
+    let fp = PassiveForceLengthParams {
+        l_start: 1.0,
+        l_end: 0.9,
+        f_end: 1.0,
+        stiffness: 2.0,
+        shape: [0.5, 0.5],
+    };
     assert!(fp.control_points().unwrap_err().contains("l_end = 0.9"));
-    let fp = PassiveForceLengthParams { l_end: 1.6, stiffness: -2.0, ..fp };
+    let fp = PassiveForceLengthParams {
+        l_end: 1.6,
+        stiffness: -2.0,
+        ..fp
+    };
     assert!(fp.control_points().unwrap_err().contains("stiffness = -2"));
 }

@@ -14,7 +14,12 @@ pub struct Args {
     #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
     set: Vec<String>,
     /// Write the plot to STEM.png and STEM.svg.
-    #[arg(short = 'o', long = "output", value_name = "STEM", default_value = "curves")]
+    #[arg(
+        short = 'o',
+        long = "output",
+        value_name = "STEM",
+        default_value = "curves"
+    )]
     output: PathBuf,
     /// Overwrite existing plot files.
     #[arg(long)]
@@ -37,8 +42,15 @@ pub fn run(a: Args) -> Result<u8, Error> {
     for kind in CurveKind::ALL {
         let c = curves.get(kind);
         let pts = c.points();
-        let list: Vec<String> = pts.iter().map(|p| format!("[{:?}, {:?}]", p[0], p[1])).collect();
-        toml += &format!("\n[curves.{}]\npoints = [{}]\n", kind.name(), list.join(", "));
+        let list: Vec<String> = pts
+            .iter()
+            .map(|p| format!("[{:?}, {:?}]", p[0], p[1]))
+            .collect();
+        toml += &format!(
+            "\n[curves.{}]\npoints = [{}]\n",
+            kind.name(),
+            list.join(", ")
+        );
         let (lo, hi) = c.domain();
         let margin = 0.15 * (hi - lo);
         // The curve with its extensions, sampled in x.
@@ -59,7 +71,12 @@ pub fn run(a: Args) -> Result<u8, Error> {
             x_label: x_label.into(),
             y_label: "normalised force".into(),
             series: vec![
-                Series { label: "curve".into(), points: curve, mark: Mark::Line, color: 0 },
+                Series {
+                    label: "curve".into(),
+                    points: curve,
+                    mark: Mark::Line,
+                    color: 0,
+                },
                 Series {
                     label: "control points".into(),
                     points: pts.iter().map(|p| (p[0], p[1])).collect(),
@@ -71,7 +88,11 @@ pub fn run(a: Args) -> Result<u8, Error> {
         });
     }
     print!("{toml}");
-    let fig = Figure { panels, cols: 3, panel_size: (420, 360) };
+    let fig = Figure {
+        panels,
+        cols: 3,
+        panel_size: (420, 360),
+    };
     for p in plot::save(&fig, &a.output, a.force)? {
         eprintln!("wrote {}", p.display());
     }

@@ -40,7 +40,10 @@ pub struct Args {
 
 /// Reads x, y pairs; one line per pair.
 pub fn read_csv(path: &Path) -> Result<Vec<Point>, Error> {
-    let bad = |m: String| Error::Input { path: path.display().to_string(), message: m };
+    let bad = |m: String| Error::Input {
+        path: path.display().to_string(),
+        message: m,
+    };
     let text = std::fs::read_to_string(path).map_err(|e| bad(format!("cannot read: {e}")))?;
     let mut data = Vec::new();
     let mut first = true;
@@ -49,10 +52,17 @@ pub fn read_csv(path: &Path) -> Result<Vec<Point>, Error> {
         if line.is_empty() || line.starts_with('#') {
             continue;
         }
-        let fields: Result<Vec<f64>, _> = line.split(',').map(|f| f.trim().parse::<f64>()).collect();
+        let fields: Result<Vec<f64>, _> =
+            line.split(',').map(|f| f.trim().parse::<f64>()).collect();
         match fields {
             Ok(v) if v.len() == 2 => data.push([v[0], v[1]]),
-            Ok(v) => return Err(bad(format!("line {}: expected 2 columns (x, y), got {}", i + 1, v.len()))),
+            Ok(v) => {
+                return Err(bad(format!(
+                    "line {}: expected 2 columns (x, y), got {}",
+                    i + 1,
+                    v.len()
+                )))
+            }
             Err(_) if first => {} // a header
             Err(_) => return Err(bad(format!("line {}: `{line}` is not two numbers", i + 1))),
         }
@@ -68,15 +78,29 @@ pub fn run(a: Args) -> Result<u8, Error> {
         Curve::PassiveForceLength => CurveKind::PassiveForceLength,
     };
     let data = read_csv(&a.data)?;
-    let fit = fit_curve(kind, &data, a.seed, a.max_evals)
-        .map_err(|m| Error::Input { path: a.data.display().to_string(), message: m })?;
+    let fit = fit_curve(kind, &data, a.seed, a.max_evals).map_err(|m| Error::Input {
+        path: a.data.display().to_string(),
+        message: m,
+    })?;
     let pts = fit.curve.points();
-    println!("# {}: r^2 = {:.6} on {} points ({} evaluations, seed {})", kind.name(), fit.r_squared, data.len(), fit.evaluations, a.seed);
+    println!(
+        "# {}: r^2 = {:.6} on {} points ({} evaluations, seed {})",
+        kind.name(),
+        fit.r_squared,
+        data.len(),
+        fit.evaluations,
+        a.seed
+    );
     println!("[curves.{}]\n{}", kind.name(), fit.params.to_toml());
-    let list: Vec<String> = pts.iter().map(|p| format!("[{:?}, {:?}]", p[0], p[1])).collect();
+    let list: Vec<String> = pts
+        .iter()
+        .map(|p| format!("[{:?}, {:?}]", p[0], p[1]))
+        .collect();
     println!("# control points:\n# points = [{}]", list.join(", "));
     // Over the data and the whole curve, so that an unconstrained part shows as such.
-    let (lo, hi) = data.iter().fold(fit.curve.domain(), |(l, h), p| (l.min(p[0]), h.max(p[0])));
+    let (lo, hi) = data
+        .iter()
+        .fold(fit.curve.domain(), |(l, h), p| (l.min(p[0]), h.max(p[0])));
     let n = 300;
     let curve: Vec<(f64, f64)> = (0..=n)
         .map(|i| lo + (hi - lo) * i as f64 / n as f64)
@@ -84,17 +108,47 @@ pub fn run(a: Args) -> Result<u8, Error> {
         .collect();
     let panel = Panel {
         title: format!("{} (r^2 = {:.4})", kind.name(), fit.r_squared),
-        x_label: if kind == CurveKind::ForceVelocity { "normalised velocity vh" } else { "normalised length lh" }.into(),
+        x_label: if kind == CurveKind::ForceVelocity {
+            "normalised velocity vh"
+        } else {
+            "normalised length lh"
+        }
+        .into(),
         y_label: "normalised force".into(),
         series: vec![
-            Series { label: "data".into(), points: data.iter().map(|p| (p[0], p[1])).collect(), mark: Mark::Points, color: 4 },
-            Series { label: "fitted curve".into(), points: curve, mark: Mark::Line, color: 0 },
-            Series { label: "control points".into(), points: pts.iter().map(|p| (p[0], p[1])).collect(), mark: Mark::Points, color: 1 },
+            Series {
+                label: "data".into(),
+                points: data.iter().map(|p| (p[0], p[1])).collect(),
+                mark: Mark::Points,
+                color: 4,
+            },
+            Series {
+                label: "fitted curve".into(),
+                points: curve,
+                mark: Mark::Line,
+                color: 0,
+            },
+            Series {
+                label: "control points".into(),
+                points: pts.iter().map(|p| (p[0], p[1])).collect(),
+                mark: Mark::Points,
+                color: 1,
+            },
         ],
         log_y: false,
     };
-    let stem = a.output.unwrap_or_else(|| PathBuf::from(format!("fit-{}", kind.name())));
-    for p in plot::save(&Figure { panels: vec![panel], cols: 1, panel_size: (560, 420) }, &stem, a.force)? {
+    let stem = a
+        .output
+        .unwrap_or_else(|| PathBuf::from(format!("fit-{}", kind.name())));
+    for p in plot::save(
+        &Figure {
+            panels: vec![panel],
+            cols: 1,
+            panel_size: (560, 420),
+        },
+        &stem,
+        a.force,
+    )? {
         eprintln!("wrote {}", p.display());
     }
     Ok(0)

@@ -1,8 +1,15 @@
 //! The `workloop` command line: one module per subcommand.
 
+mod compare;
 mod curves;
 mod fit;
+mod merge;
+mod missing;
+mod optimize;
+mod reference;
 mod simulate;
+mod sweep;
+mod table3;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -20,20 +27,41 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Run a sweep spec (a grid of configs) in parallel into one HDF5 table; resumable, shardable.
+    Sweep(sweep::Args),
+    /// Merge the shard files of a sweep (every run exactly once) into one HDF5 file.
+    Merge(merge::Args),
+    /// Print the shard indices of a sweep with no finished file, as `sbatch --array=` takes them.
+    Missing(missing::Args),
     /// Simulate until the cycle is steady; report P*, the work loop and solver statistics.
     Simulate(simulate::Args),
+    /// Solve on a ladder of tolerances: P*, work and the run at given times, with certified errors.
+    Reference(reference::Args),
+    /// Compare another integrator's output (CSV or HDF5) with a reference file, per state.
+    Compare(compare::Args),
     /// Print the curves' control points as TOML and plot the curves (like the paper's Fig 2).
     Curves(curves::Args),
     /// Fit a curve's physiological parameters to (x, y) data by global optimisation.
     Fit(fit::Args),
+    /// Optimise the oscillator (c1, c2, c3, f_d) and the duty cycle for the largest P*.
+    Optimize(optimize::Args),
+    /// The paper's Table 3 (16 runs) beside the paper's values, one HDF5 file, Figs 3 and 4.
+    Table3(table3::Args),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let outcome = match cli.command {
+        Command::Sweep(a) => sweep::run(a),
+        Command::Merge(a) => merge::run(a),
+        Command::Missing(a) => missing::run(a),
         Command::Simulate(a) => simulate::run(a),
+        Command::Reference(a) => reference::run(a),
+        Command::Compare(a) => compare::run(a),
         Command::Curves(a) => curves::run(a),
         Command::Fit(a) => fit::run(a),
+        Command::Optimize(a) => optimize::run(a),
+        Command::Table3(a) => table3::run(a),
     };
     match outcome {
         Ok(code) => ExitCode::from(code),

@@ -3,7 +3,9 @@
 use super::optimizer::{maximize, Bound};
 use crate::model::bezier::{CompositeCurve, Point};
 use crate::model::curves::{build_curve, CurveKind};
-use crate::model::physio::{ActiveForceLengthParams, ForceVelocityParams, PassiveForceLengthParams};
+use crate::model::physio::{
+    ActiveForceLengthParams, ForceVelocityParams, PassiveForceLengthParams,
+};
 
 /// A curve's parameters, as fitted.
 #[derive(Clone, Debug, PartialEq)]
@@ -37,7 +39,11 @@ impl CurveParams {
 /// to parameters. Dependent bounds (a2 <= 1 - a1, l_end > l_start) use fractions of what is
 /// left, so that every point of the box is a valid curve.
 fn space(kind: CurveKind) -> Vec<Bound> {
-    let b = |name: &str, lo: f64, hi: f64| Bound { name: name.into(), lo, hi };
+    let b = |name: &str, lo: f64, hi: f64| Bound {
+        name: name.into(),
+        lo,
+        hi,
+    };
     let f = |name: &str| b(name, 0.01, 0.99);
     match kind {
         CurveKind::ForceVelocity => vec![
@@ -80,13 +86,15 @@ fn params(kind: CurveKind, v: &[f64]) -> CurveParams {
             ascending_shape: [v[2], v[3] * (1.0 - v[2])],
             descending_shape: [v[4], v[5] * (1.0 - v[4])],
         }),
-        CurveKind::PassiveForceLength => CurveParams::PassiveForceLength(PassiveForceLengthParams {
-            l_start: v[0],
-            l_end: v[0] + v[1],
-            f_end: v[2].exp(),
-            stiffness: v[3].exp(),
-            shape: [v[4], v[5]],
-        }),
+        CurveKind::PassiveForceLength => {
+            CurveParams::PassiveForceLength(PassiveForceLengthParams {
+                l_start: v[0],
+                l_end: v[0] + v[1],
+                f_end: v[2].exp(),
+                stiffness: v[3].exp(),
+                shape: [v[4], v[5]],
+            })
+        }
     }
 }
 
@@ -134,13 +142,15 @@ fn start(kind: CurveKind) -> CurveParams {
             ascending_shape: [0.4, 0.4],
             descending_shape: [0.4, 0.4],
         }),
-        CurveKind::PassiveForceLength => CurveParams::PassiveForceLength(PassiveForceLengthParams {
-            l_start: 0.9,
-            l_end: 1.6,
-            f_end: 1.0,
-            stiffness: 3.0,
-            shape: [0.5, 0.5],
-        }),
+        CurveKind::PassiveForceLength => {
+            CurveParams::PassiveForceLength(PassiveForceLengthParams {
+                l_start: 0.9,
+                l_end: 1.6,
+                f_end: 1.0,
+                stiffness: 3.0,
+                shape: [0.5, 0.5],
+            })
+        }
     }
 }
 
@@ -148,7 +158,10 @@ fn start(kind: CurveKind) -> CurveParams {
 pub fn r_squared(curve: &CompositeCurve, data: &[Point]) -> f64 {
     let mean = data.iter().map(|p| p[1]).sum::<f64>() / data.len() as f64;
     let ss_tot: f64 = data.iter().map(|p| (p[1] - mean).powi(2)).sum();
-    let ss_res: f64 = data.iter().map(|p| (p[1] - curve.value(p[0])).powi(2)).sum();
+    let ss_res: f64 = data
+        .iter()
+        .map(|p| (p[1] - curve.value(p[0])).powi(2))
+        .sum();
     1.0 - ss_res / ss_tot
 }
 
@@ -161,7 +174,12 @@ pub struct Fit {
 }
 
 /// Fits `kind` to `data` (at least 3 points with some spread in y) by CMA-ES with `seed`.
-pub fn fit_curve(kind: CurveKind, data: &[Point], seed: u64, max_evals: usize) -> Result<Fit, String> {
+pub fn fit_curve(
+    kind: CurveKind,
+    data: &[Point],
+    seed: u64,
+    max_evals: usize,
+) -> Result<Fit, String> {
     if data.len() < 3 {
         return Err(format!("needs at least 3 data points, got {}", data.len()));
     }
@@ -173,10 +191,29 @@ pub fn fit_curve(kind: CurveKind, data: &[Point], seed: u64, max_evals: usize) -
         return Err("all y values are equal: r^2 is undefined".into());
     }
     let bounds = space(kind);
-    let curve_of = |v: &[f64]| params(kind, v).control_points().ok().and_then(|pts| build_curve(kind, &pts).ok());
+    let curve_of = |v: &[f64]| {
+        params(kind, v)
+            .control_points()
+            .ok()
+            .and_then(|pts| build_curve(kind, &pts).ok())
+    };
     let objective = |v: &[f64]| curve_of(v).map_or(f64::NEG_INFINITY, |c| r_squared(&c, data));
-    let best = maximize(objective, &bounds, &variables(&start(kind)), seed, max_evals, 1.0, false, &|_, _| {});
+    let best = maximize(
+        objective,
+        &bounds,
+        &variables(&start(kind)),
+        seed,
+        max_evals,
+        1.0,
+        false,
+        &|_, _| {},
+    );
     let p = params(kind, &best.x);
     let curve = build_curve(kind, &p.control_points()?).map_err(|e| e.to_string())?;
-    Ok(Fit { r_squared: r_squared(&curve, data), params: p, curve, evaluations: best.evaluations })
+    Ok(Fit {
+        r_squared: r_squared(&curve, data),
+        params: p,
+        curve,
+        evaluations: best.evaluations,
+    })
 }

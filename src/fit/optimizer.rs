@@ -41,7 +41,10 @@ fn project(z: &DVector<f64>) -> (Vec<f64>, f64) {
 }
 
 fn to_bounds(z: &[f64], bounds: &[Bound]) -> Vec<f64> {
-    z.iter().zip(bounds).map(|(v, b)| b.lo + v * (b.hi - b.lo)).collect()
+    z.iter()
+        .zip(bounds)
+        .map(|(v, b)| b.lo + v * (b.hi - b.lo))
+        .collect()
 }
 
 /// Maximises `f` over the box `bounds` from `start` (inside the box). `scale` sets the size of
@@ -60,7 +63,11 @@ pub fn maximize<F>(
 where
     F: Fn(&[f64]) -> f64 + Sync,
 {
-    let z0: Vec<f64> = start.iter().zip(bounds).map(|(x, b)| (x - b.lo) / (b.hi - b.lo)).collect();
+    let z0: Vec<f64> = start
+        .iter()
+        .zip(bounds)
+        .map(|(x, b)| (x - b.lo) / (b.hi - b.lo))
+        .collect();
     let best = Mutex::new((f64::NEG_INFINITY, z0.clone(), 0usize));
     // CMA-ES minimises; failures (NaN) count as very bad rather than stopping the search.
     let objective = |z: &DVector<f64>| {
@@ -83,7 +90,11 @@ where
         .build(objective)
         .expect("valid CMA-ES options");
     loop {
-        let done = if parallel { state.next_parallel() } else { state.next() };
+        let done = if parallel {
+            state.next_parallel()
+        } else {
+            state.next()
+        };
         let (v, _, n) = best.lock().unwrap().clone();
         history.push((n, v));
         on_generation(n, v);
@@ -92,6 +103,32 @@ where
         }
     }
     drop(state);
-    let (value, z, evaluations) = best.into_inner().unwrap();
-    Maximum { x: to_bounds(&z, bounds), value, evaluations, history }
+    let (mut value, mut z, mut evaluations) = best.into_inner().unwrap();
+    // A coordinate the search drove to within 1e-6 of a bound is put on the bound, when
+    // that is no worse: an optimum on a bound is then reported as exactly there.
+    let snapped: Vec<f64> = z
+        .iter()
+        .map(|&v| {
+            if v < 1e-6 {
+                0.0
+            } else if v > 1.0 - 1e-6 {
+                1.0
+            } else {
+                v
+            }
+        })
+        .collect();
+    if snapped != z {
+        let v = f(&to_bounds(&snapped, bounds));
+        evaluations += 1;
+        if v >= value {
+            (value, z) = (v, snapped);
+        }
+    }
+    Maximum {
+        x: to_bounds(&z, bounds),
+        value,
+        evaluations,
+        history,
+    }
 }

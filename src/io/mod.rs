@@ -2,5 +2,7 @@
 
 pub mod atomic;
 pub mod hdf5;
-pub mod report;
+pub mod optimize_h5;
 pub mod plot;
+pub mod report;
+pub mod table3_h5;

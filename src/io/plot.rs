@@ -90,7 +90,41 @@ fn bounds(panel: &Panel) -> ((f64, f64), (f64, f64)) {
     (pad(x, false), pad(y, panel.log_y))
 }
 
-fn draw<DB: DrawingBackend>(root: DrawingArea<DB, plotters::coord::Shift>, fig: &Figure) -> Result<(), String>
+/// The corner of the panel with the fewest data points, for the legend.
+fn emptiest_corner(
+    panel: &Panel,
+    ((x0, x1), (y0, y1)): ((f64, f64), (f64, f64)),
+) -> SeriesLabelPosition {
+    let count = |left: bool, top: bool| {
+        let pts = panel.series.iter().flat_map(|s| s.points.iter());
+        pts.filter(|&&(x, y)| {
+            let fx = (x - x0) / (x1 - x0);
+            let fy = if panel.log_y {
+                (y.ln() - y0.ln()) / (y1.ln() - y0.ln())
+            } else {
+                (y - y0) / (y1 - y0)
+            };
+            (if left { fx < 0.4 } else { fx > 0.6 }) && (if top { fy > 0.6 } else { fy < 0.4 })
+        })
+        .count()
+    };
+    let corners = [
+        (count(true, true), SeriesLabelPosition::UpperLeft),
+        (count(false, true), SeriesLabelPosition::UpperRight),
+        (count(true, false), SeriesLabelPosition::LowerLeft),
+        (count(false, false), SeriesLabelPosition::LowerRight),
+    ];
+    corners
+        .into_iter()
+        .min_by_key(|c| c.0)
+        .map(|c| c.1)
+        .unwrap_or(SeriesLabelPosition::UpperLeft)
+}
+
+fn draw<DB: DrawingBackend>(
+    root: DrawingArea<DB, plotters::coord::Shift>,
+    fig: &Figure,
+) -> Result<(), String>
 where
     DB::ErrorType: 'static,
 {
@@ -99,12 +133,13 @@ where
     let areas = root.split_evenly((rows, fig.cols));
     for (panel, area) in fig.panels.iter().zip(areas) {
         let ((x0, x1), (y0, y1)) = bounds(panel);
+        let corner = emptiest_corner(panel, ((x0, x1), (y0, y1)));
         let mut builder = ChartBuilder::on(&area);
         builder
             .caption(&panel.title, ("sans-serif", 16))
             .margin(8)
             .x_label_area_size(36)
-            .y_label_area_size(56);
+            .y_label_area_size(66);
         macro_rules! body {
             ($chart:expr) => {{
                 let mut chart = $chart;
@@ -120,8 +155,12 @@ where
                 let mut labelled = false;
                 for s in &panel.series {
                     let color = PALETTE[s.color % PALETTE.len()];
-                    let pts: Vec<(f64, f64)> =
-                        s.points.iter().copied().filter(|p| p.0.is_finite() && p.1.is_finite()).collect();
+                    let pts: Vec<(f64, f64)> = s
+                        .points
+                        .iter()
+                        .copied()
+                        .filter(|p| p.0.is_finite() && p.1.is_finite())
+                        .collect();
                     if matches!(s.mark, Mark::Line | Mark::LinePoints) {
                         let a = chart
                             .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
@@ -135,11 +174,14 @@ where
                     }
                     if matches!(s.mark, Mark::Points | Mark::LinePoints) {
                         let a = chart
-                            .draw_series(pts.iter().map(|&p| Cross::new(p, 4, color.stroke_width(2))))
+                            .draw_series(
+                                pts.iter().map(|&p| Cross::new(p, 4, color.stroke_width(2))),
+                            )
                             .map_err(|e| e.to_string())?;
                         if s.mark == Mark::Points && !s.label.is_empty() {
-                            a.label(s.label.as_str())
-                                .legend(move |(x, y)| Cross::new((x + 8, y), 4, color.stroke_width(2)));
+                            a.label(s.label.as_str()).legend(move |(x, y)| {
+                                Cross::new((x + 8, y), 4, color.stroke_width(2))
+                            });
                             labelled = true;
                         }
                     }
@@ -147,7 +189,7 @@ where
                 if labelled {
                     chart
                         .configure_series_labels()
-                        .position(SeriesLabelPosition::UpperLeft)
+                        .position(corner.clone())
                         .label_font(("sans-serif", 12))
                         .background_style(WHITE.mix(0.8))
                         .border_style(BLACK)
@@ -157,9 +199,13 @@ where
             }};
         }
         if panel.log_y {
-            body!(builder.build_cartesian_2d(x0..x1, (y0..y1).log_scale()).map_err(|e| e.to_string())?);
+            body!(builder
+                .build_cartesian_2d(x0..x1, (y0..y1).log_scale())
+                .map_err(|e| e.to_string())?);
         } else {
-            body!(builder.build_cartesian_2d(x0..x1, y0..y1).map_err(|e| e.to_string())?);
+            body!(builder
+                .build_cartesian_2d(x0..x1, y0..y1)
+                .map_err(|e| e.to_string())?);
         }
     }
     root.present().map_err(|e| e.to_string())?;
@@ -173,16 +219,37 @@ pub fn save(fig: &Figure, stem: &Path, force: bool) -> Result<Vec<PathBuf>, Erro
     let size = (fig.panel_size.0 * fig.cols as u32, fig.panel_size.1 * rows);
     let png = stem.with_extension("png");
     let svg = stem.with_extension("svg");
-    let (out_png, out_svg) = (AtomicOutput::prepare(&png, force)?, AtomicOutput::prepare(&svg, force)?);
-    let fail = |path: &Path, m: String| Error::Output { path: path.display().to_string(), message: m };
+    let (out_png, out_svg) = (
+        AtomicOutput::prepare(&png, force)?,
+        AtomicOutput::prepare(&svg, force)?,
+    );
+    let fail = |path: &Path, m: String| Error::Output {
+        path: path.display().to_string(),
+        message: m,
+    };
 
     let mut buf = vec![0u8; (size.0 * size.1 * 3) as usize];
-    draw(BitMapBackend::with_buffer(&mut buf, size).into_drawing_area(), fig).map_err(|m| fail(&png, m))?;
-    image::save_buffer_with_format(out_png.tmp_path(), &buf, size.0, size.1, image::ColorType::Rgb8, image::ImageFormat::Png)
-        .map_err(|e| fail(&png, e.to_string()))?;
+    draw(
+        BitMapBackend::with_buffer(&mut buf, size).into_drawing_area(),
+        fig,
+    )
+    .map_err(|m| fail(&png, m))?;
+    image::save_buffer_with_format(
+        out_png.tmp_path(),
+        &buf,
+        size.0,
+        size.1,
+        image::ColorType::Rgb8,
+        image::ImageFormat::Png,
+    )
+    .map_err(|e| fail(&png, e.to_string()))?;
 
     let mut text = String::new();
-    draw(SVGBackend::with_string(&mut text, size).into_drawing_area(), fig).map_err(|m| fail(&svg, m))?;
+    draw(
+        SVGBackend::with_string(&mut text, size).into_drawing_area(),
+        fig,
+    )
+    .map_err(|m| fail(&svg, m))?;
     std::fs::write(out_svg.tmp_path(), text).map_err(|e| fail(&svg, e.to_string()))?;
 
     out_png.commit()?;

@@ -70,7 +70,10 @@ fn fraction(name: &str, v: f64, closed_at_one: bool) -> Result<(), String> {
     if ok {
         Ok(())
     } else {
-        Err(format!("{name} = {v}: must be in (0, {}", if closed_at_one { "1]" } else { "1)" }))
+        Err(format!(
+            "{name} = {v}: must be in (0, {}",
+            if closed_at_one { "1]" } else { "1)" }
+        ))
     }
 }
 
@@ -87,7 +90,10 @@ impl ForceVelocityParams {
         positive("slope_isometric", self.slope_isometric)?;
         fraction("curvature", self.curvature, false)?;
         if !(self.f_max.is_finite() && self.f_max > 1.0) {
-            return Err(format!("f_max = {}: must be a finite number > 1", self.f_max));
+            return Err(format!(
+                "f_max = {}: must be a finite number > 1",
+                self.f_max
+            ));
         }
         fraction("eccentric_shape[0]", self.eccentric_shape[0], false)?;
         fraction("eccentric_shape[1]", self.eccentric_shape[1], false)?;
@@ -101,7 +107,15 @@ impl ForceVelocityParams {
         let x4 = self.eccentric_shape[0] * ((self.f_max - 1.0) / s).min(1.0);
         let p4 = [x4, 1.0 + s * x4];
         let p5 = [x4 + self.eccentric_shape[1] * (1.0 - x4), self.f_max];
-        Ok(vec![[-1.0, 0.0], p1, p2, [0.0, 1.0], p4, p5, [1.0, self.f_max]])
+        Ok(vec![
+            [-1.0, 0.0],
+            p1,
+            p2,
+            [0.0, 1.0],
+            p4,
+            p5,
+            [1.0, self.f_max],
+        ])
     }
 }
 
@@ -111,9 +125,15 @@ impl ActiveForceLengthParams {
             return Err(format!("l_min = {}: must be in (0, 1)", self.l_min));
         }
         if !(self.l_max.is_finite() && self.l_max > 1.0) {
-            return Err(format!("l_max = {}: must be a finite number > 1", self.l_max));
+            return Err(format!(
+                "l_max = {}: must be a finite number > 1",
+                self.l_max
+            ));
         }
-        for (name, sh) in [("ascending_shape", self.ascending_shape), ("descending_shape", self.descending_shape)] {
+        for (name, sh) in [
+            ("ascending_shape", self.ascending_shape),
+            ("descending_shape", self.descending_shape),
+        ] {
             fraction(&format!("{name}[0]"), sh[0], true)?;
             fraction(&format!("{name}[1]"), sh[1], true)?;
             if sh[0] + sh[1] > 1.0 {
@@ -142,7 +162,10 @@ impl PassiveForceLengthParams {
     pub fn control_points(&self) -> Result<Vec<Point>, String> {
         positive("l_start", self.l_start)?;
         if !(self.l_end.is_finite() && self.l_end > self.l_start) {
-            return Err(format!("l_end = {}: must be > l_start = {}", self.l_end, self.l_start));
+            return Err(format!(
+                "l_end = {}: must be > l_start = {}",
+                self.l_end, self.l_start
+            ));
         }
         positive("f_end", self.f_end)?;
         positive("stiffness", self.stiffness)?;
@@ -164,11 +187,27 @@ mod tests {
 
     #[test]
     fn examples_build_valid_curves() {
-        let fv = ForceVelocityParams { slope_isometric: 4.0, curvature: 0.6, f_max: 1.5, eccentric_shape: [0.5, 0.4] };
+        let fv = ForceVelocityParams {
+            slope_isometric: 4.0,
+            curvature: 0.6,
+            f_max: 1.5,
+            eccentric_shape: [0.5, 0.4],
+        };
         build_curve(CurveKind::ForceVelocity, &fv.control_points().unwrap()).unwrap();
-        let fa = ActiveForceLengthParams { l_min: 0.44, l_max: 1.8, ascending_shape: [0.4, 0.4], descending_shape: [0.4, 0.4] };
+        let fa = ActiveForceLengthParams {
+            l_min: 0.44,
+            l_max: 1.8,
+            ascending_shape: [0.4, 0.4],
+            descending_shape: [0.4, 0.4],
+        };
         build_curve(CurveKind::ActiveForceLength, &fa.control_points().unwrap()).unwrap();
-        let fp = PassiveForceLengthParams { l_start: 0.7, l_end: 1.65, f_end: 1.0, stiffness: 3.0, shape: [0.5, 0.5] };
+        let fp = PassiveForceLengthParams {
+            l_start: 0.7,
+            l_end: 1.65,
+            f_end: 1.0,
+            stiffness: 3.0,
+            shape: [0.5, 0.5],
+        };
         build_curve(CurveKind::PassiveForceLength, &fp.control_points().unwrap()).unwrap();
     }
 }

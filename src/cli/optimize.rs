@@ -1,0 +1,172 @@
+//! `workloop optimize`: the oscillator and duty cycle that maximise P* (the paper's method).
+
+use indicatif::{ProgressBar, ProgressStyle};
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use workloop::fit::oscillator::{self, FIXED};
+use workloop::io::atomic::AtomicOutput;
+use workloop::io::plot::{self, Figure, Mark, Panel, Series};
+use workloop::Error;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// Base configuration (default: the built-in defaults); its values are the start.
+    config: Option<PathBuf>,
+    /// Override a config key of the base: SECTION.KEY=VALUE.
+    #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
+    set: Vec<String>,
+    /// Seed of the optimiser (the shipped defaults name theirs).
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Simulations at most.
+    #[arg(long, default_value_t = 3000)]
+    max_evals: usize,
+    /// Directory for optimized.toml, optimize.h5 and convergence.{png,svg}.
+    #[arg(short = 'o', long = "output", default_value = "optimize")]
+    output: PathBuf,
+    /// Overwrite existing files.
+    #[arg(long)]
+    force: bool,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+pub fn run(a: Args) -> Result<u8, Error> {
+    let base = super::curves::load(a.config.as_deref(), &a.set)?;
+    let fixed: Vec<String> = FIXED.iter().map(|s| s.to_string()).collect();
+    // The start must itself be a valid config.
+    oscillator::configure(&base, &fixed, &[0.5, 1.0, 0.5, 1.0, 0.5])?;
+    if !a.output.is_dir() {
+        std::fs::create_dir_all(&a.output).map_err(|e| Error::Output {
+            path: a.output.display().to_string(),
+            message: format!("cannot create directory: {e}"),
+        })?;
+    }
+    let toml_out = AtomicOutput::prepare(&a.output.join("optimized.toml"), a.force)?;
+    let h5_out = AtomicOutput::prepare(&a.output.join("optimize.h5"), a.force)?;
+
+    let bar = if a.quiet {
+        ProgressBar::hidden()
+    } else if std::io::stderr().is_terminal() {
+        ProgressBar::new(a.max_evals as u64)
+    } else {
+        ProgressBar::hidden()
+    };
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} simulations, {per_sec}, ETA {eta}  {msg}",
+        )
+        .expect("valid template"),
+    );
+    let plain = !a.quiet && !std::io::stderr().is_terminal();
+    let started = std::time::Instant::now();
+    let progress = |n: usize, best: f64| {
+        bar.set_position(n as u64);
+        bar.set_message(format!("best P* {best:.6} W/kg"));
+        if plain && n % 200 < 12 {
+            eprintln!("optimize: {n} simulations, best P* {best:.6} W/kg");
+        }
+    };
+    let opt = oscillator::optimize(&base, &fixed, a.seed, a.max_evals, &progress);
+    bar.finish_and_clear();
+    let secs = started.elapsed().as_secs_f64();
+    let names: Vec<String> = oscillator::bounds()
+        .iter()
+        .map(|b| b.name.clone())
+        .collect();
+
+    println!(
+        "best P* = {:.8} W/kg after {} simulations ({:.1} s, {:.1} simulations/s), seed {}",
+        opt.p_star,
+        opt.evaluations.len(),
+        secs,
+        opt.evaluations.len() as f64 / secs,
+        a.seed
+    );
+    for (n, v) in names.iter().zip(&opt.values) {
+        println!("  {n} = {v:.10}");
+    }
+    // Is it a maximum? Every parameter moved either way should lower P*.
+    println!("neighbours (P* at -step, +step):");
+    let mut is_max = true;
+    let show = |p: Option<f64>| p.map_or("(bound)".to_string(), |p| format!("{p:.8}"));
+    for n in oscillator::neighbours(&base, &fixed, &opt.values) {
+        let ok = n.is_lower(opt.p_star);
+        is_max &= ok;
+        println!(
+            "  {} +-{:.4}: {}, {} {}",
+            n.name,
+            n.step,
+            show(n.below),
+            show(n.above),
+            if ok { "lower" } else { "NOT LOWER" }
+        );
+    }
+    if !is_max {
+        eprintln!(
+            "workloop: optimize: the result is not a strict maximum in every direction (see above)"
+        );
+    }
+
+    // The optimised config: the base with the optimum and the fixed settings.
+    let best = oscillator::configure(&base, &fixed[..3], &opt.values)?;
+    let text = format!(
+        "# workloop optimize --seed {} --max-evals {}: P* = {:.8} W/kg\n{}",
+        a.seed,
+        a.max_evals,
+        opt.p_star,
+        best.effective_toml()
+    );
+    std::fs::write(toml_out.tmp_path(), text).map_err(|e| Error::Output {
+        path: toml_out.path().display().to_string(),
+        message: e.to_string(),
+    })?;
+    workloop::io::optimize_h5::write_optimization(h5_out.tmp_path(), &names, &opt, a.seed)?;
+    let fig = Figure {
+        panels: vec![Panel {
+            title: "CMA-ES convergence".into(),
+            x_label: "simulations".into(),
+            y_label: "best P* (W/kg)".into(),
+            series: vec![
+                Series {
+                    label: "every simulation".into(),
+                    points: opt
+                        .evaluations
+                        .iter()
+                        .enumerate()
+                        .filter(|(_, e)| e.p_star.is_finite())
+                        .map(|(i, e)| (i as f64, e.p_star))
+                        .collect(),
+                    mark: Mark::Points,
+                    color: 4,
+                },
+                Series {
+                    label: "best so far".into(),
+                    points: opt
+                        .history
+                        .iter()
+                        .map(|&(n, v)| (n as f64, v))
+                        .filter(|p| p.1.is_finite())
+                        .collect(),
+                    mark: Mark::Line,
+                    color: 1,
+                },
+            ],
+            log_y: false,
+        }],
+        cols: 1,
+        panel_size: (640, 420),
+    };
+    toml_out.commit()?;
+    h5_out.commit()?;
+    for p in plot::save(&fig, &a.output.join("convergence"), a.force)? {
+        eprintln!("wrote {}", p.display());
+    }
+    eprintln!(
+        "wrote {}/optimized.toml, {}/optimize.h5",
+        a.output.display(),
+        a.output.display()
+    );
+    Ok(if is_max { 0 } else { 1 })
+}

@@ -1,0 +1,200 @@
+//! Optimising the oscillator and the duty cycle for the largest P*, as the paper did (c1, c2,
+//! c3, f_d and D; eps0 = 10 1/s, u_max = 1).
+
+use super::optimizer::{maximize, Bound};
+use crate::config::LoadedConfig;
+use crate::error::Error;
+use std::sync::Mutex;
+
+/// The optimised keys, in order, with their bounds.
+pub fn bounds() -> Vec<Bound> {
+    let b = |name: &str, lo: f64, hi: f64| Bound {
+        name: name.into(),
+        lo,
+        hi,
+    };
+    vec![
+        b("oscillator.c1", 0.2, 3.0),
+        b("oscillator.c2", 0.05, 10.0),
+        // x0 = c3 (l_tot - l0) is a length: c3 >= 0.
+        b("oscillator.c3", 0.0, 1.5),
+        b("oscillator.f_d", 0.25, 4.0),
+        b("excitation.duty", 0.05, 0.95),
+    ]
+}
+
+/// What the optimisation holds fixed, on top of the base config: the paper's fast muscle at
+/// full excitation, and tolerances loose enough to be quick but far below the changes of P*
+/// the search looks at.
+pub const FIXED: [&str; 6] = [
+    "muscle.strain_rate_max=10",
+    "excitation.u_max=1",
+    "oscillator.retune=false",
+    "solver.rtol=1e-8",
+    "solver.atol=1e-8",
+    "solver.steady_tol=1e-6",
+];
+
+/// The base config with `values` of the optimised keys.
+pub fn configure(
+    base: &LoadedConfig,
+    fixed: &[String],
+    values: &[f64],
+) -> Result<LoadedConfig, Error> {
+    let mut sets: Vec<String> = base.overrides.clone();
+    sets.extend(fixed.iter().cloned());
+    for (b, v) in bounds().iter().zip(values) {
+        sets.push(format!("{}={v:e}", b.name));
+    }
+    // tau_act follows eps0 (Table 1) unless the base config gave one.
+    LoadedConfig::from_text(&base.source_text, &base.source_name, &sets)
+}
+
+/// P* at `values`; a run that fails or is not steady counts as -inf.
+pub fn p_star(base: &LoadedConfig, fixed: &[String], values: &[f64]) -> f64 {
+    let run = || -> Result<f64, Error> {
+        let lc = configure(base, fixed, values)?;
+        let model = lc.build_model()?;
+        let r = crate::sim::simulate(&model, &lc.settings(&model))?;
+        Ok(if r.steady {
+            r.p_star()
+        } else {
+            f64::NEG_INFINITY
+        })
+    };
+    run().unwrap_or(f64::NEG_INFINITY)
+}
+
+/// One evaluation of the search.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Evaluation {
+    pub generation: usize,
+    pub values: Vec<f64>,
+    pub p_star: f64,
+}
+
+#[derive(Clone, Debug)]
+pub struct Optimum {
+    pub values: Vec<f64>,
+    pub p_star: f64,
+    /// Every evaluation, generation by generation (sorted by values within a generation, so
+    /// that the order does not depend on the threads).
+    pub evaluations: Vec<Evaluation>,
+    /// Best P* after each generation, with the evaluations so far.
+    pub history: Vec<(usize, f64)>,
+}
+
+/// Maximises P* over [`bounds`] from the base config's values by CMA-ES with `seed`,
+/// evaluating each generation in parallel.
+pub fn optimize(
+    base: &LoadedConfig,
+    fixed: &[String],
+    seed: u64,
+    max_evals: usize,
+    progress: &(dyn Fn(usize, f64) + Sync),
+) -> Optimum {
+    let c = &base.config;
+    let start = [
+        c.oscillator.c1,
+        c.oscillator.c2,
+        c.oscillator.c3,
+        base.f_d(),
+        c.excitation.duty,
+    ];
+    let bounds = bounds();
+    let start: Vec<f64> = start
+        .iter()
+        .zip(&bounds)
+        .map(|(v, b)| v.clamp(b.lo, b.hi))
+        .collect();
+    let pending = Mutex::new(Vec::<(Vec<f64>, f64)>::new());
+    let done = Mutex::new(Vec::<Evaluation>::new());
+    let f = |v: &[f64]| {
+        let p = p_star(base, fixed, v);
+        pending.lock().unwrap().push((v.to_vec(), p));
+        p
+    };
+    let on_generation = |n: usize, best: f64| {
+        let mut batch = std::mem::take(&mut *pending.lock().unwrap());
+        batch.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap_or(std::cmp::Ordering::Equal));
+        let mut d = done.lock().unwrap();
+        let generation = d.last().map_or(0, |e| e.generation + 1);
+        d.extend(batch.into_iter().map(|(values, p_star)| Evaluation {
+            generation,
+            values,
+            p_star,
+        }));
+        progress(n, best);
+    };
+    // P* is O(10-100) W/kg here; a penalty unit of 10 keeps the search inside the box.
+    let best = maximize(
+        f,
+        &bounds,
+        &start,
+        seed,
+        max_evals,
+        10.0,
+        true,
+        &on_generation,
+    );
+    Optimum {
+        values: best.x,
+        p_star: best.value,
+        evaluations: done.into_inner().unwrap(),
+        history: best.history,
+    }
+}
+
+/// One parameter's neighbours of an optimum.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Neighbour {
+    pub name: String,
+    pub step: f64,
+    /// P* at value - step, or None where that is outside the bounds.
+    pub below: Option<f64>,
+    /// P* at value + step, or None where that is outside the bounds.
+    pub above: Option<f64>,
+}
+
+impl Neighbour {
+    /// Every neighbour inside the bounds is lower than `p_star`.
+    pub fn is_lower(&self, p_star: f64) -> bool {
+        self.below.is_none_or(|p| p < p_star) && self.above.is_none_or(|p| p < p_star)
+    }
+}
+
+/// P* with each optimised value moved by -step and +step: 1% of the value for the
+/// oscillator (1% of the range for a value on a bound at 0), an absolute 0.01 for the duty
+/// cycle. Steps that would leave the bounds are not taken: an optimum on a bound is checked
+/// from inside only.
+pub fn neighbours(base: &LoadedConfig, fixed: &[String], values: &[f64]) -> Vec<Neighbour> {
+    bounds()
+        .iter()
+        .enumerate()
+        .map(|(i, b)| {
+            let on_bound = values[i] == b.lo || values[i] == b.hi;
+            let step = if b.name == "excitation.duty" {
+                0.01
+            } else if on_bound && values[i] == 0.0 {
+                // 1% of nothing is no step: look 1% of the range inside instead.
+                0.01 * (b.hi - b.lo)
+            } else {
+                0.01 * values[i].abs()
+            };
+            let at = |d: f64| {
+                let v = values[i] + d;
+                (b.lo..=b.hi).contains(&v).then(|| {
+                    let mut vs = values.to_vec();
+                    vs[i] = v;
+                    p_star(base, fixed, &vs)
+                })
+            };
+            Neighbour {
+                name: b.name.clone(),
+                step,
+                below: at(-step),
+                above: at(step),
+            }
+        })
+        .collect()
+}

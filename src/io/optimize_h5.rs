@@ -1,0 +1,90 @@
+//! The history of `workloop optimize` as HDF5:
+//!
+//! ```text
+//! /                  attributes: software, seed (i64), p_star (best, W kg-1), and one
+//!                      attribute per optimised key with its best value
+//! /evaluations       evaluation(evaluation) i64 scale; generation (i64), p_star (W kg-1,
+//!                      -inf for a failed or unsteady run), and one variable per key
+//!                      (oscillator.c1 -> c1, ...)
+//! /history           generation(generation) i64 scale; simulations (i64, so far),
+//!                      best_p_star (W kg-1)
+//! ```
+
+use super::hdf5::{dimension, group, num_attr, str_attr, variable, H5Result};
+use crate::error::Error;
+use crate::fit::oscillator::Optimum;
+use ::hdf5::File;
+use std::path::Path;
+
+fn short(name: &str) -> &str {
+    name.rsplit('.').next().unwrap_or(name)
+}
+
+fn units(name: &str) -> &'static str {
+    match short(name) {
+        "c2" => "kg N-1",
+        "f_d" => "Hz",
+        _ => "1",
+    }
+}
+
+pub fn write_optimization(
+    path: &Path,
+    names: &[String],
+    opt: &Optimum,
+    seed: u64,
+) -> Result<(), Error> {
+    let fail = |m: String| Error::Hdf5 {
+        path: path.display().to_string(),
+        message: m,
+    };
+    let file = File::with_options()
+        .with_fcpl(|p| p.obj_track_times(false))
+        .create(path)
+        .map_err(|e| fail(format!("cannot create the file: {e}")))?;
+    let write = || -> H5Result<()> {
+        str_attr(
+            &file,
+            "software",
+            &format!("workloop {}", env!("CARGO_PKG_VERSION")),
+        )?;
+        num_attr(&file, "seed", seed as i64)?;
+        num_attr(&file, "p_star", opt.p_star)?;
+        for (n, v) in names.iter().zip(&opt.values) {
+            num_attr(&file, short(n), *v)?;
+        }
+        let g = group(&file, "evaluations")?;
+        let idx: Vec<i64> = (0..opt.evaluations.len() as i64).collect();
+        let dim = dimension(&g, "evaluation", &idx, "1", "evaluation index")?;
+        let gen: Vec<i64> = opt
+            .evaluations
+            .iter()
+            .map(|e| e.generation as i64)
+            .collect();
+        variable(&g, &dim, "generation", &gen, "1", "CMA-ES generation")?;
+        let p: Vec<f64> = opt.evaluations.iter().map(|e| e.p_star).collect();
+        variable(
+            &g,
+            &dim,
+            "p_star",
+            &p,
+            "W kg-1",
+            "mass-specific power P* (-inf: failed or not steady)",
+        )?;
+        for (i, n) in names.iter().enumerate() {
+            let v: Vec<f64> = opt.evaluations.iter().map(|e| e.values[i]).collect();
+            variable(&g, &dim, short(n), &v, units(n), n)?;
+        }
+        let h = group(&file, "history")?;
+        let gidx: Vec<i64> = (0..opt.history.len() as i64).collect();
+        let dim = dimension(&h, "generation", &gidx, "1", "CMA-ES generation")?;
+        let sims: Vec<i64> = opt.history.iter().map(|x| x.0 as i64).collect();
+        variable(&h, &dim, "simulations", &sims, "1", "simulations so far")?;
+        let best: Vec<f64> = opt.history.iter().map(|x| x.1).collect();
+        variable(&h, &dim, "best_p_star", &best, "W kg-1", "best P* so far")?;
+        Ok(())
+    };
+    write().map_err(|e| fail(e.to_string()))?;
+    file.close()
+        .map_err(|e| fail(format!("cannot close the file: {e}")))
+}

@@ -1,0 +1,84 @@
+//! The 16 runs of `workloop table3` in one HDF5 file:
+//!
+//! ```text
+//! /                  attributes: software, model
+//! /table3            run(run) i64 scale; f (Hz), strain_rate_max (s-1), u_max, lambda,
+//!                      p_star (W kg-1), paper_p_star (W kg-1), steady (u8), cycles (i64)
+//! /runs/run_NN       run NN (0..15, in the order of /table3) with the whole layout of a
+//!                      `workloop simulate` file (attributes, config, parameters, curves,
+//!                      solver, steady_cycle, whole_run, cycles, turns)
+//! ```
+
+use super::hdf5::{
+    dimension, flag, group, str_attr, variable, write_all, H5Result, MODEL_REFERENCE,
+};
+use crate::error::Error;
+use crate::paper::Row;
+use ::hdf5::File;
+use std::path::Path;
+
+pub fn write_table3(path: &Path, rows: &[Row]) -> Result<(), Error> {
+    let fail = |m: String| Error::Hdf5 {
+        path: path.display().to_string(),
+        message: m,
+    };
+    let file = File::with_options()
+        .with_fcpl(|p| p.obj_track_times(false))
+        .create(path)
+        .map_err(|e| fail(format!("cannot create the file: {e}")))?;
+    let write = || -> H5Result<()> {
+        str_attr(
+            &file,
+            "software",
+            &format!("workloop {}", env!("CARGO_PKG_VERSION")),
+        )?;
+        str_attr(&file, "model", MODEL_REFERENCE)?;
+        let t = group(&file, "table3")?;
+        let idx: Vec<i64> = (0..rows.len() as i64).collect();
+        let dim = dimension(&t, "run", &idx, "1", "run index (group /runs/run_NN)")?;
+        let cols: [(&str, &str, &str, fn(&Row) -> f64); 6] = [
+            ("f", "Hz", "excitation frequency f", |r| r.frequency),
+            (
+                "strain_rate_max",
+                "s-1",
+                "maximum shortening strain rate eps0",
+                |r| r.strain_rate_max,
+            ),
+            ("u_max", "1", "excitation amplitude u_max", |r| r.u_max),
+            ("lambda", "1", "geometric scale lambda", |r| r.lambda),
+            (
+                "p_star",
+                "W kg-1",
+                "mass-specific power P* of the steady cycle",
+                |r| r.result.p_star(),
+            ),
+            ("paper_p_star", "W kg-1", "P* in the paper's Table 3", |r| {
+                r.paper_p_star
+            }),
+        ];
+        for (name, units, long_name, get) in cols {
+            let v: Vec<f64> = rows.iter().map(get).collect();
+            variable(&t, &dim, name, &v, units, long_name)?;
+        }
+        let steady: Vec<u8> = rows.iter().map(|r| flag(r.result.steady)).collect();
+        variable(
+            &t,
+            &dim,
+            "steady",
+            &steady,
+            "1",
+            "1 if the run became steady",
+        )?;
+        let cycles: Vec<i64> = rows.iter().map(|r| r.result.cycles.len() as i64).collect();
+        variable(&t, &dim, "cycles", &cycles, "1", "cycles simulated")?;
+        let runs = group(&file, "runs")?;
+        for (i, r) in rows.iter().enumerate() {
+            let g = group(&runs, &format!("run_{i:02}"))?;
+            write_all(&g, &r.config, &r.model, &r.settings, &r.result)?;
+        }
+        Ok(())
+    };
+    write().map_err(|e| fail(e.to_string()))?;
+    file.close()
+        .map_err(|e| fail(format!("cannot close the file: {e}")))
+}

@@ -1,0 +1,77 @@
+//! The paper's experiments. Table 3: 16 runs of the shipped model at (f, eps0) in {(0.5, 5), (1, 5),
+//! (1, 10), (2, 10)} x u_max in {0.1, 1} x lambda in {1, 10}, with the oscillator held fixed.
+
+use crate::config::LoadedConfig;
+use crate::error::Error;
+use crate::model::system::MuscleOscillator;
+use crate::sim::{RunResult, Settings};
+use rayon::prelude::*;
+
+/// (f, eps0, u_max, paper's P*) for lambda = 1; the paper's P* is the same at lambda = 10.
+pub const PAPER: [(f64, f64, f64, f64); 8] = [
+    (0.5, 5.0, 0.1, 1.22),
+    (0.5, 5.0, 1.0, 20.18),
+    (1.0, 5.0, 0.1, 1.43),
+    (1.0, 5.0, 1.0, 25.55),
+    (1.0, 10.0, 0.1, 2.03),
+    (1.0, 10.0, 1.0, 40.60),
+    (2.0, 10.0, 0.1, 1.14),
+    (2.0, 10.0, 1.0, 25.85),
+];
+
+/// One run of the grid.
+pub struct Row {
+    pub frequency: f64,
+    pub strain_rate_max: f64,
+    pub u_max: f64,
+    pub lambda: f64,
+    pub paper_p_star: f64,
+    pub config: LoadedConfig,
+    pub model: MuscleOscillator,
+    pub settings: Settings,
+    pub result: RunResult,
+}
+
+/// The overrides of one run, on top of the base config.
+pub fn overrides(f: f64, eps0: f64, u_max: f64, lambda: f64) -> Vec<String> {
+    vec![
+        format!("excitation.frequency={f:?}"),
+        format!("muscle.strain_rate_max={eps0:?}"),
+        format!("excitation.u_max={u_max:?}"),
+        format!("scaling.lambda={lambda:?}"),
+        // The whole run from rest, for the time-course figure.
+        "output.whole_run=true".into(),
+    ]
+}
+
+/// Runs the 16 simulations in parallel, in the order (f, eps0, u_max) as in the paper's
+/// table, lambda varying fastest.
+pub fn run(base: &LoadedConfig) -> Result<Vec<Row>, Error> {
+    let mut grid = Vec::new();
+    for &(f, eps0, u_max, paper) in &PAPER {
+        for lambda in [1.0, 10.0] {
+            grid.push((f, eps0, u_max, lambda, paper));
+        }
+    }
+    grid.par_iter()
+        .map(|&(f, eps0, u_max, lambda, paper)| {
+            let mut sets = base.overrides.clone();
+            sets.extend(overrides(f, eps0, u_max, lambda));
+            let config = LoadedConfig::from_text(&base.source_text, &base.source_name, &sets)?;
+            let model = config.build_model()?;
+            let settings = config.settings(&model);
+            let result = crate::sim::simulate(&model, &settings)?;
+            Ok(Row {
+                frequency: f,
+                strain_rate_max: eps0,
+                u_max,
+                lambda,
+                paper_p_star: paper,
+                config,
+                model,
+                settings,
+                result,
+            })
+        })
+        .collect()
+}
