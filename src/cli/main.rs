@@ -27,18 +27,18 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run a sweep spec (a grid of configs) in parallel into one HDF5 table; resumable, shardable.
-    Sweep(sweep::Args),
-    /// Merge the shard files of a sweep (every run exactly once) into one HDF5 file.
-    Merge(merge::Args),
-    /// Print the shard indices of a sweep with no finished file, as `sbatch --array=` takes them.
-    Missing(missing::Args),
     /// Simulate until the cycle is steady; report P*, the work loop and solver statistics.
     Simulate(simulate::Args),
     /// Solve on a ladder of tolerances: P*, work and the run at given times, with certified errors.
     Reference(reference::Args),
     /// Compare another integrator's output (CSV or HDF5) with a reference file, per state.
     Compare(compare::Args),
+    /// Run a sweep spec (a grid of configs) in parallel into one HDF5 table; resumable, shardable.
+    Sweep(sweep::Args),
+    /// Merge the shard files of a sweep (every run exactly once) into one HDF5 file.
+    Merge(merge::Args),
+    /// Print the shard indices of a sweep with no finished file, as `sbatch --array=` takes them.
+    Missing(missing::Args),
     /// Print the curves' control points as TOML and plot the curves (like the paper's Fig 2).
     Curves(curves::Args),
     /// Fit a curve's physiological parameters to (x, y) data by global optimisation.
