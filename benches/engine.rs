@@ -129,7 +129,9 @@ fn print_statistics() {
 }
 
 fn main() {
-    let mut c = Criterion::default().configure_from_args();
+    // No plots: with plotters' ab_glyph backend (which the crate uses) criterion's plots
+    // would need a registered font.
+    let mut c = Criterion::default().without_plots().configure_from_args();
     bench_model(&mut c);
     bench_simulate(&mut c);
     c.final_summary();

@@ -1,0 +1,39 @@
+//! The paper's commands end to end, as a user runs them: `table3` (16 runs, the HDF5 file,
+//! Figs 3 and 4) and a short `optimize` (simulations per second).
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use std::process::Command;
+use std::time::Duration;
+
+/// Runs workloop; `ok` lists the exit codes that count as success.
+fn workloop(args: &[&str], ok: &[i32]) {
+    let out = Command::new(env!("CARGO_BIN_EXE_workloop")).args(args).output().expect("run workloop");
+    let code = out.status.code().unwrap_or(-1);
+    assert!(ok.contains(&code), "exit {code}: {}", String::from_utf8_lossy(&out.stderr));
+}
+
+fn paper(c: &mut Criterion) {
+    let dir = tempfile::tempdir().unwrap();
+    let t3 = dir.path().join("t3");
+    let t3 = t3.to_str().unwrap();
+    let opt = dir.path().join("opt");
+    let opt = opt.to_str().unwrap();
+    let mut g = c.benchmark_group("paper");
+    g.sample_size(10).measurement_time(Duration::from_secs(20));
+    g.bench_function("table3 end to end", |b| b.iter(|| workloop(&["table3", "-o", t3, "--force", "--json"], &[0])));
+    const EVALS: usize = 200;
+    g.bench_function("optimize 200 simulations", |b| {
+        // Exit 1 says the short search has not reached a strict maximum yet: expected here.
+        b.iter(|| workloop(&["optimize", "--max-evals", &EVALS.to_string(), "-o", opt, "--force", "--quiet"], &[0, 1]))
+    });
+    g.finish();
+    eprintln!("(optimize: simulations per second = {EVALS} / the time above, plus the 10 neighbour checks)");
+}
+
+criterion_group! {
+    name = benches;
+    // No plots: criterion's plots would need a registered font (plotters' ab_glyph backend).
+    config = Criterion::default().without_plots();
+    targets = paper
+}
+criterion_main!(benches);
