@@ -113,13 +113,41 @@ pub fn write_run(
     if result.cycles.is_empty() {
         return Err(fail("the run has no cycles to write".into()));
     }
+    create_file(path, |file| {
+        write_all(file, config, model, settings, result)
+    })
+}
+
+/// Creates (or truncates) the HDF5 file at `path` with object times switched off (so that
+/// the same contents give the same bytes), lets `write` fill it, and closes it. Every
+/// failure becomes [`Error::Hdf5`] naming the path.
+pub(crate) fn create_file(
+    path: &Path,
+    write: impl FnOnce(&File) -> H5Result<()>,
+) -> Result<(), Error> {
+    let fail = |message: String| Error::Hdf5 {
+        path: path.display().to_string(),
+        message,
+    };
     let file = File::with_options()
         .with_fcpl(|p| p.obj_track_times(false))
         .create(path)
         .map_err(|e| fail(format!("cannot create the file: {e}")))?;
-    write_all(&file, config, model, settings, result).map_err(|e| fail(e.to_string()))?;
+    write(&file).map_err(|e| fail(e.to_string()))?;
     file.close()
         .map_err(|e| fail(format!("cannot close the file: {e}")))
+}
+
+/// The attributes every workloop file starts with: what it is and what made it.
+pub(crate) fn provenance_attrs(file: &Group, title: &str) -> H5Result<()> {
+    str_attr(file, "title", title)?;
+    str_attr(
+        file,
+        "software",
+        &format!("workloop {}", env!("CARGO_PKG_VERSION")),
+    )?;
+    str_attr(file, "sundials_version", crate::ffi::SUNDIALS_VERSION)?;
+    str_attr(file, "model", MODEL_REFERENCE)
 }
 
 /// Everything of one run into `file` (the file's root, or a group of a larger file).
@@ -283,18 +311,10 @@ pub(crate) fn flag(b: bool) -> u8 {
 
 fn write_root_attrs(file: &Group, result: &RunResult) -> H5Result<()> {
     let last = result.last();
-    str_attr(
+    provenance_attrs(
         file,
-        "title",
         "Work loop of a Hill-type muscle in series with a critically damped oscillator",
     )?;
-    str_attr(
-        file,
-        "software",
-        &format!("workloop {}", env!("CARGO_PKG_VERSION")),
-    )?;
-    str_attr(file, "sundials_version", crate::ffi::SUNDIALS_VERSION)?;
-    str_attr(file, "model", MODEL_REFERENCE)?;
     num_attr(file, "steady", flag(result.steady))?;
     num_attr(
         file,

@@ -1,7 +1,8 @@
 //! The history of `workloop optimize` as HDF5:
 //!
 //! ```text
-//! /                  attributes: software, seed (i64), p_star (best, W kg-1), and one
+//! /                  attributes: title, software, sundials_version, model, seed (i64),
+//!                      p_star (best, W kg-1), and one
 //!                      attribute per optimised key with its best value
 //! /evaluations       evaluation(evaluation) i64 scale; generation (i64), p_star (W kg-1,
 //!                      -inf for a failed or unsteady run), and one variable per key
@@ -10,10 +11,9 @@
 //!                      best_p_star (W kg-1)
 //! ```
 
-use super::hdf5::{dimension, group, num_attr, str_attr, variable, H5Result};
+use super::hdf5::{create_file, dimension, group, num_attr, provenance_attrs, variable};
 use crate::error::Error;
 use crate::fit::oscillator::Optimum;
-use ::hdf5::File;
 use std::path::Path;
 
 fn short(name: &str) -> &str {
@@ -34,26 +34,17 @@ pub fn write_optimization(
     opt: &Optimum,
     seed: u64,
 ) -> Result<(), Error> {
-    let fail = |m: String| Error::Hdf5 {
-        path: path.display().to_string(),
-        message: m,
-    };
-    let file = File::with_options()
-        .with_fcpl(|p| p.obj_track_times(false))
-        .create(path)
-        .map_err(|e| fail(format!("cannot create the file: {e}")))?;
-    let write = || -> H5Result<()> {
-        str_attr(
-            &file,
-            "software",
-            &format!("workloop {}", env!("CARGO_PKG_VERSION")),
+    create_file(path, |file| {
+        provenance_attrs(
+            file,
+            "History of workloop optimize: the oscillator and duty cycle maximising P*",
         )?;
-        num_attr(&file, "seed", seed as i64)?;
-        num_attr(&file, "p_star", opt.p_star)?;
+        num_attr(file, "seed", seed as i64)?;
+        num_attr(file, "p_star", opt.p_star)?;
         for (n, v) in names.iter().zip(&opt.values) {
-            num_attr(&file, short(n), *v)?;
+            num_attr(file, short(n), *v)?;
         }
-        let g = group(&file, "evaluations")?;
+        let g = group(file, "evaluations")?;
         let idx: Vec<i64> = (0..opt.evaluations.len() as i64).collect();
         let dim = dimension(&g, "evaluation", &idx, "1", "evaluation index")?;
         let gen: Vec<i64> = opt
@@ -75,7 +66,7 @@ pub fn write_optimization(
             let v: Vec<f64> = opt.evaluations.iter().map(|e| e.values[i]).collect();
             variable(&g, &dim, short(n), &v, units(n), n)?;
         }
-        let h = group(&file, "history")?;
+        let h = group(file, "history")?;
         let gidx: Vec<i64> = (0..opt.history.len() as i64).collect();
         let dim = dimension(&h, "generation", &gidx, "1", "CMA-ES generation")?;
         let sims: Vec<i64> = opt.history.iter().map(|x| x.0 as i64).collect();
@@ -83,8 +74,5 @@ pub fn write_optimization(
         let best: Vec<f64> = opt.history.iter().map(|x| x.1).collect();
         variable(&h, &dim, "best_p_star", &best, "W kg-1", "best P* so far")?;
         Ok(())
-    };
-    write().map_err(|e| fail(e.to_string()))?;
-    file.close()
-        .map_err(|e| fail(format!("cannot close the file: {e}")))
+    })
 }

@@ -1,7 +1,7 @@
 //! The 16 runs of `workloop table3` in one HDF5 file:
 //!
 //! ```text
-//! /                  attributes: software, model
+//! /                  attributes: title, software, sundials_version, model
 //! /table3            run(run) i64 scale; f (Hz), strain_rate_max (s-1), u_max, lambda,
 //!                      p_star (W kg-1), paper_p_star (W kg-1), steady (u8), cycles (i64)
 //! /runs/run_NN       run NN (0..15, in the order of /table3) with the whole layout of a
@@ -9,31 +9,15 @@
 //!                      solver, steady_cycle, whole_run, cycles, turns)
 //! ```
 
-use super::hdf5::{
-    dimension, flag, group, str_attr, variable, write_all, H5Result, MODEL_REFERENCE,
-};
+use super::hdf5::{create_file, dimension, flag, group, provenance_attrs, variable, write_all};
 use crate::error::Error;
 use crate::paper::Row;
-use ::hdf5::File;
 use std::path::Path;
 
 pub fn write_table3(path: &Path, rows: &[Row]) -> Result<(), Error> {
-    let fail = |m: String| Error::Hdf5 {
-        path: path.display().to_string(),
-        message: m,
-    };
-    let file = File::with_options()
-        .with_fcpl(|p| p.obj_track_times(false))
-        .create(path)
-        .map_err(|e| fail(format!("cannot create the file: {e}")))?;
-    let write = || -> H5Result<()> {
-        str_attr(
-            &file,
-            "software",
-            &format!("workloop {}", env!("CARGO_PKG_VERSION")),
-        )?;
-        str_attr(&file, "model", MODEL_REFERENCE)?;
-        let t = group(&file, "table3")?;
+    create_file(path, |file| {
+        provenance_attrs(file, "The paper's Table 3: 16 runs of workloop")?;
+        let t = group(file, "table3")?;
         let idx: Vec<i64> = (0..rows.len() as i64).collect();
         let dim = dimension(&t, "run", &idx, "1", "run index (group /runs/run_NN)")?;
         let cols: [(&str, &str, &str, fn(&Row) -> f64); 6] = [
@@ -71,14 +55,11 @@ pub fn write_table3(path: &Path, rows: &[Row]) -> Result<(), Error> {
         )?;
         let cycles: Vec<i64> = rows.iter().map(|r| r.result.cycles.len() as i64).collect();
         variable(&t, &dim, "cycles", &cycles, "1", "cycles simulated")?;
-        let runs = group(&file, "runs")?;
+        let runs = group(file, "runs")?;
         for (i, r) in rows.iter().enumerate() {
             let g = group(&runs, &format!("run_{i:02}"))?;
             write_all(&g, &r.config, &r.model, &r.settings, &r.result)?;
         }
         Ok(())
-    };
-    write().map_err(|e| fail(e.to_string()))?;
-    file.close()
-        .map_err(|e| fail(format!("cannot close the file: {e}")))
+    })
 }

@@ -25,7 +25,7 @@
 use crate::config::LoadedConfig;
 use crate::error::Error;
 use crate::io::hdf5::{
-    array_attr, dimension, flag, group, num_attr, str_attr, variable, MODEL_REFERENCE,
+    array_attr, create_file, dimension, flag, group, num_attr, provenance_attrs, str_attr, variable,
 };
 use crate::model::Model;
 use crate::reference::ladder::Reference;
@@ -87,17 +87,7 @@ pub fn write_reference(
     model: &dyn Model,
     r: &Reference,
 ) -> Result<(), Error> {
-    let fail = |message: String| Error::Hdf5 {
-        path: path.display().to_string(),
-        message,
-    };
-    let file = File::with_options()
-        .with_fcpl(|p| p.obj_track_times(false))
-        .create(path)
-        .map_err(|e| fail(format!("cannot create the file: {e}")))?;
-    write_all(&file, config, model, r).map_err(|e| fail(e.to_string()))?;
-    file.close()
-        .map_err(|e| fail(format!("cannot close the file: {e}")))
+    create_file(path, |file| write_all(file, config, model, r))
 }
 
 fn write_all(
@@ -106,18 +96,10 @@ fn write_all(
     model: &dyn Model,
     r: &Reference,
 ) -> ::hdf5::Result<()> {
-    str_attr(
+    provenance_attrs(
         file,
-        "title",
         "Reference solution of the muscle-oscillator work loop, with certified error estimates",
     )?;
-    str_attr(
-        file,
-        "software",
-        &format!("workloop {}", env!("CARGO_PKG_VERSION")),
-    )?;
-    str_attr(file, "sundials_version", crate::ffi::SUNDIALS_VERSION)?;
-    str_attr(file, "model", MODEL_REFERENCE)?;
     str_attr(file, "format", FORMAT)?;
     str_attr(file, "initial_state", &model.initial_state_description())?;
     num_attr(file, "converged", flag(r.converged))?;

@@ -44,8 +44,8 @@ use super::spec::{shard_range, Sweep, ValueKind};
 use crate::error::Error;
 use crate::ffi::h5ds;
 use crate::io::hdf5::{
-    cf_attrs, context, dimension, group, num_attr, str_attr, variable, write_series, H5Result,
-    MODEL_REFERENCE,
+    cf_attrs, context, create_file, dimension, group, num_attr, provenance_attrs, str_attr,
+    variable, write_series, H5Result,
 };
 use crate::model::Model;
 use crate::sim::TimeSeries;
@@ -90,10 +90,6 @@ pub fn write_sweep(
     save_series: bool,
     grid: bool,
 ) -> Result<(), Error> {
-    let fail = |message: String| Error::Hdf5 {
-        path: path.display().to_string(),
-        message,
-    };
     let (start, stop) = shard.range(sweep.runs);
     assert_eq!(rows.len() as u64, stop - start, "rows of the whole block");
     let quantities = if save_series {
@@ -101,14 +97,9 @@ pub fn write_sweep(
     } else {
         vec![]
     };
-    let file = File::with_options()
-        .with_fcpl(|p| p.obj_track_times(false))
-        .create(path)
-        .map_err(|e| fail(format!("cannot create the file: {e}")))?;
-    write_all(&file, sweep, shard, rows, save_series, grid, &quantities)
-        .map_err(|e| fail(e.to_string()))?;
-    file.close()
-        .map_err(|e| fail(format!("cannot close the file: {e}")))
+    create_file(path, |file| {
+        write_all(file, sweep, shard, rows, save_series, grid, &quantities)
+    })
 }
 
 fn write_all(
@@ -126,18 +117,10 @@ fn write_all(
             .filter(|r| r.as_ref().map_or(Status::Pending, |r| r.status) == s)
             .count() as i64
     };
-    str_attr(
+    provenance_attrs(
         file,
-        "title",
         "Sweep of work loops of a Hill-type muscle in series with a critically damped oscillator",
     )?;
-    str_attr(
-        file,
-        "software",
-        &format!("workloop {}", env!("CARGO_PKG_VERSION")),
-    )?;
-    str_attr(file, "sundials_version", crate::ffi::SUNDIALS_VERSION)?;
-    str_attr(file, "model", MODEL_REFERENCE)?;
     str_attr(file, "spec_hash", &sweep.hash)?;
     num_attr(file, "runs", sweep.runs as i64)?;
     num_attr(file, "shard_index", shard.index as i64)?;
