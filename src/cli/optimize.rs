@@ -30,6 +30,53 @@ pub struct Args {
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
+    /// After the global search, polish c1, c2, c3 and D with the exact gradient of P*
+    /// (projected BFGS at the config's own tolerances; f_d is left alone, since only c1 f_d
+    /// matters).
+    #[arg(long)]
+    polish: bool,
+}
+
+/// Polishes the CMA-ES optimum with the gradient (`workloop::reference::polish`) and adopts the
+/// result when it is better, re-evaluated at the search's own settings.
+fn polish(
+    base: &workloop::config::LoadedConfig,
+    fixed: &[String],
+    opt: &mut oscillator::Optimum,
+) -> Result<(), Error> {
+    let keys = ["c1", "c2", "c3", "D"];
+    let index = [0usize, 1, 2, 4]; // positions in oscillator::bounds()
+    let bounds = oscillator::bounds();
+    let start = oscillator::configure(base, &fixed[..3], &opt.values)?;
+    let b: Vec<(f64, f64)> = index
+        .iter()
+        .map(|&i| (bounds[i].lo, bounds[i].hi))
+        .collect();
+    let r = workloop::reference::polish::polish(&start, &keys, &b, 60, 1e-8)?;
+    println!(
+        "polish: P* {:.10} -> {:.10} W/kg in {} iterations ({}; scaled gradient {:.1e})",
+        r.p_star_start,
+        r.p_star,
+        r.iterations,
+        if r.converged {
+            "converged"
+        } else {
+            "not converged"
+        },
+        r.scaled_gradient
+    );
+    if r.p_star > r.p_star_start {
+        let mut values = opt.values.clone();
+        for (k, &i) in index.iter().enumerate() {
+            values[i] = r.theta[k];
+        }
+        let p = oscillator::p_star(base, fixed, &values);
+        if p >= opt.p_star {
+            opt.values = values;
+            opt.p_star = p;
+        }
+    }
+    Ok(())
 }
 
 pub fn run(a: Args) -> Result<u8, Error> {
@@ -68,8 +115,11 @@ pub fn run(a: Args) -> Result<u8, Error> {
             eprintln!("optimize: {n} simulations, best P* {best:.6} W/kg");
         }
     };
-    let opt = oscillator::optimize(&base, &fixed, a.seed, a.max_evals, &progress);
+    let mut opt = oscillator::optimize(&base, &fixed, a.seed, a.max_evals, &progress);
     bar.finish_and_clear();
+    if a.polish {
+        polish(&base, &fixed, &mut opt)?;
+    }
     let secs = started.elapsed().as_secs_f64();
     let names: Vec<String> = oscillator::bounds()
         .iter()
