@@ -85,6 +85,17 @@ fn dir_entries(dir: &Path) -> Vec<String> {
 
 /// Runs a Python script under Debian's python3 after checking that `modules` import; prints
 /// of the script are one JSON document.
+/// A reader process. Tests in this binary write HDF5 files on several threads while others
+/// spawn readers; a child inherits the descriptors (and so the flock locks) of files another
+/// thread has open at that moment and keeps them until it exits, which can make a third
+/// reader's lock fail ("NetCDF: HDF error"). Readers therefore do not lock: a test-harness
+/// matter, since the workloop binary writes its files in a process that spawns nothing.
+fn reader(program: &str) -> Command {
+    let mut c = Command::new(program);
+    c.env("HDF5_USE_FILE_LOCKING", "FALSE");
+    c
+}
+
 fn python(script: &str, args: &[&Path], modules: &[(&str, &str)]) -> Value {
     assert!(
         Path::new(PYTHON).exists(),
@@ -102,7 +113,7 @@ fn python(script: &str, args: &[&Path], modules: &[(&str, &str)]) -> Value {
             "{PYTHON} cannot import {module}: install the Debian package {package} (apt-get install {package})"
         );
     }
-    let out = Command::new(PYTHON)
+    let out = reader(PYTHON)
         .arg("-c")
         .arg(script)
         .args(args)
@@ -267,7 +278,7 @@ fn set(items: &[&str]) -> BTreeSet<String> {
 fn h5dump_shows_the_layout() {
     let dir = tempfile::tempdir().unwrap();
     let path = write(dir.path(), "run.h5", &run().result);
-    let out = match Command::new("h5dump").arg("-H").arg(&path).output() {
+    let out = match reader("h5dump").arg("-H").arg(&path).output() {
         Ok(out) => out,
         Err(e) => panic!("cannot run h5dump ({e}): install the Debian package hdf5-tools (apt-get install hdf5-tools)"),
     };
@@ -315,7 +326,7 @@ fn h5dump_shows_the_layout() {
         );
     }
     // The header dump has no attribute values: ask for the one that makes `time` a dimension.
-    let out = Command::new("h5dump")
+    let out = reader("h5dump")
         .args(["-a", "/steady_cycle/time/CLASS"])
         .arg(&path)
         .output()
