@@ -115,7 +115,16 @@ impl CubicSegment {
         let (x0, x3) = (self.points[0][0], self.points[3][0]);
         let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
         // Start from the chord; Newton then converges quadratically, bisection guards it.
-        let mut t = ((x - x0) / (x3 - x0)).clamp(0.0, 1.0);
+        // (Explicit comparisons rather than f64::clamp: the same result, NaN included, and
+        // cheaper in this innermost loop.)
+        let chord = (x - x0) / (x3 - x0);
+        let mut t = if chord < 0.0 {
+            0.0
+        } else if chord > 1.0 {
+            1.0
+        } else {
+            chord
+        };
         for _ in 0..100 {
             let f = self.x(t) - x;
             if f == 0.0 {
@@ -127,7 +136,8 @@ impl CubicSegment {
                 lo = t;
             }
             let mut tn = t - f / self.dx(t);
-            if !(tn > lo && tn < hi) {
+            // Non-short-circuit `&`: one branch; a NaN step counts as outside and bisects.
+            if !((tn > lo) & (tn < hi)) {
                 tn = 0.5 * (lo + hi);
             }
             if (tn - t).abs() <= 1e-16 || hi - lo <= f64::EPSILON * 0.5 {
@@ -148,6 +158,12 @@ pub struct CompositeCurve {
     pub right: Extension,
     left_slope: f64,
     right_slope: f64,
+    // Cached for `eval`: the domain, the end values, and each segment's end x.
+    x_lo: f64,
+    x_hi: f64,
+    y_lo: f64,
+    y_hi: f64,
+    ends: Vec<f64>,
 }
 
 impl CompositeCurve {
@@ -196,6 +212,7 @@ impl CompositeCurve {
             segments.push(seg);
         }
         let n = points.len();
+        let ends = segments.iter().map(|s| s.points[3][0]).collect();
         let leg_slope = |a: &Point, b: &Point| (b[1] - a[1]) / (b[0] - a[0]);
         Ok(CompositeCurve {
             name: name.to_string(),
@@ -204,6 +221,11 @@ impl CompositeCurve {
             right,
             left_slope: leg_slope(&points[0], &points[1]),
             right_slope: leg_slope(&points[n - 2], &points[n - 1]),
+            x_lo: points[0][0],
+            x_hi: points[n - 1][0],
+            y_lo: points[0][1],
+            y_hi: points[n - 1][1],
+            ends,
         })
     }
 
@@ -234,27 +256,30 @@ impl CompositeCurve {
     /// y(x) and dy/dx at x.
     #[inline]
     pub fn eval(&self, x: f64) -> (f64, f64) {
-        let first = &self.segments[0];
-        let (x_lo, x_hi) = self.domain();
-        if x < x_lo {
-            let y0 = first.points[0][1];
+        if x < self.x_lo {
             return match self.left {
-                Extension::Constant => (y0, 0.0),
-                Extension::Linear => (y0 + self.left_slope * (x - x_lo), self.left_slope),
+                Extension::Constant => (self.y_lo, 0.0),
+                Extension::Linear => (
+                    self.y_lo + self.left_slope * (x - self.x_lo),
+                    self.left_slope,
+                ),
             };
         }
-        if x > x_hi {
-            let y3 = self.segments.last().unwrap().points[3][1];
+        if x > self.x_hi {
             return match self.right {
-                Extension::Constant => (y3, 0.0),
-                Extension::Linear => (y3 + self.right_slope * (x - x_hi), self.right_slope),
+                Extension::Constant => (self.y_hi, 0.0),
+                Extension::Linear => (
+                    self.y_hi + self.right_slope * (x - self.x_hi),
+                    self.right_slope,
+                ),
             };
         }
-        let seg = self
-            .segments
-            .iter()
-            .find(|s| x <= s.points[3][0])
-            .unwrap_or_else(|| self.segments.last().unwrap());
+        // The first segment ending at or beyond x (the last one for x = x_hi).
+        let mut k = 0;
+        while k + 1 < self.ends.len() && x > self.ends[k] {
+            k += 1;
+        }
+        let seg = &self.segments[k];
         let t = seg.invert(x);
         (seg.y(t), seg.dy(t) / seg.dx(t))
     }

@@ -74,6 +74,10 @@ impl<M: Model + ?Sized> OdeSystem for Driven<'_, M> {
         qdot[0] = self.model.power(y, self.u)
     }
     fn roots(&mut self, _t: f64, y: &[f64], g: &mut [f64]) {
+        if g.len() == self.g_all.len() {
+            // Every root function is watched: no selection to copy.
+            return self.model.eval_roots(y, g);
+        }
         self.model.eval_roots(y, &mut self.g_all);
         for (gk, &i) in g.iter_mut().zip(&self.watched) {
             *gk = self.g_all[i];
