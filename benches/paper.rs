@@ -7,9 +7,16 @@ use std::time::Duration;
 
 /// Runs workloop; `ok` lists the exit codes that count as success.
 fn workloop(args: &[&str], ok: &[i32]) {
-    let out = Command::new(env!("CARGO_BIN_EXE_workloop")).args(args).output().expect("run workloop");
+    let out = Command::new(env!("CARGO_BIN_EXE_workloop"))
+        .args(args)
+        .output()
+        .expect("run workloop");
     let code = out.status.code().unwrap_or(-1);
-    assert!(ok.contains(&code), "exit {code}: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        ok.contains(&code),
+        "exit {code}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }
 
 fn paper(c: &mut Criterion) {
@@ -20,11 +27,26 @@ fn paper(c: &mut Criterion) {
     let opt = opt.to_str().unwrap();
     let mut g = c.benchmark_group("paper");
     g.sample_size(10).measurement_time(Duration::from_secs(20));
-    g.bench_function("table3 end to end", |b| b.iter(|| workloop(&["table3", "-o", t3, "--force", "--json"], &[0])));
+    g.bench_function("table3 end to end", |b| {
+        b.iter(|| workloop(&["table3", "-o", t3, "--force", "--json"], &[0]))
+    });
     const EVALS: usize = 200;
     g.bench_function("optimize 200 simulations", |b| {
         // Exit 1 says the short search has not reached a strict maximum yet: expected here.
-        b.iter(|| workloop(&["optimize", "--max-evals", &EVALS.to_string(), "-o", opt, "--force", "--quiet"], &[0, 1]))
+        b.iter(|| {
+            workloop(
+                &[
+                    "optimize",
+                    "--max-evals",
+                    &EVALS.to_string(),
+                    "-o",
+                    opt,
+                    "--force",
+                    "--quiet",
+                ],
+                &[0, 1],
+            )
+        })
     });
     g.finish();
     eprintln!("(optimize: simulations per second = {EVALS} / the time above, plus the 10 neighbour checks)");

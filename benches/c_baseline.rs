@@ -1,0 +1,323 @@
+//! Rust against C: the same model, events, restarts and tolerances written in C99 against the
+//! same Debian SUNDIALS 6.4.1 CVODES (`benches/c/workloop_baseline.c`), timed the same way.
+//!
+//! The C file is compiled at run time with the system C compiler (`$CC`, default `cc`, -O2)
+//! into `target/c_baseline/`, linked against the four SUNDIALS libraries the crate uses. It
+//! reads the model and solver settings from its arguments (taken from the loaded config, so
+//! both sides start from the same numbers), runs one untimed simulation, then times K
+//! simulations itself with clock_gettime and prints the ns of each plus P* and its solver
+//! counters. The Rust side times `workloop::sim::simulate` the same K times with `Instant`.
+//!
+//! Cases: the shipped example (examples/root.toml) at its default rtol 1e-10 and at rtol 1e-8
+//! (steady_tol 1e-6, as in benches/engine.rs), and the stiff muscle (eps0 = 0.05 1/s,
+//! tau_act = 0.025 s) at the default tolerances.
+//!
+//! Output: criterion groups `c_baseline/<case>/{rust,c}` (the C one through `iter_custom`
+//! with the C program's own timing), then on stderr a paired table (rounds of K Rust runs and
+//! K C runs, alternating, medians per simulation), the ratio Rust / C, and P* and the counters
+//! of both with their differences.
+
+use criterion::Criterion;
+use std::collections::BTreeMap;
+use std::hint::black_box;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::{Duration, Instant};
+use workloop::config::LoadedConfig;
+use workloop::model::curves::CurveKind;
+use workloop::model::system::MuscleOscillator;
+use workloop::sim::{simulate, RunResult, Settings};
+
+const CASES: [(&str, &[&str]); 3] = [
+    ("example_rtol1e-10", &[]),
+    (
+        "example_rtol1e-8",
+        &["solver.rtol=1e-8", "solver.steady_tol=1e-6"],
+    ),
+    (
+        "stiff_rtol1e-10",
+        &["muscle.strain_rate_max=0.05", "muscle.tau_act=0.025"],
+    ),
+];
+
+/// Paired rounds per case, and the wall time aimed at per batch of K simulations.
+const ROUNDS: usize = 5;
+const BATCH: Duration = Duration::from_millis(400);
+
+fn manifest() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+struct Case {
+    name: &'static str,
+    loaded: LoadedConfig,
+    model: MuscleOscillator,
+    settings: Settings,
+}
+
+fn load(name: &'static str, overrides: &[&str]) -> Case {
+    let overrides: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    let loaded = LoadedConfig::from_file(&manifest().join("examples/root.toml"), &overrides)
+        .expect("example config");
+    let model = loaded.build_model().expect("model");
+    let settings = loaded.settings(&model);
+    Case {
+        name,
+        loaded,
+        model,
+        settings,
+    }
+}
+
+/// Compiles the C baseline into target/c_baseline/ (every run: it takes well under a second).
+fn build_c() -> PathBuf {
+    let target = std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| manifest().join("target"));
+    let dir = target.join("c_baseline");
+    std::fs::create_dir_all(&dir).expect("create target/c_baseline");
+    let exe = dir.join("workloop_baseline");
+    let src = manifest().join("benches/c/workloop_baseline.c");
+    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
+    let out = Command::new(&cc)
+        .args(["-std=c99", "-O2", "-Wall", "-Wextra", "-o"])
+        .arg(&exe)
+        .arg(&src)
+        .args([
+            "-lsundials_cvodes",
+            "-lsundials_nvecserial",
+            "-lsundials_sunmatrixdense",
+            "-lsundials_sunlinsoldense",
+            "-lm",
+        ])
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run the C compiler `{cc}`: {e}"));
+    if !out.status.success() || !out.stderr.is_empty() {
+        eprintln!("{}", String::from_utf8_lossy(&out.stderr));
+    }
+    assert!(out.status.success(), "compiling {} failed", src.display());
+    exe
+}
+
+/// The C program's arguments: every number the Rust model and settings are built from, in
+/// shortest round-trip form so that both sides parse the same doubles.
+fn c_args(case: &Case, reps: usize) -> Vec<String> {
+    let c = &case.loaded.config;
+    let s = &case.settings;
+    let pts = |k: CurveKind| {
+        c.curves
+            .points(k)
+            .expect("points")
+            .iter()
+            .flat_map(|p| [format!("{:e}", p[0]), format!("{:e}", p[1])])
+            .collect::<Vec<_>>()
+            .join(",")
+    };
+    let m = &c.muscle;
+    let o = &c.oscillator;
+    let v = &c.solver;
+    assert!(
+        s.kink_restart && v.quad_err_con && v.max_order.is_none() && v.max_step.is_none(),
+        "the C baseline implements the default solver options only"
+    );
+    [
+        ("l0", m.l0),
+        ("sigma0", m.sigma0),
+        ("rho", m.rho),
+        ("aspect_ratio", m.aspect_ratio),
+        ("strain_rate_max", m.strain_rate_max),
+        ("tau_act", case.loaded.tau_act().expect("tau_act")),
+        ("beta", m.beta),
+        ("lambda", c.scaling.lambda),
+        ("c1", o.c1),
+        ("c2", o.c2),
+        ("c3", o.c3),
+        ("f_d", case.loaded.f_d()),
+        ("frequency", s.wave.frequency),
+        ("duty", s.wave.duty),
+        ("u_max", s.wave.u_max),
+        ("rtol", v.rtol),
+        ("atol", v.atol),
+        ("steady_tol", s.steady_tol),
+    ]
+    .iter()
+    .map(|(k, x)| format!("{k}={x:e}"))
+    .chain([
+        format!("fv={}", pts(CurveKind::ForceVelocity)),
+        format!("fa={}", pts(CurveKind::ActiveForceLength)),
+        format!("fp={}", pts(CurveKind::PassiveForceLength)),
+        format!("max_cycles={}", s.max_cycles),
+        format!("min_cycles={}", s.min_cycles),
+        format!("max_steps={}", s.solver.max_steps),
+        format!("samples={}", s.samples_per_cycle),
+        format!("reps={reps}"),
+    ])
+    .collect()
+}
+
+/// What the C program printed: per-repetition ns and the `key=value` results.
+struct CReport {
+    rep_ns: Vec<f64>,
+    values: BTreeMap<String, String>,
+}
+
+impl CReport {
+    fn num(&self, key: &str) -> f64 {
+        self.values[key].parse().expect("number")
+    }
+}
+
+fn run_c(exe: &Path, case: &Case, reps: usize) -> CReport {
+    let out = Command::new(exe)
+        .args(c_args(case, reps))
+        .output()
+        .expect("run the C baseline");
+    assert!(
+        out.status.success(),
+        "C baseline failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let mut values = BTreeMap::new();
+    for line in String::from_utf8_lossy(&out.stdout).lines() {
+        if let Some((k, v)) = line.split_once('=') {
+            values.insert(k.to_string(), v.to_string());
+        }
+    }
+    let rep_ns = values["rep_ns"]
+        .split(',')
+        .filter(|s| !s.is_empty())
+        .map(|s| s.parse().expect("ns"))
+        .collect();
+    CReport { rep_ns, values }
+}
+
+fn run_rust(case: &Case) -> RunResult {
+    simulate(black_box(&case.model), black_box(&case.settings)).expect("simulation")
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+fn bench_criterion(c: &mut Criterion, exe: &Path, cases: &[Case]) {
+    for case in cases {
+        let mut g = c.benchmark_group(format!("c_baseline/{}", case.name));
+        g.sample_size(10)
+            .warm_up_time(Duration::from_millis(500))
+            .measurement_time(Duration::from_secs(3));
+        g.bench_function("rust", |b| b.iter(|| run_rust(case)));
+        g.bench_function("c", |b| {
+            b.iter_custom(|iters| {
+                let r = run_c(exe, case, iters as usize);
+                Duration::from_nanos(r.num("total_ns") as u64)
+            })
+        });
+        g.finish();
+    }
+}
+
+/// Alternating rounds of K Rust and K C simulations; medians per simulation, and the check
+/// that both sides computed the same thing.
+fn paired_table(exe: &Path, cases: &[Case]) {
+    let mut rows = Vec::new();
+    for case in cases {
+        let t0 = Instant::now();
+        let r = run_rust(case);
+        let one = t0.elapsed();
+        let k = ((BATCH.as_secs_f64() / one.as_secs_f64()) as usize).clamp(3, 200);
+        let (mut rust_ns, mut c_ns) = (Vec::new(), Vec::new());
+        let mut last_c = None;
+        for _ in 0..ROUNDS {
+            for _ in 0..k {
+                let t = Instant::now();
+                black_box(run_rust(case));
+                rust_ns.push(t.elapsed().as_nanos() as f64);
+            }
+            let cr = run_c(exe, case, k);
+            c_ns.extend_from_slice(&cr.rep_ns);
+            last_c = Some(cr);
+        }
+        let cr = last_c.expect("rounds > 0");
+        let (rmin, cmin) = (
+            rust_ns.iter().cloned().fold(f64::INFINITY, f64::min),
+            c_ns.iter().cloned().fold(f64::INFINITY, f64::min),
+        );
+        let (rmed, cmed) = (median(&mut rust_ns), median(&mut c_ns));
+        eprintln!(
+            "\n{}: K = {k} x {ROUNDS} rounds\n  time per simulation: Rust {:.3} ms, C {:.3} ms \
+             (medians), ratio {:.3}; minima {:.3} / {:.3} ms, ratio {:.3}",
+            case.name,
+            rmed * 1e-6,
+            cmed * 1e-6,
+            rmed / cmed,
+            rmin * 1e-6,
+            cmin * 1e-6,
+            rmin / cmin
+        );
+        let p_rust = r.last().p_star;
+        let p_c = cr.num("p_star");
+        eprintln!(
+            "  P*: Rust {p_rust:.15} W/kg, C {p_c:.15} W/kg, difference {:.3e} (relative {:.3e})",
+            p_rust - p_c,
+            (p_rust - p_c).abs() / p_rust.abs()
+        );
+        let s = &r.stats;
+        let pairs: [(&str, i64); 14] = [
+            ("cycles", r.cycles.len() as i64),
+            ("steady_cycle", r.steady_cycle.map_or(-1, |n| n as i64)),
+            ("steps", s.steps),
+            ("rhs_evals", s.rhs_evals),
+            ("jac_evals", s.jac_evals),
+            ("lin_setups", s.lin_setups),
+            ("err_test_fails", s.err_test_fails),
+            ("nonlin_iters", s.nonlin_iters),
+            ("nonlin_conv_fails", s.nonlin_conv_fails),
+            ("root_evals", s.root_evals),
+            ("quad_rhs_evals", s.quad_rhs_evals),
+            ("reinits", s.reinits),
+            ("edge_restarts", r.edge_restarts as i64),
+            ("root_restarts", r.root_restarts as i64),
+        ];
+        for (name, rust) in pairs {
+            let c = cr.num(name) as i64;
+            eprintln!(
+                "  {name:>18}: Rust {rust:>9}  C {c:>9}  {}",
+                if rust == c {
+                    "same".to_string()
+                } else {
+                    format!("differ by {}", rust - c)
+                }
+            );
+        }
+        rows.push((case.name, rmed, cmed));
+    }
+    eprintln!("\n| case | Rust ms | C ms | Rust / C |\n|---|---|---|---|");
+    for (name, r, c) in rows {
+        eprintln!(
+            "| {name} | {:.3} | {:.3} | {:.3} |",
+            r * 1e-6,
+            c * 1e-6,
+            r / c
+        );
+    }
+}
+
+fn main() {
+    let exe = build_c();
+    let cases: Vec<Case> = CASES.iter().map(|(n, o)| load(n, o)).collect();
+    // No plots: criterion's plotters backend would need a registered font.
+    let mut c = Criterion::default().without_plots().configure_from_args();
+    bench_criterion(&mut c, &exe, &cases);
+    c.final_summary();
+    // Criterion's profiling mode (`-- --profile-time S FILTER`, e.g. under callgrind): only
+    // the selected benchmark runs, nothing else should land in the profile.
+    if !std::env::args().any(|a| a == "--profile-time") {
+        paired_table(&exe, &cases);
+    }
+}
