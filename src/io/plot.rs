@@ -90,6 +90,24 @@ fn bounds(panel: &Panel) -> ((f64, f64), (f64, f64)) {
     (pad(x, false), pad(y, panel.log_y))
 }
 
+/// A tick label: no trailing ".0"; exponent form for small magnitudes.
+fn tick(v: f64) -> String {
+    // A tick meant as zero can come out as 1e-18 of rounding.
+    if v.abs() < 1e-12 {
+        return "0".into();
+    }
+    if v.abs() < 1e-3 {
+        return format!("{v:.1e}");
+    }
+    let s = format!("{:.6}", v);
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" {
+        "0".into()
+    } else {
+        s.into()
+    }
+}
+
 /// The corner of the panel with the fewest data points, for the legend.
 fn emptiest_corner(
     panel: &Panel,
@@ -150,6 +168,14 @@ where
                     .label_style(("sans-serif", 12))
                     .axis_desc_style(("sans-serif", 13))
                     .light_line_style(WHITE)
+                    .x_label_formatter(&|v: &f64| tick(*v))
+                    .y_label_formatter(&|v: &f64| {
+                        if panel.log_y {
+                            format!("{v:.0e}")
+                        } else {
+                            tick(*v)
+                        }
+                    })
                     .draw()
                     .map_err(|e| e.to_string())?;
                 let mut labelled = false;
