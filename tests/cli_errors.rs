@@ -5,10 +5,12 @@
 //! Every test runs the real binary in its own temporary directory.
 
 use std::collections::BTreeSet;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
+use std::process::Output;
 
-const BIN: &str = env!("CARGO_BIN_EXE_workloop");
+mod common;
+use common::{example, run};
+
 /// The config file each bad-input test writes.
 const CFG: &str = "bad.toml";
 /// Overrides that keep good-path runs short.
@@ -18,18 +20,6 @@ const FAST: [&str; 4] = [
     "--set",
     "solver.steady_tol=1e-6",
 ];
-
-fn example() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/root.toml")
-}
-
-fn run(dir: &Path, args: &[&str]) -> Output {
-    Command::new(BIN)
-        .current_dir(dir)
-        .args(args)
-        .output()
-        .expect("run the workloop binary")
-}
 
 /// Names of all entries in `dir`, hidden ones included.
 fn entries(dir: &Path) -> BTreeSet<String> {

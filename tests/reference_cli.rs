@@ -2,30 +2,15 @@
 //! the real binary.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 use workloop::config::LoadedConfig;
 use workloop::reference::file::read_reference;
 use workloop::reference::ladder::rung_settings;
 use workloop::reference::trajectory;
 
-const BIN: &str = env!("CARGO_BIN_EXE_workloop");
+mod common;
+use common::{example, run, text};
+
 const TIMES: &str = "0,0.05,0.1,0.25,0.5,0.75,1,1.3,1.5,2,2.5";
-
-fn example() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/root.toml")
-}
-
-fn run(dir: &Path, args: &[&str]) -> Output {
-    Command::new(BIN)
-        .current_dir(dir)
-        .args(args)
-        .output()
-        .expect("run the workloop binary")
-}
-
-fn text(b: &[u8]) -> String {
-    String::from_utf8_lossy(b).into_owned()
-}
 
 fn make_reference(dir: &Path) -> PathBuf {
     let ex = example();

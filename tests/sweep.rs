@@ -7,32 +7,17 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-const BIN: &str = env!("CARGO_BIN_EXE_workloop");
-
-fn root_toml() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/root.toml")
-}
+mod common;
+use common::{example, run, text, BIN};
 
 fn paper_spec() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/sweeps/paper.toml")
 }
 
-fn run(dir: &Path, args: &[&str]) -> Output {
-    Command::new(BIN)
-        .current_dir(dir)
-        .args(args)
-        .output()
-        .expect("run the workloop binary")
-}
-
-fn text(b: &[u8]) -> String {
-    String::from_utf8_lossy(b).into_owned()
-}
-
 /// Writes a spec into `dir` whose base is the example root config.
 fn spec(dir: &Path, name: &str, body: &str) -> PathBuf {
     let p = dir.join(name);
-    let base = root_toml();
+    let base = example();
     std::fs::write(
         &p,
         format!("base = {:?}\n{body}", base.display().to_string()),
@@ -500,7 +485,7 @@ fn shards_merge_to_the_single_sweep_and_merge_refuses_bad_sets() {
     let other_base = d.path().join("other.toml");
     std::fs::write(
         &other_base,
-        std::fs::read_to_string(root_toml())
+        std::fs::read_to_string(example())
             .unwrap()
             .replace("beta = 0.6", "beta = 0.7"),
     )
