@@ -66,6 +66,12 @@ pub fn run(a: Args) -> Result<u8, Error> {
         }
         None
     };
+    if let Some(sh) = result.shooting.as_ref().filter(|sh| !sh.converged) {
+        eprintln!(
+            "workloop: Newton shooting failed ({}); the cycle was found by plain cycling",
+            sh.message
+        );
+    }
     if a.json {
         let mut v = report::json_summary(&model, &result);
         if let Some(sh) = &result.shooting {

@@ -7,7 +7,9 @@ pub mod compare;
 pub mod file;
 pub mod ladder;
 pub mod polish;
-pub mod shooting;
+/// Newton shooting and gradients live with the simulation (they find its steady cycle);
+/// re-exported here, where the reference tools use them.
+pub use crate::sim::shooting;
 
 pub use shooting::{
     floquet_multipliers, gradient, period_map, period_map_with, shoot, trajectory, Gradient,

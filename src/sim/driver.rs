@@ -206,8 +206,8 @@ pub fn simulate<M: Model + ?Sized>(model: &M, settings: &Settings) -> Result<Run
         return simulate_from(model, settings, &y0, model.initial_state_description());
     }
     let started = Instant::now();
-    let opts = crate::reference::ShootingOptions::new(settings.steady_tol);
-    let sh = crate::reference::shoot(model, settings, &y0, &opts);
+    let opts = super::shooting::ShootingOptions::new(settings.steady_tol);
+    let sh = super::shooting::shoot(model, settings, &y0, &opts);
     let mut result = if sh.converged {
         let mut cycling = settings.clone();
         cycling.min_cycles = cycling.min_cycles.max(2);
@@ -218,10 +218,8 @@ pub fn simulate<M: Model + ?Sized>(model: &M, settings: &Settings) -> Result<Run
         );
         simulate_from(model, &cycling, &sh.state, desc)?
     } else {
-        eprintln!(
-            "workloop: Newton shooting failed ({}); falling back to plain cycling",
-            sh.message
-        );
+        // The failure is in `result.shooting` (converged = false, message), for the caller
+        // to report.
         simulate_from(model, settings, &y0, model.initial_state_description())?
     };
     result.shooting = Some(sh);

@@ -4,6 +4,7 @@
 pub mod driver;
 pub mod excitation;
 pub mod results;
+pub mod shooting;
 
 pub use driver::{simulate, simulate_from, Periodic, Settings};
 pub use results::{CycleRecord, RunResult, TimeSeries, Turn, TurnKind};

@@ -134,7 +134,7 @@ pub struct RunResult {
     pub wall_time_s: f64,
     /// With `solver.periodic = "shooting"`: the Newton shooting (when it did not converge,
     /// the run fell back to plain cycling from the initial state).
-    pub shooting: Option<crate::reference::ShootingResult>,
+    pub shooting: Option<super::shooting::ShootingResult>,
 }
 
 impl RunResult {
