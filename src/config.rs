@@ -601,6 +601,63 @@ impl LoadedConfig {
                 "must be >= 2",
             ));
         }
+        self.validate_derived()
+    }
+
+    /// Every value may be in range while what is computed from them is not (l0 = 1e308 gives
+    /// an infinite area): the derived parameters must be finite and positive, and each phase
+    /// of the excitation must be long enough to tell its edges apart.
+    fn validate_derived(&self) -> Result<(), Error> {
+        let c = &self.config;
+        let model = self.build_model()?;
+        let g = model.muscle.geometry;
+        let o = model.oscillator;
+        let from_muscle = "muscle.l0, muscle.sigma0, muscle.rho, muscle.aspect_ratio, muscle.strain_rate_max, scaling.lambda";
+        let from_oscillator =
+            "oscillator.c1, oscillator.c2, oscillator.c3, oscillator.f_d and the muscle";
+        let derived = [
+            ("cross-sectional area A", g.area, from_muscle),
+            ("isometric force F0", g.f0, from_muscle),
+            ("muscle mass m_m", g.mass, from_muscle),
+            ("velocity scale l0 eps0", g.v_scale, from_muscle),
+            ("oscillator mass m", o.m, from_oscillator),
+            ("oscillator stiffness k", o.k, from_oscillator),
+            ("oscillator damping b", o.b, from_oscillator),
+        ];
+        for (what, v, from) in derived {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(Error::Config {
+                    file: self.source_name.clone(),
+                    message: format!(
+                        "the derived {what} = {}: must be finite and > 0 (it follows from {from}; one of them is out of a usable range)",
+                        num(v)
+                    ),
+                });
+            }
+        }
+        if !o.x0.is_finite() {
+            return Err(self.bad(
+                "oscillator.c3",
+                num(c.oscillator.c3),
+                "gives a non-finite x0",
+            ));
+        }
+        // The shorter phase, in seconds, against the resolution of the times of late cycles.
+        let e = &c.excitation;
+        let phase = e.duty.min(1.0 - e.duty) / e.frequency;
+        let t_end = c.solver.max_cycles as f64 / e.frequency;
+        if !(phase > 1e3 * f64::EPSILON * t_end.max(1.0)) || !(phase >= 1e-9) {
+            return Err(self.bad(
+                "excitation.frequency",
+                num(e.frequency),
+                &format!(
+                    "with duty {} the shorter phase lasts {} s; it must be at least 1e-9 s and resolvable at t = {} s",
+                    e.duty,
+                    num(phase),
+                    num(t_end)
+                ),
+            ));
+        }
         Ok(())
     }
 

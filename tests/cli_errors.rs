@@ -162,6 +162,12 @@ bad_config! {
 bad_config! {
     l0_nan: "[muscle]\nl0 = nan\n", [], ["muscle.l0", "nan", "finite"];
     sigma0_inf: "[muscle]\nsigma0 = inf\n", [], ["muscle.sigma0", "inf", "finite"];
+    // Finite values whose consequences are not: caught as input, not as a solver failure.
+    l0_huge: "[muscle]\nl0 = 1e308\n", [], ["derived cross-sectional area", "inf", "muscle.l0"];
+    lambda_huge: "[scaling]\nlambda = 1e200\n", [], ["derived", "scaling.lambda"];
+    frequency_huge: "[excitation]\nfrequency = 1e300\n", [], ["excitation.frequency", "1e300", "1e-9 s"];
+    duplicate_key: "[muscle]\nl0 = 0.02\nl0 = 0.03\n", [], ["line 3", "duplicate key"];
+    empty_points: "[curves.force_velocity]\npoints = []\n", [], ["curves.force_velocity.points", "got 0"];
     rho_minus_inf: "[muscle]\nrho = -inf\n", [], ["muscle.rho", "-inf", "finite"];
     frequency_nan: "[excitation]\nfrequency = nan\n", [], ["excitation.frequency", "nan", "finite"];
 }
