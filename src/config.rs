@@ -458,6 +458,18 @@ impl LoadedConfig {
         Self::from_text(&text, &path.display().to_string(), overrides)
     }
 
+    /// A config file, or the defaults when there is none (for the commands whose CONFIG is
+    /// optional).
+    pub fn from_optional_file(
+        path: Option<&std::path::Path>,
+        overrides: &[String],
+    ) -> Result<Self, Error> {
+        match path {
+            Some(p) => Self::from_file(p, overrides),
+            None => Self::from_text("", "(defaults)", overrides),
+        }
+    }
+
     /// The defaults alone (no file).
     pub fn defaults() -> Self {
         LoadedConfig {

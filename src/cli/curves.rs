@@ -26,15 +26,8 @@ pub struct Args {
     force: bool,
 }
 
-pub fn load(config: Option<&std::path::Path>, set: &[String]) -> Result<LoadedConfig, Error> {
-    match config {
-        Some(p) => LoadedConfig::from_file(p, set),
-        None => LoadedConfig::from_text("", "(defaults)", set),
-    }
-}
-
 pub fn run(a: Args) -> Result<u8, Error> {
-    let loaded = load(a.config.as_deref(), &a.set)?;
+    let loaded = LoadedConfig::from_optional_file(a.config.as_deref(), &a.set)?;
     let model = loaded.build_model()?;
     let curves = &model.muscle.curves;
     let mut toml = String::from("# Control points in use (paste into a config)\n");

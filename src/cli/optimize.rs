@@ -80,7 +80,7 @@ fn polish(
 }
 
 pub fn run(a: Args) -> Result<u8, Error> {
-    let base = super::curves::load(a.config.as_deref(), &a.set)?;
+    let base = workloop::config::LoadedConfig::from_optional_file(a.config.as_deref(), &a.set)?;
     let fixed: Vec<String> = FIXED.iter().map(|s| s.to_string()).collect();
     // The start must itself be a valid config.
     oscillator::configure(&base, &fixed, &[0.5, 1.0, 0.5, 1.0, 0.5])?;

@@ -180,7 +180,7 @@ fn dir_ready(dir: &Path) -> Result<(), Error> {
 }
 
 pub fn run(a: Args) -> Result<u8, Error> {
-    let base = super::curves::load(a.config.as_deref(), &a.set)?;
+    let base = workloop::config::LoadedConfig::from_optional_file(a.config.as_deref(), &a.set)?;
     dir_ready(&a.output)?;
     let h5 = AtomicOutput::prepare(&a.output.join("table3.h5"), a.force)?;
     let started = std::time::Instant::now();
