@@ -5,8 +5,8 @@
 //! every value is checked against what is physically allowed, and nothing is clamped.
 
 use crate::error::Error;
-use crate::ffi::cvode::SolverOptions;
-use crate::ffi::cvode::{Method, Nonlinear};
+use crate::solver::SolverOptions;
+use crate::solver::{Method, Nonlinear};
 use crate::model::activation::Activation;
 use crate::model::bezier::Point;
 use crate::model::curves::{build_curve, CurveKind, MuscleCurves};

@@ -16,6 +16,7 @@ pub mod model;
 pub mod paper;
 pub mod reference;
 pub mod sim;
+pub mod solver;
 pub mod sweep;
 
 pub use error::Error;

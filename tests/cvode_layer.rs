@@ -3,6 +3,7 @@
 use std::f64::consts::FRAC_PI_2;
 
 use workloop::ffi::cvode::*;
+use workloop::solver::*;
 use workloop::ffi::error::CvodeError;
 
 /// y' = -k y, q' = y. Optional panics to exercise the trampolines.

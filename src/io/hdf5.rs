@@ -85,7 +85,7 @@ use ::hdf5::{Dataset, File, Group, H5Type, Location};
 
 use crate::config::LoadedConfig;
 use crate::error::Error;
-use crate::ffi::cvode::SolverStats;
+use crate::solver::SolverStats;
 use crate::ffi::h5ds;
 use crate::model::curves::CurveKind;
 use crate::model::system::MuscleOscillator;

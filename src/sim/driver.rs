@@ -9,7 +9,8 @@
 use super::excitation::SquareWave;
 use super::results::{CycleRecord, RunResult, TimeSeries, Turn, TurnKind};
 use crate::error::Error;
-use crate::ffi::cvode::{Cvode, OdeSystem, SolverOptions, StepKind};
+use crate::ffi::cvode::{Cvode, OdeSystem, StepKind};
+use crate::solver::SolverOptions;
 use crate::model::Model;
 use nalgebra::DMatrixViewMut;
 use std::time::Instant;

@@ -1,6 +1,6 @@
 //! What a simulation produces: per-cycle measurements, time series, solver statistics.
 
-use crate::ffi::cvode::SolverStats;
+use crate::solver::SolverStats;
 use crate::model::Quantity;
 
 /// Direction of a turn (v_m = 0).

@@ -19,7 +19,8 @@
 //! - at the end of the cycle T = 1/f, for f: dz(T)/df = s(T) + z'(T) dT/df, dT/df = -1/f^2.
 
 use crate::error::Error;
-use crate::ffi::cvode::{Cvode, OdeSystem, SensOptions, StepKind};
+use crate::ffi::cvode::{Cvode, OdeSystem, StepKind};
+use crate::solver::SensOptions;
 use crate::model::Model;
 use crate::sim::Settings;
 use nalgebra::{DMatrix, DMatrixViewMut, DVector};

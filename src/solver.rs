@@ -1,0 +1,116 @@
+//! The solver vocabulary: what an integrator is asked to do (method, nonlinear solver,
+//! tolerances, limits) and what it reports (counters). Plain data, no `unsafe`: config, the
+//! simulation and the writers speak it, and the CVODE layer ([`crate::ffi::cvode`]) consumes
+//! it.
+
+/// Linear multistep method.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Method {
+    Bdf,
+    Adams,
+}
+
+/// Nonlinear solver.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Nonlinear {
+    /// SUNDIALS' default Newton + dense linear solver + the analytic Jacobian (CVodeSetJacFn).
+    Newton,
+    /// SUNNonlinSol_FixedPoint (no matrix, no Jacobian).
+    FixedPoint,
+}
+
+#[derive(Clone, Debug)]
+pub struct SolverOptions {
+    pub method: Method,
+    pub nonlinear: Nonlinear,
+    pub rtol: f64,
+    /// Absolute tolerance per state component (CVodeSVtolerances).
+    pub atol: Vec<f64>,
+    pub quad_rtol: f64,
+    /// Per quadrature component; used when `quad_err_con`.
+    pub quad_atol: Vec<f64>,
+    /// Put the quadratures under error control (CVodeQuadSVtolerances + CVodeSetQuadErrCon).
+    pub quad_err_con: bool,
+    /// Steps allowed per restart segment (CVodeReInit resets the count); 0: CVODE's default 500,
+    /// < 0: no limit. Enforced by [`Cvode::step`], since CVODE's own mxstep test counts steps
+    /// per CVode call, which in CV_ONE_STEP mode is one (still passed to CVodeSetMaxNumSteps).
+    pub max_steps: i64,
+    pub max_order: Option<i32>,
+    pub init_step: Option<f64>,
+    pub max_step: Option<f64>,
+    pub min_step: Option<f64>,
+    pub max_err_test_fails: Option<i32>,
+    pub max_conv_fails: Option<i32>,
+}
+
+impl SolverOptions {
+    /// BDF + Newton, scalar `atol` for every state (and quadrature, error control off),
+    /// `max_steps` 100 000, everything else SUNDIALS' default.
+    pub fn new(n_states: usize, n_quadratures: usize, rtol: f64, atol: f64) -> Self {
+        SolverOptions {
+            method: Method::Bdf,
+            nonlinear: Nonlinear::Newton,
+            rtol,
+            atol: vec![atol; n_states],
+            quad_rtol: rtol,
+            quad_atol: vec![atol; n_quadratures],
+            quad_err_con: false,
+            max_steps: 100_000,
+            max_order: None,
+            init_step: None,
+            max_step: None,
+            min_step: None,
+            max_err_test_fails: None,
+            max_conv_fails: None,
+        }
+    }
+}
+
+/// Counters, cumulative over every restart of one [`Cvode`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct SolverStats {
+    pub steps: i64,
+    pub rhs_evals: i64,
+    /// Rhs evaluations spent on difference-quotient Jacobians (nfeLS; 0 with the analytic one).
+    pub rhs_evals_jac: i64,
+    pub jac_evals: i64,
+    pub lin_setups: i64,
+    pub err_test_fails: i64,
+    pub nonlin_iters: i64,
+    pub nonlin_conv_fails: i64,
+    pub root_evals: i64,
+    pub quad_rhs_evals: i64,
+    pub reinits: i64,
+}
+
+impl std::ops::Add for SolverStats {
+    type Output = SolverStats;
+    fn add(self, o: SolverStats) -> SolverStats {
+        SolverStats {
+            steps: self.steps + o.steps,
+            rhs_evals: self.rhs_evals + o.rhs_evals,
+            rhs_evals_jac: self.rhs_evals_jac + o.rhs_evals_jac,
+            jac_evals: self.jac_evals + o.jac_evals,
+            lin_setups: self.lin_setups + o.lin_setups,
+            err_test_fails: self.err_test_fails + o.err_test_fails,
+            nonlin_iters: self.nonlin_iters + o.nonlin_iters,
+            nonlin_conv_fails: self.nonlin_conv_fails + o.nonlin_conv_fails,
+            root_evals: self.root_evals + o.root_evals,
+            quad_rhs_evals: self.quad_rhs_evals + o.quad_rhs_evals,
+            reinits: self.reinits + o.reinits,
+        }
+    }
+}
+
+/// Options of the forward sensitivities.
+#[derive(Clone, Debug)]
+pub struct SensOptions {
+    /// Relative tolerance of the sensitivities.
+    pub rtol: f64,
+    /// Absolute tolerances, one vector (length n) per sensitivity.
+    pub atol: Vec<Vec<f64>>,
+    /// Include the sensitivities in the error test (CVodeSetSensErrCon).
+    pub err_con: bool,
+}
