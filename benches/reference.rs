@@ -20,7 +20,9 @@ use workloop::config::LoadedConfig;
 use workloop::model::system::MuscleOscillator;
 use workloop::model::Model;
 use workloop::reference::ladder::{reference, DEFAULT_RTOLS};
-use workloop::reference::{gradient, shoot, ParamSens, ShootingOptions};
+use workloop::sim::gradient::gradient;
+use workloop::sim::period_map::ParamSens;
+use workloop::sim::shooting::{shoot, ShootingOptions};
 use workloop::sim::{simulate, Settings};
 
 const CONFIGS: [(&str, &[&str]); 2] = [

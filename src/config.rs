@@ -5,8 +5,6 @@
 //! every value is checked against what is physically allowed, and nothing is clamped.
 
 use crate::error::Error;
-use crate::solver::SolverOptions;
-use crate::solver::{Method, Nonlinear};
 use crate::model::activation::Activation;
 use crate::model::bezier::Point;
 use crate::model::curves::{build_curve, CurveKind, MuscleCurves};
@@ -19,6 +17,8 @@ use crate::model::system::MuscleOscillator;
 use crate::model::Model;
 use crate::sim::excitation::SquareWave;
 use crate::sim::Settings;
+use crate::solver::SolverOptions;
+use crate::solver::{Method, Nonlinear};
 use serde::{Deserialize, Serialize};
 
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]

@@ -3,8 +3,8 @@
 use std::f64::consts::FRAC_PI_2;
 
 use workloop::ffi::cvode::*;
-use workloop::solver::*;
 use workloop::ffi::error::CvodeError;
+use workloop::solver::*;
 
 /// y' = -k y, q' = y. Optional panics to exercise the trampolines.
 #[derive(Clone, Default)]

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use workloop::config::LoadedConfig;
 use workloop::reference::file::read_reference;
 use workloop::reference::ladder::rung_settings;
-use workloop::reference::trajectory;
+use workloop::sim::period_map::trajectory;
 
 mod common;
 use common::{example, run, text};

@@ -4,9 +4,9 @@
 use workloop::config::LoadedConfig;
 use workloop::model::system::MuscleOscillator;
 use workloop::model::Model;
-use workloop::reference::{
-    gradient, period_map, period_map_with, shoot, ParamSens, ShootingOptions, GRADIENT_PARAMS,
-};
+use workloop::sim::gradient::gradient;
+use workloop::sim::period_map::{period_map, period_map_with, ParamSens, GRADIENT_PARAMS};
+use workloop::sim::shooting::{shoot, ShootingOptions};
 use workloop::sim::{simulate, Settings};
 
 fn load(sets: &[&str]) -> (LoadedConfig, MuscleOscillator, Settings) {

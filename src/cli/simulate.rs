@@ -56,8 +56,8 @@ pub fn run(a: Args) -> Result<u8, Error> {
     let gradient = if a.gradient && result.steady {
         let y_star = result.last().state_start.clone();
         let retune = loaded.config.oscillator.retune;
-        let params = workloop::reference::ParamSens { retune };
-        Some(workloop::reference::gradient(
+        let params = workloop::sim::period_map::ParamSens { retune };
+        Some(workloop::sim::gradient::gradient(
             &model, &settings, &y_star, params,
         )?)
     } else {

@@ -85,12 +85,12 @@ use ::hdf5::{Dataset, File, Group, H5Type, Location};
 
 use crate::config::LoadedConfig;
 use crate::error::Error;
-use crate::solver::SolverStats;
 use crate::ffi::h5ds;
 use crate::model::curves::CurveKind;
 use crate::model::system::MuscleOscillator;
 use crate::model::Model;
 use crate::sim::{RunResult, Settings, TimeSeries, TurnKind};
+use crate::solver::SolverStats;
 
 pub(crate) type H5Result<T> = ::hdf5::Result<T>;
 

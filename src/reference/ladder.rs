@@ -20,7 +20,8 @@
 
 use crate::error::Error;
 use crate::model::Model;
-use crate::reference::shooting::{shoot, trajectory, ShootingOptions};
+use crate::sim::period_map::trajectory;
+use crate::sim::shooting::{shoot, ShootingOptions};
 use crate::sim::{simulate, Periodic, Settings};
 use std::time::Instant;
 

@@ -9,7 +9,9 @@
 use crate::config::LoadedConfig;
 use crate::error::Error;
 use crate::model::Model;
-use crate::reference::shooting::{gradient, shoot, ParamSens, ShootingOptions, GRADIENT_PARAMS};
+use crate::sim::gradient::gradient;
+use crate::sim::period_map::{ParamSens, GRADIENT_PARAMS};
+use crate::sim::shooting::{shoot, ShootingOptions};
 use nalgebra::{DMatrix, DVector};
 
 /// The config key of a gradient parameter.

@@ -1,10 +1,25 @@
-//! The simulation: excitation schedule, events and restarts, steady-state cycling, and the
-//! measurements of each cycle. It drives any [`crate::model::Model`] through the CVODE layer.
+//! The simulation: excitation schedule, events and restarts, the steady cycle (by cycling or
+//! by shooting), and the measurements of each cycle. It drives any [`crate::model::Model`]
+//! through the CVODE layer.
+//!
+//! - [`settings`]: what to simulate and how (the excitation, solver, steady-state strategy);
+//! - [`steady`]: the entry point [`simulate`], which picks the strategy;
+//! - [`cycling`]: cycle after cycle until the steady-state test holds;
+//! - [`period_map`]: one period with forward sensitivities, and the run at given times;
+//! - [`shooting`]: Newton on the period map, Floquet multipliers;
+//! - [`gradient`]: dP*/dtheta at the periodic orbit;
+//! - [`results`]: what a run produces.
 
-pub mod driver;
+pub mod cycling;
 pub mod excitation;
+pub mod gradient;
+pub mod period_map;
 pub mod results;
+pub mod settings;
 pub mod shooting;
+pub mod steady;
 
-pub use driver::{simulate, simulate_from, Periodic, Settings};
+pub use cycling::simulate_from;
 pub use results::{CycleRecord, RunResult, TimeSeries, Turn, TurnKind};
+pub use settings::{Periodic, Settings};
+pub use steady::simulate;

@@ -1,7 +1,7 @@
 //! What a simulation produces: per-cycle measurements, time series, solver statistics.
 
-use crate::solver::SolverStats;
 use crate::model::Quantity;
+use crate::solver::SolverStats;
 
 /// Direction of a turn (v_m = 0).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]

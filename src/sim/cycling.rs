@@ -6,45 +6,13 @@
 //! locates the curve breakpoints and the turns (v_m = 0); the integrator is restarted at each
 //! located crossing as well, so that no multistep formula is carried across a kink.
 
-use super::excitation::SquareWave;
 use super::results::{CycleRecord, RunResult, TimeSeries, Turn, TurnKind};
+use super::settings::Settings;
 use crate::error::Error;
 use crate::ffi::cvode::{Cvode, OdeSystem, StepKind};
-use crate::solver::SolverOptions;
 use crate::model::Model;
 use nalgebra::DMatrixViewMut;
 use std::time::Instant;
-
-/// How to simulate: the excitation and everything about the solver and the outputs.
-#[derive(Clone, Debug)]
-pub struct Settings {
-    pub wave: SquareWave,
-    pub solver: SolverOptions,
-    /// Steady-state tolerance (scaled state change and relative P* change per cycle).
-    pub steady_tol: f64,
-    pub max_cycles: u32,
-    /// Cycles simulated at least, steady or not (the first steady cycle is still reported).
-    pub min_cycles: u32,
-    pub samples_per_cycle: u32,
-    pub whole_run: bool,
-    /// Locate the curve breakpoints and restart there; false: step through them under
-    /// error control (turns are located and restarted at either way).
-    pub kink_restart: bool,
-    /// How the steady cycle is found.
-    pub periodic: Periodic,
-}
-
-/// How the steady cycle is found (`solver.periodic`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Periodic {
-    /// Cycle after cycle from the initial state until the steady-state criterion holds.
-    #[default]
-    Cycling,
-    /// Newton shooting on the one-period map (monodromy matrix from forward sensitivities),
-    /// then two cycles from the fixed point for the records; plain cycling when Newton fails.
-    Shooting,
-}
 
 /// The model under a given excitation, as CVODE sees it.
 struct Driven<'a, M: Model + ?Sized> {
@@ -194,38 +162,6 @@ impl<M: Model + ?Sized> Run<'_, M> {
         }
         Ok(())
     }
-}
-
-/// Simulates `model` under `settings` until the cycle is steady or the cycle limit is reached
-/// (then `steady` is false: the caller decides what that means). With `Periodic::Shooting`
-/// the steady cycle's start is found by Newton shooting from the initial state and the
-/// records come from cycling from there; if Newton fails, the run says so on stderr and in
-/// `RunResult::shooting` and falls back to plain cycling from the initial state.
-pub fn simulate<M: Model + ?Sized>(model: &M, settings: &Settings) -> Result<RunResult, Error> {
-    let y0 = model.initial_state();
-    if settings.periodic == Periodic::Cycling {
-        return simulate_from(model, settings, &y0, model.initial_state_description());
-    }
-    let started = Instant::now();
-    let opts = super::shooting::ShootingOptions::new(settings.steady_tol);
-    let sh = super::shooting::shoot(model, settings, &y0, &opts);
-    let mut result = if sh.converged {
-        let mut cycling = settings.clone();
-        cycling.min_cycles = cycling.min_cycles.max(2);
-        let desc = format!(
-            "the periodic orbit's state at cycle start, found by Newton shooting ({} periods) from {}",
-            sh.periods,
-            model.initial_state_description()
-        );
-        simulate_from(model, &cycling, &sh.state, desc)?
-    } else {
-        // The failure is in `result.shooting` (converged = false, message), for the caller
-        // to report.
-        simulate_from(model, settings, &y0, model.initial_state_description())?
-    };
-    result.shooting = Some(sh);
-    result.wall_time_s = started.elapsed().as_secs_f64();
-    Ok(result)
 }
 
 /// Plain cycling from `y0` at t = 0 (the start of an on-phase), described by `description`.

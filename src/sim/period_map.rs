@@ -1,0 +1,424 @@
+//! The one-period map with forward sensitivities, Newton shooting for the periodic orbit,
+//! Floquet multipliers, and the gradient of P*.
+//!
+//! The integrated state is the model's state plus the work W (as a state, so that it and its
+//! sensitivities are under error control): z = [y, W], z' = [f(y, u), power(y)].
+//!
+//! Sensitivities (CVODES forward, staggered, analytic right-hand side s' = J s + df/dtheta):
+//! the first n are with respect to the initial state y0 (s(0) = e_j), then, when asked, one per
+//! parameter of [`GRADIENT_PARAMS`] (s(0) = 0).
+//!
+//! Restarts, and what happens to the sensitivities there:
+//! - at a located root t* (curve breakpoint or turn) the right-hand side is continuous (only
+//!   its derivative jumps), so state and sensitivities are continuous: CVodeReInit +
+//!   CVodeSensReInit with the values at t*;
+//! - at the falling edge t_off = D T the right-hand side jumps (u_max -> 0); the state is
+//!   continuous, and so are the sensitivities with respect to y0 and to parameters that do not
+//!   move the edge; for D and f, which move it, s+ = s- + (f- - f+) dt_off/dtheta with
+//!   dt_off/dD = T and dt_off/df = -D/f^2;
+//! - at the end of the cycle T = 1/f, for f: dz(T)/df = s(T) + z'(T) dT/df, dT/df = -1/f^2.
+
+use super::settings::Settings;
+use crate::error::Error;
+use crate::ffi::cvode::{Cvode, OdeSystem, StepKind};
+use crate::model::Model;
+use crate::solver::SensOptions;
+use nalgebra::{DMatrix, DMatrixViewMut, DVector};
+
+/// The parameters of the P* gradient, in order: oscillator c1, c2, c3, f_d, duty D, u_max and
+/// the excitation frequency f.
+pub const GRADIENT_PARAMS: [&str; 7] = ["c1", "c2", "c3", "f_d", "D", "u_max", "f"];
+
+/// The model plus the work as a state, as CVODES sees it during shooting.
+struct Augmented<'a, M: Model + ?Sized> {
+    model: &'a M,
+    u: f64,
+    /// Inside the on-phase (u = u_max), for d/du_max.
+    on: bool,
+    n: usize,
+    watched: Vec<usize>,
+    g_all: Vec<f64>,
+    /// Per parameter sensitivity: the model parameters (index into param_names) whose direct
+    /// rhs derivative enters, and whether only in the on-phase.
+    direct: Vec<Vec<(usize, bool)>>,
+    jac: DMatrix<f64>,
+    jac_key: Option<(f64, Vec<f64>)>,
+    tmp: Vec<f64>,
+}
+
+impl<M: Model + ?Sized> Augmented<'_, M> {
+    fn full_jacobian(&mut self, y: &[f64]) {
+        if let Some((u, key)) = &self.jac_key {
+            if *u == self.u && key.as_slice() == y {
+                return;
+            }
+        }
+        let n = self.n;
+        self.jac.fill(0.0);
+        {
+            let mut top = self.jac.view_mut((0, 0), (n, n));
+            self.model.jacobian(&y[..n], self.u, &mut top);
+        }
+        self.model.d_power_dy(&y[..n], self.u, &mut self.tmp[..n]);
+        for j in 0..n {
+            self.jac[(n, j)] = self.tmp[j];
+        }
+        self.jac_key = Some((self.u, y.to_vec()));
+    }
+
+    fn eval(&self, y: &[f64], u: f64, out: &mut [f64]) {
+        let n = self.n;
+        self.model.rhs(&y[..n], u, &mut out[..n]);
+        out[n] = self.model.power(&y[..n], u);
+    }
+}
+
+impl<M: Model + ?Sized> OdeSystem for Augmented<'_, M> {
+    fn n_states(&self) -> usize {
+        self.n + 1
+    }
+    fn n_quadratures(&self) -> usize {
+        0
+    }
+    fn n_roots(&self) -> usize {
+        self.watched.len()
+    }
+    fn rhs(&mut self, _t: f64, y: &[f64], ydot: &mut [f64]) {
+        self.eval(y, self.u, ydot)
+    }
+    fn jacobian(&mut self, _t: f64, y: &[f64], jac: &mut DMatrixViewMut<'_, f64>) {
+        self.full_jacobian(y);
+        jac.copy_from(&self.jac);
+    }
+    fn quadrature_rhs(&mut self, _t: f64, _y: &[f64], _qdot: &mut [f64]) {}
+    fn roots(&mut self, _t: f64, y: &[f64], g: &mut [f64]) {
+        self.model.eval_roots(&y[..self.n], &mut self.g_all);
+        for (gk, &i) in g.iter_mut().zip(&self.watched) {
+            *gk = self.g_all[i];
+        }
+    }
+    fn sens_rhs(&mut self, _t: f64, y: &[f64], is: usize, s: &[f64], sdot: &mut [f64]) {
+        self.full_jacobian(y);
+        let m = self.n + 1;
+        for i in 0..m {
+            sdot[i] = (0..m).map(|j| self.jac[(i, j)] * s[j]).sum();
+        }
+        if is >= self.n {
+            let n = self.n;
+            for k in 0..self.direct[is - n].len() {
+                let (p, on_only) = self.direct[is - n][k];
+                if on_only && !self.on {
+                    continue;
+                }
+                let mut d = std::mem::take(&mut self.tmp);
+                self.model.d_rhs_d_param(p, &y[..n], self.u, &mut d[..n]);
+                for i in 0..n {
+                    sdot[i] += d[i];
+                }
+                self.tmp = d;
+            }
+        }
+    }
+}
+
+/// What to differentiate by, besides the initial state.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ParamSens {
+    /// The oscillator is retuned to the excitation (f_d = f): d/df includes d/df_d.
+    pub retune: bool,
+}
+
+/// The one-period map z(0) = [y0, 0] -> z(T) and its derivatives.
+#[derive(Clone, Debug)]
+pub struct PeriodMap {
+    pub y_end: Vec<f64>,
+    pub work: f64,
+    /// The monodromy matrix dy(T)/dy0 (n x n).
+    pub dy_dy0: DMatrix<f64>,
+    /// dW/dy0 (n).
+    pub dw_dy0: DVector<f64>,
+    /// dy(T)/dtheta (n x 7) for [`GRADIENT_PARAMS`]; empty without parameter sensitivities.
+    pub dy_dtheta: DMatrix<f64>,
+    /// dW/dtheta (7); empty without parameter sensitivities.
+    pub dw_dtheta: DVector<f64>,
+    /// Internal steps taken.
+    pub steps: i64,
+    pub root_restarts: u64,
+}
+
+/// Integrates one smooth segment to `t_end` (a stop time), restarting at every located root
+/// with the state (and sensitivities) there, and recording dense output at `times` (sorted,
+/// inside the segment, `t < t_end`) into `out`.
+fn segment<M: Model + ?Sized>(
+    cv: &mut Cvode<Augmented<'_, M>>,
+    t_end: f64,
+    period: f64,
+    times: &[f64],
+    out: &mut Vec<Vec<f64>>,
+    root_restarts: &mut u64,
+) -> Result<(), Error> {
+    let mut next = 0;
+    let m = cv.n_states();
+    let mut buf = vec![0.0; m];
+    while next < times.len() && times[next] <= cv.t() {
+        out.push(cv.y().to_vec());
+        next += 1;
+    }
+    cv.set_stop_time(t_end)?;
+    loop {
+        let o = cv.step(t_end + period)?;
+        while next < times.len() && times[next] <= o.t {
+            cv.dense_y(times[next], &mut buf)?;
+            out.push(buf.clone());
+            next += 1;
+        }
+        match o.kind {
+            StepKind::Step => {}
+            StepKind::StopTime => break,
+            StepKind::Root => {
+                let y = cv.y().to_vec();
+                if cv.n_sens() > 0 {
+                    let s = cv.sens()?;
+                    cv.reinit_sens(o.t, &y, &[], &s)?;
+                } else {
+                    cv.reinit(o.t, &y, &[])?;
+                }
+                cv.set_stop_time(t_end)?;
+                *root_restarts += 1;
+            }
+        }
+    }
+    Ok(())
+}
+
+fn new_solver<'a, M: Model + ?Sized>(
+    model: &'a M,
+    settings: &Settings,
+    z0: &[f64],
+    params: Option<ParamSens>,
+    with_sens: bool,
+    sens_err_con: bool,
+) -> Result<Cvode<Augmented<'a, M>>, Error> {
+    let n = model.states().len();
+    let names = model.param_names();
+    let find = |name: &str| names.iter().position(|p| *p == name);
+    let mut direct: Vec<Vec<(usize, bool)>> = Vec::new();
+    if let Some(ps) = params {
+        for p in GRADIENT_PARAMS {
+            let terms = match p {
+                "c1" | "c2" | "c3" | "f_d" => {
+                    let k = find(p).ok_or_else(|| Error::Config {
+                        file: "(model)".into(),
+                        message: format!(
+                            "the model cannot differentiate its right-hand side by {p}"
+                        ),
+                    })?;
+                    vec![(k, false)]
+                }
+                "u_max" => find("u").map(|k| vec![(k, true)]).unwrap_or_default(),
+                "f" if ps.retune => find("f_d").map(|k| vec![(k, false)]).unwrap_or_default(),
+                _ => vec![],
+            };
+            direct.push(terms);
+        }
+    }
+    let watched: Vec<usize> = (0..model.roots().len())
+        .filter(|&i| settings.kink_restart || model.roots()[i].turn)
+        .collect();
+    let aug = Augmented {
+        model,
+        u: settings.wave.u_max,
+        on: true,
+        n,
+        watched,
+        g_all: vec![0.0; model.roots().len()],
+        direct,
+        jac: DMatrix::zeros(n + 1, n + 1),
+        jac_key: None,
+        tmp: vec![0.0; n + 1],
+    };
+    let mut opts = settings.solver.clone();
+    let w_atol = opts.quad_atol.first().copied().unwrap_or(opts.atol[0]);
+    opts.atol.truncate(n);
+    opts.atol.push(w_atol);
+    let mut cv = Cvode::new(aug, 0.0, z0, &[], &opts)?;
+    if with_sens {
+        let scales: Vec<f64> = model.states().iter().map(|s| s.scale).collect();
+        let mut s0 = Vec::new();
+        let mut atol = Vec::new();
+        for j in 0..n {
+            let mut e = vec![0.0; n + 1];
+            e[j] = 1.0;
+            s0.push(e);
+            atol.push(opts.atol.iter().map(|a| a / scales[j]).collect());
+        }
+        if params.is_some() {
+            // Parameters are O(1) in their units (c1, c2 kg/N, c3, f_d Hz, D, u_max, f Hz).
+            for _ in GRADIENT_PARAMS {
+                s0.push(vec![0.0; n + 1]);
+                atol.push(opts.atol.clone());
+            }
+        }
+        cv.sens_init(
+            &s0,
+            &SensOptions {
+                rtol: opts.rtol,
+                atol,
+                err_con: sens_err_con,
+            },
+        )?;
+    }
+    Ok(cv)
+}
+
+/// One period from y0 at t = 0 (the start of an on-phase), with the sensitivities with respect
+/// to y0 and, if `params`, to [`GRADIENT_PARAMS`], all under the error test.
+pub fn period_map<M: Model + ?Sized>(
+    model: &M,
+    settings: &Settings,
+    y0: &[f64],
+    params: Option<ParamSens>,
+) -> Result<PeriodMap, Error> {
+    period_map_with(model, settings, y0, params, true)
+}
+
+/// [`period_map`], with the sensitivities in the error test (`sens_err_con`) or not (about
+/// half the cost; the state and work are as accurate, the sensitivities less so, which
+/// slows Newton's convergence a little but does not move its fixed point).
+pub fn period_map_with<M: Model + ?Sized>(
+    model: &M,
+    settings: &Settings,
+    y0: &[f64],
+    params: Option<ParamSens>,
+    sens_err_con: bool,
+) -> Result<PeriodMap, Error> {
+    let n = model.states().len();
+    let wave = settings.wave;
+    let (period, f, duty) = (wave.period(), wave.frequency, wave.duty);
+    let (_, t_off, t_end) = wave.edges(0);
+    let mut z0 = y0.to_vec();
+    z0.push(0.0);
+    let mut cv = new_solver(model, settings, &z0, params, true, sens_err_con)?;
+    let mut restarts = 0u64;
+    let mut none = Vec::new();
+    segment(&mut cv, t_off, period, &[], &mut none, &mut restarts)?;
+    // The falling edge.
+    let z_mid = cv.y().to_vec();
+    let mut s = cv.sens()?;
+    if params.is_some() {
+        let mut f_minus = vec![0.0; n + 1];
+        let mut f_plus = vec![0.0; n + 1];
+        cv.system().eval(&z_mid, wave.u_max, &mut f_minus);
+        cv.system().eval(&z_mid, 0.0, &mut f_plus);
+        let i_d = n + 4;
+        let i_f = n + 6;
+        for i in 0..=n {
+            let jump = f_minus[i] - f_plus[i];
+            s[i_d][i] += jump * period;
+            s[i_f][i] += jump * (-duty / (f * f));
+        }
+    }
+    {
+        let sys = cv.system_mut();
+        sys.u = 0.0;
+        sys.on = false;
+        sys.jac_key = None;
+    }
+    cv.reinit_sens(t_off, &z_mid, &[], &s)?;
+    segment(&mut cv, t_end, period, &[], &mut none, &mut restarts)?;
+    let z_end = cv.y().to_vec();
+    let mut s = cv.sens()?;
+    if params.is_some() {
+        let mut f_end = vec![0.0; n + 1];
+        cv.system().eval(&z_end, 0.0, &mut f_end);
+        for i in 0..=n {
+            s[n + 6][i] += f_end[i] * (-1.0 / (f * f));
+        }
+    }
+    let dy_dy0 = DMatrix::from_fn(n, n, |i, j| s[j][i]);
+    let dw_dy0 = DVector::from_fn(n, |j, _| s[j][n]);
+    let (dy_dtheta, dw_dtheta) = if params.is_some() {
+        (
+            DMatrix::from_fn(n, GRADIENT_PARAMS.len(), |i, k| s[n + k][i]),
+            DVector::from_fn(GRADIENT_PARAMS.len(), |k, _| s[n + k][n]),
+        )
+    } else {
+        (DMatrix::zeros(n, 0), DVector::zeros(0))
+    };
+    Ok(PeriodMap {
+        y_end: z_end[..n].to_vec(),
+        work: z_end[n],
+        dy_dy0,
+        dw_dy0,
+        dy_dtheta,
+        dw_dtheta,
+        steps: cv.stats()?.steps,
+        root_restarts: restarts,
+    })
+}
+
+/// The state at the given absolute times of the run from `y0` at t = 0 (cycle after cycle,
+/// restarting at every edge and located root), from dense output (CVodeGetDky). `times` must
+/// be sorted, >= 0. Returns one state vector (model states only) per time.
+pub fn trajectory<M: Model + ?Sized>(
+    model: &M,
+    settings: &Settings,
+    y0: &[f64],
+    times: &[f64],
+) -> Result<Vec<Vec<f64>>, Error> {
+    let n = model.states().len();
+    let wave = settings.wave;
+    let period = wave.period();
+    let mut z0 = y0.to_vec();
+    z0.push(0.0);
+    let mut cv = new_solver(model, settings, &z0, None, false, false)?;
+    let mut out: Vec<Vec<f64>> = Vec::with_capacity(times.len());
+    let mut restarts = 0u64;
+    let t_last = times.last().copied().unwrap_or(0.0);
+    let mut c = 0u32;
+    while out.len() < times.len() {
+        let (t_on, t_off, t_next) = wave.edges(c);
+        if c > 0 {
+            let z = cv.y().to_vec();
+            cv.system_mut().u = wave.u_max;
+            cv.system_mut().on = true;
+            cv.system_mut().jac_key = None;
+            cv.reinit(t_on, &z, &[])?;
+        }
+        let lo = times.partition_point(|&t| t < t_on);
+        let mid = times.partition_point(|&t| t < t_off);
+        let hi = times.partition_point(|&t| t < t_next);
+        segment(
+            &mut cv,
+            t_off,
+            period,
+            &times[lo..mid],
+            &mut out,
+            &mut restarts,
+        )?;
+        let z = cv.y().to_vec();
+        cv.system_mut().u = 0.0;
+        cv.system_mut().on = false;
+        cv.system_mut().jac_key = None;
+        cv.reinit(t_off, &z, &[])?;
+        segment(
+            &mut cv,
+            t_next,
+            period,
+            &times[mid..hi],
+            &mut out,
+            &mut restarts,
+        )?;
+        c += 1;
+        if t_on > t_last + period {
+            break;
+        }
+    }
+    Ok(out
+        .into_iter()
+        .map(|mut z| {
+            z.truncate(n);
+            z
+        })
+        .collect())
+}

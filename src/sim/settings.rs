@@ -1,0 +1,36 @@
+//! How to simulate: the excitation, the solver, the steady-state test and strategy, the
+//! outputs.
+
+use super::excitation::SquareWave;
+use crate::solver::SolverOptions;
+
+/// How to simulate: the excitation and everything about the solver and the outputs.
+#[derive(Clone, Debug)]
+pub struct Settings {
+    pub wave: SquareWave,
+    pub solver: SolverOptions,
+    /// Steady-state tolerance (scaled state change and relative P* change per cycle).
+    pub steady_tol: f64,
+    pub max_cycles: u32,
+    /// Cycles simulated at least, steady or not (the first steady cycle is still reported).
+    pub min_cycles: u32,
+    pub samples_per_cycle: u32,
+    pub whole_run: bool,
+    /// Locate the curve breakpoints and restart there; false: step through them under
+    /// error control (turns are located and restarted at either way).
+    pub kink_restart: bool,
+    /// How the steady cycle is found.
+    pub periodic: Periodic,
+}
+
+/// How the steady cycle is found (`solver.periodic`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Periodic {
+    /// Cycle after cycle from the initial state until the steady-state criterion holds.
+    #[default]
+    Cycling,
+    /// Newton shooting on the one-period map (monodromy matrix from forward sensitivities),
+    /// then two cycles from the fixed point for the records; plain cycling when Newton fails.
+    Shooting,
+}

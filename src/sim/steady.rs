@@ -1,0 +1,43 @@
+//! The choice of steady-state strategy: plain cycling from rest ([`super::cycling`]) or
+//! Newton shooting on the period map ([`super::shooting`]) with cycling as the announced
+//! fallback.
+
+use super::cycling::simulate_from;
+use super::results::RunResult;
+use super::settings::{Periodic, Settings};
+use super::shooting::{shoot, ShootingOptions};
+use crate::error::Error;
+use crate::model::Model;
+use std::time::Instant;
+
+/// Simulates `model` under `settings` until the cycle is steady or the cycle limit is reached
+/// (then `steady` is false: the caller decides what that means). With `Periodic::Shooting`
+/// the steady cycle's start is found by Newton shooting from the initial state and the
+/// records come from cycling from there; if Newton fails, the run says so on stderr and in
+/// `RunResult::shooting` and falls back to plain cycling from the initial state.
+pub fn simulate<M: Model + ?Sized>(model: &M, settings: &Settings) -> Result<RunResult, Error> {
+    let y0 = model.initial_state();
+    if settings.periodic == Periodic::Cycling {
+        return simulate_from(model, settings, &y0, model.initial_state_description());
+    }
+    let started = Instant::now();
+    let opts = ShootingOptions::new(settings.steady_tol);
+    let sh = shoot(model, settings, &y0, &opts);
+    let mut result = if sh.converged {
+        let mut cycling = settings.clone();
+        cycling.min_cycles = cycling.min_cycles.max(2);
+        let desc = format!(
+            "the periodic orbit's state at cycle start, found by Newton shooting ({} periods) from {}",
+            sh.periods,
+            model.initial_state_description()
+        );
+        simulate_from(model, &cycling, &sh.state, desc)?
+    } else {
+        // The failure is in `result.shooting` (converged = false, message), for the caller
+        // to report.
+        simulate_from(model, settings, &y0, model.initial_state_description())?
+    };
+    result.shooting = Some(sh);
+    result.wall_time_s = started.elapsed().as_secs_f64();
+    Ok(result)
+}
