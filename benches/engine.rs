@@ -104,7 +104,7 @@ fn print_statistics() {
         let (model, settings) = load(&with_fast(method));
         let r = simulate(&model, &settings).expect("simulation");
         // The CLI's own summary, plus the two counters it leaves out.
-        eprint!("simulate/{name}:\n{}", report::human_summary(&r));
+        eprint!("simulate/{name}:\n{}", report::human_summary(&model, &r));
         eprintln!(
             "          {} nonlinear iterations, {} CVodeReInit restarts",
             r.stats.nonlin_iters, r.stats.reinits

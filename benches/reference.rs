@@ -87,7 +87,7 @@ fn main() {
         g.bench_function("gradient", |b| {
             b.iter(|| {
                 black_box(
-                    gradient(&model, &settings, &sh.state, ParamSens { retune: false })
+                    gradient(&model, &settings, &sh.state, &ParamSens::default())
                         .unwrap()
                         .d_p_star[0],
                 )

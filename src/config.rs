@@ -4,18 +4,19 @@
 //! Every key has a default where one makes sense; unknown keys are errors naming the key;
 //! every value is checked against what is physically allowed, and nothing is clamped.
 
-use crate::error::Error;
+use crate::error::{Error, Origin};
 use crate::model::activation::Activation;
 use crate::model::bezier::Point;
 use crate::model::curves::{build_curve, CurveKind, MuscleCurves};
-use crate::model::muscle::{Muscle, MuscleParams};
-use crate::model::oscillator::Oscillator;
+use crate::model::muscle::{Muscle, MuscleParams, MUSCLE_PARAMS, TAU_ACT};
+use crate::model::oscillator::{Oscillator, F_D, OSCILLATOR_PARAMS};
+use crate::model::param::Param;
 use crate::model::physio::{
     ActiveForceLengthParams, ForceVelocityParams, PassiveForceLengthParams,
 };
 use crate::model::system::MuscleOscillator;
 use crate::model::Model;
-use crate::sim::excitation::SquareWave;
+use crate::sim::excitation::{SquareWave, EXCITATION_PARAMS};
 use crate::sim::Settings;
 use crate::solver::SolverOptions;
 use crate::solver::{Method, Nonlinear};
@@ -346,14 +347,91 @@ pub struct LoadedConfig {
     pub source_name: String,
     /// The `--set` overrides applied, as given.
     pub overrides: Vec<String>,
+    /// Parameters set since through [`LoadedConfig::with_values`] (by an optimiser), in order.
+    pub assigned: Vec<(Param, f64)>,
+}
+
+/// The config field of a declared parameter.
+enum Slot<'a> {
+    Plain(&'a mut f64),
+    /// An optional key (None: its default applies).
+    Optional(&'a mut Option<f64>),
+}
+
+impl Slot<'_> {
+    fn set(self, value: f64) {
+        match self {
+            Slot::Plain(v) => *v = value,
+            Slot::Optional(v) => *v = Some(value),
+        }
+    }
+}
+
+/// The field of each declared parameter: the one place that ties a declaration
+/// ([`LoadedConfig::declared_params`]) to the [`Config`] struct (a test checks that each key
+/// agrees with what `--set KEY=VALUE` sets). `$plain` and `$optional` wrap a plain and an
+/// optional field.
+macro_rules! param_field {
+    ($c:expr, $p:expr, $plain:ident, $optional:ident) => {{
+        use crate::model::muscle as m;
+        use crate::model::oscillator as o;
+        use crate::sim::excitation as e;
+        match *$p {
+            m::L0 => $plain!($c.muscle.l0),
+            m::SIGMA0 => $plain!($c.muscle.sigma0),
+            m::RHO => $plain!($c.muscle.rho),
+            m::ASPECT_RATIO => $plain!($c.muscle.aspect_ratio),
+            m::STRAIN_RATE_MAX => $plain!($c.muscle.strain_rate_max),
+            m::TAU_ACT => $optional!($c.muscle.tau_act),
+            m::BETA => $plain!($c.muscle.beta),
+            m::LAMBDA => $plain!($c.scaling.lambda),
+            o::C1 => $plain!($c.oscillator.c1),
+            o::C2 => $plain!($c.oscillator.c2),
+            o::C3 => $plain!($c.oscillator.c3),
+            o::F_D => $optional!($c.oscillator.f_d),
+            e::FREQUENCY => $plain!($c.excitation.frequency),
+            e::DUTY => $plain!($c.excitation.duty),
+            e::U_MAX => $plain!($c.excitation.u_max),
+            _ => None,
+        }
+    }};
+}
+
+impl Config {
+    /// The value given for a declared parameter (None for an optional key left to its
+    /// default, or an undeclared parameter).
+    fn value(&self, p: &Param) -> Option<f64> {
+        macro_rules! plain {
+            ($f:expr) => {
+                Some($f)
+            };
+        }
+        macro_rules! optional {
+            ($f:expr) => {
+                $f
+            };
+        }
+        param_field!(self, p, plain, optional)
+    }
+
+    fn slot(&mut self, p: &Param) -> Option<Slot<'_>> {
+        macro_rules! plain {
+            ($f:expr) => {
+                Some(Slot::Plain(&mut $f))
+            };
+        }
+        macro_rules! optional {
+            ($f:expr) => {
+                Some(Slot::Optional(&mut $f))
+            };
+        }
+        param_field!(self, p, plain, optional)
+    }
 }
 
 /// Parses `SECTION.KEY=VALUE`; VALUE is TOML, and a bare word is taken as a string.
 fn apply_override(table: &mut toml::Table, spec: &str) -> Result<(), Error> {
-    let err = |m: String| Error::Config {
-        file: format!("--set {spec}"),
-        message: m,
-    };
+    let err = |m: String| Error::config(Origin::Set(spec.to_string()), None, m);
     let (path, value) = spec
         .split_once('=')
         .ok_or_else(|| err("expected SECTION.KEY=VALUE".into()))?;
@@ -399,7 +477,7 @@ fn num(v: f64) -> String {
 
 /// Where the value of `key` came from: the last `--set` that gave it (or a part of it, or a
 /// section containing it), else the file.
-fn origin(source_name: &str, overrides: &[String], key: &str) -> String {
+fn origin(source_name: &str, overrides: &[String], key: &str) -> Origin {
     overrides
         .iter()
         .rev()
@@ -407,7 +485,10 @@ fn origin(source_name: &str, overrides: &[String], key: &str) -> String {
             let k = o.split_once('=').map_or(o.as_str(), |(k, _)| k).trim();
             key == k || key.starts_with(&format!("{k}.")) || k.starts_with(&format!("{key}."))
         })
-        .map_or_else(|| source_name.to_string(), |o| format!("--set {o}"))
+        .map_or_else(
+            || Origin::File(source_name.to_string()),
+            |o| Origin::Set(o.clone()),
+        )
 }
 
 /// Line and column (1-based) of a byte offset.
@@ -429,10 +510,11 @@ impl LoadedConfig {
                     format!("line {l}, column {c}: ")
                 })
                 .unwrap_or_default();
-            Error::Config {
-                file: source_name.into(),
-                message: format!("{at}{}", e.message().trim().replace('\n', " ")),
-            }
+            Error::config(
+                Origin::File(source_name.into()),
+                None,
+                format!("{at}{}", e.message().trim().replace('\n', " ")),
+            )
         })?;
         for o in overrides {
             apply_override(&mut table, o)?;
@@ -441,20 +523,23 @@ impl LoadedConfig {
             serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
                 let path = e.path().to_string();
                 let inner = e.into_inner().message().trim().replace('\n', " ");
-                Error::Config {
-                    file: origin(source_name, overrides, &path),
-                    message: if path == "." {
+                let key = (path != ".").then_some(path.as_str());
+                Error::config(
+                    origin(source_name, overrides, &path),
+                    key,
+                    if path == "." {
                         inner
                     } else {
                         format!("{path}: {inner}")
                     },
-                }
+                )
             })?;
         let loaded = LoadedConfig {
             config,
             source_text: text.to_string(),
             source_name: source_name.to_string(),
             overrides: overrides.to_vec(),
+            assigned: vec![],
         };
         loaded.validate()?;
         Ok(loaded)
@@ -462,10 +547,8 @@ impl LoadedConfig {
 
     /// Reads and parses a config file.
     pub fn from_file(path: &std::path::Path, overrides: &[String]) -> Result<Self, Error> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::Input {
-            path: path.display().to_string(),
-            message: format!("cannot read config: {e}"),
-        })?;
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| Error::input_from(path, "cannot read config", e))?;
         Self::from_text(&text, &path.display().to_string(), overrides)
     }
 
@@ -488,18 +571,62 @@ impl LoadedConfig {
             source_text: String::new(),
             source_name: "(defaults)".into(),
             overrides: vec![],
+            assigned: vec![],
         }
     }
 
-    fn origin(&self, key: &str) -> String {
+    fn origin(&self, key: &str) -> Origin {
+        if let Some((_, v)) = self.assigned.iter().rev().find(|(p, _)| p.key == key) {
+            return Origin::Set(format!("{key}={v:e}"));
+        }
         origin(&self.source_name, &self.overrides, key)
     }
 
     fn bad(&self, key: &str, value: impl std::fmt::Display, allowed: &str) -> Error {
-        Error::Config {
-            file: self.origin(key),
-            message: format!("{key} = {value}: {allowed}"),
+        Error::config(
+            self.origin(key),
+            Some(key),
+            format!("{key} = {value}: {allowed}"),
+        )
+    }
+
+    /// Every parameter declared by the model and the excitation, in config order.
+    pub fn declared_params() -> impl Iterator<Item = Param> {
+        MUSCLE_PARAMS
+            .into_iter()
+            .chain(OSCILLATOR_PARAMS)
+            .chain(EXCITATION_PARAMS)
+    }
+
+    /// The value of a declared parameter as used: given, or its default (tau_act from
+    /// Table 1, f_d retuned to f or the shipped optimum). None for an undeclared one.
+    pub fn get(&self, p: &Param) -> Option<f64> {
+        if *p == TAU_ACT {
+            return self.tau_act().ok();
         }
+        if *p == F_D {
+            return Some(self.f_d());
+        }
+        self.config.value(p)
+    }
+
+    /// A copy with declared parameters set to `values` (typed: no text is parsed), then
+    /// validated as a whole. Recorded for provenance (see [`LoadedConfig::assigned`]).
+    pub fn with_values(&self, values: &[(Param, f64)]) -> Result<LoadedConfig, Error> {
+        let mut c = self.clone();
+        for (p, v) in values {
+            let slot = c.config.slot(p).ok_or_else(|| {
+                Error::config(
+                    Origin::Set(format!("{}={v:e}", p.key)),
+                    Some(p.key),
+                    format!("{} is not a parameter of this model", p.key),
+                )
+            })?;
+            slot.set(*v);
+            c.assigned.push((*p, *v));
+        }
+        c.validate()?;
+        Ok(c)
     }
 
     fn validate(&self) -> Result<(), Error> {
@@ -511,52 +638,33 @@ impl LoadedConfig {
                 Err(self.bad(key, num(v), "must be a finite number > 0"))
             }
         };
-        let m = &c.muscle;
-        positive("muscle.l0", m.l0)?;
-        positive("muscle.sigma0", m.sigma0)?;
-        positive("muscle.rho", m.rho)?;
-        positive("muscle.aspect_ratio", m.aspect_ratio)?;
-        positive("muscle.strain_rate_max", m.strain_rate_max)?;
-        if let Some(t) = m.tau_act {
-            positive("muscle.tau_act", t)?;
-        }
-        self.tau_act()?;
-        if !(m.beta.is_finite() && m.beta > 0.0 && m.beta <= 1.0) {
-            return Err(self.bad("muscle.beta", num(m.beta), "must be in (0, 1]"));
-        }
-        let o = &c.oscillator;
-        positive("oscillator.c1", o.c1)?;
-        positive("oscillator.c2", o.c2)?;
-        if !(o.c3.is_finite() && o.c3 >= 0.0) {
-            return Err(self.bad("oscillator.c3", num(o.c3), "must be a finite number >= 0"));
-        }
-        if let Some(fd) = o.f_d {
-            positive("oscillator.f_d", fd)?;
-            if o.retune {
-                return Err(Error::Config {
-                        file: self.origin("oscillator.f_d"),
-                    message: "oscillator.f_d is given but oscillator.retune = true sets f_d = f; give one of them".into(),
-                });
+        // Every declared parameter against its domain (optional keys only when given).
+        for p in Self::declared_params() {
+            if let Some(v) = c.value(&p) {
+                if !p.domain.contains(v) {
+                    return Err(self.bad(p.key, num(v), p.domain.describe()));
+                }
+            }
+            if p == TAU_ACT {
+                self.tau_act()?;
             }
         }
-        let e = &c.excitation;
-        positive("excitation.frequency", e.frequency)?;
-        if !(e.duty.is_finite() && e.duty > 0.0 && e.duty < 1.0) {
-            return Err(self.bad("excitation.duty", num(e.duty), "must be in (0, 1)"));
+        let o = &c.oscillator;
+        if o.f_d.is_some() && o.retune {
+            return Err(Error::config(
+                self.origin("oscillator.f_d"),
+                Some("oscillator.f_d"),
+                "oscillator.f_d is given but oscillator.retune = true sets f_d = f; give one of them",
+            ));
         }
-        if !(e.u_max.is_finite() && (0.0..=1.0).contains(&e.u_max)) {
-            return Err(self.bad("excitation.u_max", num(e.u_max), "must be in [0, 1]"));
-        }
-        positive("scaling.lambda", c.scaling.lambda)?;
         for kind in CurveKind::ALL {
             let key = if c.curves.is_parametric(kind) {
                 format!("curves.{}", kind.name())
             } else {
                 format!("curves.{}.points", kind.name())
             };
-            let err = |message: String| Error::Config {
-                file: self.origin(&key),
-                message: format!("{key}: {message}"),
+            let err = |message: String| {
+                Error::config(self.origin(&key), Some(&key), format!("{key}: {message}"))
             };
             let points = c.curves.points(kind).map_err(err)?;
             build_curve(kind, &points).map_err(|e| err(e.message))?;
@@ -649,13 +757,14 @@ impl LoadedConfig {
         ];
         for (what, v, from) in derived {
             if !(v.is_finite() && v > 0.0) {
-                return Err(Error::Config {
-                    file: self.source_name.clone(),
-                    message: format!(
+                return Err(Error::config(
+                    Origin::File(self.source_name.clone()),
+                    None,
+                    format!(
                         "the derived {what} = {}: must be finite and > 0 (it follows from {from}; one of them is out of a usable range)",
                         num(v)
                     ),
-                });
+                ));
             }
         }
         if !o.x0.is_finite() {
@@ -691,13 +800,14 @@ impl LoadedConfig {
             Some(t) => Ok(t),
             None if m.strain_rate_max == 5.0 => Ok(0.045),
             None if m.strain_rate_max == 10.0 => Ok(0.025),
-            None => Err(Error::Config {
-                file: self.source_name.clone(),
-                message: format!(
+            None => Err(Error::config(
+                self.origin("muscle.strain_rate_max"),
+                Some("muscle.tau_act"),
+                format!(
                     "muscle.tau_act is required for muscle.strain_rate_max = {} (Table 1 gives it only for 5 and 10 1/s)",
                     m.strain_rate_max
                 ),
-            }),
+            )),
         }
     }
 
@@ -708,6 +818,24 @@ impl LoadedConfig {
             self.config.excitation.frequency
         } else {
             o.f_d.unwrap_or(DEFAULT_F_D)
+        }
+    }
+
+    /// What the gradient of P* differentiates by for `model`: with `oscillator.retune`, f_d
+    /// follows f.
+    pub fn param_sens(&self, model: &dyn Model) -> crate::sim::period_map::ParamSens {
+        let follow = if self.config.oscillator.retune {
+            model
+                .sensitivity_params()
+                .iter()
+                .position(|p| *p == F_D)
+                .into_iter()
+                .collect()
+        } else {
+            vec![]
+        };
+        crate::sim::period_map::ParamSens {
+            follow_frequency: follow,
         }
     }
 
@@ -724,20 +852,16 @@ impl LoadedConfig {
             lambda: c.scaling.lambda,
         };
         let pts = |k| {
-            c.curves.points(k).map_err(|m| Error::Config {
-                file: self.source_name.clone(),
-                message: m,
-            })
+            c.curves
+                .points(k)
+                .map_err(|m| Error::config(Origin::File(self.source_name.clone()), None, m))
         };
         let curves = MuscleCurves::new(
             &pts(CurveKind::ForceVelocity)?,
             &pts(CurveKind::ActiveForceLength)?,
             &pts(CurveKind::PassiveForceLength)?,
         )
-        .map_err(|e| Error::Config {
-            file: self.source_name.clone(),
-            message: e.to_string(),
-        })?;
+        .map_err(|e| Error::config(Origin::File(self.source_name.clone()), None, e.to_string()))?;
         let activation = Activation {
             tau_act: self.tau_act()?,
             beta: m.beta,

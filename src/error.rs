@@ -1,33 +1,265 @@
-//! The project's error type. Every variant renders as one line naming what was wrong.
+//! The project's errors, as data. Each variant says what failed and keeps its source; it
+//! renders as one line ([`Error::render`] follows the source chain), and the process exit
+//! status follows the variant, decided here in one place ([`Error::exit_code`]).
 
 use crate::ffi::error::CvodeError;
+use std::fmt;
+use std::path::{Path, PathBuf};
 
+/// A boxed source error (I/O, HDF5, parse), kept so the chain is not flattened to text.
+pub type BoxError = Box<dyn std::error::Error + Send + Sync + 'static>;
+
+/// Where a configuration value came from.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Origin {
+    /// A file (or a name standing for one, such as "(defaults)").
+    File(String),
+    /// A `--set KEY=VALUE` override, as given.
+    Set(String),
+    /// A command-line flag, such as `--rtols`.
+    Flag(String),
+}
+
+impl Origin {
+    /// The key a `--set KEY=VALUE` override sets (None for other origins).
+    pub fn set_key(&self) -> Option<&str> {
+        match self {
+            Origin::Set(o) => Some(o.split_once('=').map_or(o.as_str(), |(k, _)| k).trim()),
+            _ => None,
+        }
+    }
+}
+
+impl fmt::Display for Origin {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Origin::File(name) => f.write_str(name),
+            Origin::Set(o) => write!(f, "--set {o}"),
+            Origin::Flag(flag) => f.write_str(flag),
+        }
+    }
+}
+
+/// Whether an output failed before any work (the path cannot be claimed: bad input) or while
+/// writing (the machine failed: disk full, HDF5 error).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OutputStage {
+    /// The path is refused or cannot be created (exists, is a directory, no such directory).
+    Claim,
+    /// Writing, flushing or renaming failed.
+    Write,
+}
+
+/// A numerical method that did not reach its goal (the inputs were valid).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum NumericalError {
+    /// The cycle did not become steady within `solver.max_cycles`.
+    #[error(
+        "not steady after {cycles} cycles (solver.max_cycles); pass --allow-unsteady to accept"
+    )]
+    NotSteady {
+        /// Cycles simulated.
+        cycles: usize,
+    },
+    /// Some runs of a batch did not become steady.
+    #[error("{what}: {unsteady} of {total} runs did not become steady within solver.max_cycles")]
+    RunsNotSteady {
+        /// The batch (a command name).
+        what: &'static str,
+        /// Runs that were not steady.
+        unsteady: usize,
+        /// Runs in the batch.
+        total: usize,
+    },
+    /// Newton shooting found no periodic orbit.
+    #[error("no periodic orbit{context}: {reason}")]
+    NoPeriodicOrbit {
+        /// Where (for example " at theta = [...]"), or empty.
+        context: String,
+        /// Why Newton stopped.
+        reason: crate::sim::shooting::ShootingOutcome,
+    },
+    /// I - M is singular: a Floquet multiplier equals 1, so the orbit's derivatives do not
+    /// exist.
+    #[error("I - M is singular: the periodic orbit has a multiplier 1")]
+    SingularMonodromy,
+    /// The tolerance ladder did not converge: the values are not certified.
+    #[error("the tolerance ladder did not converge: {detail}; the values are NOT CERTIFIED")]
+    LadderNotConverged {
+        /// What did not converge.
+        detail: String,
+    },
+    /// An optimiser's result is not confirmed as a maximum.
+    #[error("the optimum is not confirmed: {detail}")]
+    OptimumNotConfirmed {
+        /// Which check failed.
+        detail: String,
+    },
+    /// Runs of a sweep failed.
+    #[error("{failed} of {total} runs failed (pass --allow-failures to accept)")]
+    RunsFailed {
+        /// Failed runs.
+        failed: u64,
+        /// Runs in the sweep (or shard).
+        total: u64,
+    },
+}
+
+/// Everything that can go wrong, by kind.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
-    /// Bad configuration: `file` is the file (or "--set"), `message` names key and value.
-    #[error("{file}: {message}")]
-    Config { file: String, message: String },
-    /// An input file that cannot be read.
-    #[error("{path}: {message}")]
-    Input { path: String, message: String },
-    /// An output path that cannot be written.
-    #[error("{path}: {message}")]
-    Output { path: String, message: String },
-    /// The integrator failed.
+    /// A value that is not allowed, in a config, a spec or on the command line.
+    #[error("{origin}: {message}")]
+    Config {
+        /// Where the value came from.
+        origin: Origin,
+        /// The key, when the message is about one (`SECTION.KEY`).
+        key: Option<String>,
+        /// What is wrong and what is allowed.
+        message: String,
+    },
+    /// An input file that cannot be read, or whose content is not what it must be.
+    #[error("{}: {message}", path.display())]
+    Input {
+        /// The file.
+        path: PathBuf,
+        /// What was being done, or what is wrong.
+        message: String,
+        /// The underlying failure.
+        #[source]
+        source: Option<BoxError>,
+    },
+    /// The integrator failed: the CVODE flag and the time, or a callback's panic.
     #[error("solver: {0}")]
-    Solver(#[from] CvodeError),
-    /// HDF5 writing failed.
-    #[error("{path}: HDF5: {message}")]
-    Hdf5 { path: String, message: String },
+    Solver(CvodeError),
+    /// A numerical method did not reach its goal.
+    #[error(transparent)]
+    Numerical(#[from] NumericalError),
+    /// An output that cannot be claimed or written.
+    #[error("{}: {message}", path.display())]
+    Output {
+        /// The output the user named (not a temporary file).
+        path: PathBuf,
+        /// Before any work, or while writing.
+        stage: OutputStage,
+        /// What failed.
+        message: String,
+        /// The underlying failure.
+        #[source]
+        source: Option<BoxError>,
+    },
+    /// Stopped by a signal (SIGINT, SIGTERM) before the work was done.
+    #[error("interrupted: {what}")]
+    Interrupted {
+        /// What was left, and how to finish it.
+        what: String,
+    },
+}
+
+impl From<CvodeError> for Error {
+    fn from(e: CvodeError) -> Self {
+        Error::Solver(e)
+    }
 }
 
 impl Error {
-    /// Process exit status: 2 for bad input (config, input and output paths), 1 for failures
-    /// of the computation or of writing.
-    pub fn exit_code(&self) -> i32 {
-        match self {
-            Error::Config { .. } | Error::Input { .. } | Error::Output { .. } => 2,
-            Error::Solver(_) | Error::Hdf5 { .. } => 1,
+    /// A bad value: where it came from, the key (if any), what is wrong and what is allowed.
+    pub fn config(origin: Origin, key: Option<&str>, message: impl Into<String>) -> Self {
+        Error::Config {
+            origin,
+            key: key.map(str::to_string),
+            message: message.into(),
         }
+    }
+
+    /// A bad command-line flag value.
+    pub fn flag(flag: &str, message: impl Into<String>) -> Self {
+        Error::config(Origin::Flag(flag.to_string()), None, message)
+    }
+
+    /// An input file whose content is wrong.
+    pub fn input(path: impl AsRef<Path>, message: impl Into<String>) -> Self {
+        Error::Input {
+            path: path.as_ref().to_path_buf(),
+            message: message.into(),
+            source: None,
+        }
+    }
+
+    /// An input file that failed to be read (or parsed) with `source`.
+    pub fn input_from(
+        path: impl AsRef<Path>,
+        message: impl Into<String>,
+        source: impl Into<BoxError>,
+    ) -> Self {
+        Error::Input {
+            path: path.as_ref().to_path_buf(),
+            message: message.into(),
+            source: Some(source.into()),
+        }
+    }
+
+    /// An output path refused before any work.
+    pub fn output_claim(path: impl AsRef<Path>, message: impl Into<String>) -> Self {
+        Error::Output {
+            path: path.as_ref().to_path_buf(),
+            stage: OutputStage::Claim,
+            message: message.into(),
+            source: None,
+        }
+    }
+
+    /// An output that failed while being written, with `source`.
+    pub fn output_write(
+        path: impl AsRef<Path>,
+        message: impl Into<String>,
+        source: impl Into<BoxError>,
+    ) -> Self {
+        Error::Output {
+            path: path.as_ref().to_path_buf(),
+            stage: OutputStage::Write,
+            message: message.into(),
+            source: Some(source.into()),
+        }
+    }
+
+    /// Process exit status. The README's exit-status table is this function:
+    /// - 1: the computation or the writing failed (solver, numerical method, output);
+    /// - 2: bad input (config, command line, input file, an output path refused up front);
+    /// - 3: not steady within `solver.max_cycles`, or runs of a batch failed;
+    /// - 4: the tolerance ladder did not converge (values not certified);
+    /// - 5: an optimum was not confirmed;
+    /// - 130: interrupted.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            Error::Config { .. } | Error::Input { .. } => 2,
+            Error::Output { stage, .. } => match stage {
+                OutputStage::Claim => 2,
+                OutputStage::Write => 1,
+            },
+            Error::Solver(_) => 1,
+            Error::Numerical(n) => match n {
+                NumericalError::NotSteady { .. }
+                | NumericalError::RunsNotSteady { .. }
+                | NumericalError::RunsFailed { .. } => 3,
+                NumericalError::LadderNotConverged { .. } => 4,
+                NumericalError::OptimumNotConfirmed { .. } => 5,
+                NumericalError::NoPeriodicOrbit { .. } | NumericalError::SingularMonodromy => 1,
+            },
+            Error::Interrupted { .. } => 130,
+        }
+    }
+
+    /// One line: the error and each of its sources, joined by ": ".
+    pub fn render(&self) -> String {
+        let mut line = self.to_string();
+        let mut source = std::error::Error::source(self);
+        while let Some(s) = source {
+            line.push_str(": ");
+            line.push_str(&s.to_string());
+            source = s.source();
+        }
+        // One line, whatever a source's text holds.
+        line.replace('\n', " ")
     }
 }

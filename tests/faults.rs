@@ -11,7 +11,7 @@ use workloop::config::LoadedConfig;
 use workloop::error::Error;
 use workloop::ffi::error::CvodeError;
 use workloop::model::system::MuscleOscillator;
-use workloop::model::{Model, Quantity, RootSpec, StateVar};
+use workloop::model::{Model, Param, Quantity, RootSpec, StateVar, WorkLoopAxes};
 use workloop::sim::{simulate, Settings};
 
 #[derive(Clone, Copy)]
@@ -70,6 +70,18 @@ impl Model for Faulty {
     }
     fn observe(&self, y: &[f64], u: f64, out: &mut [f64]) {
         self.inner.observe(y, u, out)
+    }
+    fn work_loop(&self) -> WorkLoopAxes {
+        self.inner.work_loop()
+    }
+    fn name(&self) -> &'static str {
+        "faulty"
+    }
+    fn parameters(&self) -> Vec<(Param, f64)> {
+        self.inner.parameters()
+    }
+    fn derived(&self) -> Vec<(Quantity, f64)> {
+        self.inner.derived()
     }
 }
 

@@ -12,7 +12,7 @@ use std::sync::OnceLock;
 use serde_json::Value;
 use workloop::config::LoadedConfig;
 use workloop::io::atomic::AtomicOutput;
-use workloop::io::hdf5::write_run;
+use workloop::io::run_h5::write_run;
 use workloop::model::system::MuscleOscillator;
 use workloop::sim::{RunResult, Settings};
 use workloop::Error;
@@ -470,6 +470,7 @@ fn h5py_reads_the_exact_values_and_attributes() {
         names,
         set(&[
             "l0",
+            "l0_root",
             "l_tot",
             "area",
             "f0",
@@ -500,6 +501,11 @@ fn h5py_reads_the_exact_values_and_attributes() {
     assert_eq!(params["muscle_mass"].as_f64().unwrap(), g.mass);
     assert_eq!(params["k"].as_f64().unwrap(), r.model.oscillator.k);
     assert_eq!(params["tau_act"].as_f64().unwrap(), 0.025);
+    // The root model's l0, and the scaled one (lambda l0).
+    assert_eq!(
+        params["l0"].as_f64().unwrap(),
+        params["lambda"].as_f64().unwrap() * params["l0_root"].as_f64().unwrap()
+    );
     assert_eq!(rep["parameter_units"]["f0"], "N");
     assert_eq!(rep["parameter_units"]["b"], "N s m-1");
 
@@ -741,7 +747,16 @@ fn write_run_failure_names_the_path() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("missing").join("run.h5");
     let err = write_run(&path, &r.config, &r.model, &r.settings, &r.result).unwrap_err();
-    assert!(matches!(err, Error::Hdf5 { .. }), "{err:?}");
+    assert!(
+        matches!(
+            err,
+            Error::Output {
+                stage: workloop::error::OutputStage::Write,
+                ..
+            }
+        ),
+        "{err:?}"
+    );
     assert!(
         err.to_string().contains(&path.display().to_string()),
         "{err}"
@@ -757,8 +772,14 @@ fn atomic_output_refuses_an_existing_file_without_force() {
 
     let err = AtomicOutput::prepare(&path, false).unwrap_err();
     match &err {
-        Error::Output { path: p, message } => {
-            assert_eq!(p, &path.display().to_string());
+        Error::Output {
+            path: p,
+            message,
+            stage,
+            ..
+        } => {
+            assert_eq!(p, &path);
+            assert_eq!(*stage, workloop::error::OutputStage::Claim);
             assert_eq!(message, "exists; pass --force to overwrite");
         }
         other => panic!("expected Error::Output, got {other:?}"),

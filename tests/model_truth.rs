@@ -406,7 +406,11 @@ fn kinks_are_located_and_accuracy_kept() {
     };
     let reference = p("1e-12", true);
     let last = reference.last();
-    assert!(last.vh_range.1 > 1.0, "vh range {:?}", last.vh_range);
+    assert!(
+        last.velocity_range.1 > 1.0,
+        "vh range {:?}",
+        last.velocity_range
+    );
     assert!(last.crossings >= 2, "crossings {}", last.crossings);
     let with = rel(p("1e-10", true).p_star(), reference.p_star());
     let without = rel(p("1e-10", false).p_star(), reference.p_star());

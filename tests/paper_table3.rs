@@ -52,8 +52,8 @@ fn table3_has_the_papers_pattern_and_exact_lambda_invariance() {
                     && w.lambda == r.lambda
             })
             .unwrap();
-        let (lo, hi) = r.result.last().lh_range;
-        let (wlo, whi) = weak.result.last().lh_range;
+        let (lo, hi) = r.result.last().length_range;
+        let (wlo, whi) = weak.result.last().length_range;
         assert!(
             wlo > 1.0,
             "u_max 0.1 at f {} eps0 {}: lh [{wlo}, {whi}]",

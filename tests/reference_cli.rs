@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 use workloop::config::LoadedConfig;
-use workloop::reference::file::read_reference;
+use workloop::io::reference_h5::read_reference;
 use workloop::reference::ladder::rung_settings;
 use workloop::sim::period_map::trajectory;
 
@@ -161,12 +161,30 @@ fn simulate_with_shooting_and_gradient() {
     );
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    assert_eq!(v["shooting"]["converged"], true);
+    assert_eq!(v["shooting"]["outcome"]["kind"], "converged");
     assert_eq!(v["shooting"]["stable"], true);
     assert_eq!(v["shooting"]["floquet"].as_array().unwrap().len(), 3);
+    // The CLI's gradient is the library's, name by name, to the bit.
+    let lc = workloop::config::LoadedConfig::from_file(&ex, &["solver.periodic=shooting".into()])
+        .unwrap();
+    let model = lc.build_model().unwrap();
+    let settings = lc.settings(&model);
+    let r = workloop::sim::simulate(&model, &settings).unwrap();
+    let lib = workloop::sim::gradient::gradient(
+        &model,
+        &settings,
+        &r.last().state_start,
+        &lc.param_sens(&model),
+    )
+    .unwrap();
     let g = v["gradient"].as_object().unwrap();
-    for p in ["c1", "c2", "c3", "f_d", "D", "u_max", "f"] {
-        assert!(g[&format!("d_p_star_d_{p}")].as_f64().unwrap().is_finite());
+    let names: Vec<&str> = lib.params.iter().map(|p| p.name).collect();
+    assert_eq!(
+        names,
+        ["c1", "c2", "c3", "f_d", "duty", "u_max", "frequency"]
+    );
+    for (p, d) in lib.params.iter().zip(&lib.d_p_star) {
+        assert_eq!(g[&format!("d_p_star_d_{}", p.name)].as_f64().unwrap(), *d);
     }
     let o = run(dir.path(), &["simulate", ex.to_str().unwrap(), "--json"]);
     let c: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();

@@ -2,7 +2,9 @@
 //! optimum (which is already stationary to the solver's resolution).
 
 use workloop::config::LoadedConfig;
-use workloop::reference::polish::polish;
+use workloop::model::oscillator::{C1, C2, C3};
+use workloop::reference::polish::{polish, PolishOutcome};
+use workloop::sim::excitation::DUTY;
 
 #[test]
 fn polish_reaches_a_stationary_point_and_raises_p_star() {
@@ -16,9 +18,9 @@ fn polish_reaches_a_stationary_point_and_raises_p_star() {
     .map(|s| s.to_string())
     .collect();
     let lc = LoadedConfig::from_text("", "test", &sets).unwrap();
-    let r = polish(&lc, &["c3", "D"], &[(0.0, 1.5), (0.05, 0.95)], 40, 1e-6).unwrap();
+    let r = polish(&lc, &[C3, DUTY], &[(0.0, 1.5), (0.05, 0.95)], 40, 1e-6).unwrap();
     eprintln!("{r:?}");
-    assert!(r.converged, "{}", r.message);
+    assert_eq!(r.outcome, PolishOutcome::Converged);
     assert!(r.p_star > r.p_star_start);
     assert!(r.scaled_gradient < 1e-6);
 }
@@ -38,14 +40,14 @@ fn polish_four_oscillator_parameters() {
     let lc = LoadedConfig::from_text("", "test", &sets).unwrap();
     let r = polish(
         &lc,
-        &["c1", "c2", "c3", "D"],
+        &[C1, C2, C3, DUTY],
         &[(0.2, 3.0), (0.05, 5.0), (0.0, 1.5), (0.05, 0.95)],
         60,
         1e-6,
     )
     .unwrap();
     eprintln!("{r:?}");
-    assert!(r.converged, "{}", r.message);
+    assert_eq!(r.outcome, PolishOutcome::Converged);
     assert!(r.p_star > r.p_star_start);
     // It lands on the shipped defaults (the CMA-ES optimum of `workloop optimize`): two
     // independent searches agree on the maximum.

@@ -5,7 +5,7 @@ use workloop::config::LoadedConfig;
 use workloop::model::system::MuscleOscillator;
 use workloop::model::Model;
 use workloop::sim::gradient::gradient;
-use workloop::sim::period_map::{period_map, period_map_with, ParamSens, GRADIENT_PARAMS};
+use workloop::sim::period_map::{period_map, period_map_with};
 use workloop::sim::shooting::{shoot, ShootingOptions};
 use workloop::sim::{simulate, Settings};
 
@@ -50,7 +50,7 @@ fn shooting_matches_cycling(extra: &[&'static str]) {
         &model.initial_state(),
         &ShootingOptions::new(settings.steady_tol),
     );
-    assert!(sh.converged, "{extra:?}: {}", sh.message);
+    assert!(sh.converged(), "{extra:?}: {}", sh.outcome);
     let start = &cyc.last().state_start;
     for (i, sv) in model.states().iter().enumerate() {
         let d = (sh.state[i] - start[i]).abs() / sv.scale;
@@ -158,7 +158,7 @@ fn p_star_at(sets: &[String], y_guess: &[f64]) -> f64 {
     let model = lc.build_model().unwrap();
     let settings = lc.settings(&model);
     let sh = shoot(&model, &settings, y_guess, &ShootingOptions::new(1e-11));
-    assert!(sh.converged, "{}", sh.message);
+    assert!(sh.converged(), "{}", sh.outcome);
     sh.p_star
 }
 
@@ -171,26 +171,27 @@ fn gradient_vs_fd(extra: &[&'static str]) {
         &model.initial_state(),
         &ShootingOptions::new(1e-11),
     );
-    assert!(sh.converged);
-    let g = gradient(
-        &model,
-        &settings,
-        &sh.state,
-        ParamSens {
-            retune: lc.config.oscillator.retune,
-        },
-    )
-    .unwrap();
+    assert!(sh.converged());
+    let g = gradient(&model, &settings, &sh.state, &lc.param_sens(&model)).unwrap();
     let c = &lc.config;
-    let values = [
-        ("oscillator.c1", c.oscillator.c1),
-        ("oscillator.c2", c.oscillator.c2),
-        ("oscillator.c3", c.oscillator.c3),
-        ("oscillator.f_d", lc.f_d()),
-        ("excitation.duty", c.excitation.duty),
-        ("excitation.u_max", c.excitation.u_max),
-        ("excitation.frequency", c.excitation.frequency),
+    let keys = [
+        "oscillator.c1",
+        "oscillator.c2",
+        "oscillator.c3",
+        "oscillator.f_d",
+        "excitation.duty",
+        "excitation.u_max",
+        "excitation.frequency",
     ];
+    // The gradient's parameters are these keys, in this order.
+    let declared: Vec<&str> = g.params.iter().map(|p| p.key).collect();
+    assert_eq!(declared, keys);
+    let values: Vec<(&str, f64)> = g
+        .params
+        .iter()
+        .map(|p| (p.key, lc.get(p).unwrap()))
+        .collect();
+    assert_eq!(values[3].1, lc.f_d());
     for (k, (key, v)) in values.iter().enumerate() {
         if c.oscillator.retune && *key == "oscillator.f_d" {
             continue; // f_d = f: not an independent parameter (its term is in d/df)
@@ -208,12 +209,12 @@ fn gradient_vs_fd(extra: &[&'static str]) {
         let elasticity = (fd - g.d_p_star[k]).abs() * v.abs() / sh.p_star.abs();
         eprintln!(
             "{extra:?}: dP*/d{} = {:.10e} (FD {:.10e}, rel {e:.1e}, elasticity {elasticity:.1e})",
-            GRADIENT_PARAMS[k], g.d_p_star[k], fd
+            g.params[k].symbol, g.d_p_star[k], fd
         );
         assert!(
             e <= 1e-5 || elasticity <= 1e-6,
             "{extra:?}: dP*/d{}: {} vs FD {fd} ({e:e}, elasticity {elasticity:e})",
-            GRADIENT_PARAMS[k],
+            g.params[k].symbol,
             g.d_p_star[k]
         );
     }
@@ -254,13 +255,16 @@ fn newton_failure_falls_back_to_cycling_and_says_so() {
         },
     );
     assert!(
-        !sh.converged && sh.message.contains("no convergence in 4"),
+        matches!(
+            sh.outcome,
+            workloop::sim::shooting::ShootingOutcome::MaxIterations { iterations: 4, .. }
+        ),
         "{}",
-        sh.message
+        sh.outcome
     );
     let r = simulate(&model, &settings).unwrap();
     let used = r.shooting.as_ref().expect("shooting recorded");
-    assert!(!used.converged);
+    assert!(!used.converged());
     // The fallback cycled from the initial state, up to the cycle limit.
     assert_eq!(r.cycles.len(), 3);
     assert_eq!(r.initial_state, model.initial_state());
@@ -272,7 +276,7 @@ fn shooting_in_simulate_counts_and_reports() {
     let (_, model, settings) = load(&with(&["solver.periodic=shooting"]));
     let r = simulate(&model, &settings).unwrap();
     let sh = r.shooting.as_ref().unwrap();
-    assert!(sh.converged && sh.stable);
+    assert!(sh.converged() && sh.stable);
     assert!(r.steady);
     assert_eq!(r.cycles.len(), 2, "two cycles from the fixed point");
     assert!(r.cycles[0].residual < settings.steady_tol);

@@ -17,7 +17,7 @@ pub struct Args {
     json: bool,
 }
 
-pub fn run(a: Args) -> Result<u8, Error> {
+pub fn run(a: Args) -> Result<(), Error> {
     let cols = compare_files(&a.reference, &a.other)?;
     if a.json {
         println!("{}", serde_json::to_string(&cols).expect("serialises"));
@@ -38,5 +38,5 @@ pub fn run(a: Args) -> Result<u8, Error> {
             );
         }
     }
-    Ok(0)
+    Ok(())
 }

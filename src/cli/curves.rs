@@ -26,7 +26,7 @@ pub struct Args {
     force: bool,
 }
 
-pub fn run(a: Args) -> Result<u8, Error> {
+pub fn run(a: Args) -> Result<(), Error> {
     let loaded = LoadedConfig::from_optional_file(a.config.as_deref(), &a.set)?;
     let model = loaded.build_model()?;
     let curves = &model.muscle.curves;
@@ -64,5 +64,5 @@ pub fn run(a: Args) -> Result<u8, Error> {
     for p in plot::save(&fig, &a.output, a.force)? {
         eprintln!("wrote {}", p.display());
     }
-    Ok(0)
+    Ok(())
 }

@@ -41,11 +41,9 @@ pub struct Args {
 
 /// Reads x, y pairs; one line per pair.
 pub fn read_csv(path: &Path) -> Result<Vec<Point>, Error> {
-    let bad = |m: String| Error::Input {
-        path: path.display().to_string(),
-        message: m,
-    };
-    let text = std::fs::read_to_string(path).map_err(|e| bad(format!("cannot read: {e}")))?;
+    let bad = |m: String| Error::input(path, m);
+    let text =
+        std::fs::read_to_string(path).map_err(|e| Error::input_from(path, "cannot read", e))?;
     let mut data = Vec::new();
     let mut first = true;
     for (i, line) in text.lines().enumerate() {
@@ -72,17 +70,14 @@ pub fn read_csv(path: &Path) -> Result<Vec<Point>, Error> {
     Ok(data)
 }
 
-pub fn run(a: Args) -> Result<u8, Error> {
+pub fn run(a: Args) -> Result<(), Error> {
     let kind = match a.curve {
         Curve::ForceVelocity => CurveKind::ForceVelocity,
         Curve::ActiveForceLength => CurveKind::ActiveForceLength,
         Curve::PassiveForceLength => CurveKind::PassiveForceLength,
     };
     let data = read_csv(&a.data)?;
-    let fit = fit_curve(kind, &data, a.seed, a.max_evals).map_err(|m| Error::Input {
-        path: a.data.display().to_string(),
-        message: m,
-    })?;
+    let fit = fit_curve(kind, &data, a.seed, a.max_evals).map_err(|m| Error::input(&a.data, m))?;
     println!(
         "# {}: r^2 = {:.6} on {} points ({} evaluations, seed {})",
         kind.name(),
@@ -131,5 +126,5 @@ pub fn run(a: Args) -> Result<u8, Error> {
     )? {
         eprintln!("wrote {}", p.display());
     }
-    Ok(0)
+    Ok(())
 }

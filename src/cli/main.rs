@@ -64,10 +64,10 @@ fn main() -> ExitCode {
         Command::Table3(a) => table3::run(a),
     };
     match outcome {
-        Ok(code) => ExitCode::from(code),
+        Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("workloop: {e}");
-            ExitCode::from(e.exit_code() as u8)
+            eprintln!("workloop: {}", e.render());
+            ExitCode::from(e.exit_code())
         }
     }
 }

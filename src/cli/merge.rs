@@ -22,7 +22,7 @@ pub struct Args {
     quiet: bool,
 }
 
-pub fn run(a: Args) -> Result<u8, Error> {
+pub fn run(a: Args) -> Result<(), Error> {
     let runs = workloop::sweep::merge::merge(&a.shards, &a.output, a.force, a.grid)?;
     if !a.quiet {
         eprintln!(
@@ -31,5 +31,5 @@ pub fn run(a: Args) -> Result<u8, Error> {
             a.output.display()
         );
     }
-    Ok(0)
+    Ok(())
 }

@@ -17,7 +17,7 @@ pub struct Args {
 
 /// Prints the shard indices with no finished shard file, as `sbatch --array=` takes them
 /// (e.g. `0-2,5`); prints nothing (and says so on stderr) when every shard is done.
-pub fn run(a: Args) -> Result<u8, Error> {
+pub fn run(a: Args) -> Result<(), Error> {
     let sweep = Sweep::from_file(&a.spec)?;
     let (count, todo, skipped) =
         workloop::sweep::merge::missing(&sweep, &a.shard_dir, a.shard_count)?;
@@ -29,5 +29,5 @@ pub fn run(a: Args) -> Result<u8, Error> {
     } else {
         println!("{}", workloop::sweep::merge::ranges(todo));
     }
-    Ok(0)
+    Ok(())
 }

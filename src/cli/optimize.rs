@@ -3,6 +3,7 @@
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
 use std::path::PathBuf;
+use workloop::error::NumericalError;
 use workloop::fit::oscillator::{self, FIXED};
 use workloop::io::atomic::AtomicOutput;
 use workloop::io::plot::{self, Figure, Mark, Panel, Series};
@@ -40,37 +41,29 @@ pub struct Args {
 /// Polishes the CMA-ES optimum with the gradient (`workloop::reference::polish`) and adopts the
 /// result when it is better, re-evaluated at the search's own settings.
 fn polish(
-    base: &workloop::config::LoadedConfig,
-    fixed: &[String],
+    exact: &workloop::config::LoadedConfig,
+    search: &workloop::config::LoadedConfig,
     opt: &mut oscillator::Optimum,
 ) -> Result<(), Error> {
-    let keys = ["c1", "c2", "c3", "D"];
-    let index = [0usize, 1, 2, 4]; // positions in oscillator::bounds()
+    let index = [0usize, 1, 2, 4]; // c1, c2, c3 and D in oscillator::bounds()
     let bounds = oscillator::bounds();
-    let start = oscillator::configure(base, &fixed[..3], &opt.values)?;
+    let start = oscillator::configure(exact, &opt.values)?;
+    let params: Vec<_> = index.iter().map(|&i| bounds[i].param).collect();
     let b: Vec<(f64, f64)> = index
         .iter()
         .map(|&i| (bounds[i].lo, bounds[i].hi))
         .collect();
-    let r = workloop::reference::polish::polish(&start, &keys, &b, 60, 1e-8)?;
+    let r = workloop::reference::polish::polish(&start, &params, &b, 60, 1e-8)?;
     println!(
         "polish: P* {:.10} -> {:.10} W/kg in {} iterations ({}; scaled gradient {:.1e})",
-        r.p_star_start,
-        r.p_star,
-        r.iterations,
-        if r.converged {
-            "converged"
-        } else {
-            "not converged"
-        },
-        r.scaled_gradient
+        r.p_star_start, r.p_star, r.iterations, r.outcome, r.scaled_gradient
     );
     if r.p_star > r.p_star_start {
         let mut values = opt.values.clone();
         for (k, &i) in index.iter().enumerate() {
             values[i] = r.theta[k];
         }
-        let p = oscillator::p_star(base, fixed, &values);
+        let p = oscillator::p_star(search, &values);
         if p >= opt.p_star {
             opt.values = values;
             opt.p_star = p;
@@ -79,16 +72,18 @@ fn polish(
     Ok(())
 }
 
-pub fn run(a: Args) -> Result<u8, Error> {
+pub fn run(a: Args) -> Result<(), Error> {
     let base = workloop::config::LoadedConfig::from_optional_file(a.config.as_deref(), &a.set)?;
     let fixed: Vec<String> = FIXED.iter().map(|s| s.to_string()).collect();
+    // The search's config (its loose tolerances) and the exact one (only the physics fixed),
+    // each parsed once; the search then sets values on them.
+    let search = oscillator::with_fixed(&base, &fixed)?;
+    let exact = oscillator::with_fixed(&base, &fixed[..3])?;
     // The start must itself be a valid config.
-    oscillator::configure(&base, &fixed, &[0.5, 1.0, 0.5, 1.0, 0.5])?;
+    oscillator::configure(&search, &[0.5, 1.0, 0.5, 1.0, 0.5])?;
     if !a.output.is_dir() {
-        std::fs::create_dir_all(&a.output).map_err(|e| Error::Output {
-            path: a.output.display().to_string(),
-            message: format!("cannot create directory: {e}"),
-        })?;
+        std::fs::create_dir_all(&a.output)
+            .map_err(|e| Error::output_write(&a.output, "cannot create directory", e))?;
     }
     let toml_out = AtomicOutput::prepare(&a.output.join("optimized.toml"), a.force)?;
     let h5_out = AtomicOutput::prepare(&a.output.join("optimize.h5"), a.force)?;
@@ -115,16 +110,13 @@ pub fn run(a: Args) -> Result<u8, Error> {
             eprintln!("optimize: {n} simulations, best P* {best:.6} W/kg");
         }
     };
-    let mut opt = oscillator::optimize(&base, &fixed, a.seed, a.max_evals, &progress);
+    let mut opt = oscillator::optimize(&search, a.seed, a.max_evals, &progress);
     bar.finish_and_clear();
     if a.polish {
-        polish(&base, &fixed, &mut opt)?;
+        polish(&exact, &search, &mut opt)?;
     }
     let secs = started.elapsed().as_secs_f64();
-    let names: Vec<String> = oscillator::bounds()
-        .iter()
-        .map(|b| b.name.clone())
-        .collect();
+    let params: Vec<_> = oscillator::bounds().iter().map(|b| b.param).collect();
 
     println!(
         "best P* = {:.8} W/kg after {} simulations ({:.1} s, {:.1} simulations/s), seed {}",
@@ -134,33 +126,28 @@ pub fn run(a: Args) -> Result<u8, Error> {
         opt.evaluations.len() as f64 / secs,
         a.seed
     );
-    for (n, v) in names.iter().zip(&opt.values) {
-        println!("  {n} = {v:.10}");
+    for (p, v) in params.iter().zip(&opt.values) {
+        println!("  {} = {v:.10}", p.key);
     }
     // Is it a maximum? Every parameter moved either way should lower P*.
     println!("neighbours (P* at -step, +step):");
     let mut is_max = true;
     let show = |p: Option<f64>| p.map_or("(bound)".to_string(), |p| format!("{p:.8}"));
-    for n in oscillator::neighbours(&base, &fixed, &opt.values) {
+    for n in oscillator::neighbours(&search, &opt.values) {
         let ok = n.is_lower(opt.p_star);
         is_max &= ok;
         println!(
             "  {} +-{:.4}: {}, {} {}",
-            n.name,
+            n.param.key,
             n.step,
             show(n.below),
             show(n.above),
             if ok { "lower" } else { "NOT LOWER" }
         );
     }
-    if !is_max {
-        eprintln!(
-            "workloop: optimize: the result is not a strict maximum in every direction (see above)"
-        );
-    }
 
     // The optimised config: the base with the optimum and the fixed settings.
-    let best = oscillator::configure(&base, &fixed[..3], &opt.values)?;
+    let best = oscillator::configure(&exact, &opt.values)?;
     let from = a
         .config
         .as_ref()
@@ -173,11 +160,9 @@ pub fn run(a: Args) -> Result<u8, Error> {
         opt.p_star,
         best.effective_toml()
     );
-    std::fs::write(toml_out.tmp_path(), text).map_err(|e| Error::Output {
-        path: toml_out.path().display().to_string(),
-        message: e.to_string(),
-    })?;
-    workloop::io::optimize_h5::write_optimization(h5_out.tmp_path(), &names, &opt, a.seed)?;
+    std::fs::write(toml_out.tmp_path(), text)
+        .map_err(|e| Error::output_write(toml_out.path(), "", e))?;
+    workloop::io::optimize_h5::write_optimization(h5_out.tmp_path(), &params, &opt, a.seed)?;
     let fig = Figure {
         panels: vec![Panel {
             title: "CMA-ES convergence".into(),
@@ -223,5 +208,13 @@ pub fn run(a: Args) -> Result<u8, Error> {
         a.output.display(),
         a.output.display()
     );
-    Ok(if is_max { 0 } else { 1 })
+    if !is_max {
+        return Err(NumericalError::OptimumNotConfirmed {
+            detail:
+                "the result is not a strict maximum in every direction (see the neighbours above)"
+                    .into(),
+        }
+        .into());
+    }
+    Ok(())
 }

@@ -3,14 +3,13 @@
 
 use std::path::PathBuf;
 use workloop::config::LoadedConfig;
+use workloop::error::NumericalError;
 use workloop::io::atomic::AtomicOutput;
+use workloop::io::reference_h5::write_reference;
 use workloop::model::Model;
-use workloop::reference::file::{parse_times, write_reference};
 use workloop::reference::ladder::{reference, DEFAULT_RTOLS};
+use workloop::reference::times::parse_times;
 use workloop::Error;
-
-/// Exit status when some ladder did not converge (the numbers are written, flagged).
-pub const EXIT_NOT_CERTIFIED: u8 = 4;
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -51,7 +50,7 @@ fn line(name: &str, units: &str, e: &workloop::reference::ladder::Estimate) -> S
     }
 }
 
-pub fn run(a: Args) -> Result<u8, Error> {
+pub fn run(a: Args) -> Result<(), Error> {
     let loaded = LoadedConfig::from_file(&a.config, &a.set)?;
     let model = loaded.build_model()?;
     let settings = loaded.settings(&model);
@@ -70,10 +69,10 @@ pub fn run(a: Args) -> Result<u8, Error> {
         a.rtols.clone()
     };
     if rtols.len() < 3 || rtols.iter().any(|r| !(*r > 0.0 && *r < 1.0)) {
-        return Err(Error::Config {
-            file: "--rtols".into(),
-            message: "give at least 3 tolerances in (0, 1), loosest first".into(),
-        });
+        return Err(Error::flag(
+            "--rtols",
+            "give at least 3 tolerances in (0, 1), loosest first",
+        ));
     }
     let out = a
         .output
@@ -128,5 +127,14 @@ pub fn run(a: Args) -> Result<u8, Error> {
         }
         print!("{s}");
     }
-    Ok(if r.converged { 0 } else { EXIT_NOT_CERTIFIED })
+    if !r.converged {
+        return Err(NumericalError::LadderNotConverged {
+            detail: format!(
+                "{} of its estimates (see the warnings above)",
+                r.warnings.len()
+            ),
+        }
+        .into());
+    }
+    Ok(())
 }

@@ -2,12 +2,10 @@
 
 use std::path::PathBuf;
 use workloop::config::LoadedConfig;
+use workloop::error::NumericalError;
 use workloop::io::atomic::AtomicOutput;
-use workloop::io::{hdf5, report};
+use workloop::io::{report, run_h5};
 use workloop::Error;
-
-/// Exit status when the run did not become steady (and --allow-unsteady was not given).
-pub const EXIT_NOT_STEADY: u8 = 3;
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -28,13 +26,14 @@ pub struct Args {
     /// Exit 0 even if the cycle limit is reached before the cycle is steady.
     #[arg(long)]
     allow_unsteady: bool,
-    /// Also compute dP*/dtheta for c1, c2, c3, f_d, D, u_max, f at the steady cycle (forward
-    /// sensitivities); shown in the summary and as a "gradient" object in --json.
+    /// Also compute dP*/dtheta for the model's parameters (c1, c2, c3, f_d) and the
+    /// excitation's (duty, u_max, frequency) at the steady cycle (forward sensitivities);
+    /// shown in the summary and as a "gradient" object in --json.
     #[arg(long)]
     gradient: bool,
 }
 
-pub fn run(a: Args) -> Result<u8, Error> {
+pub fn run(a: Args) -> Result<(), Error> {
     let loaded = LoadedConfig::from_file(&a.config, &a.set)?;
     let model = loaded.build_model()?;
     let settings = loaded.settings(&model);
@@ -46,7 +45,7 @@ pub fn run(a: Args) -> Result<u8, Error> {
         .transpose()?;
     let result = workloop::sim::simulate(&model, &settings)?;
     if let Some(out) = out {
-        hdf5::write_run(out.tmp_path(), &loaded, &model, &settings, &result)?;
+        run_h5::write_run(out.tmp_path(), &loaded, &model, &settings, &result)?;
         let path = out.path().to_path_buf();
         out.commit()?;
         if !a.json {
@@ -55,10 +54,9 @@ pub fn run(a: Args) -> Result<u8, Error> {
     }
     let gradient = if a.gradient && result.steady {
         let y_star = result.last().state_start.clone();
-        let retune = loaded.config.oscillator.retune;
-        let params = workloop::sim::period_map::ParamSens { retune };
+        let params = loaded.param_sens(&model);
         Some(workloop::sim::gradient::gradient(
-            &model, &settings, &y_star, params,
+            &model, &settings, &y_star, &params,
         )?)
     } else {
         if a.gradient {
@@ -66,10 +64,10 @@ pub fn run(a: Args) -> Result<u8, Error> {
         }
         None
     };
-    if let Some(sh) = result.shooting.as_ref().filter(|sh| !sh.converged) {
+    if let Some(sh) = result.shooting.as_ref().filter(|sh| !sh.converged()) {
         eprintln!(
             "workloop: Newton shooting failed ({}); the cycle was found by plain cycling",
-            sh.message
+            sh.outcome
         );
     }
     if a.json {
@@ -79,23 +77,29 @@ pub fn run(a: Args) -> Result<u8, Error> {
         }
         if let Some(g) = &gradient {
             let mut o = serde_json::Map::new();
-            for (n, d) in g.names.iter().zip(&g.d_p_star) {
-                o.insert(format!("d_p_star_d_{n}"), serde_json::json!(d));
+            for (p, d) in g.params.iter().zip(&g.d_p_star) {
+                o.insert(format!("d_p_star_d_{}", p.name), serde_json::json!(d));
             }
+            let units: Vec<String> = g
+                .params
+                .iter()
+                .map(|p| format!("{} {}", p.name, p.units))
+                .collect();
             o.insert(
                 "units".into(),
-                serde_json::json!(
-                    "W kg-1 per unit of each parameter (c2 in kg/N, f_d and f in Hz)"
-                ),
+                serde_json::json!(format!(
+                    "W kg-1 per unit of each parameter ({})",
+                    units.join(", ")
+                )),
             );
             o.insert("method".into(), serde_json::json!("CVODES forward sensitivities at the steady cycle, dy*/dtheta = (I - M)^-1 dy(T)/dtheta"));
             v["gradient"] = serde_json::Value::Object(o);
         }
         println!("{v}");
     } else {
-        print!("{}", report::human_summary(&result));
+        print!("{}", report::human_summary(&model, &result));
         if let Some(sh) = &result.shooting {
-            if sh.converged {
+            if sh.converged() {
                 let mult: Vec<String> = sh
                     .floquet
                     .iter()
@@ -117,24 +121,24 @@ pub fn run(a: Args) -> Result<u8, Error> {
             } else {
                 println!(
                     "shooting  FAILED ({}); the cycle was found by plain cycling",
-                    sh.message
+                    sh.outcome
                 );
             }
         }
         if let Some(g) = &gradient {
-            for (n, d) in g.names.iter().zip(&g.d_p_star) {
-                println!("dP*/d{n:<6} {d:.10e}");
+            for (p, d) in g.params.iter().zip(&g.d_p_star) {
+                println!("dP*/d{:<6} {d:.10e}", p.symbol);
             }
         }
     }
     if !result.steady {
-        eprintln!(
-            "workloop: not steady after {} cycles (solver.max_cycles); pass --allow-unsteady to accept",
-            result.cycles.len()
-        );
+        let e = NumericalError::NotSteady {
+            cycles: result.cycles.len(),
+        };
         if !a.allow_unsteady {
-            return Ok(EXIT_NOT_STEADY);
+            return Err(e.into());
         }
+        eprintln!("workloop: {e}");
     }
-    Ok(0)
+    Ok(())
 }

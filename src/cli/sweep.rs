@@ -4,13 +4,9 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
+use workloop::error::NumericalError;
 use workloop::sweep::{run_sweep, Options, Progress, Shard, Sweep};
 use workloop::Error;
-
-/// Exit status when some runs failed or were not steady (the file is written).
-pub const EXIT_RUNS_FAILED: u8 = 3;
-/// Exit status after an interruption (the journal and a partial file are written).
-pub const EXIT_INTERRUPTED: u8 = 130;
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -55,10 +51,7 @@ pub struct Args {
 }
 
 fn bad(flag: &str, message: String) -> Error {
-    Error::Config {
-        file: flag.into(),
-        message,
-    }
+    Error::flag(flag, message)
 }
 
 fn seconds(flag: &str, v: f64) -> Result<Duration, Error> {
@@ -69,7 +62,7 @@ fn seconds(flag: &str, v: f64) -> Result<Duration, Error> {
     }
 }
 
-pub fn run(a: Args) -> Result<u8, Error> {
+pub fn run(a: Args) -> Result<(), Error> {
     let shard = match (a.shard_index, a.shard_count) {
         (None, None) => Shard::WHOLE,
         (Some(_), None) => {
@@ -117,7 +110,10 @@ pub fn run(a: Args) -> Result<u8, Error> {
         // journal holds every finished run anyway).
         let _ = ctrlc::set_handler(move || {
             if stop.swap(true, Ordering::SeqCst) {
-                std::process::exit(EXIT_INTERRUPTED as i32);
+                let e = Error::Interrupted {
+                    what: "a second signal".into(),
+                };
+                std::process::exit(i32::from(e.exit_code()));
             }
         });
     }
@@ -142,11 +138,20 @@ pub fn run(a: Args) -> Result<u8, Error> {
     if !a.quiet || summary.interrupted {
         eprintln!("{}", summary.line());
     }
-    Ok(if summary.interrupted {
-        EXIT_INTERRUPTED
-    } else if summary.failures() > 0 && !a.allow_failures {
-        EXIT_RUNS_FAILED
-    } else {
-        0
-    })
+    if summary.interrupted {
+        return Err(Error::Interrupted {
+            what: format!(
+                "{} of {} runs done; finish with --resume",
+                summary.done, summary.runs
+            ),
+        });
+    }
+    if summary.failures() > 0 && !a.allow_failures {
+        return Err(NumericalError::RunsFailed {
+            failed: summary.failures(),
+            total: summary.runs,
+        }
+        .into());
+    }
+    Ok(())
 }

@@ -171,15 +171,13 @@ fn fig4(rows: &[Row]) -> Figure {
 
 fn dir_ready(dir: &Path) -> Result<(), Error> {
     if !dir.is_dir() {
-        std::fs::create_dir_all(dir).map_err(|e| Error::Output {
-            path: dir.display().to_string(),
-            message: format!("cannot create directory: {e}"),
-        })?;
+        std::fs::create_dir_all(dir)
+            .map_err(|e| Error::output_write(dir, "cannot create directory", e))?;
     }
     Ok(())
 }
 
-pub fn run(a: Args) -> Result<u8, Error> {
+pub fn run(a: Args) -> Result<(), Error> {
     let base = workloop::config::LoadedConfig::from_optional_file(a.config.as_deref(), &a.set)?;
     dir_ready(&a.output)?;
     let h5 = AtomicOutput::prepare(&a.output.join("table3.h5"), a.force)?;
@@ -230,8 +228,12 @@ pub fn run(a: Args) -> Result<u8, Error> {
         eprintln!("wrote {}", p.display());
     }
     if unsteady > 0 {
-        eprintln!("workloop: table3: {unsteady} of 16 runs did not become steady within solver.max_cycles");
-        return Ok(super::simulate::EXIT_NOT_STEADY);
+        return Err(workloop::error::NumericalError::RunsNotSteady {
+            what: "table3",
+            unsteady,
+            total: rows.len(),
+        }
+        .into());
     }
-    Ok(0)
+    Ok(())
 }

@@ -4,22 +4,32 @@
 use super::optimizer::{maximize, Bound};
 use crate::config::LoadedConfig;
 use crate::error::Error;
+use crate::model::oscillator::{C1, C2, C3, F_D};
+use crate::model::Param;
+use crate::sim::excitation::DUTY;
 use std::sync::Mutex;
 
-/// The optimised keys, in order, with their bounds.
-pub fn bounds() -> Vec<Bound> {
-    let b = |name: &str, lo: f64, hi: f64| Bound {
-        name: name.into(),
-        lo,
-        hi,
-    };
-    vec![
-        b("oscillator.c1", 0.2, 3.0),
-        b("oscillator.c2", 0.05, 10.0),
+/// An optimised parameter with its search box [lo, hi].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ParamBound {
+    /// The parameter.
+    pub param: Param,
+    /// Lower end of the box.
+    pub lo: f64,
+    /// Upper end of the box.
+    pub hi: f64,
+}
+
+/// The optimised parameters, in order, with their bounds.
+pub fn bounds() -> [ParamBound; 5] {
+    let b = |param: Param, lo: f64, hi: f64| ParamBound { param, lo, hi };
+    [
+        b(C1, 0.2, 3.0),
+        b(C2, 0.05, 10.0),
         // x0 = c3 (l_tot - l0) is a length: c3 >= 0.
-        b("oscillator.c3", 0.0, 1.5),
-        b("oscillator.f_d", 0.25, 4.0),
-        b("excitation.duty", 0.05, 0.95),
+        b(C3, 0.0, 1.5),
+        b(F_D, 0.25, 4.0),
+        b(DUTY, 0.05, 0.95),
     ]
 }
 
@@ -35,25 +45,29 @@ pub const FIXED: [&str; 6] = [
     "solver.steady_tol=1e-6",
 ];
 
-/// The base config with `values` of the optimised keys.
-pub fn configure(
-    base: &LoadedConfig,
-    fixed: &[String],
-    values: &[f64],
-) -> Result<LoadedConfig, Error> {
+/// The base config with the `fixed` overrides applied on top of its own (parsed once; the
+/// search then sets values on it, typed). tau_act follows eps0 (Table 1) unless the base
+/// config gave one.
+pub fn with_fixed(base: &LoadedConfig, fixed: &[String]) -> Result<LoadedConfig, Error> {
     let mut sets: Vec<String> = base.overrides.clone();
     sets.extend(fixed.iter().cloned());
-    for (b, v) in bounds().iter().zip(values) {
-        sets.push(format!("{}={v:e}", b.name));
-    }
-    // tau_act follows eps0 (Table 1) unless the base config gave one.
     LoadedConfig::from_text(&base.source_text, &base.source_name, &sets)
 }
 
+/// `base` (see [`with_fixed`]) with `values` of the optimised parameters.
+pub fn configure(base: &LoadedConfig, values: &[f64]) -> Result<LoadedConfig, Error> {
+    let assigned: Vec<(Param, f64)> = bounds()
+        .iter()
+        .zip(values)
+        .map(|(b, v)| (b.param, *v))
+        .collect();
+    base.with_values(&assigned)
+}
+
 /// P* at `values`; a run that fails or is not steady counts as -inf.
-pub fn p_star(base: &LoadedConfig, fixed: &[String], values: &[f64]) -> f64 {
+pub fn p_star(base: &LoadedConfig, values: &[f64]) -> f64 {
     let run = || -> Result<f64, Error> {
-        let lc = configure(base, fixed, values)?;
+        let lc = configure(base, values)?;
         let model = lc.build_model()?;
         let r = crate::sim::simulate(&model, &lc.settings(&model))?;
         Ok(if r.steady {
@@ -84,33 +98,35 @@ pub struct Optimum {
     pub history: Vec<(usize, f64)>,
 }
 
-/// Maximises P* over [`bounds`] from the base config's values by CMA-ES with `seed`,
-/// evaluating each generation in parallel.
+/// Maximises P* over [`bounds`] from the base config's values (`base` as made by
+/// [`with_fixed`]) by CMA-ES with `seed`, evaluating each generation in parallel.
 pub fn optimize(
     base: &LoadedConfig,
-    fixed: &[String],
     seed: u64,
     max_evals: usize,
     progress: &(dyn Fn(usize, f64) + Sync),
 ) -> Optimum {
-    let c = &base.config;
-    let start = [
-        c.oscillator.c1,
-        c.oscillator.c2,
-        c.oscillator.c3,
-        base.f_d(),
-        c.excitation.duty,
-    ];
     let bounds = bounds();
-    let start: Vec<f64> = start
+    let start: Vec<f64> = bounds
         .iter()
-        .zip(&bounds)
-        .map(|(v, b)| v.clamp(b.lo, b.hi))
+        .map(|b| {
+            base.get(&b.param)
+                .expect("the optimised parameters are declared")
+                .clamp(b.lo, b.hi)
+        })
+        .collect();
+    let boxes: Vec<Bound> = bounds
+        .iter()
+        .map(|b| Bound {
+            name: b.param.key.into(),
+            lo: b.lo,
+            hi: b.hi,
+        })
         .collect();
     let pending = Mutex::new(Vec::<(Vec<f64>, f64)>::new());
     let done = Mutex::new(Vec::<Evaluation>::new());
     let f = |v: &[f64]| {
-        let p = p_star(base, fixed, v);
+        let p = p_star(base, v);
         pending.lock().unwrap().push((v.to_vec(), p));
         p
     };
@@ -129,7 +145,7 @@ pub fn optimize(
     // P* is O(10-100) W/kg here; a penalty unit of 10 keeps the search inside the box.
     let best = maximize(
         f,
-        &bounds,
+        &boxes,
         &start,
         seed,
         max_evals,
@@ -148,7 +164,8 @@ pub fn optimize(
 /// One parameter's neighbours of an optimum.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Neighbour {
-    pub name: String,
+    /// The parameter moved.
+    pub param: Param,
     pub step: f64,
     /// P* at value - step, or None where that is outside the bounds.
     pub below: Option<f64>,
@@ -167,13 +184,13 @@ impl Neighbour {
 /// oscillator (1% of the range for a value on a bound at 0), an absolute 0.01 for the duty
 /// cycle. Steps that would leave the bounds are not taken: an optimum on a bound is checked
 /// from inside only.
-pub fn neighbours(base: &LoadedConfig, fixed: &[String], values: &[f64]) -> Vec<Neighbour> {
+pub fn neighbours(base: &LoadedConfig, values: &[f64]) -> Vec<Neighbour> {
     bounds()
         .iter()
         .enumerate()
         .map(|(i, b)| {
             let on_bound = values[i] == b.lo || values[i] == b.hi;
-            let step = if b.name == "excitation.duty" {
+            let step = if b.param == DUTY {
                 0.01
             } else if on_bound && values[i] == 0.0 {
                 // 1% of nothing is no step: look 1% of the range inside instead.
@@ -186,11 +203,11 @@ pub fn neighbours(base: &LoadedConfig, fixed: &[String], values: &[f64]) -> Vec<
                 (b.lo..=b.hi).contains(&v).then(|| {
                     let mut vs = values.to_vec();
                     vs[i] = v;
-                    p_star(base, fixed, &vs)
+                    p_star(base, &vs)
                 })
             };
             Neighbour {
-                name: b.name.clone(),
+                param: b.param,
                 step,
                 below: at(-step),
                 above: at(step),

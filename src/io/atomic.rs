@@ -21,10 +21,7 @@ pub struct AtomicOutput {
 }
 
 fn output_error(path: &Path, message: impl Into<String>) -> Error {
-    Error::Output {
-        path: path.display().to_string(),
-        message: message.into(),
-    }
+    Error::output_claim(path, message)
 }
 
 impl AtomicOutput {
@@ -114,18 +111,17 @@ impl AtomicOutput {
         fs::File::open(&self.tmp)
             .and_then(|f| f.sync_all())
             .map_err(|e| {
-                output_error(
+                Error::output_write(
                     &self.path,
-                    format!(
-                        "cannot flush the temporary file {}: {e}",
-                        self.tmp.display()
-                    ),
+                    format!("cannot flush the temporary file {}", self.tmp.display()),
+                    e,
                 )
             })?;
         fs::rename(&self.tmp, &self.path).map_err(|e| {
-            output_error(
+            Error::output_write(
                 &self.path,
-                format!("cannot rename {} to it: {e}", self.tmp.display()),
+                format!("cannot rename {} to it", self.tmp.display()),
+                e,
             )
         })?;
         self.committed = true;

@@ -1,8 +1,19 @@
-//! Input/output at the edge: HDF5 files and human/JSON reports.
+//! Input/output at the edge: every HDF5 reader and writer, plots, atomic outputs, and the
+//! human/JSON reports. The domain modules produce plain data; this module writes it.
+//!
+//! - [`h5`]: the low-level HDF5 helpers (no domain module imported);
+//! - [`run_h5`]: one run (`simulate -o`); [`reference_h5`]: reference files, and reading
+//!   other integrators' HDF5 output; [`sweep_h5`]: sweep tables and shards;
+//!   [`optimize_h5`], [`table3_h5`]: the optimiser's and Table 3's files;
+//! - [`atomic`]: outputs that appear whole or not at all;
+//! - [`plot`]: figures; [`report`]: summaries for a terminal or as JSON.
 
 pub mod atomic;
-pub mod hdf5;
+pub mod h5;
 pub mod optimize_h5;
 pub mod plot;
+pub mod reference_h5;
 pub mod report;
+pub mod run_h5;
+pub mod sweep_h5;
 pub mod table3_h5;

@@ -11,26 +11,16 @@
 //!                      best_p_star (W kg-1)
 //! ```
 
-use super::hdf5::{create_file, dimension, group, num_attr, provenance_attrs, variable};
+use super::h5::{create_file, dimension, group, num_attr, provenance_attrs, variable};
 use crate::error::Error;
 use crate::fit::oscillator::Optimum;
+use crate::model::Param;
 use std::path::Path;
 
-fn short(name: &str) -> &str {
-    name.rsplit('.').next().unwrap_or(name)
-}
-
-fn units(name: &str) -> &'static str {
-    match short(name) {
-        "c2" => "kg N-1",
-        "f_d" => "Hz",
-        _ => "1",
-    }
-}
-
+/// Writes the optimiser's history for the optimised `params` into `path`.
 pub fn write_optimization(
     path: &Path,
-    names: &[String],
+    params: &[Param],
     opt: &Optimum,
     seed: u64,
 ) -> Result<(), Error> {
@@ -41,8 +31,8 @@ pub fn write_optimization(
         )?;
         num_attr(file, "seed", seed as i64)?;
         num_attr(file, "p_star", opt.p_star)?;
-        for (n, v) in names.iter().zip(&opt.values) {
-            num_attr(file, short(n), *v)?;
+        for (p, v) in params.iter().zip(&opt.values) {
+            num_attr(file, p.name, *v)?;
         }
         let g = group(file, "evaluations")?;
         let idx: Vec<i64> = (0..opt.evaluations.len() as i64).collect();
@@ -62,9 +52,9 @@ pub fn write_optimization(
             "W kg-1",
             "mass-specific power P* (-inf: failed or not steady)",
         )?;
-        for (i, n) in names.iter().enumerate() {
+        for (i, p) in params.iter().enumerate() {
             let v: Vec<f64> = opt.evaluations.iter().map(|e| e.values[i]).collect();
-            variable(&g, &dim, short(n), &v, units(n), n)?;
+            variable(&g, &dim, p.name, &v, p.units, p.long_name)?;
         }
         let h = group(file, "history")?;
         let gidx: Vec<i64> = (0..opt.history.len() as i64).collect();

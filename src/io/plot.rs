@@ -288,10 +288,7 @@ pub fn save(fig: &Figure, stem: &Path, force: bool) -> Result<Vec<PathBuf>, Erro
         AtomicOutput::prepare(&png, force)?,
         AtomicOutput::prepare(&svg, force)?,
     );
-    let fail = |path: &Path, m: String| Error::Output {
-        path: path.display().to_string(),
-        message: m,
-    };
+    let fail = |path: &Path, m: String| Error::output_write(path, "cannot draw the figure", m);
 
     let mut buf = vec![0u8; (size.0 * size.1 * 3) as usize];
     draw(

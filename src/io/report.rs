@@ -4,10 +4,28 @@ use crate::model::Model;
 use crate::sim::RunResult;
 use serde_json::json;
 
+/// The names of the work loop's length and velocity observables ("lh", "vh").
+fn axis_names<'a>(model: &'a dyn Model, result: &RunResult) -> (&'a str, &'a str) {
+    let q = model.observables();
+    (q[result.axes.length].name, q[result.axes.velocity].name)
+}
+
 /// The run summary as one JSON object.
 pub fn json_summary(model: &dyn Model, result: &RunResult) -> serde_json::Value {
     let last = result.last();
-    json!({
+    let (length, velocity) = axis_names(model, result);
+    let turns: Vec<serde_json::Value> = last
+        .turns
+        .iter()
+        .map(|t| {
+            let mut o = serde_json::Map::new();
+            o.insert("t".into(), json!(t.t));
+            o.insert("kind".into(), json!(t.kind));
+            o.insert(length.into(), json!(t.length));
+            serde_json::Value::Object(o)
+        })
+        .collect();
+    let mut v = json!({
         "p_star": last.p_star,
         "p_star_units": "W kg-1",
         "work": last.work,
@@ -17,9 +35,8 @@ pub fn json_summary(model: &dyn Model, result: &RunResult) -> serde_json::Value 
         "steady_cycle": result.steady_cycle,
         "residual": last.residual,
         "p_star_change": if last.p_star_change.is_finite() { json!(last.p_star_change) } else { json!(null) },
-        "lh_range": [last.lh_range.0, last.lh_range.1],
-        "vh_range": [last.vh_range.0, last.vh_range.1],
-        "turns": last.turns,
+        "turns": turns,
+        "formulation": model.name(),
         "muscle_mass": model.muscle_mass(),
         "initial_state": result.initial_state_description,
         "solver": {
@@ -28,12 +45,16 @@ pub fn json_summary(model: &dyn Model, result: &RunResult) -> serde_json::Value 
             "root_restarts": result.root_restarts,
             "wall_time_s": result.wall_time_s,
         },
-    })
+    });
+    v[format!("{length}_range")] = json!([last.length_range.0, last.length_range.1]);
+    v[format!("{velocity}_range")] = json!([last.velocity_range.0, last.velocity_range.1]);
+    v
 }
 
 /// The run summary for a terminal.
-pub fn human_summary(result: &RunResult) -> String {
+pub fn human_summary(model: &dyn Model, result: &RunResult) -> String {
     let last = result.last();
+    let (length, velocity) = axis_names(model, result);
     let s = &result.stats;
     let mut out = String::new();
     let status = match result.steady_cycle {
@@ -51,17 +72,21 @@ pub fn human_summary(result: &RunResult) -> String {
     out += &format!("status    {status}\n");
     out += &format!("work      {:.10e} J per cycle\n", last.work);
     out += &format!(
-        "lh range  [{:.6}, {:.6}]\n",
-        last.lh_range.0, last.lh_range.1
+        "{:<9} [{:.6}, {:.6}]\n",
+        format!("{length} range"),
+        last.length_range.0,
+        last.length_range.1
     );
     out += &format!(
-        "vh range  [{:.6}, {:.6}] (from output samples)\n",
-        last.vh_range.0, last.vh_range.1
+        "{:<9} [{:.6}, {:.6}] (from output samples)\n",
+        format!("{velocity} range"),
+        last.velocity_range.0,
+        last.velocity_range.1
     );
     for t in &last.turns {
         out += &format!(
-            "turn      t = {:.9} s, {:?}, lh = {:.6}\n",
-            t.t, t.kind, t.lh
+            "turn      t = {:.9} s, {:?}, {length} = {:.6}\n",
+            t.t, t.kind, t.length
         );
     }
     out += &format!(

@@ -9,7 +9,8 @@
 //!                      solver, steady_cycle, whole_run, cycles, turns)
 //! ```
 
-use super::hdf5::{create_file, dimension, flag, group, provenance_attrs, variable, write_all};
+use super::h5::{create_file, dimension, flag, group, provenance_attrs, variable};
+use super::run_h5::write_all;
 use crate::error::Error;
 use crate::paper::Row;
 use std::path::Path;

@@ -6,8 +6,11 @@ pub mod bezier;
 pub mod curves;
 pub mod muscle;
 pub mod oscillator;
+pub mod param;
 pub mod physio;
 pub mod system;
+
+pub use param::{Domain, Param};
 
 use nalgebra::DMatrixViewMut;
 
@@ -24,6 +27,32 @@ pub struct Quantity {
 pub struct StateVar {
     pub quantity: Quantity,
     pub scale: f64,
+}
+
+/// The observables a work loop is measured on, as indices into [`Model::observables`]: the
+/// normalised length (its range per cycle, its value at the turns, the loop's x axis), the
+/// normalised velocity (its range per cycle) and the normalised force (the loop's y axis).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct WorkLoopAxes {
+    /// Index of the normalised length.
+    pub length: usize,
+    /// Index of the normalised velocity.
+    pub velocity: usize,
+    /// Index of the normalised force.
+    pub force: usize,
+}
+
+/// A curve a formulation is built from, as written to outputs.
+#[derive(Clone, Copy, Debug)]
+pub struct CurveInfo<'a> {
+    /// Name (the config key under `curves.`).
+    pub name: &'static str,
+    /// What x is (with its symbol).
+    pub x_long_name: &'static str,
+    /// What y is (with its symbol).
+    pub y_long_name: &'static str,
+    /// The curve.
+    pub curve: &'a bezier::CompositeCurve,
 }
 
 /// A root function the simulation watches.
@@ -61,15 +90,33 @@ pub trait Model: Send + Sync {
     fn eval_roots(&self, y: &[f64], g: &mut [f64]);
     /// Derived quantities reported in time series.
     fn observables(&self) -> &[Quantity];
+    /// The observables at (y, u), in the order of [`Model::observables`].
     fn observe(&self, y: &[f64], u: f64, out: &mut [f64]);
+    /// Which observables the work loop is measured on.
+    fn work_loop(&self) -> WorkLoopAxes;
 
-    /// Parameters the right-hand side can be differentiated by (analytically), named as in
-    /// the config (e.g. "c1"); "u" is the excitation itself. Empty by default.
-    fn param_names(&self) -> Vec<&'static str> {
+    /// The formulation's name, as written to outputs.
+    fn name(&self) -> &'static str;
+    /// The declared input parameters with their values.
+    fn parameters(&self) -> Vec<(Param, f64)>;
+    /// Quantities derived from the parameters (at the scaled size), with their values.
+    fn derived(&self) -> Vec<(Quantity, f64)>;
+    /// The curves the formulation is built from. None by default.
+    fn curves(&self) -> Vec<CurveInfo<'_>> {
         Vec::new()
     }
-    /// d(rhs)/d(theta_k) at (y, u), theta_k the k-th of [`Model::param_names`].
+
+    /// The parameters the right-hand side can be differentiated by (analytically), a subset
+    /// of [`Model::parameters`]. Empty by default.
+    fn sensitivity_params(&self) -> &[Param] {
+        &[]
+    }
+    /// d(rhs)/d(theta_k) at (y, u), theta_k the k-th of [`Model::sensitivity_params`].
     fn d_rhs_d_param(&self, _k: usize, _y: &[f64], _u: f64, out: &mut [f64]) {
+        out.fill(0.0);
+    }
+    /// d(rhs)/du at (y, u), for derivatives by the excitation's amplitude. Zero by default.
+    fn d_rhs_d_u(&self, _y: &[f64], _u: f64, out: &mut [f64]) {
         out.fill(0.0);
     }
     /// d(power)/dy at (y, u). The default is a central difference (step 1e-7 of each state's

@@ -2,6 +2,92 @@
 
 use super::activation::Activation;
 use super::curves::MuscleCurves;
+use super::param::{Domain, Param};
+
+/// l0: optimal length of the root model (m); the scaled muscle's is lambda l0.
+pub const L0: Param = Param {
+    name: "l0_root",
+    symbol: "l0",
+    key: "muscle.l0",
+    units: "m",
+    long_name: "optimal muscle length l0 of the root model (lambda = 1)",
+    domain: Domain::Positive,
+};
+/// sigma0: maximum isometric stress (Pa).
+pub const SIGMA0: Param = Param {
+    name: "sigma0",
+    symbol: "sigma0",
+    key: "muscle.sigma0",
+    units: "Pa",
+    long_name: "maximum isometric stress sigma0",
+    domain: Domain::Positive,
+};
+/// rho: muscle density (kg m-3).
+pub const RHO: Param = Param {
+    name: "rho",
+    symbol: "rho",
+    key: "muscle.rho",
+    units: "kg m-3",
+    long_name: "muscle density rho",
+    domain: Domain::Positive,
+};
+/// R = l0 / diameter (dimensionless).
+pub const ASPECT_RATIO: Param = Param {
+    name: "aspect_ratio",
+    symbol: "R",
+    key: "muscle.aspect_ratio",
+    units: "1",
+    long_name: "muscle aspect ratio R = l0 / diameter",
+    domain: Domain::Positive,
+};
+/// eps0: maximum unloaded shortening strain rate (s-1).
+pub const STRAIN_RATE_MAX: Param = Param {
+    name: "strain_rate_max",
+    symbol: "eps0",
+    key: "muscle.strain_rate_max",
+    units: "s-1",
+    long_name: "maximum shortening strain rate eps0",
+    domain: Domain::Positive,
+};
+/// tau_act: activation time constant (s).
+pub const TAU_ACT: Param = Param {
+    name: "tau_act",
+    symbol: "tau_act",
+    key: "muscle.tau_act",
+    units: "s",
+    long_name: "activation time constant tau_act",
+    domain: Domain::Positive,
+};
+/// beta: tau_act over the deactivation time constant (dimensionless, in (0, 1]).
+pub const BETA: Param = Param {
+    name: "beta",
+    symbol: "beta",
+    key: "muscle.beta",
+    units: "1",
+    long_name: "ratio of the activation to the deactivation time constant",
+    domain: Domain::UnitLeftOpen,
+};
+/// lambda: geometric scale factor (Table 2; dimensionless).
+pub const LAMBDA: Param = Param {
+    name: "lambda",
+    symbol: "lambda",
+    key: "scaling.lambda",
+    units: "1",
+    long_name: "geometric scale factor lambda",
+    domain: Domain::Positive,
+};
+
+/// The muscle's parameters (Table 1) and the scale (Table 2), in config order.
+pub const MUSCLE_PARAMS: [Param; 8] = [
+    L0,
+    SIGMA0,
+    RHO,
+    ASPECT_RATIO,
+    STRAIN_RATE_MAX,
+    TAU_ACT,
+    BETA,
+    LAMBDA,
+];
 
 /// Root-model muscle properties (Table 1) and the length scale lambda (Table 2).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]

@@ -5,6 +5,48 @@
 //! - `c3`: resting length of the oscillator as a fraction of l_tot - l0, x0 = c3 (l_tot - l0);
 //! - `f_d`: the frequency the oscillator is tuned to (Hz).
 
+use super::param::{Domain, Param};
+
+/// c1: ratio of the natural to the driving angular frequency (dimensionless).
+pub const C1: Param = Param {
+    name: "c1",
+    symbol: "c1",
+    key: "oscillator.c1",
+    units: "1",
+    long_name: "ratio of the oscillator's natural frequency to f_d",
+    domain: Domain::Positive,
+};
+/// c2: oscillator mass per unit root-model isometric force (kg N-1).
+pub const C2: Param = Param {
+    name: "c2",
+    symbol: "c2",
+    key: "oscillator.c2",
+    units: "kg N-1",
+    long_name: "oscillator mass per unit root-model isometric force",
+    domain: Domain::Positive,
+};
+/// c3: the oscillator's resting length as a fraction of l_tot - l0 (dimensionless, >= 0).
+pub const C3: Param = Param {
+    name: "c3",
+    symbol: "c3",
+    key: "oscillator.c3",
+    units: "1",
+    long_name: "oscillator resting length as a fraction of l_tot - l0",
+    domain: Domain::NonNegative,
+};
+/// f_d: the frequency the oscillator is tuned to (Hz).
+pub const F_D: Param = Param {
+    name: "f_d",
+    symbol: "f_d",
+    key: "oscillator.f_d",
+    units: "Hz",
+    long_name: "frequency the oscillator is tuned to, f_d",
+    domain: Domain::Positive,
+};
+
+/// The oscillator's parameters, in config order.
+pub const OSCILLATOR_PARAMS: [Param; 4] = [C1, C2, C3, F_D];
+
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct Oscillator {
     /// Mass m (kg).

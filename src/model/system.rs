@@ -8,9 +8,11 @@
 //! dW/dt    = F_m xdot
 //! ```
 
-use super::muscle::Muscle;
-use super::oscillator::Oscillator;
-use super::{Model, Quantity, RootSpec, StateVar};
+use super::curves::CurveKind;
+use super::muscle::{Muscle, MUSCLE_PARAMS};
+use super::oscillator::{Oscillator, OSCILLATOR_PARAMS};
+use super::param::Param;
+use super::{CurveInfo, Model, Quantity, RootSpec, StateVar, WorkLoopAxes};
 use nalgebra::DMatrixViewMut;
 
 /// The oscillator's coefficients (Eqs 17-23), kept so the right-hand side can be
@@ -92,6 +94,39 @@ pub const OBSERVABLES: [Quantity; 11] = [
         units: "1",
         long_name: "normalised muscle force F_m/F0",
     },
+];
+
+/// The formulation's name in outputs.
+pub const NAME: &str = "root";
+
+const fn q(name: &'static str, units: &'static str, long_name: &'static str) -> Quantity {
+    Quantity {
+        name,
+        units,
+        long_name,
+    }
+}
+
+/// The derived quantities of [`Model::derived`], in order.
+pub const DERIVED: [Quantity; 10] = [
+    q("l0", "m", "optimal muscle length l0 (at scale lambda)"),
+    q(
+        "l_tot",
+        "m",
+        "total length of muscle and oscillator, l_tot = 2 l0",
+    ),
+    q(
+        "area",
+        "m2",
+        "muscle cross-sectional area A = pi/4 (l0/R)^2",
+    ),
+    q("f0", "N", "maximum isometric force F0 = sigma0 A"),
+    q("muscle_mass", "kg", "muscle mass m_m = rho l0 A"),
+    q("v_scale", "m s-1", "velocity scale l0 eps0"),
+    q("m", "kg", "oscillator mass m"),
+    q("k", "N m-1", "oscillator stiffness k"),
+    q("b", "N s m-1", "oscillator damping b (critical)"),
+    q("x0", "m", "oscillator resting length x0"),
 ];
 
 impl MuscleOscillator {
@@ -251,36 +286,107 @@ impl Model for MuscleOscillator {
         &OBSERVABLES
     }
 
-    fn param_names(&self) -> Vec<&'static str> {
-        if self.coefficients.is_some() {
-            vec!["u", "c1", "c2", "c3", "f_d"]
-        } else {
-            vec!["u"]
+    fn work_loop(&self) -> WorkLoopAxes {
+        // lh, vh and F_norm in OBSERVABLES.
+        WorkLoopAxes {
+            length: 8,
+            velocity: 9,
+            force: 10,
         }
     }
 
-    /// ydot2 = F/m - w^2 (x - x0) - 2 w xdot with w = 2 pi c1 f_d, m proportional to c2 and
-    /// x0 = c3 l0 (scaled l0: l_tot - l0 = l0); da/dt depends on u.
-    fn d_rhs_d_param(&self, k: usize, y: &[f64], u: f64, out: &mut [f64]) {
+    fn name(&self) -> &'static str {
+        NAME
+    }
+
+    fn parameters(&self) -> Vec<(Param, f64)> {
+        let p = &self.muscle.params;
+        let act = &self.muscle.activation;
+        let muscle = [
+            p.l0,
+            p.sigma0,
+            p.rho,
+            p.aspect_ratio,
+            p.strain_rate_max,
+            act.tau_act,
+            act.beta,
+            p.lambda,
+        ];
+        let mut out: Vec<(Param, f64)> = MUSCLE_PARAMS.into_iter().zip(muscle).collect();
+        if let Some(c) = self.coefficients {
+            out.extend(OSCILLATOR_PARAMS.into_iter().zip([c.c1, c.c2, c.c3, c.f_d]));
+        }
+        out
+    }
+
+    fn derived(&self) -> Vec<(Quantity, f64)> {
+        let g = &self.muscle.geometry;
+        let o = &self.oscillator;
+        let values = [
+            g.l0, g.l_tot, g.area, g.f0, g.mass, g.v_scale, o.m, o.k, o.b, o.x0,
+        ];
+        DERIVED.into_iter().zip(values).collect()
+    }
+
+    fn curves(&self) -> Vec<CurveInfo<'_>> {
+        CurveKind::ALL
+            .into_iter()
+            .map(|kind| {
+                let (x_long_name, y_long_name) = match kind {
+                    CurveKind::ForceVelocity => {
+                        ("normalised muscle velocity vh", "force-velocity factor FV")
+                    }
+                    CurveKind::ActiveForceLength => (
+                        "normalised muscle length lh",
+                        "active force-length factor FA",
+                    ),
+                    CurveKind::PassiveForceLength => (
+                        "normalised muscle length lh",
+                        "passive force-length factor FP",
+                    ),
+                };
+                CurveInfo {
+                    name: kind.name(),
+                    x_long_name,
+                    y_long_name,
+                    curve: self.muscle.curves.get(kind),
+                }
+            })
+            .collect()
+    }
+
+    fn sensitivity_params(&self) -> &[Param] {
+        if self.coefficients.is_some() {
+            &OSCILLATOR_PARAMS
+        } else {
+            &[]
+        }
+    }
+
+    /// da/dt depends on u: d(da/dt)/du = (1 - a (1 - beta)) / tau_act.
+    fn d_rhs_d_u(&self, y: &[f64], _u: f64, out: &mut [f64]) {
         out.fill(0.0);
         let act = &self.muscle.activation;
-        if k == 0 {
-            out[0] = (1.0 - y[0] * (1.0 - act.beta)) / act.tau_act;
-            return;
-        }
+        out[0] = (1.0 - y[0] * (1.0 - act.beta)) / act.tau_act;
+    }
+
+    /// ydot2 = F/m - w^2 (x - x0) - 2 w xdot with w = 2 pi c1 f_d, m proportional to c2 and
+    /// x0 = c3 l0 (scaled l0: l_tot - l0 = l0). k indexes [c1, c2, c3, f_d].
+    fn d_rhs_d_param(&self, k: usize, y: &[f64], u: f64, out: &mut [f64]) {
+        out.fill(0.0);
         let Some(c) = self.coefficients else { return };
         let o = &self.oscillator;
         let w = o.omega_n();
         let d_dw = -2.0 * w * (y[1] - o.x0) - 2.0 * y[2];
         let two_pi = 2.0 * std::f64::consts::PI;
         out[2] = match k {
-            1 => d_dw * two_pi * c.f_d,
-            2 => {
+            0 => d_dw * two_pi * c.f_d,
+            1 => {
                 let (l_m, v_m) = self.length_velocity(y);
                 -self.muscle.force(y[0], l_m, v_m).force / (o.m * c.c2)
             }
-            3 => w * w * self.muscle.geometry.l0,
-            4 => d_dw * two_pi * c.c1,
+            2 => w * w * self.muscle.geometry.l0,
+            3 => d_dw * two_pi * c.c1,
             _ => 0.0,
         };
         let _ = u;

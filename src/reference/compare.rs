@@ -25,7 +25,7 @@
 //! and the reference's own certified error bound (a difference below it is not resolved).
 
 use crate::error::Error;
-use crate::reference::file::{read_reference, StateSeries};
+use crate::io::reference_h5::{read_other_h5, read_reference};
 use std::path::Path;
 
 /// Errors of one state column.
@@ -42,11 +42,18 @@ pub struct ColumnErrors {
     pub reference_error: Option<f64>,
 }
 
+/// A time series of named state columns (a reference's or another integrator's).
+#[derive(Clone, Debug, Default)]
+pub struct StateSeries {
+    pub t: Vec<f64>,
+    pub names: Vec<String>,
+    pub columns: Vec<Vec<f64>>,
+    /// Per column: the certified error bound (references only).
+    pub error: Vec<Option<f64>>,
+}
+
 fn input_err(path: &Path, message: String) -> Error {
-    Error::Input {
-        path: path.display().to_string(),
-        message,
-    }
+    Error::input(path, message)
 }
 
 fn read_csv(path: &Path) -> Result<StateSeries, Error> {
@@ -104,34 +111,6 @@ fn read_csv(path: &Path) -> Result<StateSeries, Error> {
     Ok(out)
 }
 
-fn read_h5(path: &Path, wanted: &[String]) -> Result<StateSeries, Error> {
-    let e = |err: ::hdf5::Error| input_err(path, format!("HDF5: {err}"));
-    let file = ::hdf5::File::open(path).map_err(e)?;
-    let root: ::hdf5::Group = if file.link_exists("series") {
-        file.group("series").map_err(e)?
-    } else {
-        file.group("/").map_err(e)?
-    };
-    let tname = ["t", "time"]
-        .into_iter()
-        .find(|n| root.link_exists(n))
-        .ok_or_else(|| input_err(path, "no dataset `t` or `time`".into()))?;
-    let t: Vec<f64> = root.dataset(tname).and_then(|d| d.read_raw()).map_err(e)?;
-    let mut out = StateSeries {
-        t,
-        ..Default::default()
-    };
-    for n in wanted {
-        if root.link_exists(n) {
-            out.columns
-                .push(root.dataset(n).and_then(|d| d.read_raw()).map_err(e)?);
-            out.names.push(n.clone());
-            out.error.push(None);
-        }
-    }
-    Ok(out)
-}
-
 /// Reads OTHER (CSV or HDF5 by extension) for the states `wanted`.
 pub fn read_other(path: &Path, wanted: &[String]) -> Result<StateSeries, Error> {
     let ext = path
@@ -140,7 +119,7 @@ pub fn read_other(path: &Path, wanted: &[String]) -> Result<StateSeries, Error> 
         .unwrap_or("")
         .to_ascii_lowercase();
     if matches!(ext.as_str(), "h5" | "hdf5" | "nc") {
-        read_h5(path, wanted)
+        read_other_h5(path, wanted)
     } else {
         read_csv(path)
     }

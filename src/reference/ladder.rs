@@ -147,7 +147,7 @@ pub fn rung<M: Model + ?Sized>(
         // level instead of adding 100 rtol of residual.
         &ShootingOptions::new(10.0 * settings.solver.rtol),
     );
-    let (p_star, work, cycle_start, method, periods) = if sh.converged {
+    let (p_star, work, cycle_start, method, periods) = if sh.converged() {
         (sh.p_star, sh.work, sh.state, "shooting", sh.periods)
     } else {
         let mut s = settings.clone();

@@ -5,6 +5,6 @@
 //! ([`crate::sim::shooting`], [`crate::sim::gradient`]).
 
 pub mod compare;
-pub mod file;
 pub mod ladder;
 pub mod polish;
+pub mod times;

@@ -1,54 +1,71 @@
 //! Polishing an optimum of P* with its exact gradient: projected BFGS with bounds.
 //!
 //! Meant to follow a global search (which gets near the optimum but converges slowly at the
-//! end): from a starting configuration, maximise P* over a subset of [`GRADIENT_PARAMS`] inside
+//! end): from a starting configuration, maximise P* over a subset of the gradient's parameters inside
 //! box bounds. Each evaluation finds the periodic orbit by Newton shooting (from the previous
 //! orbit) and the gradient by forward sensitivities ([`gradient`]), so one iteration costs a
 //! few periods. Variables at a bound whose gradient pushes outward are held there.
 
 use crate::config::LoadedConfig;
-use crate::error::Error;
-use crate::model::Model;
+use crate::error::{Error, NumericalError, Origin};
+use crate::model::{Model, Param};
 use crate::sim::gradient::gradient;
-use crate::sim::period_map::{ParamSens, GRADIENT_PARAMS};
+use crate::sim::period_map::gradient_params;
 use crate::sim::shooting::{shoot, ShootingOptions};
 use nalgebra::{DMatrix, DVector};
 
-/// The config key of a gradient parameter.
-pub fn config_key(param: &str) -> Option<&'static str> {
-    Some(match param {
-        "c1" => "oscillator.c1",
-        "c2" => "oscillator.c2",
-        "c3" => "oscillator.c3",
-        "f_d" => "oscillator.f_d",
-        "D" => "excitation.duty",
-        "u_max" => "excitation.u_max",
-        "f" => "excitation.frequency",
-        _ => return None,
-    })
+/// Why the polish stopped.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PolishOutcome {
+    /// The scaled projected gradient fell below the tolerance.
+    Converged,
+    /// The line search found no increase of P* (at the resolution of the solver).
+    LineSearchFailed,
+    /// The iteration limit was reached.
+    MaxIterations,
+}
+
+impl std::fmt::Display for PolishOutcome {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            PolishOutcome::Converged => "converged",
+            PolishOutcome::LineSearchFailed => {
+                "the line search found no increase of P* (at the resolution of the solver)"
+            }
+            PolishOutcome::MaxIterations => "no convergence within the iteration limit",
+        })
+    }
 }
 
 /// Result of [`polish`].
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct PolishResult {
-    pub names: Vec<String>,
+    /// The polished parameters.
+    pub params: Vec<Param>,
+    /// Their values at the start (clamped into the bounds).
     pub start: Vec<f64>,
+    /// P* at the start (W kg-1).
     pub p_star_start: f64,
+    /// Their values at the end.
     pub theta: Vec<f64>,
+    /// P* at the end (W kg-1).
     pub p_star: f64,
     /// dP*/dtheta at `theta`.
     pub gradient: Vec<f64>,
     /// max_i |projected dP*/dtheta_i| * max(|theta_i|, 0.1) / |P*|.
     pub scaled_gradient: f64,
+    /// Iterations done.
     pub iterations: u32,
+    /// P* and gradient evaluations (each a Newton shooting and a sensitivity period).
     pub evaluations: u32,
-    pub converged: bool,
-    pub message: String,
+    /// Why it stopped.
+    pub outcome: PolishOutcome,
 }
 
 struct Evaluator<'a> {
     base: &'a LoadedConfig,
-    names: Vec<String>,
+    params: Vec<Param>,
     idx: Vec<usize>,
     y_guess: Vec<f64>,
     evaluations: u32,
@@ -57,11 +74,13 @@ struct Evaluator<'a> {
 impl Evaluator<'_> {
     /// P* and its gradient (over the chosen parameters) at theta.
     fn eval(&mut self, theta: &[f64]) -> Result<(f64, Vec<f64>), Error> {
-        let mut sets = self.base.overrides.clone();
-        for (n, v) in self.names.iter().zip(theta) {
-            sets.push(format!("{}={v:e}", config_key(n).expect("checked")));
-        }
-        let lc = LoadedConfig::from_text(&self.base.source_text, &self.base.source_name, &sets)?;
+        let values: Vec<(Param, f64)> = self
+            .params
+            .iter()
+            .copied()
+            .zip(theta.iter().copied())
+            .collect();
+        let lc = self.base.with_values(&values)?;
         let model = lc.build_model()?;
         let settings = lc.settings(&model);
         self.evaluations += 1;
@@ -71,7 +90,7 @@ impl Evaluator<'_> {
             &self.y_guess,
             &ShootingOptions::new(settings.steady_tol),
         );
-        if !sh.converged {
+        if !sh.converged() {
             sh = shoot(
                 &model,
                 &settings,
@@ -79,79 +98,65 @@ impl Evaluator<'_> {
                 &ShootingOptions::new(settings.steady_tol),
             );
         }
-        if !sh.converged {
-            return Err(Error::Config {
-                file: "(polish)".into(),
-                message: format!("no periodic orbit at theta = {theta:?}: {}", sh.message),
-            });
+        if !sh.converged() {
+            return Err(NumericalError::NoPeriodicOrbit {
+                context: format!(" at theta = {theta:?}"),
+                reason: sh.outcome,
+            }
+            .into());
         }
         self.y_guess = sh.state.clone();
-        let g = gradient(
-            &model,
-            &settings,
-            &sh.state,
-            ParamSens {
-                retune: lc.config.oscillator.retune,
-            },
-        )?;
+        let g = gradient(&model, &settings, &sh.state, &lc.param_sens(&model))?;
         Ok((g.p_star, self.idx.iter().map(|&i| g.d_p_star[i]).collect()))
     }
 }
 
-/// Maximises P* over `names` (a subset of [`GRADIENT_PARAMS`]) within `bounds`, from the values
-/// in `base`. Stops when the scaled projected gradient is below `gtol`, or after `max_iter`
-/// iterations.
+/// Maximises P* over `params` (a subset of the model's [`gradient_params`]) within `bounds`,
+/// from the values in `base`. Stops when the scaled projected gradient is below `gtol`, or
+/// after `max_iter` iterations.
 pub fn polish(
     base: &LoadedConfig,
-    names: &[&str],
+    params: &[Param],
     bounds: &[(f64, f64)],
     max_iter: u32,
     gtol: f64,
 ) -> Result<PolishResult, Error> {
-    let bad = |m: String| Error::Config {
-        file: "(polish)".into(),
-        message: m,
-    };
-    if names.len() != bounds.len() || names.is_empty() {
+    let bad = |m: String| Error::config(Origin::Flag("(polish)".into()), None, m);
+    if params.len() != bounds.len() || params.is_empty() {
         return Err(bad("give one (lo, hi) bound per parameter".into()));
     }
+    let model0 = base.build_model()?;
+    let all = gradient_params(&model0);
     let mut idx = Vec::new();
-    for n in names {
-        let i = GRADIENT_PARAMS.iter().position(|p| p == n).ok_or_else(|| {
-            bad(format!(
-                "unknown parameter {n} (one of {GRADIENT_PARAMS:?})"
-            ))
+    for p in params {
+        let i = all.iter().position(|q| q == p).ok_or_else(|| {
+            let names: Vec<&str> = all.iter().map(|q| q.name).collect();
+            bad(format!("unknown parameter {} (one of {names:?})", p.name))
         })?;
-        if *n == "f_d" && base.config.oscillator.retune {
+        if *p == crate::model::oscillator::F_D && base.config.oscillator.retune {
             return Err(bad(
                 "f_d is f with oscillator.retune = true; polish f instead".into(),
             ));
         }
         idx.push(i);
     }
-    let c = &base.config;
-    let value = |n: &str| match n {
-        "c1" => c.oscillator.c1,
-        "c2" => c.oscillator.c2,
-        "c3" => c.oscillator.c3,
-        "f_d" => base.f_d(),
-        "D" => c.excitation.duty,
-        "u_max" => c.excitation.u_max,
-        _ => c.excitation.frequency,
-    };
-    let k = names.len();
+    let k = params.len();
     let clamp = |x: &mut DVector<f64>| {
         for i in 0..k {
             x[i] = x[i].clamp(bounds[i].0, bounds[i].1);
         }
     };
-    let mut x = DVector::from_iterator(k, names.iter().map(|n| value(n)));
+    let mut x = DVector::from_iterator(
+        k,
+        params
+            .iter()
+            .map(|p| base.get(p).expect("a gradient parameter is declared")),
+    );
     clamp(&mut x);
     let start: Vec<f64> = x.iter().copied().collect();
-    let model0 = base.build_model()?;
     let mut ev = Evaluator {
         base,
-        names: names.iter().map(|s| s.to_string()).collect(),
+        params: params.to_vec(),
         idx,
         y_guess: model0.initial_state(),
         evaluations: 0,
@@ -192,12 +197,11 @@ pub fn polish(
     };
     let mut h = initial_h(&x, &g);
     let mut iterations = 0;
-    let mut message = String::new();
-    let mut converged = false;
+    let mut outcome = None;
     let mut active_prev: Vec<bool> = vec![false; k];
     while iterations < max_iter {
         if sg(&x, &g, f) < gtol {
-            converged = true;
+            outcome = Some(PolishOutcome::Converged);
             break;
         }
         iterations += 1;
@@ -242,8 +246,7 @@ pub fn polish(
             alpha *= 0.5;
         }
         let Some((xn, fn_, gn)) = accepted else {
-            message =
-                "the line search found no increase of P* (at the resolution of the solver)".into();
+            outcome = Some(PolishOutcome::LineSearchFailed);
             break;
         };
         let s = &xn - &x;
@@ -265,15 +268,13 @@ pub fn polish(
         f = fn_;
         g = gn;
     }
-    if !converged && message.is_empty() {
-        if sg(&x, &g, f) < gtol {
-            converged = true;
-        } else {
-            message = format!("no convergence in {max_iter} iterations");
-        }
-    }
+    let outcome = outcome.unwrap_or(if sg(&x, &g, f) < gtol {
+        PolishOutcome::Converged
+    } else {
+        PolishOutcome::MaxIterations
+    });
     Ok(PolishResult {
-        names: names.iter().map(|s| s.to_string()).collect(),
+        params: params.to_vec(),
         start,
         p_star_start: p0,
         theta: x.iter().copied().collect(),
@@ -282,7 +283,6 @@ pub fn polish(
         scaled_gradient: sg(&x, &g, f),
         iterations,
         evaluations: ev.evaluations,
-        converged,
-        message,
+        outcome,
     })
 }

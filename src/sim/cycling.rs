@@ -10,7 +10,7 @@ use super::results::{CycleRecord, RunResult, TimeSeries, Turn, TurnKind};
 use super::settings::Settings;
 use crate::error::Error;
 use crate::ffi::cvode::{Cvode, OdeSystem, StepKind};
-use crate::model::Model;
+use crate::model::{Model, WorkLoopAxes};
 use nalgebra::DMatrixViewMut;
 use std::time::Instant;
 
@@ -58,8 +58,8 @@ impl<M: Model + ?Sized> OdeSystem for Driven<'_, M> {
 struct CycleLog {
     turns: Vec<Turn>,
     crossings: u32,
-    lh: (f64, f64),
-    vh: (f64, f64),
+    length: (f64, f64),
+    velocity: (f64, f64),
     series: TimeSeries,
 }
 
@@ -69,8 +69,7 @@ struct Run<'a, M: Model + ?Sized> {
     settings: &'a Settings,
     obs: Vec<f64>,
     y_tmp: Vec<f64>,
-    lh_col: Option<usize>,
-    vh_col: Option<usize>,
+    axes: WorkLoopAxes,
     root_restarts: u64,
 }
 
@@ -89,12 +88,9 @@ impl<M: Model + ?Sized> Run<'_, M> {
             self.y_tmp.copy_from_slice(self.cv.y());
         }
         self.model.observe(&self.y_tmp, u, &mut self.obs);
-        if let Some(i) = self.lh_col {
-            log.lh = (log.lh.0.min(self.obs[i]), log.lh.1.max(self.obs[i]));
-        }
-        if let Some(i) = self.vh_col {
-            log.vh = (log.vh.0.min(self.obs[i]), log.vh.1.max(self.obs[i]));
-        }
+        let (l, v) = (self.obs[self.axes.length], self.obs[self.axes.velocity]);
+        log.length = (log.length.0.min(l), log.length.1.max(l));
+        log.velocity = (log.velocity.0.min(v), log.velocity.1.max(v));
         log.series.push(t, u, n, &self.obs);
         Ok(())
     }
@@ -141,11 +137,15 @@ impl<M: Model + ?Sized> Run<'_, M> {
                                 TurnKind::ShorteningStart
                             };
                             self.model.observe(&y, u, &mut self.obs);
-                            let lh = self.lh_col.map_or(f64::NAN, |c| self.obs[c]);
-                            if lh.is_finite() {
-                                log.lh = (log.lh.0.min(lh), log.lh.1.max(lh));
+                            let length = self.obs[self.axes.length];
+                            if length.is_finite() {
+                                log.length = (log.length.0.min(length), log.length.1.max(length));
                             }
-                            log.turns.push(Turn { t: out.t, kind, lh });
+                            log.turns.push(Turn {
+                                t: out.t,
+                                kind,
+                                length,
+                            });
                         } else {
                             log.crossings += 1;
                         }
@@ -178,7 +178,6 @@ pub fn simulate_from<M: Model + ?Sized>(
     let f = wave.frequency;
     let mass = model.muscle_mass();
     let quantities = model.observables();
-    let find = |name: &str| quantities.iter().position(|q| q.name == name);
     // Turns are always watched (they are reported, and vh = 0 is the FV joint); the curve
     // breakpoints only with kink_restart, else the integrator steps through them.
     let watched: Vec<usize> = (0..model.roots().len())
@@ -197,8 +196,7 @@ pub fn simulate_from<M: Model + ?Sized>(
         settings,
         obs: vec![0.0; quantities.len()],
         y_tmp: vec![0.0; y0.len()],
-        lh_col: find("lh"),
-        vh_col: find("vh"),
+        axes: model.work_loop(),
         root_restarts: 0,
     };
 
@@ -217,8 +215,8 @@ pub fn simulate_from<M: Model + ?Sized>(
     let mut log = CycleLog {
         turns: vec![],
         crossings: 0,
-        lh: (f64::INFINITY, f64::NEG_INFINITY),
-        vh: (f64::INFINITY, f64::NEG_INFINITY),
+        length: (f64::INFINITY, f64::NEG_INFINITY),
+        velocity: (f64::INFINITY, f64::NEG_INFINITY),
         series: TimeSeries::new(quantities),
     };
     let mut edge_restarts = 0u64;
@@ -229,8 +227,8 @@ pub fn simulate_from<M: Model + ?Sized>(
         let (t_on, t_off, t_next) = wave.edges(n);
         log.turns.clear();
         log.crossings = 0;
-        log.lh = (f64::INFINITY, f64::NEG_INFINITY);
-        log.vh = (f64::INFINITY, f64::NEG_INFINITY);
+        log.length = (f64::INFINITY, f64::NEG_INFINITY);
+        log.velocity = (f64::INFINITY, f64::NEG_INFINITY);
         log.series.clear();
         // The rising edge: u jumps to u_max, the work integral restarts from 0.
         run.cv.system_mut().u = wave.u_max;
@@ -276,8 +274,8 @@ pub fn simulate_from<M: Model + ?Sized>(
             crossings: log.crossings,
             state_start: state.clone(),
             state_end: end.clone(),
-            lh_range: log.lh,
-            vh_range: log.vh,
+            length_range: log.length,
+            velocity_range: log.velocity,
         });
         if let Some(w) = whole.as_mut() {
             w.append(&log.series);
@@ -304,5 +302,6 @@ pub fn simulate_from<M: Model + ?Sized>(
         initial_state_description: description,
         shooting: None,
         wall_time_s: started.elapsed().as_secs_f64(),
+        axes: run.axes,
     })
 }

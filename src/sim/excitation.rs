@@ -1,5 +1,38 @@
 //! The square-wave excitation: u = u_max while (t mod T) < D T, else 0, T = 1/f.
 
+use crate::model::param::{Domain, Param};
+
+/// f: excitation frequency (Hz); the period is T = 1/f.
+pub const FREQUENCY: Param = Param {
+    name: "frequency",
+    symbol: "f",
+    key: "excitation.frequency",
+    units: "Hz",
+    long_name: "excitation frequency f",
+    domain: Domain::Positive,
+};
+/// D: duty cycle, the on-fraction of each cycle (dimensionless, in (0, 1)).
+pub const DUTY: Param = Param {
+    name: "duty",
+    symbol: "D",
+    key: "excitation.duty",
+    units: "1",
+    long_name: "duty cycle D: on-fraction of each excitation cycle",
+    domain: Domain::UnitOpen,
+};
+/// u_max: excitation amplitude (dimensionless, in [0, 1]).
+pub const U_MAX: Param = Param {
+    name: "u_max",
+    symbol: "u_max",
+    key: "excitation.u_max",
+    units: "1",
+    long_name: "excitation amplitude u_max",
+    domain: Domain::UnitClosed,
+};
+
+/// The excitation's parameters, in config order.
+pub const EXCITATION_PARAMS: [Param; 3] = [FREQUENCY, DUTY, U_MAX];
+
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SquareWave {
     /// f (Hz).
@@ -11,6 +44,19 @@ pub struct SquareWave {
 }
 
 impl SquareWave {
+    /// The value of one of [`EXCITATION_PARAMS`] (None for any other parameter).
+    pub fn param(&self, p: &Param) -> Option<f64> {
+        if *p == FREQUENCY {
+            Some(self.frequency)
+        } else if *p == DUTY {
+            Some(self.duty)
+        } else if *p == U_MAX {
+            Some(self.u_max)
+        } else {
+            None
+        }
+    }
+
     pub fn period(&self) -> f64 {
         1.0 / self.frequency
     }

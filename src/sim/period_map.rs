@@ -18,16 +18,34 @@
 //!   dt_off/dD = T and dt_off/df = -D/f^2;
 //! - at the end of the cycle T = 1/f, for f: dz(T)/df = s(T) + z'(T) dT/df, dT/df = -1/f^2.
 
+use super::excitation::{DUTY, FREQUENCY, U_MAX};
 use super::settings::Settings;
 use crate::error::Error;
 use crate::ffi::cvode::{Cvode, OdeSystem, StepKind};
-use crate::model::Model;
+use crate::model::{Model, Param};
 use crate::solver::SensOptions;
 use nalgebra::{DMatrix, DMatrixViewMut, DVector};
 
-/// The parameters of the P* gradient, in order: oscillator c1, c2, c3, f_d, duty D, u_max and
-/// the excitation frequency f.
-pub const GRADIENT_PARAMS: [&str; 7] = ["c1", "c2", "c3", "f_d", "D", "u_max", "f"];
+/// The excitation's parameters of the P* gradient, after the model's own
+/// ([`Model::sensitivity_params`]): they move the edges, which the period map accounts for.
+pub const EXCITATION_GRADIENT: [Param; 3] = [DUTY, U_MAX, FREQUENCY];
+
+/// The parameters of the P* gradient of `model`, in order: the model's sensitivity
+/// parameters, then duty D, u_max and the frequency f.
+pub fn gradient_params<M: Model + ?Sized>(model: &M) -> Vec<Param> {
+    let mut v = model.sensitivity_params().to_vec();
+    v.extend(EXCITATION_GRADIENT);
+    v
+}
+
+/// A direct term of a parameter sensitivity's right-hand side.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Direct {
+    /// d(rhs)/d(theta_k), k into [`Model::sensitivity_params`].
+    Param(usize),
+    /// d(rhs)/du, in the on-phase only (d/du_max).
+    OnPhaseU,
+}
 
 /// The model plus the work as a state, as CVODES sees it during shooting.
 struct Augmented<'a, M: Model + ?Sized> {
@@ -38,9 +56,8 @@ struct Augmented<'a, M: Model + ?Sized> {
     n: usize,
     watched: Vec<usize>,
     g_all: Vec<f64>,
-    /// Per parameter sensitivity: the model parameters (index into param_names) whose direct
-    /// rhs derivative enters, and whether only in the on-phase.
-    direct: Vec<Vec<(usize, bool)>>,
+    /// Per parameter sensitivity: the direct rhs derivatives that enter.
+    direct: Vec<Vec<Direct>>,
     jac: DMatrix<f64>,
     jac_key: Option<(f64, Vec<f64>)>,
     tmp: Vec<f64>,
@@ -106,12 +123,15 @@ impl<M: Model + ?Sized> OdeSystem for Augmented<'_, M> {
         if is >= self.n {
             let n = self.n;
             for k in 0..self.direct[is - n].len() {
-                let (p, on_only) = self.direct[is - n][k];
-                if on_only && !self.on {
+                let term = self.direct[is - n][k];
+                if term == Direct::OnPhaseU && !self.on {
                     continue;
                 }
                 let mut d = std::mem::take(&mut self.tmp);
-                self.model.d_rhs_d_param(p, &y[..n], self.u, &mut d[..n]);
+                match term {
+                    Direct::Param(p) => self.model.d_rhs_d_param(p, &y[..n], self.u, &mut d[..n]),
+                    Direct::OnPhaseU => self.model.d_rhs_d_u(&y[..n], self.u, &mut d[..n]),
+                }
                 for i in 0..n {
                     sdot[i] += d[i];
                 }
@@ -121,11 +141,14 @@ impl<M: Model + ?Sized> OdeSystem for Augmented<'_, M> {
     }
 }
 
-/// What to differentiate by, besides the initial state.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// What to differentiate by, besides the initial state: the parameters of
+/// [`gradient_params`].
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct ParamSens {
-    /// The oscillator is retuned to the excitation (f_d = f): d/df includes d/df_d.
-    pub retune: bool,
+    /// Model parameters (indices into [`Model::sensitivity_params`]) that move with the
+    /// frequency f, so that d/df includes their derivative (the oscillator retuned to the
+    /// excitation, f_d = f).
+    pub follow_frequency: Vec<usize>,
 }
 
 /// The one-period map z(0) = [y0, 0] -> z(T) and its derivatives.
@@ -137,9 +160,9 @@ pub struct PeriodMap {
     pub dy_dy0: DMatrix<f64>,
     /// dW/dy0 (n).
     pub dw_dy0: DVector<f64>,
-    /// dy(T)/dtheta (n x 7) for [`GRADIENT_PARAMS`]; empty without parameter sensitivities.
+    /// dy(T)/dtheta (n x p) for [`gradient_params`]; empty without parameter sensitivities.
     pub dy_dtheta: DMatrix<f64>,
-    /// dW/dtheta (7); empty without parameter sensitivities.
+    /// dW/dtheta (p); empty without parameter sensitivities.
     pub dw_dtheta: DVector<f64>,
     /// Internal steps taken.
     pub steps: i64,
@@ -195,33 +218,27 @@ fn new_solver<'a, M: Model + ?Sized>(
     model: &'a M,
     settings: &Settings,
     z0: &[f64],
-    params: Option<ParamSens>,
+    params: Option<&ParamSens>,
     with_sens: bool,
     sens_err_con: bool,
 ) -> Result<Cvode<Augmented<'a, M>>, Error> {
     let n = model.states().len();
-    let names = model.param_names();
-    let find = |name: &str| names.iter().position(|p| *p == name);
-    let mut direct: Vec<Vec<(usize, bool)>> = Vec::new();
+    let np = model.sensitivity_params().len();
+    let mut direct: Vec<Vec<Direct>> = Vec::new();
     if let Some(ps) = params {
-        for p in GRADIENT_PARAMS {
-            let terms = match p {
-                "c1" | "c2" | "c3" | "f_d" => {
-                    let k = find(p).ok_or_else(|| Error::Config {
-                        file: "(model)".into(),
-                        message: format!(
-                            "the model cannot differentiate its right-hand side by {p}"
-                        ),
-                    })?;
-                    vec![(k, false)]
-                }
-                "u_max" => find("u").map(|k| vec![(k, true)]).unwrap_or_default(),
-                "f" if ps.retune => find("f_d").map(|k| vec![(k, false)]).unwrap_or_default(),
-                _ => vec![],
-            };
-            direct.push(terms);
-        }
+        direct.extend((0..np).map(|k| vec![Direct::Param(k)]));
+        // D moves the falling edge only; u_max enters through u in the on-phase; f moves the
+        // edges, and the model parameters that follow it enter directly.
+        direct.push(vec![]);
+        direct.push(vec![Direct::OnPhaseU]);
+        direct.push(
+            ps.follow_frequency
+                .iter()
+                .map(|&k| Direct::Param(k))
+                .collect(),
+        );
     }
+    let direct_len = direct.len();
     let watched: Vec<usize> = (0..model.roots().len())
         .filter(|&i| settings.kink_restart || model.roots()[i].turn)
         .collect();
@@ -254,7 +271,7 @@ fn new_solver<'a, M: Model + ?Sized>(
         }
         if params.is_some() {
             // Parameters are O(1) in their units (c1, c2 kg/N, c3, f_d Hz, D, u_max, f Hz).
-            for _ in GRADIENT_PARAMS {
+            for _ in 0..direct_len {
                 s0.push(vec![0.0; n + 1]);
                 atol.push(opts.atol.clone());
             }
@@ -272,12 +289,12 @@ fn new_solver<'a, M: Model + ?Sized>(
 }
 
 /// One period from y0 at t = 0 (the start of an on-phase), with the sensitivities with respect
-/// to y0 and, if `params`, to [`GRADIENT_PARAMS`], all under the error test.
+/// to y0 and, if `params`, to [`gradient_params`], all under the error test.
 pub fn period_map<M: Model + ?Sized>(
     model: &M,
     settings: &Settings,
     y0: &[f64],
-    params: Option<ParamSens>,
+    params: Option<&ParamSens>,
 ) -> Result<PeriodMap, Error> {
     period_map_with(model, settings, y0, params, true)
 }
@@ -289,7 +306,7 @@ pub fn period_map_with<M: Model + ?Sized>(
     model: &M,
     settings: &Settings,
     y0: &[f64],
-    params: Option<ParamSens>,
+    params: Option<&ParamSens>,
     sens_err_con: bool,
 ) -> Result<PeriodMap, Error> {
     let n = model.states().len();
@@ -310,8 +327,9 @@ pub fn period_map_with<M: Model + ?Sized>(
         let mut f_plus = vec![0.0; n + 1];
         cv.system().eval(&z_mid, wave.u_max, &mut f_minus);
         cv.system().eval(&z_mid, 0.0, &mut f_plus);
-        let i_d = n + 4;
-        let i_f = n + 6;
+        let np = model.sensitivity_params().len();
+        let i_d = n + np;
+        let i_f = n + np + 2;
         for i in 0..=n {
             let jump = f_minus[i] - f_plus[i];
             s[i_d][i] += jump * period;
@@ -332,15 +350,16 @@ pub fn period_map_with<M: Model + ?Sized>(
         let mut f_end = vec![0.0; n + 1];
         cv.system().eval(&z_end, 0.0, &mut f_end);
         for i in 0..=n {
-            s[n + 6][i] += f_end[i] * (-1.0 / (f * f));
+            s[n + model.sensitivity_params().len() + 2][i] += f_end[i] * (-1.0 / (f * f));
         }
     }
     let dy_dy0 = DMatrix::from_fn(n, n, |i, j| s[j][i]);
     let dw_dy0 = DVector::from_fn(n, |j, _| s[j][n]);
     let (dy_dtheta, dw_dtheta) = if params.is_some() {
+        let p = gradient_params(model).len();
         (
-            DMatrix::from_fn(n, GRADIENT_PARAMS.len(), |i, k| s[n + k][i]),
-            DVector::from_fn(GRADIENT_PARAMS.len(), |k, _| s[n + k][n]),
+            DMatrix::from_fn(n, p, |i, k| s[n + k][i]),
+            DVector::from_fn(p, |k, _| s[n + k][n]),
         )
     } else {
         (DMatrix::zeros(n, 0), DVector::zeros(0))

@@ -13,17 +13,20 @@ pub enum TurnKind {
     LengtheningStart,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+/// A turn between shortening and lengthening (v_m = 0).
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Turn {
     /// Time of the turn (s), located by root finding.
     pub t: f64,
+    /// Which way it turns.
     pub kind: TurnKind,
-    /// Normalised length lh at the turn (an extremum of the length).
-    pub lh: f64,
+    /// The work loop's normalised length ([`crate::model::WorkLoopAxes::length`]) at the
+    /// turn: an extremum of the length.
+    pub length: f64,
 }
 
 /// Measurements of one excitation cycle [nT, (n+1)T).
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct CycleRecord {
     /// n, counting from 0.
     pub index: u32,
@@ -43,9 +46,11 @@ pub struct CycleRecord {
     pub crossings: u32,
     pub state_start: Vec<f64>,
     pub state_end: Vec<f64>,
-    /// Operating range of lh (exact at the turns) and vh (from the output samples).
-    pub lh_range: (f64, f64),
-    pub vh_range: (f64, f64),
+    /// Operating range of the work loop's normalised length (exact at the turns) and of its
+    /// normalised velocity (from the output samples): see [`crate::model::WorkLoopAxes`].
+    pub length_range: (f64, f64),
+    /// See `length_range`.
+    pub velocity_range: (f64, f64),
 }
 
 /// Time series at uniform output times t = (n + j/N) T, from dense output.
@@ -135,6 +140,8 @@ pub struct RunResult {
     /// With `solver.periodic = "shooting"`: the Newton shooting (when it did not converge,
     /// the run fell back to plain cycling from the initial state).
     pub shooting: Option<super::shooting::ShootingResult>,
+    /// The model's work-loop observables (indices into the series' quantities).
+    pub axes: crate::model::WorkLoopAxes,
 }
 
 impl RunResult {

@@ -32,10 +32,58 @@ impl ShootingOptions {
     }
 }
 
+/// Why Newton shooting stopped.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum ShootingOutcome {
+    /// The scaled residual fell below the tolerance: the iterate is the periodic orbit.
+    Converged,
+    /// The iteration limit was reached.
+    MaxIterations {
+        /// Newton iterations done.
+        iterations: u32,
+        /// The last scaled residual.
+        residual: f64,
+        /// The tolerance.
+        tol: f64,
+    },
+    /// The residual is not finite.
+    NonFinite,
+    /// M - I is singular (a multiplier equals 1): no Newton step.
+    Singular,
+    /// The period map (the integration) failed at an iterate.
+    PeriodMapFailed {
+        /// The solver's error.
+        error: String,
+    },
+}
+
+impl std::fmt::Display for ShootingOutcome {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ShootingOutcome::Converged => f.write_str("converged"),
+            ShootingOutcome::MaxIterations {
+                iterations,
+                residual,
+                tol,
+            } => write!(
+                f,
+                "no convergence in {iterations} Newton iterations (residual {residual:.3e}, tolerance {tol:.1e})"
+            ),
+            ShootingOutcome::NonFinite => f.write_str("the residual is not finite"),
+            ShootingOutcome::Singular => f.write_str("M - I is singular (a multiplier equals 1)"),
+            ShootingOutcome::PeriodMapFailed { error } => {
+                write!(f, "the period map failed at an iterate: {error}")
+            }
+        }
+    }
+}
+
 /// The periodic orbit found by Newton shooting.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct ShootingResult {
-    pub converged: bool,
+    /// Why Newton stopped.
+    pub outcome: ShootingOutcome,
     /// State at the start of the steady cycle (the fixed point of the period map).
     pub state: Vec<f64>,
     pub p_star: f64,
@@ -50,8 +98,13 @@ pub struct ShootingResult {
     pub floquet: Vec<(f64, f64)>,
     /// All multipliers inside the unit circle.
     pub stable: bool,
-    /// Why Newton stopped, when it did not converge.
-    pub message: String,
+}
+
+impl ShootingResult {
+    /// Newton converged: `state` is the periodic orbit's.
+    pub fn converged(&self) -> bool {
+        self.outcome == ShootingOutcome::Converged
+    }
 }
 
 /// Floquet multipliers of a monodromy matrix, largest modulus first.
@@ -63,8 +116,8 @@ pub fn floquet_multipliers(m: &DMatrix<f64>) -> Vec<(f64, f64)> {
 }
 
 /// Newton's method on y0 -> y(T) - y0 = 0 from `y_start`, with the monodromy matrix from the
-/// sensitivities. Never fails with an error for a diverging iteration: it returns
-/// `converged = false` and says why.
+/// sensitivities. Never fails with an error for a diverging iteration: the outcome says why
+/// it stopped.
 pub fn shoot<M: Model + ?Sized>(
     model: &M,
     settings: &Settings,
@@ -75,7 +128,7 @@ pub fn shoot<M: Model + ?Sized>(
     let scales: Vec<f64> = model.states().iter().map(|s| s.scale).collect();
     let mut y = y_start.to_vec();
     let mut res = ShootingResult {
-        converged: false,
+        outcome: ShootingOutcome::NonFinite,
         state: y.clone(),
         p_star: f64::NAN,
         work: f64::NAN,
@@ -84,13 +137,12 @@ pub fn shoot<M: Model + ?Sized>(
         monodromy: vec![],
         floquet: vec![],
         stable: false,
-        message: String::new(),
     };
     for _ in 0..opts.max_iter {
         let pm = match period_map_with(model, settings, &y, None, opts.sens_err_con) {
             Ok(pm) => pm,
             Err(e) => {
-                res.message = format!("the period map failed at an iterate: {e}");
+                res.outcome = ShootingOutcome::PeriodMapFailed { error: e.render() };
                 return res;
             }
         };
@@ -111,27 +163,26 @@ pub fn shoot<M: Model + ?Sized>(
         res.floquet = floquet_multipliers(&pm.dy_dy0);
         res.stable = res.floquet.iter().all(|(a, b)| a.hypot(*b) < 1.0);
         if !norm.is_finite() {
-            res.message = "the residual is not finite".into();
+            res.outcome = ShootingOutcome::NonFinite;
             return res;
         }
         if norm < opts.tol {
-            res.converged = true;
+            res.outcome = ShootingOutcome::Converged;
             return res;
         }
         let a = &pm.dy_dy0 - DMatrix::identity(n, n);
         let Some(dy) = a.lu().solve(&(-DVector::from_vec(r))) else {
-            res.message = "M - I is singular (a multiplier equals 1)".into();
+            res.outcome = ShootingOutcome::Singular;
             return res;
         };
         for i in 0..n {
             y[i] += dy[i];
         }
     }
-    res.message = format!(
-        "no convergence in {} Newton iterations (residual {:.3e}, tolerance {:.1e})",
-        opts.max_iter,
-        res.residuals.last().copied().unwrap_or(f64::NAN),
-        opts.tol
-    );
+    res.outcome = ShootingOutcome::MaxIterations {
+        iterations: opts.max_iter,
+        residual: res.residuals.last().copied().unwrap_or(f64::NAN),
+        tol: opts.tol,
+    };
     res
 }

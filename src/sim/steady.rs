@@ -23,7 +23,7 @@ pub fn simulate<M: Model + ?Sized>(model: &M, settings: &Settings) -> Result<Run
     let started = Instant::now();
     let opts = ShootingOptions::new(settings.steady_tol);
     let sh = shoot(model, settings, &y0, &opts);
-    let mut result = if sh.converged {
+    let mut result = if sh.converged() {
         let mut cycling = settings.clone();
         cycling.min_cycles = cycling.min_cycles.max(2);
         let desc = format!(
@@ -33,8 +33,7 @@ pub fn simulate<M: Model + ?Sized>(model: &M, settings: &Settings) -> Result<Run
         );
         simulate_from(model, &cycling, &sh.state, desc)?
     } else {
-        // The failure is in `result.shooting` (converged = false, message), for the caller
-        // to report.
+        // The failure is in `result.shooting` (its outcome), for the caller to report.
         simulate_from(model, settings, &y0, model.initial_state_description())?
     };
     result.shooting = Some(sh);

@@ -38,11 +38,18 @@ pub fn journal_path(output: &Path) -> PathBuf {
     PathBuf::from(p)
 }
 
+/// Creating, reading or writing the journal failed (a write failure is the machine's, not
+/// bad input).
 fn err(path: &Path, message: String) -> Error {
-    Error::Output {
-        path: path.display().to_string(),
-        message,
-    }
+    Error::output_claim(path, message)
+}
+
+fn write_err(path: &Path, what: &str, e: std::io::Error) -> Error {
+    Error::output_write(path, what, e)
+}
+
+fn read_err(path: &Path, message: String) -> Error {
+    Error::input(path, message)
 }
 
 impl Journal {
@@ -58,7 +65,7 @@ impl Journal {
         line.push('\n');
         file.write_all(line.as_bytes())
             .and_then(|()| file.sync_all())
-            .map_err(|e| err(path, format!("cannot write the journal: {e}")))?;
+            .map_err(|e| write_err(path, "cannot write the journal", e))?;
         if let Some(dir) = path.parent() {
             let dir = if dir.as_os_str().is_empty() {
                 Path::new(".")
@@ -79,7 +86,8 @@ impl Journal {
     /// Reads a journal: its header and rows (a torn last line dropped), and opens it for
     /// appending after the last complete line.
     pub fn open(path: &Path) -> Result<(Journal, Header, Vec<Row>), Error> {
-        let f = File::open(path).map_err(|e| err(path, format!("cannot read the journal: {e}")))?;
+        let f = File::open(path)
+            .map_err(|e| read_err(path, format!("cannot read the journal: {e}")))?;
         let mut reader = BufReader::new(f);
         let mut good_len: u64 = 0;
         let mut header: Option<Header> = None;
@@ -90,7 +98,7 @@ impl Journal {
             line.clear();
             let n = reader
                 .read_line(&mut line)
-                .map_err(|e| err(path, format!("cannot read the journal: {e}")))?;
+                .map_err(|e| read_err(path, format!("cannot read the journal: {e}")))?;
             if n == 0 {
                 break;
             }
@@ -106,20 +114,21 @@ impl Journal {
                     )
                 })?);
             } else {
-                let row: Row = serde_json::from_str(&line)
-                    .map_err(|e| err(path, format!("journal line {lineno} is damaged: {e}")))?;
+                let row: Row = serde_json::from_str(&line).map_err(|e| {
+                    read_err(path, format!("journal line {lineno} is damaged: {e}"))
+                })?;
                 rows.push(row);
             }
             good_len += n as u64;
         }
         let header =
-            header.ok_or_else(|| err(path, "the journal is empty (no header line)".into()))?;
+            header.ok_or_else(|| read_err(path, "the journal is empty (no header line)".into()))?;
         let file = OpenOptions::new()
             .write(true)
             .open(path)
             .map_err(|e| err(path, format!("cannot open the journal for appending: {e}")))?;
         file.set_len(good_len)
-            .map_err(|e| err(path, format!("cannot truncate the journal: {e}")))?;
+            .map_err(|e| write_err(path, "cannot truncate the journal", e))?;
         let mut j = Journal {
             file,
             path: path.to_path_buf(),
@@ -128,7 +137,7 @@ impl Journal {
         use std::io::Seek;
         j.file
             .seek(std::io::SeekFrom::End(0))
-            .map_err(|e| err(path, format!("cannot seek in the journal: {e}")))?;
+            .map_err(|e| write_err(path, "cannot seek in the journal", e))?;
         Ok((j, header, rows))
     }
 
@@ -138,7 +147,7 @@ impl Journal {
         line.push('\n');
         self.file
             .write_all(line.as_bytes())
-            .map_err(|e| err(&self.path, format!("cannot append to the journal: {e}")))?;
+            .map_err(|e| write_err(&self.path, "cannot append to the journal", e))?;
         if self.last_sync.elapsed() >= Duration::from_secs(1) {
             self.sync()?;
         }
@@ -148,7 +157,7 @@ impl Journal {
     pub fn sync(&mut self) -> Result<(), Error> {
         self.file
             .sync_data()
-            .map_err(|e| err(&self.path, format!("cannot flush the journal: {e}")))?;
+            .map_err(|e| write_err(&self.path, "cannot flush the journal", e))?;
         self.last_sync = Instant::now();
         Ok(())
     }

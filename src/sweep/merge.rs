@@ -1,17 +1,15 @@
 //! Merging shard files into the file of the whole sweep, and finding the shards still to do.
 
-use super::output::{read_sweep, write_sweep, Shard};
 use super::row::Row;
 use super::spec::Sweep;
+use super::Shard;
 use crate::error::Error;
 use crate::io::atomic::AtomicOutput;
+use crate::io::sweep_h5::{read_sweep, write_sweep};
 use std::path::{Path, PathBuf};
 
 fn refuse(message: String) -> Error {
-    Error::Input {
-        path: "merge".into(),
-        message,
-    }
+    Error::input("merge", message)
 }
 
 /// Runs as compact ranges: `0-3,7,9-10`.
@@ -42,7 +40,7 @@ pub fn merge(inputs: &[PathBuf], output: &Path, force: bool, grid: bool) -> Resu
         return Err(refuse("no shard files given".into()));
     }
     let out = AtomicOutput::prepare(output, force)?;
-    let mut first: Option<(PathBuf, super::output::SweepFile)> = None;
+    let mut first: Option<(PathBuf, crate::io::sweep_h5::SweepFile)> = None;
     let mut owner: Vec<Option<usize>> = Vec::new();
     let mut rows: Vec<Option<Row>> = Vec::new();
     for (k, p) in inputs.iter().enumerate() {
@@ -138,10 +136,8 @@ pub fn missing(
     dir: &Path,
     count: Option<u64>,
 ) -> Result<(u64, Vec<u64>, Vec<String>), Error> {
-    let entries = std::fs::read_dir(dir).map_err(|e| Error::Input {
-        path: dir.display().to_string(),
-        message: format!("cannot list the shard directory: {e}"),
-    })?;
+    let entries = std::fs::read_dir(dir)
+        .map_err(|e| Error::input_from(dir, "cannot list the shard directory", e))?;
     let mut found: Vec<(u64, u64)> = Vec::new();
     let mut skipped = Vec::new();
     let mut paths: Vec<PathBuf> = entries
@@ -174,28 +170,25 @@ pub fn missing(
             match ks.as_slice() {
                 [k] => *k,
                 [] => {
-                    return Err(Error::Input {
-                        path: dir.display().to_string(),
-                        message: "holds no finished shard of this sweep to take the shard count from; pass --shard-count K".into(),
-                    })
+                    return Err(Error::input(
+                        dir,
+                        "holds no finished shard of this sweep to take the shard count from; pass --shard-count K",
+                    ))
                 }
                 _ => {
-                    return Err(Error::Input {
-                        path: dir.display().to_string(),
-                        message: format!(
+                    return Err(Error::input(
+                        dir,
+                        format!(
                             "holds shards of several shard counts ({}); pass --shard-count K",
                             ks.iter().map(u64::to_string).collect::<Vec<_>>().join(", ")
                         ),
-                    })
+                    ))
                 }
             }
         }
     };
     if count == 0 {
-        return Err(Error::Config {
-            file: "--shard-count".into(),
-            message: "0: must be >= 1".into(),
-        });
+        return Err(Error::flag("--shard-count", "0: must be >= 1"));
     }
     let todo = (0..count)
         .filter(|i| !found.contains(&(*i, count)))

@@ -1,5 +1,6 @@
 //! One row of a sweep's results table: what a run produced, or why it failed.
 
+use crate::model::Quantity;
 use crate::sim::RunResult;
 use serde::{Deserialize, Serialize};
 
@@ -38,41 +39,54 @@ impl Status {
     }
 }
 
-/// The f64 columns: name, units, long_name.
-pub const FLOAT_COLUMNS: [(&str, &str, &str); 8] = [
-    ("p_star", "W kg-1", "P* = f W / m_m of the last cycle"),
-    ("work", "J", "work done by the muscle over the last cycle"),
-    (
-        "residual",
-        "1",
-        "max scaled state change over the last cycle",
-    ),
-    (
-        "p_star_change",
-        "1",
-        "relative change of P* from the cycle before the last",
-    ),
-    (
-        "lh_min",
-        "1",
-        "smallest normalised length lh of the last cycle",
-    ),
-    (
-        "lh_max",
-        "1",
-        "largest normalised length lh of the last cycle",
-    ),
-    (
-        "vh_min",
-        "1",
-        "smallest normalised velocity vh of the last cycle (samples)",
-    ),
-    (
-        "vh_max",
-        "1",
-        "largest normalised velocity vh of the last cycle (samples)",
-    ),
-];
+/// The f64 columns (name, units, long_name) for a model whose work loop is measured on
+/// the normalised `length` and `velocity` observables (the root model's lh and vh): P*, the
+/// work, the steady-state measures and the operating ranges.
+pub fn float_columns(length: &Quantity, velocity: &Quantity) -> [(String, String, String); 8] {
+    let c = |n: &str, u: &str, l: &str| (n.to_string(), u.to_string(), l.to_string());
+    let range = |q: &Quantity, end: &str, what: &str, how: &str| {
+        (
+            format!("{}_{end}", q.name),
+            q.units.to_string(),
+            format!("{what} {} of the last cycle{how}", q.long_name),
+        )
+    };
+    [
+        c("p_star", "W kg-1", "P* = f W / m_m of the last cycle"),
+        c("work", "J", "work done by the muscle over the last cycle"),
+        c(
+            "residual",
+            "1",
+            "max scaled state change over the last cycle",
+        ),
+        c(
+            "p_star_change",
+            "1",
+            "relative change of P* from the cycle before the last",
+        ),
+        range(length, "min", "smallest", ""),
+        range(length, "max", "largest", ""),
+        range(velocity, "min", "smallest", " (samples)"),
+        range(velocity, "max", "largest", " (samples)"),
+    ]
+}
+
+/// The names of [`float_columns`], from the observables' names alone (as a file stores them).
+pub fn float_column_names(length: &str, velocity: &str) -> [String; 8] {
+    [
+        "p_star".into(),
+        "work".into(),
+        "residual".into(),
+        "p_star_change".into(),
+        format!("{length}_min"),
+        format!("{length}_max"),
+        format!("{velocity}_min"),
+        format!("{velocity}_max"),
+    ]
+}
+
+/// Number of f64 columns.
+pub const N_FLOATS: usize = 8;
 
 /// The i64 columns: name, long_name (units "1"). -1 where a value is not available.
 pub const INT_COLUMNS: [(&str, &str); 15] = [
@@ -135,7 +149,7 @@ impl Row {
             run,
             status,
             error,
-            floats: vec![f64::NAN; FLOAT_COLUMNS.len()],
+            floats: vec![f64::NAN; N_FLOATS],
             ints: vec![-1; INT_COLUMNS.len()],
             series: None,
         }
@@ -167,10 +181,10 @@ impl Row {
                 last.work,
                 last.residual,
                 last.p_star_change,
-                last.lh_range.0,
-                last.lh_range.1,
-                last.vh_range.0,
-                last.vh_range.1,
+                last.length_range.0,
+                last.length_range.1,
+                last.velocity_range.0,
+                last.velocity_range.1,
             ],
             ints: vec![
                 r.cycles.len() as i64,

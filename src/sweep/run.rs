@@ -10,11 +10,12 @@
 //! the rows in run order and holds no wall time, so it equals an uninterrupted sweep's.
 
 use super::journal::{journal_path, Header, Journal};
-use super::output::{write_sweep, Shard};
 use super::row::{Row, Status};
 use super::spec::Sweep;
+use super::Shard;
 use crate::error::Error;
 use crate::io::atomic::AtomicOutput;
+use crate::io::sweep_h5::write_sweep;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -136,10 +137,7 @@ pub fn run_one(sweep: &Sweep, run: u64, save_series: bool) -> Row {
 }
 
 fn bad_output(path: &Path, message: String) -> Error {
-    Error::Output {
-        path: path.display().to_string(),
-        message,
-    }
+    Error::output_claim(path, message)
 }
 
 /// Writes the file of `rows` atomically onto `out`.
@@ -241,26 +239,28 @@ pub fn run_sweep(sweep: &Sweep, out: &Path, opts: &Options) -> Result<Summary, E
     let started = Instant::now();
     let Shard { index, count } = opts.shard;
     if count == 0 || index >= count {
-        return Err(Error::Config {
-            file: "--shard-index/--shard-count".into(),
-            message: format!(
+        return Err(Error::flag(
+            "--shard-index/--shard-count",
+            format!(
                 "shard index {index} of {count}: need shard-count >= 1 and 0 <= shard-index < shard-count"
             ),
-        });
+        ));
     }
     if opts.grid && count != 1 {
-        return Err(Error::Config {
-            file: "--grid".into(),
-            message: "needs the whole sweep; for shards, pass --grid to `workloop merge`".into(),
-        });
+        return Err(Error::flag(
+            "--grid",
+            "needs the whole sweep; for shards, pass --grid to `workloop merge`",
+        ));
     }
     let (start, stop) = opts.shard.range(sweep.runs);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(opts.threads)
         .build()
-        .map_err(|e| Error::Config {
-            file: "--threads".into(),
-            message: format!("cannot start {} threads: {e}", opts.threads),
+        .map_err(|e| {
+            Error::flag(
+                "--threads",
+                format!("cannot start {} threads: {e}", opts.threads),
+            )
         })?;
     // Every run's config must be valid before anything is written.
     pool.install(|| sweep.check_all(0, sweep.runs))?;
@@ -288,9 +288,9 @@ pub fn run_sweep(sweep: &Sweep, out: &Path, opts: &Options) -> Result<Summary, E
     if out_exists && !journal_exists && !opts.force {
         if opts.resume {
             // A finished file: resuming is a no-op if it is this sweep's and complete.
-            if let Ok(f) = super::output::read_sweep(out, false) {
+            if let Ok(f) = crate::io::sweep_h5::read_sweep(out, false) {
                 if f.spec_hash == sweep.hash && f.shard == opts.shard && f.complete {
-                    let mut rows = super::output::read_sweep(out, true)?.rows;
+                    let mut rows = crate::io::sweep_h5::read_sweep(out, true)?.rows;
                     rows.retain(|r| r.run >= start && r.run < stop);
                     return Ok(summarise(&rows, stop - start, 0, false, out, started));
                 }

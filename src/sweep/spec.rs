@@ -29,7 +29,7 @@
 //! base config with the fixed overrides and then one `KEY=VALUE` override per varied key.
 
 use crate::config::LoadedConfig;
-use crate::error::Error;
+use crate::error::{Error, Origin};
 use serde::Deserialize;
 use std::path::Path;
 
@@ -157,21 +157,22 @@ pub fn shard_range(runs: u64, index: u64, count: u64) -> (u64, u64) {
 impl Sweep {
     /// Reads a spec file and the base config it names (relative to the spec's directory).
     pub fn from_file(path: &Path) -> Result<Sweep, Error> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::Input {
-            path: path.display().to_string(),
-            message: format!("cannot read the sweep spec: {e}"),
-        })?;
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| Error::input_from(path, "cannot read the sweep spec", e))?;
         let name = path.display().to_string();
         let raw = parse_raw(&text, &name)?;
         let dir = path.parent().unwrap_or(Path::new(""));
         let base_path = dir.join(&raw.base);
-        let base_text = std::fs::read_to_string(&base_path).map_err(|e| Error::Config {
-            file: name.clone(),
-            message: format!(
-                "base = {:?}: cannot read {}: {e}",
-                raw.base,
-                base_path.display()
-            ),
+        let base_text = std::fs::read_to_string(&base_path).map_err(|e| {
+            Error::config(
+                Origin::File(name.clone()),
+                Some("base"),
+                format!(
+                    "base = {:?}: cannot read {}: {e}",
+                    raw.base,
+                    base_path.display()
+                ),
+            )
         })?;
         Self::build(raw, text, name, base_text, base_path.display().to_string())
     }
@@ -200,10 +201,7 @@ impl Sweep {
         base_text: String,
         base_name: String,
     ) -> Result<Sweep, Error> {
-        let bad = |message: String| Error::Config {
-            file: spec_name.clone(),
-            message,
-        };
+        let bad = |message: String| Error::config(Origin::File(spec_name.clone()), None, message);
         if raw.axis.is_empty() {
             return Err(bad(
                 "the spec varies nothing: give at least one [[axis]] with a key and values, linspace, logspace or zip".into(),
@@ -340,27 +338,55 @@ impl Sweep {
         o
     }
 
+    /// The observables of the sweep's model (the time-series columns).
+    pub fn observables(&self) -> Result<Vec<crate::model::Quantity>, Error> {
+        use crate::model::Model;
+        Ok(self.config(0)?.build_model()?.observables().to_vec())
+    }
+
+    /// The observables the sweep's work loops are measured on: (length, velocity).
+    pub fn work_loop(&self) -> Result<(crate::model::Quantity, crate::model::Quantity), Error> {
+        use crate::model::Model;
+        let model = self.config(0)?.build_model()?;
+        let (q, axes) = (model.observables(), model.work_loop());
+        Ok((q[axes.length], q[axes.velocity]))
+    }
+
     /// The configuration of run `run`; an error names the spec, the run and its varied values.
     pub fn config(&self, run: u64) -> Result<LoadedConfig, Error> {
         let o = self.overrides(run);
         LoadedConfig::from_text(&self.base_text, &self.base_name, &o).map_err(|e| {
             let varied = &o[self.fixed.len()..];
-            let message = match e {
-                Error::Config { file, message } if file.starts_with("--set ") => {
-                    let key = file.trim_start_matches("--set ");
-                    let from = if self.fixed.iter().any(|f| f == key) {
+            let (key, message) = match e {
+                Error::Config {
+                    origin: Origin::Set(o),
+                    key,
+                    message,
+                } => {
+                    let from = if self.fixed.contains(&o) {
                         "set"
                     } else {
                         "axis"
                     };
-                    format!("run {run} ({}): {from} {key}: {message}", varied.join(", "))
+                    (
+                        key,
+                        format!("run {run} ({}): {from} {o}: {message}", varied.join(", ")),
+                    )
                 }
-                other => format!("run {run} ({}): {other}", varied.join(", ")),
+                Error::Config { ref key, .. } => (
+                    key.clone(),
+                    format!("run {run} ({}): {}", varied.join(", "), e.render()),
+                ),
+                other => (
+                    None,
+                    format!("run {run} ({}): {}", varied.join(", "), other.render()),
+                ),
             };
-            Error::Config {
-                file: self.spec_name.clone(),
+            Error::config(
+                Origin::File(self.spec_name.clone()),
+                key.as_deref(),
                 message,
-            }
+            )
         })
     }
 
@@ -390,23 +416,28 @@ impl Sweep {
 }
 
 fn parse_raw(text: &str, name: &str) -> Result<RawSpec, Error> {
-    let de = toml::Deserializer::parse(text).map_err(|e| Error::Config {
-        file: name.into(),
-        message: e.message().trim().replace('\n', " "),
+    let de = toml::Deserializer::parse(text).map_err(|e| {
+        Error::config(
+            Origin::File(name.into()),
+            None,
+            e.message().trim().replace('\n', " "),
+        )
     })?;
     serde_path_to_error::deserialize(de).map_err(|e| {
         let path = e.path().to_string();
         let inner = e.into_inner().message().trim().replace('\n', " ");
         // Paths read like axis[2].linspace.num; count axes from 1 as in other messages.
         let path = renumber(&path);
-        Error::Config {
-            file: name.into(),
-            message: if path == "." {
+        let key = (path != ".").then_some(path.as_str());
+        Error::config(
+            Origin::File(name.into()),
+            key,
+            if path == "." {
                 inner
             } else {
                 format!("{path}: {inner}")
             },
-        }
+        )
     })
 }
 
@@ -573,4 +604,22 @@ fn range_values(key: &str, r: Range, log: bool) -> Result<Vec<f64>, String> {
             }
         })
         .collect())
+}
+
+/// Which block of the sweep a file holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Shard {
+    /// This shard, from 0.
+    pub index: u64,
+    /// The number of shards.
+    pub count: u64,
+}
+
+impl Shard {
+    /// The whole sweep as one shard.
+    pub const WHOLE: Shard = Shard { index: 0, count: 1 };
+    /// The runs [start, stop) of this shard of a sweep of `runs` runs.
+    pub fn range(self, runs: u64) -> (u64, u64) {
+        shard_range(runs, self.index, self.count)
+    }
 }

@@ -80,87 +80,51 @@
 
 use std::path::Path;
 
-use ::hdf5::types::VarLenUnicode;
-use ::hdf5::{Dataset, File, Group, H5Type, Location};
+use ::hdf5::Group;
 
+use super::h5::{
+    array_attr, create_file, dimension, flag, group, index_vec, num_attr, provenance_attrs, scalar,
+    str_attr, variable, H5Result,
+};
 use crate::config::LoadedConfig;
 use crate::error::Error;
-use crate::ffi::h5ds;
-use crate::model::curves::CurveKind;
-use crate::model::system::MuscleOscillator;
 use crate::model::Model;
+use crate::sim::excitation::EXCITATION_PARAMS;
 use crate::sim::{RunResult, Settings, TimeSeries, TurnKind};
 use crate::solver::SolverStats;
-
-pub(crate) type H5Result<T> = ::hdf5::Result<T>;
-
-/// The paper the model comes from, as stored in the root attribute `model`.
-pub const MODEL_REFERENCE: &str = "Ross, Nigam & Wakeling 2018, PLoS Comput Biol 14(4): e1006123";
 
 /// Writes the run into `path`, creating or truncating it. The file is reproducible: the same
 /// inputs give the same bytes.
 pub fn write_run(
     path: &Path,
     config: &LoadedConfig,
-    model: &MuscleOscillator,
+    model: &dyn Model,
     settings: &Settings,
     result: &RunResult,
 ) -> Result<(), Error> {
-    let fail = |message: String| Error::Hdf5 {
-        path: path.display().to_string(),
-        message,
-    };
     if result.cycles.is_empty() {
-        return Err(fail("the run has no cycles to write".into()));
+        return Err(Error::output_write(
+            path,
+            "HDF5",
+            "the run has no cycles to write",
+        ));
     }
     create_file(path, |file| {
         write_all(file, config, model, settings, result)
     })
 }
 
-/// Creates (or truncates) the HDF5 file at `path` with object times switched off (so that
-/// the same contents give the same bytes), lets `write` fill it, and closes it. Every
-/// failure becomes [`Error::Hdf5`] naming the path.
-pub(crate) fn create_file(
-    path: &Path,
-    write: impl FnOnce(&File) -> H5Result<()>,
-) -> Result<(), Error> {
-    let fail = |message: String| Error::Hdf5 {
-        path: path.display().to_string(),
-        message,
-    };
-    let file = File::with_options()
-        .with_fcpl(|p| p.obj_track_times(false))
-        .create(path)
-        .map_err(|e| fail(format!("cannot create the file: {e}")))?;
-    write(&file).map_err(|e| fail(e.to_string()))?;
-    file.close()
-        .map_err(|e| fail(format!("cannot close the file: {e}")))
-}
-
-/// The attributes every workloop file starts with: what it is and what made it.
-pub(crate) fn provenance_attrs(file: &Group, title: &str) -> H5Result<()> {
-    str_attr(file, "title", title)?;
-    str_attr(
-        file,
-        "software",
-        &format!("workloop {}", env!("CARGO_PKG_VERSION")),
-    )?;
-    str_attr(file, "sundials_version", crate::ffi::SUNDIALS_VERSION)?;
-    str_attr(file, "model", MODEL_REFERENCE)
-}
-
 /// Everything of one run into `file` (the file's root, or a group of a larger file).
 pub(crate) fn write_all(
     file: &Group,
     config: &LoadedConfig,
-    model: &MuscleOscillator,
+    model: &dyn Model,
     settings: &Settings,
     result: &RunResult,
 ) -> H5Result<()> {
     write_root_attrs(file, result)?;
     write_config(file, config)?;
-    write_parameters(file, config, model, settings)?;
+    write_parameters(file, model, settings)?;
     write_curves(file, model)?;
     write_solver(file, config, settings, result)?;
     write_series(file, "steady_cycle", &result.steady_series)?;
@@ -168,142 +132,8 @@ pub(crate) fn write_all(
         write_series(file, "whole_run", whole)?;
     }
     write_cycles(file, model, result)?;
-    write_turns(file, result)?;
+    write_turns(file, model, result)?;
     Ok(())
-}
-
-// ---------------------------------------------------------------------------------------------
-// Building blocks.
-
-/// `what` failed: prefixes the error with the object it was about.
-pub(crate) fn context<T, E: std::fmt::Display>(
-    r: Result<T, E>,
-    what: impl FnOnce() -> String,
-) -> H5Result<T> {
-    r.map_err(|e| ::hdf5::Error::from(format!("{}: {e}", what())))
-}
-
-fn child_path(loc: &Location, name: &str) -> String {
-    let parent = loc.name();
-    if parent.ends_with('/') {
-        format!("{parent}{name}")
-    } else {
-        format!("{parent}/{name}")
-    }
-}
-
-pub(crate) fn group(parent: &Group, name: &str) -> H5Result<Group> {
-    context(
-        parent
-            .create_group_builder()
-            .obj_track_times(false)
-            .create(name),
-        || format!("creating group {}", child_path(parent, name)),
-    )
-}
-
-pub(crate) fn str_attr(loc: &Location, name: &str, value: &str) -> H5Result<()> {
-    let what = || format!("attribute {name} of {}", loc.name());
-    let v: VarLenUnicode = context(value.parse::<VarLenUnicode>(), what)?;
-    let attr = context(loc.new_attr::<VarLenUnicode>().shape(()).create(name), what)?;
-    context(attr.write_scalar(&v), what)
-}
-
-pub(crate) fn num_attr<T: H5Type>(loc: &Location, name: &str, value: T) -> H5Result<()> {
-    let what = || format!("attribute {name} of {}", loc.name());
-    let attr = context(loc.new_attr::<T>().shape(()).create(name), what)?;
-    context(attr.write_scalar(&value), what)
-}
-
-pub(crate) fn array_attr<T: H5Type>(loc: &Location, name: &str, values: &[T]) -> H5Result<()> {
-    context(
-        loc.new_attr_builder().with_data(values).create(name),
-        || format!("attribute {name} of {}", loc.name()),
-    )
-    .map(drop)
-}
-
-pub(crate) fn cf_attrs(ds: &Dataset, units: &str, long_name: &str) -> H5Result<()> {
-    str_attr(ds, "units", units)?;
-    str_attr(ds, "long_name", long_name)
-}
-
-/// A scalar dataset with CF attributes.
-fn scalar<T: H5Type>(
-    g: &Group,
-    name: &str,
-    value: T,
-    units: &str,
-    long_name: &str,
-) -> H5Result<()> {
-    let what = || format!("creating dataset {}", child_path(g, name));
-    let ds = context(g.new_dataset::<T>().shape(()).create(name), what)?;
-    context(ds.write_scalar(&value), what)?;
-    cf_attrs(&ds, units, long_name)
-}
-
-/// A 1-D contiguous dataset with CF attributes (contiguous also when empty: no chunk index).
-pub(crate) fn dataset<T: H5Type>(
-    g: &Group,
-    name: &str,
-    data: &[T],
-    units: &str,
-    long_name: &str,
-) -> H5Result<Dataset> {
-    let ds = context(
-        g.new_dataset_builder()
-            .no_chunk()
-            .with_data(data)
-            .create(name),
-        || {
-            format!(
-                "creating dataset {} ({} values)",
-                child_path(g, name),
-                data.len()
-            )
-        },
-    )?;
-    cf_attrs(&ds, units, long_name)?;
-    Ok(ds)
-}
-
-/// A dimension: a 1-D dataset named like the dimension and marked as its scale.
-pub(crate) fn dimension<T: H5Type>(
-    g: &Group,
-    name: &str,
-    data: &[T],
-    units: &str,
-    long_name: &str,
-) -> H5Result<Dataset> {
-    let ds = dataset(g, name, data, units, long_name)?;
-    context(h5ds::set_scale(&ds, name), || {
-        format!("marking {} as a dimension scale", ds.name())
-    })?;
-    Ok(ds)
-}
-
-/// A variable along dimension `dim` (its scale attached on axis 0).
-pub(crate) fn variable<T: H5Type>(
-    g: &Group,
-    dim: &Dataset,
-    name: &str,
-    data: &[T],
-    units: &str,
-    long_name: &str,
-) -> H5Result<Dataset> {
-    let ds = dataset(g, name, data, units, long_name)?;
-    context(h5ds::attach_scale(&ds, dim, 0), || {
-        format!("attaching dimension {} to {}", dim.name(), ds.name())
-    })?;
-    Ok(ds)
-}
-
-fn index_vec(n: usize) -> Vec<i64> {
-    (0..n as i64).collect()
-}
-
-pub(crate) fn flag(b: bool) -> u8 {
-    u8::from(b)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -334,131 +164,29 @@ fn write_config(file: &Group, config: &LoadedConfig) -> H5Result<()> {
     str_attr(&g, "overrides", &config.overrides.join("\n"))
 }
 
-fn write_parameters(
-    file: &Group,
-    config: &LoadedConfig,
-    model: &MuscleOscillator,
-    settings: &Settings,
-) -> H5Result<()> {
+fn write_parameters(file: &Group, model: &dyn Model, settings: &Settings) -> H5Result<()> {
     let g = group(file, "parameters")?;
-    let p = &model.muscle.params;
-    let geo = &model.muscle.geometry;
-    let act = &model.muscle.activation;
-    let osc = &model.oscillator;
-    let o = &config.config.oscillator;
-    let w = &settings.wave;
-    let rows: [(&str, f64, &str, &str); 24] = [
-        (
-            "l0",
-            geo.l0,
-            "m",
-            "optimal muscle length l0 (at scale lambda)",
-        ),
-        (
-            "l_tot",
-            geo.l_tot,
-            "m",
-            "total length of muscle and oscillator, l_tot = 2 l0",
-        ),
-        (
-            "area",
-            geo.area,
-            "m2",
-            "muscle cross-sectional area A = pi/4 (l0/R)^2",
-        ),
-        ("f0", geo.f0, "N", "maximum isometric force F0 = sigma0 A"),
-        ("muscle_mass", geo.mass, "kg", "muscle mass m_m = rho l0 A"),
-        ("v_scale", geo.v_scale, "m s-1", "velocity scale l0 eps0"),
-        (
-            "strain_rate_max",
-            p.strain_rate_max,
-            "s-1",
-            "maximum shortening strain rate eps0",
-        ),
-        (
-            "tau_act",
-            act.tau_act,
-            "s",
-            "activation time constant tau_act",
-        ),
-        (
-            "beta",
-            act.beta,
-            "1",
-            "ratio of the activation to the deactivation time constant",
-        ),
-        ("sigma0", p.sigma0, "Pa", "maximum isometric stress sigma0"),
-        ("rho", p.rho, "kg m-3", "muscle density rho"),
-        (
-            "aspect_ratio",
-            p.aspect_ratio,
-            "1",
-            "muscle aspect ratio R = l0 / diameter",
-        ),
-        ("lambda", p.lambda, "1", "geometric scale factor lambda"),
-        ("m", osc.m, "kg", "oscillator mass m"),
-        ("k", osc.k, "N m-1", "oscillator stiffness k"),
-        ("b", osc.b, "N s m-1", "oscillator damping b (critical)"),
-        ("x0", osc.x0, "m", "oscillator resting length x0"),
-        (
-            "c1",
-            o.c1,
-            "1",
-            "ratio of the oscillator's natural frequency to f_d",
-        ),
-        (
-            "c2",
-            o.c2,
-            "kg N-1",
-            "oscillator mass per unit root-model isometric force",
-        ),
-        (
-            "c3",
-            o.c3,
-            "1",
-            "oscillator resting length as a fraction of l_tot - l0",
-        ),
-        (
-            "f_d",
-            config.f_d(),
-            "Hz",
-            "frequency the oscillator is tuned to, f_d",
-        ),
-        ("frequency", w.frequency, "Hz", "excitation frequency f"),
-        (
-            "duty",
-            w.duty,
-            "1",
-            "duty cycle D: on-fraction of each excitation cycle",
-        ),
-        ("u_max", w.u_max, "1", "excitation amplitude u_max"),
-    ];
-    for (name, value, units, long_name) in rows {
-        scalar(&g, name, value, units, long_name)?;
+    str_attr(&g, "formulation", model.name())?;
+    for (q, v) in model.derived() {
+        scalar(&g, q.name, v, q.units, q.long_name)?;
+    }
+    for (p, v) in model.parameters() {
+        scalar(&g, p.name, v, p.units, p.long_name)?;
+    }
+    for p in EXCITATION_PARAMS {
+        let v = settings.wave.param(&p).expect("an excitation parameter");
+        scalar(&g, p.name, v, p.units, p.long_name)?;
     }
     Ok(())
 }
 
-fn write_curves(file: &Group, model: &MuscleOscillator) -> H5Result<()> {
+fn write_curves(file: &Group, model: &dyn Model) -> H5Result<()> {
     let curves = group(file, "curves")?;
-    for kind in CurveKind::ALL {
-        let (x_name, y_name) = match kind {
-            CurveKind::ForceVelocity => {
-                ("normalised muscle velocity vh", "force-velocity factor FV")
-            }
-            CurveKind::ActiveForceLength => (
-                "normalised muscle length lh",
-                "active force-length factor FA",
-            ),
-            CurveKind::PassiveForceLength => (
-                "normalised muscle length lh",
-                "passive force-length factor FP",
-            ),
-        };
-        let points = model.muscle.curves.get(kind).points();
+    for info in model.curves() {
+        let points = info.curve.points();
         let xs: Vec<f64> = points.iter().map(|p| p[0]).collect();
         let ys: Vec<f64> = points.iter().map(|p| p[1]).collect();
-        let g = group(&curves, kind.name())?;
+        let g = group(&curves, info.name)?;
         let point = dimension(
             &g,
             "point",
@@ -472,7 +200,7 @@ fn write_curves(file: &Group, model: &MuscleOscillator) -> H5Result<()> {
             "x",
             &xs,
             "1",
-            &format!("control point x ({x_name})"),
+            &format!("control point x ({})", info.x_long_name),
         )?;
         variable(
             &g,
@@ -480,7 +208,7 @@ fn write_curves(file: &Group, model: &MuscleOscillator) -> H5Result<()> {
             "y",
             &ys,
             "1",
-            &format!("control point y ({y_name})"),
+            &format!("control point y ({})", info.y_long_name),
         )?;
     }
     Ok(())
@@ -609,7 +337,7 @@ pub(crate) fn write_series(file: &Group, name: &str, series: &TimeSeries) -> H5R
     Ok(())
 }
 
-fn write_cycles(file: &Group, model: &MuscleOscillator, result: &RunResult) -> H5Result<()> {
+fn write_cycles(file: &Group, model: &dyn Model, result: &RunResult) -> H5Result<()> {
     let g = group(file, "cycles")?;
     let cs = &result.cycles;
     let col = |f: &dyn Fn(&crate::sim::CycleRecord) -> f64| cs.iter().map(f).collect::<Vec<f64>>();
@@ -670,30 +398,35 @@ fn write_cycles(file: &Group, model: &MuscleOscillator, result: &RunResult) -> H
         "1",
         "turns (v_m = 0) in the cycle",
     )?;
-    v(
-        "lh_min",
-        &col(&|c| c.lh_range.0),
-        "1",
-        "smallest normalised muscle length l_m/l0 in the cycle",
-    )?;
-    v(
-        "lh_max",
-        &col(&|c| c.lh_range.1),
-        "1",
-        "largest normalised muscle length l_m/l0 in the cycle",
-    )?;
-    v(
-        "vh_min",
-        &col(&|c| c.vh_range.0),
-        "1",
-        "smallest normalised muscle velocity in the cycle",
-    )?;
-    v(
-        "vh_max",
-        &col(&|c| c.vh_range.1),
-        "1",
-        "largest normalised muscle velocity in the cycle",
-    )?;
+    let q = model.observables();
+    let (length, velocity) = (&q[result.axes.length], &q[result.axes.velocity]);
+    for (quantity, range, source) in [
+        (
+            length,
+            &|c: &crate::sim::CycleRecord| c.length_range,
+            "exact at the turns",
+        ),
+        (
+            velocity,
+            &|c: &crate::sim::CycleRecord| c.velocity_range,
+            "from the output samples",
+        ),
+    ]
+        as [(_, &dyn Fn(&crate::sim::CycleRecord) -> (f64, f64), _); 2]
+    {
+        v(
+            &format!("{}_min", quantity.name),
+            &col(&|c| range(c).0),
+            quantity.units,
+            &format!("smallest {} in the cycle ({source})", quantity.long_name),
+        )?;
+        v(
+            &format!("{}_max", quantity.name),
+            &col(&|c| range(c).1),
+            quantity.units,
+            &format!("largest {} in the cycle ({source})", quantity.long_name),
+        )?;
+    }
     for (i, s) in model.states().iter().enumerate() {
         let q = &s.quantity;
         let pick = |state: &dyn Fn(&crate::sim::CycleRecord) -> &Vec<f64>| -> H5Result<Vec<f64>> {
@@ -726,7 +459,7 @@ fn write_cycles(file: &Group, model: &MuscleOscillator, result: &RunResult) -> H
     Ok(())
 }
 
-fn write_turns(file: &Group, result: &RunResult) -> H5Result<()> {
+fn write_turns(file: &Group, model: &dyn Model, result: &RunResult) -> H5Result<()> {
     let g = group(file, "turns")?;
     let (mut t, mut cycle, mut kind, mut lh) = (vec![], vec![], vec![], vec![]);
     for c in &result.cycles {
@@ -737,7 +470,7 @@ fn write_turns(file: &Group, result: &RunResult) -> H5Result<()> {
                 TurnKind::ShorteningStart => -1i8,
                 TurnKind::LengtheningStart => 1i8,
             });
-            lh.push(turn.lh);
+            lh.push(turn.length);
         }
     }
     let turn = dimension(
@@ -752,13 +485,14 @@ fn write_turns(file: &Group, result: &RunResult) -> H5Result<()> {
     let k = variable(&g, &turn, "kind", &kind, "1", "direction of the turn")?;
     array_attr(&k, "flag_values", &[-1i8, 1i8])?;
     str_attr(&k, "flag_meanings", "shortening_start lengthening_start")?;
+    let length = &model.observables()[result.axes.length];
     variable(
         &g,
         &turn,
-        "lh",
+        length.name,
         &lh,
-        "1",
-        "normalised muscle length l_m/l0 at the turn",
+        length.units,
+        &format!("{} at the turn", length.long_name),
     )?;
     Ok(())
 }

@@ -1,4 +1,5 @@
-//! The reference file (HDF5, netCDF-4 compatible like the run output) and the output times.
+//! The reference file (HDF5, netCDF-4 compatible like the run output), and other
+//! integrators' HDF5 output read for comparison.
 //!
 //! ```text
 //! /                 attributes:
@@ -22,63 +23,20 @@
 //!                   attribute names (str) on the group: the state names in order
 //! ```
 
+use super::h5::{
+    array_attr, create_file, dimension, flag, group, num_attr, provenance_attrs, read_error,
+    str_attr, variable,
+};
 use crate::config::LoadedConfig;
 use crate::error::Error;
-use crate::io::hdf5::{
-    array_attr, create_file, dimension, flag, group, num_attr, provenance_attrs, str_attr, variable,
-};
 use crate::model::Model;
+use crate::reference::compare::StateSeries;
 use crate::reference::ladder::Reference;
 use ::hdf5::File;
 use std::path::Path;
 
+/// The `format` attribute of a reference file.
 pub const FORMAT: &str = "workloop-reference 1";
-
-/// Parses `--times`: the name of an existing file, or a comma-separated list. A file holds
-/// numbers separated by commas, spaces or newlines; `#` starts a comment. The times (s,
-/// absolute, from the initial state at t = 0) must be finite and >= 0; they are sorted.
-pub fn parse_times(arg: &str) -> Result<Vec<f64>, Error> {
-    let path = Path::new(arg);
-    let (text, source) = if path.is_file() {
-        (
-            std::fs::read_to_string(path).map_err(|e| Error::Input {
-                path: arg.into(),
-                message: format!("cannot read times: {e}"),
-            })?,
-            arg.to_string(),
-        )
-    } else {
-        (arg.to_string(), "--times".to_string())
-    };
-    let mut times = Vec::new();
-    for line in text.lines() {
-        let line = line.split('#').next().unwrap_or("");
-        for tok in line.split(|c: char| c == ',' || c.is_whitespace()) {
-            if tok.is_empty() {
-                continue;
-            }
-            let t: f64 = tok.parse().map_err(|_| Error::Input {
-                path: source.clone(),
-                message: format!("`{tok}` is not a time (a number of seconds)"),
-            })?;
-            if !t.is_finite() || t < 0.0 {
-                return Err(Error::Input {
-                    path: source.clone(),
-                    message: format!("time {tok} must be finite and >= 0"),
-                });
-            }
-            times.push(t);
-        }
-    }
-    if times.is_empty() {
-        return Err(Error::Input {
-            path: source,
-            message: "no times given".into(),
-        });
-    }
-    times.sort_by(f64::total_cmp);
-    Ok(times)
-}
 
 /// Writes the reference into `path` (created or truncated).
 pub fn write_reference(
@@ -232,21 +190,8 @@ fn write_all(
     Ok(())
 }
 
-/// A time series of named state columns (a reference's or another integrator's).
-#[derive(Clone, Debug, Default)]
-pub struct StateSeries {
-    pub t: Vec<f64>,
-    pub names: Vec<String>,
-    pub columns: Vec<Vec<f64>>,
-    /// Per column: the certified error bound (references only).
-    pub error: Vec<Option<f64>>,
-}
-
 fn h5err(path: &Path) -> impl Fn(::hdf5::Error) -> Error + '_ {
-    move |e| Error::Input {
-        path: path.display().to_string(),
-        message: format!("HDF5: {e}"),
-    }
+    move |e| read_error(path, "", e)
 }
 
 /// Reads the /series of a reference file.
@@ -259,12 +204,12 @@ pub fn read_reference(path: &Path) -> Result<StateSeries, Error> {
         .map(|s| s.as_str().to_string())
         .unwrap_or_default();
     if format != FORMAT {
-        return Err(Error::Input {
-            path: path.display().to_string(),
-            message: format!(
+        return Err(Error::input(
+            path,
+            format!(
                 "not a workloop reference file (format attribute `{format}`, expected `{FORMAT}`)"
             ),
-        });
+        ));
     }
     let g = file.group("series").map_err(&e)?;
     let names: String = g
@@ -283,6 +228,36 @@ pub fn read_reference(path: &Path) -> Result<StateSeries, Error> {
         out.error
             .push(ds.attr("error").and_then(|a| a.read_scalar::<f64>()).ok());
         out.names.push(name.to_string());
+    }
+    Ok(out)
+}
+
+/// Reads another integrator's HDF5 output: 1-D f64 datasets `t` or `time` and the `wanted`
+/// states (those present), in `/series` if there is one, else at the root.
+pub fn read_other_h5(path: &Path, wanted: &[String]) -> Result<StateSeries, Error> {
+    let e = |err: ::hdf5::Error| read_error(path, "", err);
+    let file = ::hdf5::File::open(path).map_err(e)?;
+    let root: ::hdf5::Group = if file.link_exists("series") {
+        file.group("series").map_err(e)?
+    } else {
+        file.group("/").map_err(e)?
+    };
+    let tname = ["t", "time"]
+        .into_iter()
+        .find(|n| root.link_exists(n))
+        .ok_or_else(|| Error::input(path, "no dataset `t` or `time`"))?;
+    let t: Vec<f64> = root.dataset(tname).and_then(|d| d.read_raw()).map_err(e)?;
+    let mut out = StateSeries {
+        t,
+        ..Default::default()
+    };
+    for n in wanted {
+        if root.link_exists(n) {
+            out.columns
+                .push(root.dataset(n).and_then(|d| d.read_raw()).map_err(e)?);
+            out.names.push(n.clone());
+            out.error.push(None);
+        }
     }
     Ok(out)
 }

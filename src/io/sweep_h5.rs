@@ -1,7 +1,7 @@
 //! The HDF5 file of a sweep (or of one shard of it), and reading it back for `merge` and
 //! `missing`.
 //!
-//! Built with the helpers of [`crate::io::hdf5`] (dimension scales, CF `units`/`long_name`),
+//! Built with the helpers of [`crate::io::h5`] (dimension scales, CF `units`/`long_name`),
 //! so xarray opens `/runs` with the dimension `run`. Layout:
 //!
 //! ```text
@@ -39,34 +39,22 @@
 //! Nothing time-dependent is stored (no wall times, no timestamps), so the same rows give the
 //! same file: a resumed or merged sweep equals an uninterrupted one run for run.
 
-use super::row::{Row, Series, Status, FLOAT_COLUMNS, INT_COLUMNS};
-use super::spec::{shard_range, Sweep, ValueKind};
-use crate::error::Error;
-use crate::ffi::h5ds;
-use crate::io::hdf5::{
-    cf_attrs, context, create_file, dimension, group, num_attr, provenance_attrs, str_attr,
-    variable, write_series, H5Result,
+use super::h5::{
+    attach, cf_attrs, context, create_file, dimension, group, mark_scale, num_attr,
+    provenance_attrs, str_attr, variable, H5Result,
 };
+use super::run_h5::write_series;
+use crate::error::Error;
 use crate::model::Model;
+use crate::model::Quantity;
 use crate::sim::TimeSeries;
+use crate::sweep::row::{float_column_names, float_columns, Row, Series, Status, INT_COLUMNS};
+use crate::sweep::spec::{Sweep, ValueKind};
+use crate::sweep::Shard;
 use ::hdf5::types::VarLenUnicode;
 use ::hdf5::{Dataset, File, Group, H5Type};
 use ndarray::{ArrayD, IxDyn};
 use std::path::Path;
-
-/// Which block of the sweep a file holds.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Shard {
-    pub index: u64,
-    pub count: u64,
-}
-
-impl Shard {
-    pub const WHOLE: Shard = Shard { index: 0, count: 1 };
-    pub fn range(self, runs: u64) -> (u64, u64) {
-        shard_range(runs, self.index, self.count)
-    }
-}
 
 fn vlen(s: &str) -> H5Result<VarLenUnicode> {
     context(s.parse::<VarLenUnicode>(), || format!("string {s:?}"))
@@ -74,11 +62,6 @@ fn vlen(s: &str) -> H5Result<VarLenUnicode> {
 
 fn vlens(v: &[&str]) -> H5Result<Vec<VarLenUnicode>> {
     v.iter().map(|s| vlen(s)).collect()
-}
-
-/// The observables of the sweep's model (the time-series columns).
-pub fn observables(sweep: &Sweep) -> Result<Vec<crate::model::Quantity>, Error> {
-    Ok(sweep.config(0)?.build_model()?.observables().to_vec())
 }
 
 /// Writes the rows of `shard` (`rows[i]` is run `start + i`; `None` is pending) to `path`.
@@ -93,12 +76,21 @@ pub fn write_sweep(
     let (start, stop) = shard.range(sweep.runs);
     assert_eq!(rows.len() as u64, stop - start, "rows of the whole block");
     let quantities = if save_series {
-        observables(sweep)?
+        sweep.observables()?
     } else {
         vec![]
     };
+    let work_loop = sweep.work_loop()?;
     create_file(path, |file| {
-        write_all(file, sweep, shard, rows, save_series, grid, &quantities)
+        write_all(
+            file,
+            sweep,
+            shard,
+            rows,
+            (save_series, grid),
+            &quantities,
+            &work_loop,
+        )
     })
 }
 
@@ -107,9 +99,9 @@ fn write_all(
     sweep: &Sweep,
     shard: Shard,
     rows: &[Option<Row>],
-    save_series: bool,
-    grid: bool,
-    quantities: &[crate::model::Quantity],
+    (save_series, grid): (bool, bool),
+    quantities: &[Quantity],
+    work_loop: &(Quantity, Quantity),
 ) -> H5Result<()> {
     let (start, stop) = shard.range(sweep.runs);
     let count = |s: Status| -> i64 {
@@ -149,7 +141,12 @@ fn write_all(
             key_variable(&g, &run, &d.key, d, &idx, &long)?;
         }
     }
-    columns(&g, &[&run], rows)?;
+    str_attr(
+        &g,
+        "work_loop",
+        &format!("{} {}", work_loop.0.name, work_loop.1.name),
+    )?;
+    columns(&g, &[&run], rows, work_loop)?;
 
     if grid {
         if shard.count != 1 {
@@ -185,14 +182,12 @@ fn write_all(
                 let d = &a.dims[0];
                 let ds = key_variable_raw(&gg, &a.name, d, &all)?;
                 cf_attrs(&ds, "1", &format!("config key {} (varied)", d.key))?;
-                context(h5ds::set_scale(&ds, &a.name), || {
-                    format!("marking {} as a dimension scale", ds.name())
-                })?;
+                mark_scale(&ds, &a.name)?;
                 scales.push(ds);
             }
         }
         let refs: Vec<&Dataset> = scales.iter().collect();
-        columns(&gg, &refs, rows)?;
+        columns(&gg, &refs, rows, work_loop)?;
     }
 
     if save_series {
@@ -240,15 +235,18 @@ fn nd_variable<T: H5Type>(
     )?;
     cf_attrs(&ds, units, long_name)?;
     for (k, d) in dims.iter().enumerate() {
-        context(h5ds::attach_scale(&ds, d, k as u32), || {
-            format!("attaching dimension {} to {}", d.name(), ds.name())
-        })?;
+        attach(&ds, d, k as u32)?;
     }
     Ok(())
 }
 
 /// The result columns along `dims` (rows in run order).
-fn columns(g: &Group, dims: &[&Dataset], rows: &[Option<Row>]) -> H5Result<()> {
+fn columns(
+    g: &Group,
+    dims: &[&Dataset],
+    rows: &[Option<Row>],
+    work_loop: &(Quantity, Quantity),
+) -> H5Result<()> {
     let status: Vec<&str> = rows
         .iter()
         .map(|r| r.as_ref().map_or(Status::Pending, |r| r.status).name())
@@ -282,7 +280,7 @@ fn columns(g: &Group, dims: &[&Dataset], rows: &[Option<Row>]) -> H5Result<()> {
         "1",
         "1 when the steady-state criterion was met",
     )?;
-    for (c, (name, units, long)) in FLOAT_COLUMNS.iter().enumerate() {
+    for (c, (name, units, long)) in float_columns(&work_loop.0, &work_loop.1).iter().enumerate() {
         let v: Vec<f64> = rows
             .iter()
             .map(|r| r.as_ref().map_or(f64::NAN, |r| r.floats[c]))
@@ -302,7 +300,7 @@ fn columns(g: &Group, dims: &[&Dataset], rows: &[Option<Row>]) -> H5Result<()> {
 fn key_variable_raw(
     g: &Group,
     name: &str,
-    d: &super::spec::Dim,
+    d: &crate::sweep::spec::Dim,
     idx: &[usize],
 ) -> H5Result<Dataset> {
     let builder = || g.new_dataset_builder().no_chunk();
@@ -340,15 +338,13 @@ fn key_variable(
     g: &Group,
     dim: &Dataset,
     name: &str,
-    d: &super::spec::Dim,
+    d: &crate::sweep::spec::Dim,
     idx: &[usize],
     long_name: &str,
 ) -> H5Result<()> {
     let ds = key_variable_raw(g, name, d, idx)?;
     cf_attrs(&ds, "1", long_name)?;
-    context(h5ds::attach_scale(&ds, dim, 0), || {
-        format!("attaching dimension {} to {}", dim.name(), ds.name())
-    })
+    attach(&ds, dim, 0)
 }
 
 /// A sweep file read back.
@@ -379,10 +375,7 @@ fn read_attr_i64(loc: &::hdf5::Location, name: &str) -> H5Result<i64> {
 /// Reads a sweep file's identity (and its rows when `rows`); an error says the file is not
 /// a workloop sweep file.
 pub fn read_sweep(path: &Path, rows: bool) -> Result<SweepFile, Error> {
-    let bad = |m: String| Error::Input {
-        path: path.display().to_string(),
-        message: m,
-    };
+    let bad = |m: String| Error::input(path, m);
     let file = File::open(path).map_err(|e| bad(format!("cannot open as HDF5: {e}")))?;
     let head = (|| -> H5Result<SweepFile> {
         let spec = file.group("spec")?;
@@ -416,9 +409,14 @@ fn read_rows(file: &File, save_series: bool) -> H5Result<Vec<Row>> {
     let run: Vec<i64> = g.dataset("run")?.read_raw()?;
     let status: Vec<VarLenUnicode> = g.dataset("status")?.read_raw()?;
     let error: Vec<VarLenUnicode> = g.dataset("error")?.read_raw()?;
-    let floats: Vec<Vec<f64>> = FLOAT_COLUMNS
+    // The names of the work loop's observables, as the writer stored them.
+    let axes = read_attr_str(&g, "work_loop")?;
+    let (length, velocity) = axes.split_once(' ').ok_or_else(|| {
+        ::hdf5::Error::from(format!("runs: work_loop = {axes:?}: expected two names"))
+    })?;
+    let floats: Vec<Vec<f64>> = float_column_names(length, velocity)
         .iter()
-        .map(|(n, _, _)| g.dataset(n)?.read_raw::<f64>())
+        .map(|n| g.dataset(n)?.read_raw::<f64>())
         .collect::<H5Result<_>>()?;
     let ints: Vec<Vec<i64>> = INT_COLUMNS
         .iter()

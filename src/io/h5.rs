@@ -1,0 +1,209 @@
+//! Low-level HDF5 helpers every writer uses: files created reproducibly, groups, CF
+//! attributes, 1-D datasets, dimensions and variables (netCDF-4 compatible), and the one
+//! place where an HDF5 failure becomes an [`Error`] naming the file. No domain module is
+//! imported here.
+
+use std::path::Path;
+
+use ::hdf5::types::VarLenUnicode;
+use ::hdf5::{Dataset, File, Group, H5Type, Location};
+
+use crate::error::Error;
+use crate::ffi::h5ds;
+
+/// The result of an HDF5 call inside a writer.
+pub type H5Result<T> = ::hdf5::Result<T>;
+
+/// The paper the model comes from, as stored in the root attribute `model`.
+pub const MODEL_REFERENCE: &str = "Ross, Nigam & Wakeling 2018, PLoS Comput Biol 14(4): e1006123";
+
+/// "HDF5" or "HDF5: what".
+fn label(what: &str) -> String {
+    if what.is_empty() {
+        "HDF5".into()
+    } else {
+        format!("HDF5: {what}")
+    }
+}
+
+/// An HDF5 failure while `what` (may be empty) for the output `path`, as an [`Error`]: with
+/// [`read_error`], the one place where an HDF5 failure becomes this crate's error.
+#[cold]
+pub fn write_error(path: &Path, what: &str, e: ::hdf5::Error) -> Error {
+    Error::output_write(path, label(what), e.to_string())
+}
+
+/// An HDF5 failure while `what` (may be empty) for the input `path`, as an [`Error`].
+#[cold]
+pub fn read_error(path: &Path, what: &str, e: ::hdf5::Error) -> Error {
+    Error::input_from(path, label(what), e.to_string())
+}
+
+/// Creates (or truncates) the HDF5 file at `path` with object times switched off (so that
+/// the same contents give the same bytes), lets `write` fill it, and closes it. Every
+/// failure becomes an output error naming the path.
+pub(crate) fn create_file(
+    path: &Path,
+    write: impl FnOnce(&File) -> H5Result<()>,
+) -> Result<(), Error> {
+    let file = File::with_options()
+        .with_fcpl(|p| p.obj_track_times(false))
+        .create(path)
+        .map_err(|e| write_error(path, "cannot create the file", e))?;
+    write(&file).map_err(|e| write_error(path, "", e))?;
+    file.close()
+        .map_err(|e| write_error(path, "cannot close the file", e))
+}
+
+/// The attributes every workloop file starts with: what it is and what made it.
+pub(crate) fn provenance_attrs(file: &Group, title: &str) -> H5Result<()> {
+    str_attr(file, "title", title)?;
+    str_attr(
+        file,
+        "software",
+        &format!("workloop {}", env!("CARGO_PKG_VERSION")),
+    )?;
+    str_attr(file, "sundials_version", crate::SUNDIALS_VERSION)?;
+    str_attr(file, "model", MODEL_REFERENCE)
+}
+
+/// `what` failed: prefixes the error with the object it was about.
+pub(crate) fn context<T, E: std::fmt::Display>(
+    r: Result<T, E>,
+    what: impl FnOnce() -> String,
+) -> H5Result<T> {
+    r.map_err(|e| ::hdf5::Error::from(format!("{}: {e}", what())))
+}
+
+pub(crate) fn child_path(loc: &Location, name: &str) -> String {
+    let parent = loc.name();
+    if parent.ends_with('/') {
+        format!("{parent}{name}")
+    } else {
+        format!("{parent}/{name}")
+    }
+}
+
+pub(crate) fn group(parent: &Group, name: &str) -> H5Result<Group> {
+    context(
+        parent
+            .create_group_builder()
+            .obj_track_times(false)
+            .create(name),
+        || format!("creating group {}", child_path(parent, name)),
+    )
+}
+
+pub(crate) fn str_attr(loc: &Location, name: &str, value: &str) -> H5Result<()> {
+    let what = || format!("attribute {name} of {}", loc.name());
+    let v: VarLenUnicode = context(value.parse::<VarLenUnicode>(), what)?;
+    let attr = context(loc.new_attr::<VarLenUnicode>().shape(()).create(name), what)?;
+    context(attr.write_scalar(&v), what)
+}
+
+pub(crate) fn num_attr<T: H5Type>(loc: &Location, name: &str, value: T) -> H5Result<()> {
+    let what = || format!("attribute {name} of {}", loc.name());
+    let attr = context(loc.new_attr::<T>().shape(()).create(name), what)?;
+    context(attr.write_scalar(&value), what)
+}
+
+pub(crate) fn array_attr<T: H5Type>(loc: &Location, name: &str, values: &[T]) -> H5Result<()> {
+    context(
+        loc.new_attr_builder().with_data(values).create(name),
+        || format!("attribute {name} of {}", loc.name()),
+    )
+    .map(drop)
+}
+
+pub(crate) fn cf_attrs(ds: &Dataset, units: &str, long_name: &str) -> H5Result<()> {
+    str_attr(ds, "units", units)?;
+    str_attr(ds, "long_name", long_name)
+}
+
+/// A scalar dataset with CF attributes.
+pub(crate) fn scalar<T: H5Type>(
+    g: &Group,
+    name: &str,
+    value: T,
+    units: &str,
+    long_name: &str,
+) -> H5Result<()> {
+    let what = || format!("creating dataset {}", child_path(g, name));
+    let ds = context(g.new_dataset::<T>().shape(()).create(name), what)?;
+    context(ds.write_scalar(&value), what)?;
+    cf_attrs(&ds, units, long_name)
+}
+
+/// A 1-D contiguous dataset with CF attributes (contiguous also when empty: no chunk index).
+pub(crate) fn dataset<T: H5Type>(
+    g: &Group,
+    name: &str,
+    data: &[T],
+    units: &str,
+    long_name: &str,
+) -> H5Result<Dataset> {
+    let ds = context(
+        g.new_dataset_builder()
+            .no_chunk()
+            .with_data(data)
+            .create(name),
+        || {
+            format!(
+                "creating dataset {} ({} values)",
+                child_path(g, name),
+                data.len()
+            )
+        },
+    )?;
+    cf_attrs(&ds, units, long_name)?;
+    Ok(ds)
+}
+
+/// Marks `ds` as the dimension scale named `name`.
+pub(crate) fn mark_scale(ds: &Dataset, name: &str) -> H5Result<()> {
+    context(h5ds::set_scale(ds, name), || {
+        format!("marking {} as a dimension scale", ds.name())
+    })
+}
+
+/// Attaches the dimension scale `dim` to axis `axis` of `var`.
+pub(crate) fn attach(var: &Dataset, dim: &Dataset, axis: u32) -> H5Result<()> {
+    context(h5ds::attach_scale(var, dim, axis), || {
+        format!("attaching dimension {} to {}", dim.name(), var.name())
+    })
+}
+
+/// A dimension: a 1-D dataset named like the dimension and marked as its scale.
+pub(crate) fn dimension<T: H5Type>(
+    g: &Group,
+    name: &str,
+    data: &[T],
+    units: &str,
+    long_name: &str,
+) -> H5Result<Dataset> {
+    let ds = dataset(g, name, data, units, long_name)?;
+    mark_scale(&ds, name)?;
+    Ok(ds)
+}
+
+/// A variable along dimension `dim` (its scale attached on axis 0).
+pub(crate) fn variable<T: H5Type>(
+    g: &Group,
+    dim: &Dataset,
+    name: &str,
+    data: &[T],
+    units: &str,
+    long_name: &str,
+) -> H5Result<Dataset> {
+    let ds = dataset(g, name, data, units, long_name)?;
+    attach(&ds, dim, 0)?;
+    Ok(ds)
+}
+
+pub(crate) fn index_vec(n: usize) -> Vec<i64> {
+    (0..n as i64).collect()
+}
+
+pub(crate) fn flag(b: bool) -> u8 {
+    u8::from(b)
+}

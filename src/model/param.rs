@@ -1,0 +1,82 @@
+//! Scalar parameters as data: each formulation (and the excitation) declares its parameters
+//! once, with the config key, unit, meaning and allowed values, and config validation,
+//! `--set`, the optimisers, the gradient, sweeps and the HDF5 writer all read that one
+//! declaration.
+
+/// The values a parameter may take.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Domain {
+    /// Finite and > 0.
+    Positive,
+    /// Finite and >= 0.
+    NonNegative,
+    /// In (0, 1).
+    UnitOpen,
+    /// In [0, 1].
+    UnitClosed,
+    /// In (0, 1].
+    UnitLeftOpen,
+}
+
+impl Domain {
+    /// Whether `v` is allowed.
+    pub fn contains(self, v: f64) -> bool {
+        v.is_finite()
+            && match self {
+                Domain::Positive => v > 0.0,
+                Domain::NonNegative => v >= 0.0,
+                Domain::UnitOpen => v > 0.0 && v < 1.0,
+                Domain::UnitClosed => (0.0..=1.0).contains(&v),
+                Domain::UnitLeftOpen => v > 0.0 && v <= 1.0,
+            }
+    }
+
+    /// What is allowed, as the end of an error message ("must be ...").
+    pub fn describe(self) -> &'static str {
+        match self {
+            Domain::Positive => "must be a finite number > 0",
+            Domain::NonNegative => "must be a finite number >= 0",
+            Domain::UnitOpen => "must be in (0, 1)",
+            Domain::UnitClosed => "must be in [0, 1]",
+            Domain::UnitLeftOpen => "must be in (0, 1]",
+        }
+    }
+
+    /// The closed hull of the domain, for optimiser boxes: (lo, hi).
+    pub fn hull(self) -> (f64, f64) {
+        match self {
+            Domain::Positive | Domain::NonNegative => (0.0, f64::INFINITY),
+            Domain::UnitOpen | Domain::UnitClosed | Domain::UnitLeftOpen => (0.0, 1.0),
+        }
+    }
+}
+
+/// One scalar parameter.
+///
+/// ```
+/// use workloop::model::oscillator::C1;
+/// assert_eq!(C1.key, "oscillator.c1");
+/// assert!(C1.domain.contains(0.9) && !C1.domain.contains(0.0));
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Param {
+    /// Short name, unique across the declarations: HDF5 dataset and JSON field names.
+    pub name: &'static str,
+    /// The paper's symbol, for text ("D", "f", "eps0").
+    pub symbol: &'static str,
+    /// The config key, `SECTION.KEY`.
+    pub key: &'static str,
+    /// Units, as CF/UDUNITS text ("1" for dimensionless).
+    pub units: &'static str,
+    /// What it is, once.
+    pub long_name: &'static str,
+    /// The values it may take.
+    pub domain: Domain,
+}
+
+/// A parameter serialises as its name.
+impl serde::Serialize for Param {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.name)
+    }
+}
