@@ -13,10 +13,10 @@ use common::random_params;
 /// as exact as x(t) can be evaluated in f64, and independent of the code under test.
 fn y_by_bisection(c: &CompositeCurve, x: f64) -> f64 {
     let seg = c
-        .segments
+        .segments()
         .iter()
-        .find(|s| x <= s.points[3][0])
-        .unwrap_or_else(|| c.segments.last().unwrap());
+        .find(|s| x <= s.points()[3][0])
+        .unwrap_or_else(|| c.segments().last().unwrap());
     let xt = |t: f64| seg.at(t).0[0];
     let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
     loop {

@@ -130,7 +130,7 @@ fn jacobian_matches_finite_differences() {
         .iter()
         .flat_map(|&k| model.muscle.curves.get(k).breakpoints())
         .collect();
-    let breaks_v = model.muscle.curves.force_velocity.breakpoints();
+    let breaks_v = model.muscle.curves.force_velocity().breakpoints();
     let mut checked = 0;
     while checked < 200 {
         let a: f64 = rng.random_range(0.0..1.0);
@@ -178,7 +178,7 @@ fn bezier_round_trips() {
     let model = load(&[]).build_model().unwrap();
     for kind in CurveKind::ALL {
         let c = model.muscle.curves.get(kind);
-        for seg in &c.segments {
+        for seg in c.segments() {
             for _ in 0..2000 {
                 let t: f64 = rng.random_range(0.0..=1.0);
                 let (p, d) = seg.at(t);
@@ -186,14 +186,14 @@ fn bezier_round_trips() {
                 assert!(
                     (y - p[1]).abs() <= 4.0 * f64::EPSILON * (1.0 + p[1].abs()),
                     "{} t={t}: {y} vs {}",
-                    c.name,
+                    c.name(),
                     p[1]
                 );
                 let slope = d[1] / d[0];
                 assert!(
                     (s - slope).abs() <= 1e-9 * (1.0 + slope.abs()),
                     "{} t={t}: slope {s} vs {slope}",
-                    c.name
+                    c.name()
                 );
             }
         }
@@ -212,7 +212,7 @@ fn bezier_round_trips() {
             CompositeCurve::new("random", &pts, Extension::Constant, Extension::Constant).unwrap();
         for _ in 0..100 {
             let t: f64 = rng.random();
-            let (p, _) = c.segments[0].at(t);
+            let (p, _) = c.segments()[0].at(t);
             assert!((c.value(p[0]) - p[1]).abs() <= 1e-14, "{pts:?} t={t}");
         }
     }

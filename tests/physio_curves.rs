@@ -12,7 +12,7 @@ use common::random_params;
 
 /// dy/dx at the start (t = 0) or end (t = 1) of segment k.
 fn slope(c: &CompositeCurve, k: usize, t: f64) -> f64 {
-    let (_, d) = c.segments[k].at(t);
+    let (_, d) = c.segments()[k].at(t);
     d[1] / d[0]
 }
 
@@ -32,7 +32,7 @@ fn random_force_velocity_curves_meet_the_constraints() {
         assert!(close(c.value(1.0), p.f_max));
         // Concentric part symmetric about F = -v: (x, y) on it implies (-y, -x) on it.
         for i in 0..=50 {
-            let (q, _) = c.segments[0].at(i as f64 / 50.0);
+            let (q, _) = c.segments()[0].at(i as f64 / 50.0);
             assert!((c.value(-q[1]) + q[0]).abs() < 1e-12, "{p:?}: {q:?}");
         }
         // C1 at the isometric joint, with the given slope; zero slope at vh = 1; reciprocal at -1.

@@ -21,7 +21,7 @@ fuzz_target!(|data: &[u8]| {
         for i in 0..=64 {
             let x = lo - 0.25 * span + 1.5 * span * i as f64 / 64.0;
             let (y, s) = c.eval(x);
-            assert!(y.is_finite() && s.is_finite(), "{} at {x}: ({y}, {s})", c.name);
+            assert!(y.is_finite() && s.is_finite(), "{} at {x}: ({y}, {s})", c.name());
         }
     }
 });

@@ -14,8 +14,8 @@ pub type Point = [f64; 2];
 /// One cubic segment, stored as polynomial coefficients in t for fast evaluation.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CubicSegment {
-    /// Control points P0..P3.
-    pub points: [Point; 4],
+    // Control points P0..P3.
+    points: [Point; 4],
     // x(t) = ((ax t + bx) t + cx) t + dx, likewise y.
     ax: f64,
     bx: f64,
@@ -55,6 +55,12 @@ fn fmt_point(p: &Point) -> String {
 }
 
 impl CubicSegment {
+    /// Control points P0..P3 (P0 and P3 on the curve, P1 and P2 setting its end tangents).
+    #[inline]
+    pub fn points(&self) -> &[Point; 4] {
+        &self.points
+    }
+
     fn new(p: [Point; 4]) -> Self {
         let coeffs = |i: usize| {
             let (p0, p1, p2, p3) = (p[0][i], p[1][i], p[2][i], p[3][i]);
@@ -278,10 +284,10 @@ impl Knots {
 /// A composite cubic Bézier curve y(x) with rules for continuing it beyond its ends.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CompositeCurve {
-    pub name: String,
-    pub segments: Vec<CubicSegment>,
-    pub left: Extension,
-    pub right: Extension,
+    name: String,
+    segments: Vec<CubicSegment>,
+    left: Extension,
+    right: Extension,
     left_slope: f64,
     right_slope: f64,
     // Cached for `eval`: the domain, the end values, and each segment's end x.
@@ -354,6 +360,30 @@ impl CompositeCurve {
             y_hi: points[n - 1][1],
             ends,
         })
+    }
+
+    /// Name of the curve (used in error messages and outputs).
+    #[inline]
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The segments, in order of increasing x.
+    #[inline]
+    pub fn segments(&self) -> &[CubicSegment] {
+        &self.segments
+    }
+
+    /// How the curve continues left of its first control point.
+    #[inline]
+    pub fn left_extension(&self) -> Extension {
+        self.left
+    }
+
+    /// How the curve continues right of its last control point.
+    #[inline]
+    pub fn right_extension(&self) -> Extension {
+        self.right
     }
 
     /// Control points as given (shared joints once).

@@ -182,9 +182,9 @@ pub fn build_curve(kind: CurveKind, points: &[Point]) -> Result<CompositeCurve, 
 /// The three curves of one muscle.
 #[derive(Clone, Debug)]
 pub struct MuscleCurves {
-    pub force_velocity: CompositeCurve,
-    pub active_force_length: CompositeCurve,
-    pub passive_force_length: CompositeCurve,
+    force_velocity: CompositeCurve,
+    active_force_length: CompositeCurve,
+    passive_force_length: CompositeCurve,
 }
 
 impl MuscleCurves {
@@ -194,6 +194,24 @@ impl MuscleCurves {
             active_force_length: build_curve(CurveKind::ActiveForceLength, fa)?,
             passive_force_length: build_curve(CurveKind::PassiveForceLength, fp)?,
         })
+    }
+
+    /// FV(vh), the force-velocity curve.
+    #[inline]
+    pub fn force_velocity(&self) -> &CompositeCurve {
+        &self.force_velocity
+    }
+
+    /// FA(lh), the active force-length curve.
+    #[inline]
+    pub fn active_force_length(&self) -> &CompositeCurve {
+        &self.active_force_length
+    }
+
+    /// FP(lh), the passive force-length curve.
+    #[inline]
+    pub fn passive_force_length(&self) -> &CompositeCurve {
+        &self.passive_force_length
     }
 
     pub fn get(&self, kind: CurveKind) -> &CompositeCurve {

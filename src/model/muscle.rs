@@ -102,9 +102,9 @@ impl Muscle {
         let g = &self.geometry;
         let lh = l_m / g.l0;
         let vh = v_m / g.v_scale;
-        let (fa, dfa) = self.curves.active_force_length.eval(lh);
-        let (fv, dfv) = self.curves.force_velocity.eval(vh);
-        let (fp, dfp) = self.curves.passive_force_length.eval(lh);
+        let (fa, dfa) = self.curves.active_force_length().eval(lh);
+        let (fv, dfv) = self.curves.force_velocity().eval(vh);
+        let (fp, dfp) = self.curves.passive_force_length().eval(lh);
         ForceParts {
             lh,
             vh,

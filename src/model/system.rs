@@ -126,25 +126,25 @@ impl MuscleOscillator {
         let mut roots = Vec::new();
         let mut lh_breaks = Vec::new();
         for curve in [
-            &muscle.curves.active_force_length,
-            &muscle.curves.passive_force_length,
+            muscle.curves.active_force_length(),
+            muscle.curves.passive_force_length(),
         ] {
             for c in curve.breakpoints() {
                 // One root function per distinct length, however many curves break there.
                 if !lh_breaks.contains(&c) {
                     lh_breaks.push(c);
                     roots.push(RootSpec {
-                        name: format!("lh = {c} ({})", curve.name),
+                        name: format!("lh = {c} ({})", curve.name()),
                         turn: false,
                     });
                 }
             }
         }
         let mut vh_breaks = Vec::new();
-        for c in muscle.curves.force_velocity.breakpoints() {
+        for c in muscle.curves.force_velocity().breakpoints() {
             vh_breaks.push(c);
             roots.push(RootSpec {
-                name: format!("vh = {c} ({})", muscle.curves.force_velocity.name),
+                name: format!("vh = {c} ({})", muscle.curves.force_velocity().name()),
                 turn: c == 0.0,
             });
         }
