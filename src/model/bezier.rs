@@ -5,13 +5,22 @@
 //! [`CompositeCurve::new`] checks; evaluation then solves the cubic x(t) = x for the unique
 //! t in [0, 1] by safeguarded Newton iteration (bracket always kept, so it cannot diverge),
 //! started from an interpolant of t(x) between precomputed exact knots.
+//!
+//! Units: x and y are in the units of the control points (for the muscle curves, normalised
+//! length or velocity and force over F0, see [`super::curves`]); dy/dx is y per unit of x.
+//!
+//! A curve owns its control points and the caches derived from them (polynomial coefficients,
+//! inversion knots, end values and slopes) privately, so they always agree: the only way to get
+//! a [`CompositeCurve`] is [`CompositeCurve::new`], which validates the points.
 
 use std::fmt;
 
-/// A point of the control polygon, (x, y).
+/// A point of the control polygon, `[x, y]`.
 pub type Point = [f64; 2];
 
-/// One cubic segment, stored as polynomial coefficients in t for fast evaluation.
+/// One cubic segment of a [`CompositeCurve`], stored as polynomial coefficients in t for fast
+/// evaluation. Only a curve makes segments (after checking that x(t) strictly increases), so
+/// its coefficients and inversion knots always match its control points.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CubicSegment {
     // Control points P0..P3.
@@ -38,7 +47,11 @@ pub enum Extension {
 /// Why a set of control points does not make a curve y(x).
 #[derive(Clone, Debug, PartialEq)]
 pub struct CurveError {
+    /// Name of the curve, as given to [`CompositeCurve::new`] (or the [`CurveKind`] name).
+    ///
+    /// [`CurveKind`]: super::curves::CurveKind
     pub curve: String,
+    /// What is wrong, naming the offending points.
     pub message: String,
 }
 
@@ -100,7 +113,8 @@ impl CubicSegment {
         (3.0 * self.ay * t + 2.0 * self.by) * t + self.cy
     }
 
-    /// Point and parametric derivative at parameter t (for plotting and tests).
+    /// Point [x(t), y(t)] and parametric derivative [dx/dt, dy/dt] at parameter t in [0, 1]
+    /// (for plotting and tests; [`CompositeCurve::eval`] is the way to evaluate y(x)).
     pub fn at(&self, t: f64) -> (Point, Point) {
         ([self.x(t), self.y(t)], [self.dx(t), self.dy(t)])
     }
@@ -282,6 +296,60 @@ impl Knots {
 }
 
 /// A composite cubic Bézier curve y(x) with rules for continuing it beyond its ends.
+///
+/// Built only by [`CompositeCurve::new`], which refuses control points that do not make a
+/// function y(x); the curve then keeps its points and everything derived from them private.
+///
+/// ```
+/// use workloop::model::bezier::{CompositeCurve, Extension};
+///
+/// // One segment from (0, 0) to (3, 1), flat at both ends: a smooth step.
+/// let c = CompositeCurve::new(
+///     "step",
+///     &[[0.0, 0.0], [1.0, 0.0], [2.0, 1.0], [3.0, 1.0]],
+///     Extension::Constant,
+///     Extension::Linear,
+/// )?;
+/// assert_eq!(c.name(), "step");
+/// assert_eq!(c.domain(), (0.0, 3.0));
+///
+/// // y and dy/dx come back together, from one inversion of x(t). At the end points: the
+/// // points' y, and the slope of the control polygon's end legs (here 0).
+/// assert_eq!(c.eval(0.0), (0.0, 0.0));
+/// assert_eq!(c.eval(3.0).0, 1.0);
+/// // Here x(t) = 3t and y(t) = 3t^2 - 2t^3: at x = 1.5, y = 1/2 and dy/dx = (3/2) / 3.
+/// let (y, dydx) = c.eval(1.5);
+/// assert!((y - 0.5).abs() < 1e-15 && (dydx - 0.5).abs() < 1e-15);
+/// // The slope agrees with a central difference of y.
+/// let (x, h) = (0.7, 1e-6);
+/// let fd = (c.value(x + h) - c.value(x - h)) / (2.0 * h);
+/// assert!((c.eval(x).1 - fd).abs() < 1e-8);
+/// // Beyond the ends: constant on the left, linear (slope of the last leg, 0) on the right.
+/// assert_eq!(c.eval(-1.0), (0.0, 0.0));
+/// assert_eq!(c.eval(5.0), (1.0, 0.0));
+///
+/// // A segment whose x(t) turns back at its end is not a function y(x): refused, naming the
+/// // curve and the segment.
+/// let e = CompositeCurve::new(
+///     "bad",
+///     &[[0.0, 0.0], [1.0, 0.0], [2.0, 1.0], [1.5, 1.0]],
+///     Extension::Constant,
+///     Extension::Constant,
+/// )
+/// .unwrap_err();
+/// assert_eq!(e.curve, "bad");
+/// assert!(e.message.contains("not strictly increasing on segment 0"));
+/// // So is a point count other than 3n + 1.
+/// let e = CompositeCurve::new(
+///     "short",
+///     &[[0.0, 0.0], [1.0, 1.0]],
+///     Extension::Constant,
+///     Extension::Constant,
+/// )
+/// .unwrap_err();
+/// assert!(e.message.contains("3n+1"));
+/// # Ok::<(), workloop::model::bezier::CurveError>(())
+/// ```
 #[derive(Clone, Debug, PartialEq)]
 pub struct CompositeCurve {
     name: String,
@@ -410,7 +478,9 @@ impl CompositeCurve {
         v
     }
 
-    /// y(x) and dy/dx at x.
+    /// y(x) and dy/dx at x, both from the one parameter t that solves x(t) = x (beyond the
+    /// ends, from the [`Extension`]s). Inside a segment dy/dx = y'(t) / x'(t); at a joint,
+    /// the segment on the left is used.
     #[inline]
     pub fn eval(&self, x: f64) -> (f64, f64) {
         if x < self.x_lo {
@@ -441,13 +511,14 @@ impl CompositeCurve {
         (seg.y(t), seg.dy(t) / seg.dx(t))
     }
 
-    /// y(x) only.
+    /// y(x) only (the first half of [`CompositeCurve::eval`]).
     #[inline]
     pub fn value(&self, x: f64) -> f64 {
         self.eval(x).0
     }
 
-    /// Points along the curve for plotting: `per_segment` samples in t on each segment.
+    /// Points [x, y] along the curve for plotting: `per_segment` + 1 samples uniform in t on
+    /// each segment (joints once), from the first control point to the last.
     pub fn trace(&self, per_segment: usize) -> Vec<Point> {
         let mut v = Vec::new();
         for (k, s) in self.segments.iter().enumerate() {

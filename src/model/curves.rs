@@ -9,25 +9,70 @@
 //!
 //! The structural points (the ends and joints fixed by the normalisation) are checked; the
 //! other control points are free, subject to x(t) increasing on each segment.
+//!
+//! Quantities, all dimensionless: vh = v_m / (l0 eps0), the muscle velocity over the velocity
+//! scale (shortening < 0, so vh = -1 is the maximum shortening velocity); lh = l_m / l0, the
+//! muscle length over its optimal length; FV, FA and FP are forces over the isometric force F0.
+//! The slopes returned by [`CompositeCurve::eval`] are dFV/dvh, dFA/dlh and dFP/dlh.
 
 use super::bezier::{CompositeCurve, CurveError, Extension, Point};
 use super::physio::{ActiveForceLengthParams, PassiveForceLengthParams};
 
 /// Which of the three curves; names match the config sections `[curves.NAME]`.
+///
+/// ```
+/// use workloop::model::curves::{build_curve, CurveKind};
+///
+/// let kind = CurveKind::ForceVelocity;
+/// assert_eq!(kind.name(), "force_velocity");
+/// let points = kind.default_points();
+/// assert_eq!(points.len(), kind.n_points());
+///
+/// let fv = build_curve(kind, &points)?;
+/// assert_eq!(fv.name(), "force_velocity");
+/// // FV = 0 at the maximum shortening velocity vh = -1, where the slope is 1/4 (the
+/// // reciprocal of the isometric one), and constant 0 below it ...
+/// let (f, slope) = fv.eval(-1.0);
+/// assert!(f == 0.0 && (slope - 0.25).abs() < 1e-12);
+/// assert_eq!(fv.eval(-2.0), (0.0, 0.0));
+/// // ... F = F0 at the isometric point, where the default curve's slope is 4 (from both
+/// // sides: the joint is C1) ...
+/// let (f, slope) = fv.eval(0.0);
+/// assert!((f - 1.0).abs() < 1e-15 && (slope - 4.0).abs() < 1e-12);
+/// assert!((fv.eval(1e-12).1 - 4.0).abs() < 1e-9);
+/// // ... and the eccentric plateau F_max = 1.5 from vh = 1 on.
+/// assert_eq!(fv.eval(1.0).0, 1.5);
+/// assert_eq!(fv.eval(3.0), (1.5, 0.0));
+///
+/// // A structural point moved off its place is refused, naming curve and point.
+/// let mut moved = points.clone();
+/// moved[3] = [0.0, 0.9];
+/// let e = build_curve(kind, &moved).unwrap_err();
+/// assert_eq!(e.curve, "force_velocity");
+/// assert!(e.message.contains("point 3"));
+/// // So is the wrong number of control points.
+/// assert!(build_curve(CurveKind::PassiveForceLength, &points).is_err());
+/// # Ok::<(), workloop::model::bezier::CurveError>(())
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum CurveKind {
+    /// FV(vh), force-velocity: 7 control points, constant beyond both ends.
     ForceVelocity,
+    /// FA(lh), active force-length: 7 control points, constant (0) beyond both ends.
     ActiveForceLength,
+    /// FP(lh), passive force-length: 4 control points, 0 below, linear above.
     PassiveForceLength,
 }
 
 impl CurveKind {
+    /// The three curves, in the order of the config and the outputs.
     pub const ALL: [CurveKind; 3] = [
         CurveKind::ForceVelocity,
         CurveKind::ActiveForceLength,
         CurveKind::PassiveForceLength,
     ];
 
+    /// The curve's name: its config section `[curves.NAME]`, and the name of the built curve.
     pub fn name(self) -> &'static str {
         match self {
             CurveKind::ForceVelocity => "force_velocity",
@@ -36,6 +81,7 @@ impl CurveKind {
         }
     }
 
+    /// How many control points the curve takes (3 per segment, plus 1).
     pub fn n_points(self) -> usize {
         match self {
             CurveKind::PassiveForceLength => 4,
@@ -121,7 +167,10 @@ fn check_point(
     Ok(())
 }
 
-/// Builds and validates one of the three curves from its control points.
+/// Builds and validates one of the three curves from its control points: the point count of
+/// [`CurveKind::n_points`], x(t) increasing on every segment ([`CompositeCurve::new`]), and
+/// the structural points in place. The ends continue as described at [`CurveKind`]. See the
+/// example there.
 pub fn build_curve(kind: CurveKind, points: &[Point]) -> Result<CompositeCurve, CurveError> {
     if points.len() != kind.n_points() {
         return Err(CurveError {
@@ -179,7 +228,49 @@ pub fn build_curve(kind: CurveKind, points: &[Point]) -> Result<CompositeCurve, 
     Ok(curve)
 }
 
-/// The three curves of one muscle.
+/// The three curves of one muscle, each validated by [`build_curve`].
+///
+/// ```
+/// use workloop::model::curves::{CurveKind, MuscleCurves};
+///
+/// let curves = MuscleCurves::default();
+/// assert_eq!(curves.get(CurveKind::ActiveForceLength), curves.active_force_length());
+///
+/// // Active force-length: F = F0 at the optimal length, where it is flat ...
+/// let (fa, dfa) = curves.active_force_length().eval(1.0);
+/// assert!((fa - 1.0).abs() < 1e-15 && dfa.abs() < 1e-12);
+/// // ... and no active force outside the curve.
+/// let (lo, hi) = curves.active_force_length().domain();
+/// assert_eq!(curves.active_force_length().eval(lo - 0.1), (0.0, 0.0));
+/// assert_eq!(curves.active_force_length().eval(hi + 0.1), (0.0, 0.0));
+///
+/// // Passive force-length: 0 below its start, then the slope of its last leg for ever.
+/// let fp = curves.passive_force_length();
+/// let (l_start, l_end) = fp.domain();
+/// assert_eq!(fp.eval(l_start - 0.1), (0.0, 0.0));
+/// let (f_end, stiffness) = fp.eval(l_end);
+/// let (f, s) = fp.eval(l_end + 0.5);
+/// assert!((f - (f_end + 0.5 * stiffness)).abs() < 1e-12 && (s - stiffness).abs() < 1e-9);
+///
+/// // Points that fail validation: no curves, and the error names the bad curve.
+/// let mut fa_points = CurveKind::ActiveForceLength.default_points();
+/// fa_points[6][1] = 0.1;
+/// let e = MuscleCurves::new(
+///     &CurveKind::ForceVelocity.default_points(),
+///     &fa_points,
+///     &CurveKind::PassiveForceLength.default_points(),
+/// )
+/// .unwrap_err();
+/// assert_eq!(e.curve, "active_force_length");
+/// ```
+///
+/// The fields are private, so a curve cannot be swapped for an unchecked one:
+///
+/// ```compile_fail
+/// # use workloop::model::curves::MuscleCurves;
+/// let mut curves = MuscleCurves::default();
+/// curves.force_velocity = curves.passive_force_length().clone();
+/// ```
 #[derive(Clone, Debug)]
 pub struct MuscleCurves {
     force_velocity: CompositeCurve,
@@ -188,6 +279,8 @@ pub struct MuscleCurves {
 }
 
 impl MuscleCurves {
+    /// Builds the three curves from their control points (force-velocity, active and passive
+    /// force-length), failing on the first that [`build_curve`] refuses.
     pub fn new(fv: &[Point], fa: &[Point], fp: &[Point]) -> Result<Self, CurveError> {
         Ok(MuscleCurves {
             force_velocity: build_curve(CurveKind::ForceVelocity, fv)?,
@@ -214,6 +307,7 @@ impl MuscleCurves {
         &self.passive_force_length
     }
 
+    /// The curve of the given kind.
     pub fn get(&self, kind: CurveKind) -> &CompositeCurve {
         match kind {
             CurveKind::ForceVelocity => &self.force_velocity,

@@ -11,11 +11,35 @@
 //! Every shape parameter is a fraction in (0, 1] of the room its control point has. A
 //! fraction outside that range is rejected, so the control points' x always increase along
 //! each segment.
+//!
+//! Units as in [`super::curves`]: vh = v_m / (l0 eps0) and lh = l_m / l0 are dimensionless,
+//! forces are over F0, and slopes are force over F0 per unit of vh or lh.
 
 use super::bezier::Point;
 use serde::{Deserialize, Serialize};
 
 /// Force-velocity parameters.
+///
+/// ```
+/// use workloop::model::curves::{build_curve, CurveKind};
+/// use workloop::model::physio::ForceVelocityParams;
+///
+/// let p = ForceVelocityParams {
+///     slope_isometric: 4.0,
+///     curvature: 0.6,
+///     f_max: 1.5,
+///     eccentric_shape: [0.5, 0.4],
+/// };
+/// let points = p.control_points().unwrap();
+/// assert_eq!((points[0], points[3], points[6]), ([-1.0, 0.0], [0.0, 1.0], [1.0, 1.5]));
+/// let fv = build_curve(CurveKind::ForceVelocity, &points).unwrap();
+/// // The slopes at the isometric point and at vh = -1 are s and 1/s.
+/// assert!((fv.eval(0.0).1 - 4.0).abs() < 1e-12);
+/// assert!((fv.eval(-1.0 + 1e-12).1 - 0.25).abs() < 1e-9);
+/// // Out-of-range parameters are refused before any curve is made.
+/// let bad = ForceVelocityParams { f_max: 0.9, ..p };
+/// assert!(bad.control_points().unwrap_err().contains("f_max"));
+/// ```
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ForceVelocityParams {
@@ -86,6 +110,7 @@ fn positive(name: &str, v: f64) -> Result<(), String> {
 }
 
 impl ForceVelocityParams {
+    /// The 7 control points of FV(vh) [vh, FV], or why a parameter is out of range.
     pub fn control_points(&self) -> Result<Vec<Point>, String> {
         positive("slope_isometric", self.slope_isometric)?;
         fraction("curvature", self.curvature, false)?;
@@ -120,6 +145,7 @@ impl ForceVelocityParams {
 }
 
 impl ActiveForceLengthParams {
+    /// The 7 control points of FA(lh) [lh, FA], or why a parameter is out of range.
     pub fn control_points(&self) -> Result<Vec<Point>, String> {
         if !(self.l_min.is_finite() && self.l_min > 0.0 && self.l_min < 1.0) {
             return Err(format!("l_min = {}: must be in (0, 1)", self.l_min));
@@ -159,6 +185,7 @@ impl ActiveForceLengthParams {
 }
 
 impl PassiveForceLengthParams {
+    /// The 4 control points of FP(lh) [lh, FP], or why a parameter is out of range.
     pub fn control_points(&self) -> Result<Vec<Point>, String> {
         positive("l_start", self.l_start)?;
         if !(self.l_end.is_finite() && self.l_end > self.l_start) {
