@@ -254,6 +254,8 @@ impl Knots {
     };
 
     /// Needs the segment's x(t) strictly increasing (checked by the caller first).
+    // The knot index j is a number here (the knot's position), not only an index.
+    #[allow(clippy::needless_range_loop)]
     fn new(seg: &CubicSegment) -> Knots {
         let (x0, x3) = (seg.points[0][0], seg.points[3][0]);
         let h = (x3 - x0) / KNOTS as f64;
@@ -281,7 +283,6 @@ impl Knots {
             k.m0[j] = w * dtdx[j];
             k.m1[j] = w * dtdx[j + 1];
         }
-        // x'' is linear in t: its largest magnitude is at an end.
         // Taylor: the error after a step is x''/(2 x') times the error before it, and that
         // error is at most (max x' / min x') times the step. x'' is linear in t: its largest
         // magnitude is at an end.
@@ -369,6 +370,8 @@ pub struct CompositeCurve {
 impl CompositeCurve {
     /// Builds the curve from 3n+1 control points (n segments sharing joints). Fails, naming
     /// the curve and the offending points, unless every segment's x(t) strictly increases.
+    // `!(a > b)` on purpose: a NaN fails the test.
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
     pub fn new(
         name: &str,
         points: &[Point],
