@@ -59,7 +59,7 @@ fn load(name: &'static str, overrides: &[&str]) -> Case {
     let overrides: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
     let loaded = LoadedConfig::from_file(&manifest().join("examples/root.toml"), &overrides)
         .expect("example config");
-    let model = loaded.build_model().expect("model");
+    let model = loaded.build_root().expect("model");
     let settings = loaded.settings(&model);
     Case {
         name,

@@ -30,7 +30,7 @@ fn example_path() -> PathBuf {
 fn load(extra: &[&str]) -> (MuscleOscillator, Settings) {
     let overrides: Vec<String> = extra.iter().map(|s| s.to_string()).collect();
     let loaded = LoadedConfig::from_file(&example_path(), &overrides).expect("example config");
-    let model = loaded.build_model().expect("example model");
+    let model = loaded.build_root().expect("example model");
     let settings = loaded.settings(&model);
     (model, settings)
 }

@@ -39,7 +39,7 @@ fn load(extra: &[&str]) -> (MuscleOscillator, Settings) {
     overrides.push("solver.rtol=1e-10".into());
     overrides.push("solver.steady_tol=1e-8".into());
     let loaded = LoadedConfig::from_file(&path, &overrides).expect("example config");
-    let model = loaded.build_model().expect("model");
+    let model = loaded.build_root().expect("model");
     let settings = loaded.settings(&model);
     (model, settings)
 }

@@ -31,7 +31,7 @@ fn run(method: &str, rtol: f64) -> (f64, f64, i64) {
     ];
     let lc =
         LoadedConfig::from_file(std::path::Path::new("examples/root.toml"), &sets).expect("config");
-    let model = lc.build_model().expect("model");
+    let model = lc.build_root().expect("model");
     let settings = lc.settings(&model);
     let mut times = Vec::new();
     let mut last = None;

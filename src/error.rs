@@ -76,8 +76,8 @@ pub enum NumericalError {
     NoPeriodicOrbit {
         /// Where (for example " at theta = [...]"), or empty.
         context: String,
-        /// Why Newton stopped.
-        reason: crate::sim::shooting::ShootingOutcome,
+        /// Why Newton stopped (the outcome, rendered: this module imports no domain type).
+        reason: String,
     },
     /// I - M is singular: a Floquet multiplier equals 1, so the orbit's derivatives do not
     /// exist.

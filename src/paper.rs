@@ -58,7 +58,7 @@ pub fn run(base: &LoadedConfig) -> Result<Vec<Row>, Error> {
             let mut sets = base.overrides.clone();
             sets.extend(overrides(f, eps0, u_max, lambda));
             let config = LoadedConfig::from_text(&base.source_text, &base.source_name, &sets)?;
-            let model = config.build_model()?;
+            let model = config.build_root()?;
             let settings = config.settings(&model);
             let result = crate::sim::simulate(&model, &settings)?;
             Ok(Row {

@@ -87,7 +87,7 @@ impl Model for Faulty {
 
 fn example_model() -> (MuscleOscillator, Settings) {
     let loaded = LoadedConfig::from_file(&example(), &[]).expect("example");
-    let model = loaded.build_model().expect("model");
+    let model = loaded.build_root().expect("model");
     let settings = loaded.settings(&model);
     (model, settings)
 }

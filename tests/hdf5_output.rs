@@ -39,7 +39,7 @@ fn run() -> &'static Run {
             "output.whole_run=true".to_string(),
         ];
         let config = LoadedConfig::from_text(CONFIG_TEXT, "test", &overrides).expect("config");
-        let model = config.build_model().expect("model");
+        let model = config.build_root().expect("model");
         let settings = config.settings(&model);
         let result = workloop::sim::simulate(&model, &settings).expect("simulation");
         assert_eq!(

@@ -17,7 +17,7 @@ fn load(sets: &[&str]) -> LoadedConfig {
 
 fn run(sets: &[&str]) -> (MuscleOscillator, RunResult) {
     let lc = load(sets);
-    let model = lc.build_model().unwrap();
+    let model = lc.build_root().unwrap();
     let settings = lc.settings(&model);
     let result = simulate(&model, &settings).unwrap();
     (model, result)
@@ -122,7 +122,7 @@ fn free_oscillator_matches_critically_damped_response() {
 /// The analytic Jacobian against central finite differences at random states away from kinks.
 #[test]
 fn jacobian_matches_finite_differences() {
-    let model = load(&[]).build_model().unwrap();
+    let model = load(&[]).build_root().unwrap();
     let g = model.muscle.geometry;
     let scales: Vec<f64> = model.states().iter().map(|s| s.scale).collect();
     let mut rng = rand::rngs::StdRng::seed_from_u64(7);
@@ -175,7 +175,7 @@ fn jacobian_matches_finite_differences() {
 #[test]
 fn bezier_round_trips() {
     let mut rng = rand::rngs::StdRng::seed_from_u64(11);
-    let model = load(&[]).build_model().unwrap();
+    let model = load(&[]).build_root().unwrap();
     for kind in CurveKind::ALL {
         let c = model.muscle.curves.get(kind);
         for seg in c.segments() {

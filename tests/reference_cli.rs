@@ -80,7 +80,7 @@ fn reference_then_compare_csv_and_hdf5() {
 
     // A looser integrator: its error is resolved by the reference.
     let lc = LoadedConfig::from_file(&example(), &[]).unwrap();
-    let model = lc.build_model().unwrap();
+    let model = lc.build_root().unwrap();
     let loose = rung_settings(&model, &lc.settings(&model), 1e-5);
     let y = trajectory(&model, &loose, &[0.0, 0.02, 0.0], &r.t).unwrap();
     let y0 = workloop::model::Model::initial_state(&model);
@@ -167,7 +167,7 @@ fn simulate_with_shooting_and_gradient() {
     // The CLI's gradient is the library's, name by name, to the bit.
     let lc = workloop::config::LoadedConfig::from_file(&ex, &["solver.periodic=shooting".into()])
         .unwrap();
-    let model = lc.build_model().unwrap();
+    let model = lc.build_root().unwrap();
     let settings = lc.settings(&model);
     let r = workloop::sim::simulate(&model, &settings).unwrap();
     let lib = workloop::sim::gradient::gradient(

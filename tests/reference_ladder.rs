@@ -8,7 +8,7 @@ use workloop::reference::ladder::{estimate, reference, rung, rung_settings};
 fn honest(sets: &[&str]) {
     let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
     let lc = LoadedConfig::from_text("", "test", &sets).unwrap();
-    let model = lc.build_model().unwrap();
+    let model = lc.build_root().unwrap();
     let base = lc.settings(&model);
     let times: Vec<f64> = (0..120)
         .map(|k| k as f64 * 0.0251)

@@ -12,7 +12,7 @@ use workloop::sim::{simulate, Settings};
 fn load(sets: &[&str]) -> (LoadedConfig, MuscleOscillator, Settings) {
     let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
     let lc = LoadedConfig::from_text("", "test", &sets).unwrap();
-    let model = lc.build_model().unwrap();
+    let model = lc.build_root().unwrap();
     let settings = lc.settings(&model);
     (lc, model, settings)
 }
@@ -155,7 +155,7 @@ fn monodromy_matches_finite_differences_stiff() {
 
 fn p_star_at(sets: &[String], y_guess: &[f64]) -> f64 {
     let lc = LoadedConfig::from_text("", "test", sets).unwrap();
-    let model = lc.build_model().unwrap();
+    let model = lc.build_root().unwrap();
     let settings = lc.settings(&model);
     let sh = shoot(&model, &settings, y_guess, &ShootingOptions::new(1e-11));
     assert!(sh.converged(), "{}", sh.outcome);

@@ -13,7 +13,7 @@ use workloop::model::curves::CurveKind;
 fuzz_target!(|data: &[u8]| {
     let Ok(text) = std::str::from_utf8(data) else { return };
     let Ok(loaded) = LoadedConfig::from_text(text, "fuzz", &[]) else { return };
-    let model = loaded.build_model().expect("a config that validates builds its model");
+    let model = loaded.build_root().expect("a config that validates builds its model");
     for kind in CurveKind::ALL {
         let c = model.muscle.curves.get(kind);
         let (lo, hi) = c.domain();

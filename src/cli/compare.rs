@@ -1,9 +1,9 @@
 //! `workloop compare REFERENCE.h5 OTHER`: max and RMS errors per state of another integrator's
-//! output against a reference (formats: `workloop::reference::compare`).
+//! output against a reference (formats: `crate::reference::compare`).
 
+use crate::reference::compare::compare_files;
+use crate::Error;
 use std::path::PathBuf;
-use workloop::reference::compare::compare_files;
-use workloop::Error;
 
 #[derive(clap::Args)]
 pub struct Args {

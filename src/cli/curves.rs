@@ -1,10 +1,10 @@
 //! `workloop curves`: the control points in use, as TOML, and a plot like the paper's Fig 2.
 
+use crate::config::{points_toml, LoadedConfig};
+use crate::io::plot::{self, Figure, Panel};
+use crate::model::curves::CurveKind;
+use crate::Error;
 use std::path::PathBuf;
-use workloop::config::{points_toml, LoadedConfig};
-use workloop::io::plot::{self, Figure, Panel};
-use workloop::model::curves::CurveKind;
-use workloop::Error;
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -28,7 +28,7 @@ pub struct Args {
 
 pub fn run(a: Args) -> Result<(), Error> {
     let loaded = LoadedConfig::from_optional_file(a.config.as_deref(), &a.set)?;
-    let model = loaded.build_model()?;
+    let model = loaded.build_root()?;
     let curves = &model.muscle.curves;
     let mut toml = String::from("# Control points in use (paste into a config)\n");
     let mut panels = Vec::new();

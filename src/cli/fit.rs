@@ -3,13 +3,13 @@
 //! DATA is a CSV file of two columns, x and y. Lines starting with `#` are comments, and a
 //! first line that is not numeric is taken as a header.
 
+use crate::config::points_toml;
+use crate::fit::curve_fit::fit_curve;
+use crate::io::plot::{self, Figure, Mark, Panel, Series};
+use crate::model::bezier::Point;
+use crate::model::curves::CurveKind;
+use crate::Error;
 use std::path::{Path, PathBuf};
-use workloop::config::points_toml;
-use workloop::fit::curve_fit::fit_curve;
-use workloop::io::plot::{self, Figure, Mark, Panel, Series};
-use workloop::model::bezier::Point;
-use workloop::model::curves::CurveKind;
-use workloop::Error;
 
 #[derive(Clone, Copy, clap::ValueEnum)]
 enum Curve {

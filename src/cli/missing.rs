@@ -1,8 +1,8 @@
 //! `workloop missing`.
 
+use crate::sweep::Sweep;
+use crate::Error;
 use std::path::PathBuf;
-use workloop::sweep::Sweep;
-use workloop::Error;
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -19,15 +19,14 @@ pub struct Args {
 /// (e.g. `0-2,5`); prints nothing (and says so on stderr) when every shard is done.
 pub fn run(a: Args) -> Result<(), Error> {
     let sweep = Sweep::from_file(&a.spec)?;
-    let (count, todo, skipped) =
-        workloop::sweep::merge::missing(&sweep, &a.shard_dir, a.shard_count)?;
+    let (count, todo, skipped) = crate::sweep::merge::missing(&sweep, &a.shard_dir, a.shard_count)?;
     for s in skipped {
         eprintln!("missing: skipped {s}");
     }
     if todo.is_empty() {
         eprintln!("missing: all {count} shards are done");
     } else {
-        println!("{}", workloop::sweep::merge::ranges(todo));
+        println!("{}", crate::sweep::merge::ranges(todo));
     }
     Ok(())
 }

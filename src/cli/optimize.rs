@@ -1,13 +1,13 @@
 //! `workloop optimize`: the oscillator and duty cycle that maximise P* (the paper's method).
 
+use crate::error::NumericalError;
+use crate::fit::oscillator::{self, FIXED};
+use crate::io::atomic::AtomicOutput;
+use crate::io::plot::{self, Figure, Mark, Panel, Series};
+use crate::Error;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
 use std::path::PathBuf;
-use workloop::error::NumericalError;
-use workloop::fit::oscillator::{self, FIXED};
-use workloop::io::atomic::AtomicOutput;
-use workloop::io::plot::{self, Figure, Mark, Panel, Series};
-use workloop::Error;
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -38,11 +38,11 @@ pub struct Args {
     polish: bool,
 }
 
-/// Polishes the CMA-ES optimum with the gradient (`workloop::reference::polish`) and adopts the
+/// Polishes the CMA-ES optimum with the gradient (`crate::reference::polish`) and adopts the
 /// result when it is better, re-evaluated at the search's own settings.
 fn polish(
-    exact: &workloop::config::LoadedConfig,
-    search: &workloop::config::LoadedConfig,
+    exact: &crate::config::LoadedConfig,
+    search: &crate::config::LoadedConfig,
     opt: &mut oscillator::Optimum,
 ) -> Result<(), Error> {
     let index = [0usize, 1, 2, 4]; // c1, c2, c3 and D in oscillator::bounds()
@@ -53,7 +53,7 @@ fn polish(
         .iter()
         .map(|&i| (bounds[i].lo, bounds[i].hi))
         .collect();
-    let r = workloop::reference::polish::polish(&start, &params, &b, 60, 1e-8)?;
+    let r = crate::reference::polish::polish(&start, &params, &b, 60, 1e-8)?;
     println!(
         "polish: P* {:.10} -> {:.10} W/kg in {} iterations ({}; scaled gradient {:.1e})",
         r.p_star_start, r.p_star, r.iterations, r.outcome, r.scaled_gradient
@@ -73,7 +73,7 @@ fn polish(
 }
 
 pub fn run(a: Args) -> Result<(), Error> {
-    let base = workloop::config::LoadedConfig::from_optional_file(a.config.as_deref(), &a.set)?;
+    let base = crate::config::LoadedConfig::from_optional_file(a.config.as_deref(), &a.set)?;
     let fixed: Vec<String> = FIXED.iter().map(|s| s.to_string()).collect();
     // The search's config (its loose tolerances) and the exact one (only the physics fixed),
     // each parsed once; the search then sets values on them.
@@ -162,7 +162,7 @@ pub fn run(a: Args) -> Result<(), Error> {
     );
     std::fs::write(toml_out.tmp_path(), text)
         .map_err(|e| Error::output_write(toml_out.path(), "", e))?;
-    workloop::io::optimize_h5::write_optimization(h5_out.tmp_path(), &params, &opt, a.seed)?;
+    crate::io::optimize_h5::write_optimization(h5_out.tmp_path(), &params, &opt, a.seed)?;
     let fig = Figure {
         panels: vec![Panel {
             title: "CMA-ES convergence".into(),

@@ -1,15 +1,14 @@
 //! `workloop reference`: the steady cycle and the run at the user's times on a ladder of
 //! tolerances, each number with its estimated error and correct digits.
 
+use crate::config::LoadedConfig;
+use crate::error::NumericalError;
+use crate::io::atomic::AtomicOutput;
+use crate::io::reference_h5::write_reference;
+use crate::reference::ladder::{reference, DEFAULT_RTOLS};
+use crate::reference::times::parse_times;
+use crate::Error;
 use std::path::PathBuf;
-use workloop::config::LoadedConfig;
-use workloop::error::NumericalError;
-use workloop::io::atomic::AtomicOutput;
-use workloop::io::reference_h5::write_reference;
-use workloop::model::Model;
-use workloop::reference::ladder::{reference, DEFAULT_RTOLS};
-use workloop::reference::times::parse_times;
-use workloop::Error;
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -36,7 +35,7 @@ pub struct Args {
     json: bool,
 }
 
-fn line(name: &str, units: &str, e: &workloop::reference::ladder::Estimate) -> String {
+fn line(name: &str, units: &str, e: &crate::reference::ladder::Estimate) -> String {
     if e.converged {
         format!(
             "{name:<14} {:.15e} {units} +- {:.1e}  ({} correct digits)\n",
@@ -53,7 +52,7 @@ fn line(name: &str, units: &str, e: &workloop::reference::ladder::Estimate) -> S
 pub fn run(a: Args) -> Result<(), Error> {
     let loaded = LoadedConfig::from_file(&a.config, &a.set)?;
     let model = loaded.build_model()?;
-    let settings = loaded.settings(&model);
+    let settings = loaded.settings(&*model);
     let times = match &a.times {
         Some(t) => parse_times(t)?,
         None => {
@@ -79,12 +78,12 @@ pub fn run(a: Args) -> Result<(), Error> {
         .as_deref()
         .map(|p| AtomicOutput::prepare(p, a.force))
         .transpose()?;
-    let r = reference(&model, &settings, &rtols, &times)?;
+    let r = reference(&*model, &settings, &rtols, &times)?;
     for w in &r.warnings {
         eprintln!("workloop: warning: {w}");
     }
     if let Some(out) = out {
-        write_reference(out.tmp_path(), &loaded, &model, &r)?;
+        write_reference(out.tmp_path(), &loaded, &*model, &r)?;
         let path = out.path().to_path_buf();
         out.commit()?;
         if !a.json {

@@ -1,11 +1,11 @@
 //! `workloop simulate`.
 
+use crate::config::LoadedConfig;
+use crate::error::NumericalError;
+use crate::io::atomic::AtomicOutput;
+use crate::io::{report, run_h5};
+use crate::Error;
 use std::path::PathBuf;
-use workloop::config::LoadedConfig;
-use workloop::error::NumericalError;
-use workloop::io::atomic::AtomicOutput;
-use workloop::io::{report, run_h5};
-use workloop::Error;
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -36,16 +36,16 @@ pub struct Args {
 pub fn run(a: Args) -> Result<(), Error> {
     let loaded = LoadedConfig::from_file(&a.config, &a.set)?;
     let model = loaded.build_model()?;
-    let settings = loaded.settings(&model);
+    let settings = loaded.settings(&*model);
     // Claim the output first: a path that cannot be written fails before any work is done.
     let out = a
         .output
         .as_deref()
         .map(|p| AtomicOutput::prepare(p, a.force))
         .transpose()?;
-    let result = workloop::sim::simulate(&model, &settings)?;
+    let result = crate::sim::simulate(&*model, &settings)?;
     if let Some(out) = out {
-        run_h5::write_run(out.tmp_path(), &loaded, &model, &settings, &result)?;
+        run_h5::write_run(out.tmp_path(), &loaded, &*model, &settings, &result)?;
         let path = out.path().to_path_buf();
         out.commit()?;
         if !a.json {
@@ -54,9 +54,9 @@ pub fn run(a: Args) -> Result<(), Error> {
     }
     let gradient = if a.gradient && result.steady {
         let y_star = result.last().state_start.clone();
-        let params = loaded.param_sens(&model);
-        Some(workloop::sim::gradient::gradient(
-            &model, &settings, &y_star, &params,
+        let params = loaded.param_sens(&*model);
+        Some(crate::sim::gradient::gradient(
+            &*model, &settings, &y_star, &params,
         )?)
     } else {
         if a.gradient {
@@ -71,7 +71,7 @@ pub fn run(a: Args) -> Result<(), Error> {
         );
     }
     if a.json {
-        let mut v = report::json_summary(&model, &result);
+        let mut v = report::json_summary(&*model, &result);
         if let Some(sh) = &result.shooting {
             v["shooting"] = serde_json::to_value(sh).expect("serialises");
         }
@@ -97,7 +97,7 @@ pub fn run(a: Args) -> Result<(), Error> {
         }
         println!("{v}");
     } else {
-        print!("{}", report::human_summary(&model, &result));
+        print!("{}", report::human_summary(&*model, &result));
         if let Some(sh) = &result.shooting {
             if sh.converged() {
                 let mult: Vec<String> = sh

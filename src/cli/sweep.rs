@@ -1,12 +1,12 @@
 //! `workloop sweep`.
 
+use crate::error::NumericalError;
+use crate::sweep::{run_sweep, Options, Progress, Shard, Sweep};
+use crate::Error;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
-use workloop::error::NumericalError;
-use workloop::sweep::{run_sweep, Options, Progress, Shard, Sweep};
-use workloop::Error;
 
 #[derive(clap::Args)]
 pub struct Args {

@@ -1,12 +1,12 @@
 //! `workloop table3`: the paper's 16 runs, Table 3 beside the paper's values, one HDF5 file
 //! with every run, and Figs 3 and 4 as PNG and SVG.
 
+use crate::io::atomic::AtomicOutput;
+use crate::io::plot::{self, Figure, Mark, Panel, Series};
+use crate::paper::{self, Row};
+use crate::Error;
 use serde_json::json;
 use std::path::{Path, PathBuf};
-use workloop::io::atomic::AtomicOutput;
-use workloop::io::plot::{self, Figure, Mark, Panel, Series};
-use workloop::paper::{self, Row};
-use workloop::Error;
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -178,13 +178,13 @@ fn dir_ready(dir: &Path) -> Result<(), Error> {
 }
 
 pub fn run(a: Args) -> Result<(), Error> {
-    let base = workloop::config::LoadedConfig::from_optional_file(a.config.as_deref(), &a.set)?;
+    let base = crate::config::LoadedConfig::from_optional_file(a.config.as_deref(), &a.set)?;
     dir_ready(&a.output)?;
     let h5 = AtomicOutput::prepare(&a.output.join("table3.h5"), a.force)?;
     let started = std::time::Instant::now();
     let rows = paper::run(&base)?;
     let secs = started.elapsed().as_secs_f64();
-    workloop::io::table3_h5::write_table3(h5.tmp_path(), &rows)?;
+    crate::io::table3_h5::write_table3(h5.tmp_path(), &rows)?;
     h5.commit()?;
     let mut written = vec![a.output.join("table3.h5")];
     written.extend(plot::save(&fig3(&rows), &a.output.join("fig3"), a.force)?);
@@ -228,7 +228,7 @@ pub fn run(a: Args) -> Result<(), Error> {
         eprintln!("wrote {}", p.display());
     }
     if unsteady > 0 {
-        return Err(workloop::error::NumericalError::RunsNotSteady {
+        return Err(crate::error::NumericalError::RunsNotSteady {
             what: "table3",
             unsteady,
             total: rows.len(),

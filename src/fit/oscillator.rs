@@ -69,7 +69,7 @@ pub fn p_star(base: &LoadedConfig, values: &[f64]) -> f64 {
     let run = || -> Result<f64, Error> {
         let lc = configure(base, values)?;
         let model = lc.build_model()?;
-        let r = crate::sim::simulate(&model, &lc.settings(&model))?;
+        let r = crate::sim::simulate(&*model, &lc.settings(&*model))?;
         Ok(if r.steady {
             r.p_star()
         } else {

@@ -133,6 +133,9 @@ pub(crate) fn write_all(
     }
     write_cycles(file, model, result)?;
     write_turns(file, model, result)?;
+    if let Some(sh) = &result.shooting {
+        write_shooting(file, sh)?;
+    }
     Ok(())
 }
 
@@ -493,6 +496,57 @@ fn write_turns(file: &Group, model: &dyn Model, result: &RunResult) -> H5Result<
         &lh,
         length.units,
         &format!("{} at the turn", length.long_name),
+    )?;
+    Ok(())
+}
+
+/// The Newton shooting of `solver.periodic = "shooting"`: how it ended, its residuals and the
+/// Floquet multipliers of the last iterate.
+fn write_shooting(file: &Group, sh: &crate::sim::shooting::ShootingResult) -> H5Result<()> {
+    let g = group(file, "shooting")?;
+    str_attr(&g, "outcome", &sh.outcome.to_string())?;
+    num_attr(&g, "converged", flag(sh.converged()))?;
+    num_attr(&g, "periods", i64::from(sh.periods))?;
+    num_attr(&g, "stable", flag(sh.stable))?;
+    let it = dimension(
+        &g,
+        "iterate",
+        &index_vec(sh.residuals.len()),
+        "1",
+        "Newton iterate (from 0)",
+    )?;
+    variable(
+        &g,
+        &it,
+        "residual",
+        &sh.residuals,
+        "1",
+        "largest scaled |y(T) - y(0)| of the iterate",
+    )?;
+    let mu = dimension(
+        &g,
+        "multiplier",
+        &index_vec(sh.floquet.len()),
+        "1",
+        "Floquet multiplier index, largest modulus first",
+    )?;
+    let re: Vec<f64> = sh.floquet.iter().map(|m| m.0).collect();
+    let im: Vec<f64> = sh.floquet.iter().map(|m| m.1).collect();
+    variable(
+        &g,
+        &mu,
+        "floquet_re",
+        &re,
+        "1",
+        "Floquet multiplier, real part",
+    )?;
+    variable(
+        &g,
+        &mu,
+        "floquet_im",
+        &im,
+        "1",
+        "Floquet multiplier, imaginary part",
     )?;
     Ok(())
 }

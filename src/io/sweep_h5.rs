@@ -45,7 +45,6 @@ use super::h5::{
 };
 use super::run_h5::write_series;
 use crate::error::Error;
-use crate::model::Model;
 use crate::model::Quantity;
 use crate::sim::TimeSeries;
 use crate::sweep::row::{float_column_names, float_columns, Row, Series, Status, INT_COLUMNS};

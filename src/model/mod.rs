@@ -115,6 +115,21 @@ pub trait Model: Send + Sync {
     fn d_rhs_d_param(&self, _k: usize, _y: &[f64], _u: f64, out: &mut [f64]) {
         out.fill(0.0);
     }
+    /// d(power)/d(theta_k) at (y, u), the direct dependence of the work's integrand on the
+    /// k-th of [`Model::sensitivity_params`]. Zero by default.
+    fn d_power_d_param(&self, _k: usize, _y: &[f64], _u: f64) -> f64 {
+        0.0
+    }
+    /// d(power)/du at (y, u), the direct dependence of the work's integrand on the
+    /// excitation. Zero by default.
+    fn d_power_d_u(&self, _y: &[f64], _u: f64) -> f64 {
+        0.0
+    }
+    /// d(m_m)/d(theta_k), theta_k the k-th of [`Model::sensitivity_params`]: P* = f W / m_m
+    /// depends on a parameter through the muscle mass too. Zero by default.
+    fn d_muscle_mass_d_param(&self, _k: usize) -> f64 {
+        0.0
+    }
     /// d(rhs)/du at (y, u), for derivatives by the excitation's amplitude. Zero by default.
     fn d_rhs_d_u(&self, _y: &[f64], _u: f64, out: &mut [f64]) {
         out.fill(0.0);

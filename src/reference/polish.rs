@@ -8,7 +8,7 @@
 
 use crate::config::LoadedConfig;
 use crate::error::{Error, NumericalError, Origin};
-use crate::model::{Model, Param};
+use crate::model::Param;
 use crate::sim::gradient::gradient;
 use crate::sim::period_map::gradient_params;
 use crate::sim::shooting::{shoot, ShootingOptions};
@@ -82,31 +82,31 @@ impl Evaluator<'_> {
             .collect();
         let lc = self.base.with_values(&values)?;
         let model = lc.build_model()?;
-        let settings = lc.settings(&model);
+        let settings = lc.settings(&*model);
         self.evaluations += 1;
         let mut sh = shoot(
-            &model,
+            &*model,
             &settings,
             &self.y_guess,
             &ShootingOptions::new(settings.steady_tol),
         );
         if !sh.converged() {
             sh = shoot(
-                &model,
+                &*model,
                 &settings,
-                &model.initial_state(),
+                &*model.initial_state(),
                 &ShootingOptions::new(settings.steady_tol),
             );
         }
         if !sh.converged() {
             return Err(NumericalError::NoPeriodicOrbit {
                 context: format!(" at theta = {theta:?}"),
-                reason: sh.outcome,
+                reason: sh.outcome.to_string(),
             }
             .into());
         }
         self.y_guess = sh.state.clone();
-        let g = gradient(&model, &settings, &sh.state, &lc.param_sens(&model))?;
+        let g = gradient(&*model, &settings, &sh.state, &lc.param_sens(&*model))?;
         Ok((g.p_star, self.idx.iter().map(|&i| g.d_p_star[i]).collect()))
     }
 }
@@ -126,7 +126,7 @@ pub fn polish(
         return Err(bad("give one (lo, hi) bound per parameter".into()));
     }
     let model0 = base.build_model()?;
-    let all = gradient_params(&model0);
+    let all = gradient_params(&*model0);
     let mut idx = Vec::new();
     for p in params {
         let i = all.iter().position(|q| q == p).ok_or_else(|| {

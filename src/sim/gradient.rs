@@ -9,7 +9,8 @@ use nalgebra::DMatrix;
 
 /// dP*/dtheta at a periodic orbit y* for [`gradient_params`]:
 /// dy*/dtheta = (I - M)^-1 dy(T)/dtheta, dW/dtheta = dW/dy0 dy*/dtheta + dW/dtheta|_y0,
-/// P* = f W / m_m (so d/df gets W / m_m more).
+/// P* = f W / m_m (so d/df gets W / m_m more, and a parameter that moves the muscle mass
+/// gets -P* (dm_m/dtheta) / m_m more).
 #[derive(Clone, Debug)]
 pub struct Gradient {
     /// The parameters, in the order of `d_p_star`.
@@ -44,9 +45,20 @@ pub fn gradient<M: Model + ?Sized>(
         .position(|p| *p == FREQUENCY)
         .expect("the gradient includes f");
     d[i_f] += pm.work / mass;
+    let p_star = f * pm.work / mass;
+    for (k, dk) in d
+        .iter_mut()
+        .enumerate()
+        .take(model.sensitivity_params().len())
+    {
+        let dm = model.d_muscle_mass_d_param(k);
+        if dm != 0.0 {
+            *dk -= p_star * dm / mass;
+        }
+    }
     Ok(Gradient {
         params: names,
         d_p_star: d,
-        p_star: f * pm.work / mass,
+        p_star,
     })
 }

@@ -128,11 +128,18 @@ impl<M: Model + ?Sized> OdeSystem for Augmented<'_, M> {
                     continue;
                 }
                 let mut d = std::mem::take(&mut self.tmp);
-                match term {
-                    Direct::Param(p) => self.model.d_rhs_d_param(p, &y[..n], self.u, &mut d[..n]),
-                    Direct::OnPhaseU => self.model.d_rhs_d_u(&y[..n], self.u, &mut d[..n]),
-                }
-                for i in 0..n {
+                // The direct terms of the states' and of the work's (power's) right-hand side.
+                d[n] = match term {
+                    Direct::Param(p) => {
+                        self.model.d_rhs_d_param(p, &y[..n], self.u, &mut d[..n]);
+                        self.model.d_power_d_param(p, &y[..n], self.u)
+                    }
+                    Direct::OnPhaseU => {
+                        self.model.d_rhs_d_u(&y[..n], self.u, &mut d[..n]);
+                        self.model.d_power_d_u(&y[..n], self.u)
+                    }
+                };
+                for i in 0..=n {
                     sdot[i] += d[i];
                 }
                 self.tmp = d;

@@ -119,8 +119,8 @@ pub fn run_one(sweep: &Sweep, run: u64, save_series: bool) -> Row {
     let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         let config = sweep.config(run)?;
         let model = config.build_model()?;
-        let settings = config.settings(&model);
-        crate::sim::simulate(&model, &settings)
+        let settings = config.settings(&*model);
+        crate::sim::simulate(&*model, &settings)
     }));
     match outcome {
         Ok(Ok(r)) => Row::from_result(run, &r, save_series),

@@ -340,13 +340,11 @@ impl Sweep {
 
     /// The observables of the sweep's model (the time-series columns).
     pub fn observables(&self) -> Result<Vec<crate::model::Quantity>, Error> {
-        use crate::model::Model;
         Ok(self.config(0)?.build_model()?.observables().to_vec())
     }
 
     /// The observables the sweep's work loops are measured on: (length, velocity).
     pub fn work_loop(&self) -> Result<(crate::model::Quantity, crate::model::Quantity), Error> {
-        use crate::model::Model;
         let model = self.config(0)?.build_model()?;
         let (q, axes) = (model.observables(), model.work_loop());
         Ok((q[axes.length], q[axes.velocity]))

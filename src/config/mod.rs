@@ -22,9 +22,14 @@ use crate::solver::SolverOptions;
 use crate::solver::{Method, Nonlinear};
 use serde::{Deserialize, Serialize};
 
+pub mod formulation;
+
+/// A configuration file, section by section (every key has a default).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Config {
+    /// `[model]`: which formulation, and its own table.
+    pub model: ModelSection,
     pub muscle: MuscleSection,
     pub oscillator: OscillatorSection,
     pub excitation: ExcitationSection,
@@ -32,6 +37,28 @@ pub struct Config {
     pub curves: CurvesSection,
     pub solver: SolverSection,
     pub output: OutputSection,
+}
+
+/// `[model]`: the formulation (`formulation = "root"` by default, the paper's model) and
+/// its own table `[model.NAME]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct ModelSection {
+    /// The formulation's name ([`formulation::names`]).
+    pub formulation: String,
+    /// `[model.NAME]` tables, checked against the formulation in [`LoadedConfig`]'s
+    /// validation (only the selected formulation's may be given).
+    #[serde(flatten)]
+    pub tables: toml::Table,
+}
+
+impl Default for ModelSection {
+    fn default() -> Self {
+        ModelSection {
+            formulation: formulation::ROOT.into(),
+            tables: toml::Table::new(),
+        }
+    }
 }
 
 /// `[muscle]`: root-model muscle (Table 1).
@@ -590,7 +617,40 @@ impl LoadedConfig {
         )
     }
 
-    /// Every parameter declared by the model and the excitation, in config order.
+    /// The selected formulation and its table, when `p` is one of its parameters.
+    fn formulation_table(
+        &self,
+        p: &Param,
+    ) -> Option<(&'static dyn formulation::Formulation, toml::Table)> {
+        let f = formulation::find(&self.config.model.formulation)?;
+        if !f.params().contains(p) {
+            return None;
+        }
+        let table = match self.config.model.tables.get(f.name()) {
+            Some(toml::Value::Table(t)) => t.clone(),
+            _ => toml::Table::new(),
+        };
+        Some((f, table))
+    }
+
+    /// The selected formulation (known after validation).
+    pub fn formulation(&self) -> &'static dyn formulation::Formulation {
+        formulation::find(&self.config.model.formulation).expect("validated formulation")
+    }
+
+    /// Every scalar parameter this configuration has: the selected formulation's, then the
+    /// excitation's.
+    pub fn params(&self) -> Vec<Param> {
+        let f = self.formulation();
+        let own: Vec<Param> = if f.name() == formulation::ROOT {
+            MUSCLE_PARAMS.into_iter().chain(OSCILLATOR_PARAMS).collect()
+        } else {
+            f.params().to_vec()
+        };
+        own.into_iter().chain(EXCITATION_PARAMS).collect()
+    }
+
+    /// Every parameter of the root model's sections and the excitation, in config order.
     pub fn declared_params() -> impl Iterator<Item = Param> {
         MUSCLE_PARAMS
             .into_iter()
@@ -601,6 +661,9 @@ impl LoadedConfig {
     /// The value of a declared parameter as used: given, or its default (tau_act from
     /// Table 1, f_d retuned to f or the shipped optimum). None for an undeclared one.
     pub fn get(&self, p: &Param) -> Option<f64> {
+        if let Some((f, table)) = self.formulation_table(p) {
+            return f.get(&table, p);
+        }
         if *p == TAU_ACT {
             return self.tau_act().ok();
         }
@@ -615,14 +678,27 @@ impl LoadedConfig {
     pub fn with_values(&self, values: &[(Param, f64)]) -> Result<LoadedConfig, Error> {
         let mut c = self.clone();
         for (p, v) in values {
-            let slot = c.config.slot(p).ok_or_else(|| {
-                Error::config(
-                    Origin::Set(format!("{}={v:e}", p.key)),
-                    Some(p.key),
-                    format!("{} is not a parameter of this model", p.key),
-                )
-            })?;
-            slot.set(*v);
+            if let Some((f, _)) = c.formulation_table(p) {
+                let key = p.key.rsplit('.').next().unwrap_or(p.key);
+                let table = c
+                    .config
+                    .model
+                    .tables
+                    .entry(f.name())
+                    .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+                if let Some(t) = table.as_table_mut() {
+                    t.insert(key.to_string(), toml::Value::Float(*v));
+                }
+            } else {
+                let slot = c.config.slot(p).ok_or_else(|| {
+                    Error::config(
+                        Origin::Set(format!("{}={v:e}", p.key)),
+                        Some(p.key),
+                        format!("{} is not a parameter of this model", p.key),
+                    )
+                })?;
+                slot.set(*v);
+            }
             c.assigned.push((*p, *v));
         }
         c.validate()?;
@@ -631,6 +707,27 @@ impl LoadedConfig {
 
     fn validate(&self) -> Result<(), Error> {
         let c = &self.config;
+        let name = &c.model.formulation;
+        let Some(f) = formulation::find(name) else {
+            return Err(self.bad(
+                "model.formulation",
+                format!("{name:?}"),
+                &format!("must be one of {:?}", formulation::names()),
+            ));
+        };
+        for (k, v) in &c.model.tables {
+            if k != f.name() || !v.is_table() {
+                let key = format!("model.{k}");
+                return Err(Error::config(
+                    self.origin(&key),
+                    Some(&key),
+                    format!(
+                        "{key}: not allowed here: [model] takes `formulation` and the table of the selected formulation, [model.{}]",
+                        f.name()
+                    ),
+                ));
+            }
+        }
         let positive = |key: &str, v: f64| -> Result<(), Error> {
             if v.is_finite() && v > 0.0 {
                 Ok(())
@@ -732,7 +829,26 @@ impl LoadedConfig {
                 "must be >= 2",
             ));
         }
-        self.validate_derived()
+        if f.name() == formulation::ROOT {
+            self.validate_derived()?;
+        } else {
+            let table = match c.model.tables.get(f.name()) {
+                Some(toml::Value::Table(t)) => t.clone(),
+                _ => toml::Table::new(),
+            };
+            f.build(&table, self).map(drop).map_err(|e| {
+                let key = match &e.key {
+                    Some(k) => format!("model.{}.{k}", f.name()),
+                    None => format!("model.{}", f.name()),
+                };
+                Error::config(
+                    self.origin(&key),
+                    Some(&key),
+                    format!("{key}: {}", e.message),
+                )
+            })?;
+        }
+        self.validate_excitation()
     }
 
     /// Every value may be in range while what is computed from them is not (l0 = 1e308 gives
@@ -740,7 +856,7 @@ impl LoadedConfig {
     /// of the excitation must be long enough to tell its edges apart.
     fn validate_derived(&self) -> Result<(), Error> {
         let c = &self.config;
-        let model = self.build_model()?;
+        let model = self.build_root()?;
         let g = model.muscle.geometry;
         let o = model.oscillator;
         let from_muscle = "muscle.l0, muscle.sigma0, muscle.rho, muscle.aspect_ratio, muscle.strain_rate_max, scaling.lambda";
@@ -774,6 +890,12 @@ impl LoadedConfig {
                 "gives a non-finite x0",
             ));
         }
+        Ok(())
+    }
+
+    /// Each phase of the excitation must be long enough to tell its edges apart.
+    fn validate_excitation(&self) -> Result<(), Error> {
+        let c = &self.config;
         // The shorter phase, in seconds, against the resolution of the times of late cycles.
         let e = &c.excitation;
         let phase = e.duty.min(1.0 - e.duty) / e.frequency;
@@ -839,9 +961,39 @@ impl LoadedConfig {
         }
     }
 
-    /// The model this configuration describes.
-    pub fn build_model(&self) -> Result<MuscleOscillator, Error> {
+    /// The model this configuration describes: the selected formulation's.
+    pub fn build_model(&self) -> Result<Box<dyn Model>, Error> {
+        let f = self.formulation();
+        if f.name() == formulation::ROOT {
+            return Ok(Box::new(self.build_root()?));
+        }
+        let table = match self.config.model.tables.get(f.name()) {
+            Some(toml::Value::Table(t)) => t.clone(),
+            _ => toml::Table::new(),
+        };
+        f.build(&table, self).map_err(|e| {
+            Error::config(
+                Origin::File(self.source_name.clone()),
+                e.key.as_deref(),
+                e.message,
+            )
+        })
+    }
+
+    /// The root model of the paper ([`formulation::Root`]), for what is specific to it (its
+    /// curves, Table 3). An error when the config selects another formulation.
+    pub fn build_root(&self) -> Result<MuscleOscillator, Error> {
         let c = &self.config;
+        if c.model.formulation != formulation::ROOT {
+            return Err(Error::config(
+                self.origin("model.formulation"),
+                Some("model.formulation"),
+                format!(
+                    "model.formulation = {:?}: this needs the root model (formulation = \"root\")",
+                    c.model.formulation
+                ),
+            ));
+        }
         let m = &c.muscle;
         let params = MuscleParams {
             l0: m.l0,

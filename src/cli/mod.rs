@@ -1,4 +1,6 @@
-//! The `workloop` command line: one module per subcommand.
+//! The `workloop` command line: one module per subcommand. It lives in the library so that
+//! it can be run in-process ([`run`]), for example by a test that registers a formulation of
+//! its own ([`crate::config::formulation::register`]).
 
 mod compare;
 mod curves;
@@ -12,6 +14,7 @@ mod sweep;
 mod table3;
 
 use clap::{Parser, Subcommand};
+use std::ffi::OsString;
 use std::process::ExitCode;
 
 #[derive(Parser)]
@@ -49,8 +52,26 @@ enum Command {
     Table3(table3::Args),
 }
 
-fn main() -> ExitCode {
-    let cli = Cli::parse();
+/// The command line of this process (`std::env::args_os`).
+pub fn main() -> ExitCode {
+    run(std::env::args_os())
+}
+
+/// Runs the command line `args` (the first is the program name) in this process: prints
+/// what the command prints, and returns its exit status (decided by
+/// [`crate::Error::exit_code`]; clap's own for usage errors and `--help`).
+pub fn run<I, T>(args: I) -> ExitCode
+where
+    I: IntoIterator<Item = T>,
+    T: Into<OsString> + Clone,
+{
+    let cli = match Cli::try_parse_from(args) {
+        Ok(cli) => cli,
+        Err(e) => {
+            let _ = e.print();
+            return ExitCode::from(u8::try_from(e.exit_code()).unwrap_or(2));
+        }
+    };
     let outcome = match cli.command {
         Command::Sweep(a) => sweep::run(a),
         Command::Merge(a) => merge::run(a),

@@ -1,0 +1,127 @@
+//! Formulations: the models a config can select, `[model] formulation = "NAME"`, each with
+//! its own table `[model.NAME]` and its declared parameters (keys `model.NAME.KEY`).
+//!
+//! The root model of the paper is built in (`"root"`; its table is the `[muscle]`,
+//! `[oscillator]`, `[curves]` and `[scaling]` sections, for compatibility). Another
+//! formulation is a type implementing [`Formulation`], in its own file, listed in
+//! [`BUILT_IN`] or added at run time with [`register`] (a test's own model, for example).
+//! The simulation, the reference ladder, shooting, gradients, sweeps and the writers need
+//! nothing else: they see a [`Model`].
+
+use super::LoadedConfig;
+use crate::model::{Model, Param};
+use std::sync::RwLock;
+
+/// A problem with a formulation's table: the key (under `model.NAME.`) and what is wrong
+/// and what is allowed.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct TableError {
+    /// The key inside the table, when the problem is about one.
+    pub key: Option<String>,
+    /// What is wrong, and what is allowed.
+    pub message: String,
+}
+
+impl TableError {
+    /// A problem with `key`.
+    pub fn at(key: &str, message: impl Into<String>) -> Self {
+        TableError {
+            key: Some(key.to_string()),
+            message: message.into(),
+        }
+    }
+}
+
+/// A model the config can select.
+pub trait Formulation: Send + Sync + 'static {
+    /// Its name, as given in `[model] formulation = "..."`.
+    fn name(&self) -> &'static str;
+    /// One line: what it is.
+    fn summary(&self) -> &'static str;
+    /// The parameters of its table, with keys `model.NAME.KEY`.
+    fn params(&self) -> &'static [Param];
+    /// Checks its table (unknown keys are errors; values against their domains; nothing is
+    /// clamped) and builds the model. `table` is `[model.NAME]` (empty when absent);
+    /// `config` is the whole configuration, for formulations built on the root muscle.
+    fn build(
+        &self,
+        table: &toml::Table,
+        config: &LoadedConfig,
+    ) -> Result<Box<dyn Model>, TableError>;
+    /// The value of one of its [`Formulation::params`] in `table`: given, or its default.
+    fn get(&self, table: &toml::Table, p: &Param) -> Option<f64>;
+}
+
+/// The paper's model: a Hill-type muscle in series with a critically damped oscillator.
+pub struct Root;
+
+/// The root formulation's name.
+pub const ROOT: &str = "root";
+
+impl Formulation for Root {
+    fn name(&self) -> &'static str {
+        ROOT
+    }
+    fn summary(&self) -> &'static str {
+        "Hill-type muscle in series with a critically damped oscillator (Ross, Nigam & Wakeling 2018)"
+    }
+    fn params(&self) -> &'static [Param] {
+        // Its parameters live in the [muscle] and [oscillator] sections: see
+        // LoadedConfig::declared_params.
+        &[]
+    }
+    fn build(
+        &self,
+        _table: &toml::Table,
+        config: &LoadedConfig,
+    ) -> Result<Box<dyn Model>, TableError> {
+        config
+            .build_root()
+            .map(|m| Box::new(m) as Box<dyn Model>)
+            .map_err(|e| TableError {
+                key: None,
+                message: e.render(),
+            })
+    }
+    fn get(&self, _table: &toml::Table, _p: &Param) -> Option<f64> {
+        None
+    }
+}
+
+/// The formulations every build has.
+pub const BUILT_IN: &[&dyn Formulation] = &[&Root];
+
+static REGISTERED: RwLock<Vec<&'static dyn Formulation>> = RwLock::new(Vec::new());
+
+/// Adds a formulation for this process. Refused (returns false) when the name is taken.
+pub fn register(f: &'static dyn Formulation) -> bool {
+    let mut r = REGISTERED.write().unwrap_or_else(|e| e.into_inner());
+    if find_in(&r, f.name()).is_some() {
+        return false;
+    }
+    r.push(f);
+    true
+}
+
+fn find_in(
+    registered: &[&'static dyn Formulation],
+    name: &str,
+) -> Option<&'static dyn Formulation> {
+    BUILT_IN
+        .iter()
+        .chain(registered.iter())
+        .find(|f| f.name() == name)
+        .copied()
+}
+
+/// The formulation named `name`, built in or registered.
+pub fn find(name: &str) -> Option<&'static dyn Formulation> {
+    let r = REGISTERED.read().unwrap_or_else(|e| e.into_inner());
+    find_in(&r, name)
+}
+
+/// The names of every formulation, built in first.
+pub fn names() -> Vec<&'static str> {
+    let r = REGISTERED.read().unwrap_or_else(|e| e.into_inner());
+    BUILT_IN.iter().chain(r.iter()).map(|f| f.name()).collect()
+}
