@@ -610,6 +610,9 @@ fn a_two_point_sweep_of_a_formulation_parameter() {
     // P* grows with F^2 (linear system).
     assert!((p[1] / p[0] - 4.0).abs() < 1e-6);
     assert!(runs.link_exists("xn_min") && runs.link_exists("vn_max"));
+    // The varied key is labelled with its declaration's units.
+    let key = runs.dataset("model.driven_oscillator.force").unwrap();
+    assert_eq!(str_attr(&key, "units"), "N");
 }
 
 #[test]

@@ -126,6 +126,7 @@ pub fn run(a: Args) -> Result<(), Error> {
         opt.evaluations.len() as f64 / secs,
         a.seed
     );
+    println!("stopped: {:?}", opt.stopped);
     for (p, v) in params.iter().zip(&opt.values) {
         println!("  {} = {v:.10}", p.key);
     }

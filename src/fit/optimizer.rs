@@ -25,6 +25,8 @@ pub struct Maximum {
     pub evaluations: usize,
     /// Best value so far after each generation.
     pub history: Vec<(usize, f64)>,
+    /// Why CMA-ES stopped (the evaluation limit, or one of its convergence tests).
+    pub stopped: Vec<cmaes::TerminationReason>,
 }
 
 fn project(z: &DVector<f64>) -> (Vec<f64>, f64) {
@@ -89,7 +91,7 @@ where
         .tol_x(1e-12)
         .build(objective)
         .expect("valid CMA-ES options");
-    loop {
+    let stopped = loop {
         let done = if parallel {
             state.next_parallel()
         } else {
@@ -98,10 +100,10 @@ where
         let (v, _, n) = best.lock().unwrap().clone();
         history.push((n, v));
         on_generation(n, v);
-        if done.is_some() {
-            break;
+        if let Some(t) = done {
+            break t.reasons;
         }
-    }
+    };
     drop(state);
     let (mut value, mut z, mut evaluations) = best.into_inner().unwrap();
     // A coordinate the search drove to within 1e-6 of a bound is put on the bound, when
@@ -130,5 +132,6 @@ where
         value,
         evaluations,
         history,
+        stopped,
     }
 }

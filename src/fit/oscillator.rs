@@ -96,6 +96,8 @@ pub struct Optimum {
     pub evaluations: Vec<Evaluation>,
     /// Best P* after each generation, with the evaluations so far.
     pub history: Vec<(usize, f64)>,
+    /// Why the search stopped.
+    pub stopped: Vec<cmaes::TerminationReason>,
 }
 
 /// Maximises P* over [`bounds`] from the base config's values (`base` as made by
@@ -158,6 +160,7 @@ pub fn optimize(
         p_star: best.value,
         evaluations: done.into_inner().unwrap(),
         history: best.history,
+        stopped: best.stopped,
     }
 }
 

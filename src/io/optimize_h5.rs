@@ -11,7 +11,7 @@
 //!                      best_p_star (W kg-1)
 //! ```
 
-use super::h5::{create_file, dimension, group, num_attr, provenance_attrs, variable};
+use super::h5::{create_file, dimension, group, num_attr, provenance_attrs, str_attr, variable};
 use crate::error::Error;
 use crate::fit::oscillator::Optimum;
 use crate::model::Param;
@@ -31,6 +31,7 @@ pub fn write_optimization(
         )?;
         num_attr(file, "seed", seed as i64)?;
         num_attr(file, "p_star", opt.p_star)?;
+        str_attr(file, "stopped", &format!("{:?}", opt.stopped))?;
         for (p, v) in params.iter().zip(&opt.values) {
             num_attr(file, p.name, *v)?;
         }

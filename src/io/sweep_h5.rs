@@ -45,7 +45,7 @@ use super::h5::{
 };
 use super::run_h5::write_series;
 use crate::error::Error;
-use crate::model::Quantity;
+use crate::model::{Param, Quantity};
 use crate::sim::TimeSeries;
 use crate::sweep::row::{float_column_names, float_columns, Row, Series, Status, INT_COLUMNS};
 use crate::sweep::spec::{Sweep, ValueKind};
@@ -80,6 +80,7 @@ pub fn write_sweep(
         vec![]
     };
     let work_loop = sweep.work_loop()?;
+    let params = sweep.config(0)?.params();
     create_file(path, |file| {
         write_all(
             file,
@@ -87,7 +88,7 @@ pub fn write_sweep(
             shard,
             rows,
             (save_series, grid),
-            &quantities,
+            (&quantities, &params),
             &work_loop,
         )
     })
@@ -99,7 +100,7 @@ fn write_all(
     shard: Shard,
     rows: &[Option<Row>],
     (save_series, grid): (bool, bool),
-    quantities: &[Quantity],
+    (quantities, params): (&[Quantity], &[Param]),
     work_loop: &(Quantity, Quantity),
 ) -> H5Result<()> {
     let (start, stop) = shard.range(sweep.runs);
@@ -137,7 +138,7 @@ fn write_all(
         for d in &a.dims {
             let idx: Vec<usize> = (start..stop).map(|i| sweep.indices(i)[k]).collect();
             let long = format!("config key {} (varied)", d.key);
-            key_variable(&g, &run, &d.key, d, &idx, &long)?;
+            key_variable(&g, &run, &d.key, d, &idx, (&long, params))?;
         }
     }
     str_attr(
@@ -173,14 +174,22 @@ fn write_all(
                         &d.key,
                         d,
                         &all,
-                        &format!("config key {} (zipped along {})", d.key, a.name),
+                        (
+                            &format!("config key {} (zipped along {})", d.key, a.name),
+                            params,
+                        ),
                     )?;
                 }
                 scales.push(dim);
             } else {
                 let d = &a.dims[0];
                 let ds = key_variable_raw(&gg, &a.name, d, &all)?;
-                cf_attrs(&ds, "1", &format!("config key {} (varied)", d.key))?;
+                key_attrs(
+                    &ds,
+                    &d.key,
+                    &format!("config key {} (varied)", d.key),
+                    params,
+                )?;
                 mark_scale(&ds, &a.name)?;
                 scales.push(ds);
             }
@@ -333,16 +342,25 @@ fn key_variable_raw(
     })
 }
 
+/// The CF attributes of a varied key's variable: a declared parameter's units and meaning,
+/// else "1" and `long_name`.
+fn key_attrs(ds: &Dataset, key: &str, long_name: &str, params: &[Param]) -> H5Result<()> {
+    match params.iter().find(|p| p.key == key) {
+        Some(p) => cf_attrs(ds, p.units, &format!("{} ({long_name})", p.long_name)),
+        None => cf_attrs(ds, "1", long_name),
+    }
+}
+
 fn key_variable(
     g: &Group,
     dim: &Dataset,
     name: &str,
     d: &crate::sweep::spec::Dim,
     idx: &[usize],
-    long_name: &str,
+    (long_name, params): (&str, &[Param]),
 ) -> H5Result<()> {
     let ds = key_variable_raw(g, name, d, idx)?;
-    cf_attrs(&ds, "1", long_name)?;
+    key_attrs(&ds, name, long_name, params)?;
     attach(&ds, dim, 0)
 }
 
