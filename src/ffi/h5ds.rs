@@ -23,16 +23,16 @@ extern "C" {
 
 /// The message of the HDF5 error stack left by a failed call, if any.
 fn hdf5_message() -> String {
-    match ::hdf5::Error::query() {
+    match hdf5::Error::query() {
         Ok(e) | Err(e) => e.to_string(),
     }
 }
 
 /// Marks `ds` as a dimension scale named `name`.
-pub fn set_scale(ds: &::hdf5::Dataset, name: &str) -> Result<(), String> {
+pub fn set_scale(ds: &hdf5::Dataset, name: &str) -> Result<(), String> {
     let cname = CString::new(name)
         .map_err(|_| format!("dimension name {name:?} contains a NUL character"))?;
-    ::hdf5::sync::sync(|| {
+    hdf5::sync::sync(|| {
         // SAFETY: `ds.id()` is a valid dataset identifier for as long as `ds` lives (it is
         // borrowed for the whole call), `cname` is a NUL-terminated string that outlives the
         // call, and the library lock is held.
@@ -50,12 +50,8 @@ pub fn set_scale(ds: &::hdf5::Dataset, name: &str) -> Result<(), String> {
 }
 
 /// Attaches the dimension scale `scale` to axis `dim` of `var`.
-pub fn attach_scale(
-    var: &::hdf5::Dataset,
-    scale: &::hdf5::Dataset,
-    dim: u32,
-) -> Result<(), String> {
-    ::hdf5::sync::sync(|| {
+pub fn attach_scale(var: &hdf5::Dataset, scale: &hdf5::Dataset, dim: u32) -> Result<(), String> {
+    hdf5::sync::sync(|| {
         // SAFETY: both identifiers are valid datasets for as long as the borrows live, and the
         // library lock is held.
         let status = unsafe { H5DSattach_scale(var.id(), scale.id(), dim as c_uint) };

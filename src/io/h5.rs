@@ -5,14 +5,14 @@
 
 use std::path::Path;
 
-use ::hdf5::types::VarLenUnicode;
-use ::hdf5::{Dataset, File, Group, H5Type, Location};
+use hdf5::types::VarLenUnicode;
+use hdf5::{Dataset, File, Group, H5Type, Location};
 
 use crate::error::Error;
 use crate::ffi::h5ds;
 
 /// The result of an HDF5 call inside a writer.
-pub type H5Result<T> = ::hdf5::Result<T>;
+pub type H5Result<T> = hdf5::Result<T>;
 
 /// The paper the model comes from, as stored in the root attribute `model`.
 pub const MODEL_REFERENCE: &str = "Ross, Nigam & Wakeling 2018, PLoS Comput Biol 14(4): e1006123";
@@ -29,13 +29,13 @@ fn label(what: &str) -> String {
 /// An HDF5 failure while `what` (may be empty) for the output `path`, as an [`Error`]: with
 /// [`read_error`], the one place where an HDF5 failure becomes this crate's error.
 #[cold]
-pub fn write_error(path: &Path, what: &str, e: ::hdf5::Error) -> Error {
+pub fn write_error(path: &Path, what: &str, e: hdf5::Error) -> Error {
     Error::output_write(path, label(what), e.to_string())
 }
 
 /// An HDF5 failure while `what` (may be empty) for the input `path`, as an [`Error`].
 #[cold]
-pub fn read_error(path: &Path, what: &str, e: ::hdf5::Error) -> Error {
+pub fn read_error(path: &Path, what: &str, e: hdf5::Error) -> Error {
     Error::input_from(path, label(what), e.to_string())
 }
 
@@ -72,7 +72,7 @@ pub(crate) fn context<T, E: std::fmt::Display>(
     r: Result<T, E>,
     what: impl FnOnce() -> String,
 ) -> H5Result<T> {
-    r.map_err(|e| ::hdf5::Error::from(format!("{}: {e}", what())))
+    r.map_err(|e| hdf5::Error::from(format!("{}: {e}", what())))
 }
 
 pub(crate) fn child_path(loc: &Location, name: &str) -> String {

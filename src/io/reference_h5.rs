@@ -32,7 +32,7 @@ use crate::error::Error;
 use crate::model::Model;
 use crate::reference::compare::StateSeries;
 use crate::reference::ladder::Reference;
-use ::hdf5::File;
+use hdf5::File;
 use std::path::Path;
 
 /// The `format` attribute of a reference file.
@@ -53,7 +53,7 @@ fn write_all(
     config: &LoadedConfig,
     model: &dyn Model,
     r: &Reference,
-) -> ::hdf5::Result<()> {
+) -> hdf5::Result<()> {
     provenance_attrs(
         file,
         "Reference solution of the muscle-oscillator work loop, with certified error estimates",
@@ -190,7 +190,7 @@ fn write_all(
     Ok(())
 }
 
-fn h5err(path: &Path) -> impl Fn(::hdf5::Error) -> Error + '_ {
+fn h5err(path: &Path) -> impl Fn(hdf5::Error) -> Error + '_ {
     move |e| read_error(path, "", e)
 }
 
@@ -200,7 +200,7 @@ pub fn read_reference(path: &Path) -> Result<StateSeries, Error> {
     let file = File::open(path).map_err(&e)?;
     let format: String = file
         .attr("format")
-        .and_then(|a| a.read_scalar::<::hdf5::types::VarLenUnicode>())
+        .and_then(|a| a.read_scalar::<hdf5::types::VarLenUnicode>())
         .map(|s| s.as_str().to_string())
         .unwrap_or_default();
     if format != FORMAT {
@@ -214,7 +214,7 @@ pub fn read_reference(path: &Path) -> Result<StateSeries, Error> {
     let g = file.group("series").map_err(&e)?;
     let names: String = g
         .attr("names")
-        .and_then(|a| a.read_scalar::<::hdf5::types::VarLenUnicode>())
+        .and_then(|a| a.read_scalar::<hdf5::types::VarLenUnicode>())
         .map(|s| s.as_str().to_string())
         .map_err(&e)?;
     let t: Vec<f64> = g.dataset("time").and_then(|d| d.read_raw()).map_err(&e)?;
@@ -235,9 +235,9 @@ pub fn read_reference(path: &Path) -> Result<StateSeries, Error> {
 /// Reads another integrator's HDF5 output: 1-D f64 datasets `t` or `time` and the `wanted`
 /// states (those present), in `/series` if there is one, else at the root.
 pub fn read_other_h5(path: &Path, wanted: &[String]) -> Result<StateSeries, Error> {
-    let e = |err: ::hdf5::Error| read_error(path, "", err);
-    let file = ::hdf5::File::open(path).map_err(e)?;
-    let root: ::hdf5::Group = if file.link_exists("series") {
+    let e = |err: hdf5::Error| read_error(path, "", err);
+    let file = hdf5::File::open(path).map_err(e)?;
+    let root: hdf5::Group = if file.link_exists("series") {
         file.group("series").map_err(e)?
     } else {
         file.group("/").map_err(e)?

@@ -80,7 +80,7 @@
 
 use std::path::Path;
 
-use ::hdf5::Group;
+use hdf5::Group;
 
 use super::h5::{
     array_attr, create_file, dimension, flag, group, index_vec, num_attr, provenance_attrs, scalar,
@@ -222,7 +222,7 @@ fn serde_name<T: serde::Serialize>(value: &T) -> H5Result<String> {
     match serde_json::to_value(value) {
         Ok(serde_json::Value::String(s)) => Ok(s),
         Ok(other) => Ok(other.to_string()),
-        Err(e) => Err(::hdf5::Error::from(format!(
+        Err(e) => Err(hdf5::Error::from(format!(
             "cannot name a solver option: {e}"
         ))),
     }
@@ -318,7 +318,7 @@ pub(crate) fn write_series(file: &Group, name: &str, series: &TimeSeries) -> H5R
         && series.columns.len() == series.quantities.len()
         && series.columns.iter().all(|c| c.len() == n);
     if !same_length {
-        return Err(::hdf5::Error::from(format!(
+        return Err(hdf5::Error::from(format!(
             "{}: time series columns of unequal length",
             g.name()
         )));
@@ -436,7 +436,7 @@ fn write_cycles(file: &Group, model: &dyn Model, result: &RunResult) -> H5Result
             cs.iter()
                 .map(|c| {
                     state(c).get(i).copied().ok_or_else(|| {
-                        ::hdf5::Error::from(format!(
+                        hdf5::Error::from(format!(
                             "cycle {}: state has no component {i} ({})",
                             c.index, q.name
                         ))

@@ -50,8 +50,8 @@ use crate::sim::TimeSeries;
 use crate::sweep::row::{float_column_names, float_columns, Row, Series, Status, INT_COLUMNS};
 use crate::sweep::spec::{Sweep, ValueKind};
 use crate::sweep::Shard;
-use ::hdf5::types::VarLenUnicode;
-use ::hdf5::{Dataset, File, Group, H5Type};
+use hdf5::types::VarLenUnicode;
+use hdf5::{Dataset, File, Group, H5Type};
 use ndarray::{ArrayD, IxDyn};
 use std::path::Path;
 
@@ -150,7 +150,7 @@ fn write_all(
 
     if grid {
         if shard.count != 1 {
-            return Err(::hdf5::Error::from(
+            return Err(hdf5::Error::from(
                 "--grid needs the whole sweep (merge the shards with --grid)",
             ));
         }
@@ -380,12 +380,12 @@ pub struct SweepFile {
     pub rows: Vec<Row>,
 }
 
-fn read_attr_str(loc: &::hdf5::Location, name: &str) -> H5Result<String> {
+fn read_attr_str(loc: &hdf5::Location, name: &str) -> H5Result<String> {
     let v: VarLenUnicode = loc.attr(name)?.read_scalar()?;
     Ok(v.as_str().to_string())
 }
 
-fn read_attr_i64(loc: &::hdf5::Location, name: &str) -> H5Result<i64> {
+fn read_attr_i64(loc: &hdf5::Location, name: &str) -> H5Result<i64> {
     loc.attr(name)?.read_scalar::<i64>()
 }
 
@@ -429,7 +429,7 @@ fn read_rows(file: &File, save_series: bool) -> H5Result<Vec<Row>> {
     // The names of the work loop's observables, as the writer stored them.
     let axes = read_attr_str(&g, "work_loop")?;
     let (length, velocity) = axes.split_once(' ').ok_or_else(|| {
-        ::hdf5::Error::from(format!("runs: work_loop = {axes:?}: expected two names"))
+        hdf5::Error::from(format!("runs: work_loop = {axes:?}: expected two names"))
     })?;
     let floats: Vec<Vec<f64>> = float_column_names(length, velocity)
         .iter()
@@ -452,7 +452,7 @@ fn read_rows(file: &File, save_series: bool) -> H5Result<Vec<Row>> {
     let mut rows = Vec::new();
     for (i, &r) in run.iter().enumerate() {
         let st = Status::from_name(status[i].as_str()).ok_or_else(|| {
-            ::hdf5::Error::from(format!("run {r}: unknown status {}", status[i].as_str()))
+            hdf5::Error::from(format!("run {r}: unknown status {}", status[i].as_str()))
         })?;
         if st == Status::Pending {
             continue;
@@ -490,7 +490,7 @@ fn read_series(g: &Group) -> H5Result<Series> {
     // The observables, in the model's order (the file's member order is alphabetical).
     let model = crate::config::LoadedConfig::defaults()
         .build_model()
-        .map_err(|e| ::hdf5::Error::from(e.to_string()))?;
+        .map_err(|e| hdf5::Error::from(e.to_string()))?;
     let columns = model
         .observables()
         .iter()

@@ -58,7 +58,7 @@ fn input_err(path: &Path, message: String) -> Error {
 
 fn read_csv(path: &Path) -> Result<StateSeries, Error> {
     let text =
-        std::fs::read_to_string(path).map_err(|e| input_err(path, format!("cannot read: {e}")))?;
+        std::fs::read_to_string(path).map_err(|e| Error::input_from(path, "cannot read", e))?;
     let mut lines = text
         .lines()
         .enumerate()

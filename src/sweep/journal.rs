@@ -40,8 +40,13 @@ pub fn journal_path(output: &Path) -> PathBuf {
 
 /// Creating, reading or writing the journal failed (a write failure is the machine's, not
 /// bad input).
-fn err(path: &Path, message: String) -> Error {
-    Error::output_claim(path, message)
+fn err(path: &Path, what: &str, e: std::io::Error) -> Error {
+    Error::Output {
+        path: path.to_path_buf(),
+        stage: crate::error::OutputStage::Claim,
+        message: what.to_string(),
+        source: Some(Box::new(e)),
+    }
 }
 
 fn write_err(path: &Path, what: &str, e: std::io::Error) -> Error {
@@ -52,6 +57,10 @@ fn read_err(path: &Path, message: String) -> Error {
     Error::input(path, message)
 }
 
+fn read_io_err(path: &Path, what: &str, e: std::io::Error) -> Error {
+    Error::input_from(path, what, e)
+}
+
 impl Journal {
     /// Creates (truncates) the journal with its header, durably.
     pub fn create(path: &Path, header: &Header) -> Result<Journal, Error> {
@@ -60,7 +69,7 @@ impl Journal {
             .create(true)
             .truncate(true)
             .open(path)
-            .map_err(|e| err(path, format!("cannot create the journal: {e}")))?;
+            .map_err(|e| err(path, "cannot create the journal", e))?;
         let mut line = serde_json::to_string(header).expect("header serialises");
         line.push('\n');
         file.write_all(line.as_bytes())
@@ -86,8 +95,7 @@ impl Journal {
     /// Reads a journal: its header and rows (a torn last line dropped), and opens it for
     /// appending after the last complete line.
     pub fn open(path: &Path) -> Result<(Journal, Header, Vec<Row>), Error> {
-        let f = File::open(path)
-            .map_err(|e| read_err(path, format!("cannot read the journal: {e}")))?;
+        let f = File::open(path).map_err(|e| read_io_err(path, "cannot read the journal", e))?;
         let mut reader = BufReader::new(f);
         let mut good_len: u64 = 0;
         let mut header: Option<Header> = None;
@@ -98,7 +106,7 @@ impl Journal {
             line.clear();
             let n = reader
                 .read_line(&mut line)
-                .map_err(|e| read_err(path, format!("cannot read the journal: {e}")))?;
+                .map_err(|e| read_io_err(path, "cannot read the journal", e))?;
             if n == 0 {
                 break;
             }
@@ -108,7 +116,7 @@ impl Journal {
             }
             if header.is_none() {
                 header = Some(serde_json::from_str(&line).map_err(|e| {
-                    err(
+                    read_err(
                         path,
                         format!("is not a workloop sweep journal (line 1: {e})"),
                     )
@@ -126,7 +134,7 @@ impl Journal {
         let file = OpenOptions::new()
             .write(true)
             .open(path)
-            .map_err(|e| err(path, format!("cannot open the journal for appending: {e}")))?;
+            .map_err(|e| err(path, "cannot open the journal for appending", e))?;
         file.set_len(good_len)
             .map_err(|e| write_err(path, "cannot truncate the journal", e))?;
         let mut j = Journal {
