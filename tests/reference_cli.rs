@@ -113,7 +113,8 @@ fn times_from_a_file_and_a_non_converging_ladder_is_flagged() {
     )
     .unwrap();
     let ex = example();
-    // Tightest first: the differences grow, which the ladder must not certify.
+    // Rungs too loose to be in the asymptotic regime: the differences do not shrink, which
+    // the ladder must not certify.
     let o = run(
         dir.path(),
         &[
@@ -124,7 +125,7 @@ fn times_from_a_file_and_a_non_converging_ladder_is_flagged() {
             "--times",
             "times.txt",
             "--rtols",
-            "1e-9,1e-7,1e-5",
+            "1e-3,4e-4,1e-4",
         ],
     );
     assert_eq!(o.status.code(), Some(4), "{}", text(&o.stderr));
@@ -142,6 +143,18 @@ fn times_from_a_file_and_a_non_converging_ladder_is_flagged() {
     assert_eq!(r.t, [0.1, 0.2, 0.3, 0.6]);
     let f = hdf5::File::open(dir.path().join("r.h5")).unwrap();
     assert_eq!(f.attr("converged").unwrap().read_scalar::<u8>().unwrap(), 0);
+    // A ladder whose differences cannot measure an error is refused before any work: not
+    // decreasing (tightest first, or equal rungs), or too few rungs.
+    for rtols in ["1e-9,1e-7,1e-5", "1e-6,1e-6,1e-6", "1e-6,7e-7,1e-8", "1e-6,1e-7"] {
+        let o = run(
+            dir.path(),
+            &["reference", ex.to_str().unwrap(), "--rtols", rtols],
+        );
+        assert_eq!(o.status.code(), Some(2), "{rtols}: {}", text(&o.stderr));
+        let err = text(&o.stderr);
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(err.starts_with("workloop: --rtols: "), "{err}");
+    }
 }
 
 #[test]

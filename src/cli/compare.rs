@@ -1,7 +1,7 @@
 //! `workloop compare REFERENCE.h5 OTHER`: max and RMS errors per state of another integrator's
 //! output against a reference (formats: `crate::reference::compare`).
 
-use crate::reference::compare::compare_files;
+use crate::io::series_in::compare_files;
 use crate::Error;
 use std::path::PathBuf;
 
@@ -20,13 +20,13 @@ pub struct Args {
 pub fn run(a: Args) -> Result<(), Error> {
     let cols = compare_files(&a.reference, &a.other)?;
     if a.json {
-        println!("{}", serde_json::to_string(&cols).expect("serialises"));
+        outln!("{}", serde_json::to_string(&cols).expect("serialises"));
     } else {
-        println!(
+        outln!(
             "state   max abs error  at t (s)       RMS error      max rel error  reference error"
         );
         for c in &cols {
-            println!(
+            outln!(
                 "{:<7} {:<14.6e} {:<14.6} {:<14.6e} {:<14.6e} {}",
                 c.name,
                 c.max_abs,

@@ -55,7 +55,7 @@ pub fn run(a: Args) -> Result<(), Error> {
             log_y: false,
         });
     }
-    print!("{toml}");
+    out!("{toml}");
     let fig = Figure {
         panels,
         cols: 3,

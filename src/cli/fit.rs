@@ -78,7 +78,7 @@ pub fn run(a: Args) -> Result<(), Error> {
     };
     let data = read_csv(&a.data)?;
     let fit = fit_curve(kind, &data, a.seed, a.max_evals).map_err(|m| Error::input(&a.data, m))?;
-    println!(
+    outln!(
         "# {}: r^2 = {:.6} on {} points ({} evaluations, seed {})",
         kind.name(),
         fit.r_squared,
@@ -86,8 +86,8 @@ pub fn run(a: Args) -> Result<(), Error> {
         fit.evaluations,
         a.seed
     );
-    println!("[curves.{}]\n{}", kind.name(), fit.params.to_toml());
-    println!(
+    outln!("[curves.{}]\n{}", kind.name(), fit.params.to_toml());
+    outln!(
         "# control points:\n# points = {}",
         points_toml(&fit.curve.points())
     );

@@ -26,7 +26,7 @@ pub fn run(a: Args) -> Result<(), Error> {
     if todo.is_empty() {
         eprintln!("missing: all {count} shards are done");
     } else {
-        println!("{}", crate::sweep::merge::ranges(todo));
+        outln!("{}", crate::sweep::merge::ranges(todo));
     }
     Ok(())
 }

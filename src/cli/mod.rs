@@ -2,6 +2,22 @@
 //! it can be run in-process ([`run`]), for example by a test that registers a formulation of
 //! its own ([`crate::config::formulation::register`]).
 
+/// `println!` for the commands' output: a closed stdout (`workloop ... | head`) drops the
+/// rest of the output instead of panicking, and the command goes on (its files are still
+/// written); another write failure is reported on stderr, once.
+macro_rules! outln {
+    ($($t:tt)*) => {
+        $crate::cli::out(format_args!("{}\n", format_args!($($t)*)))
+    };
+}
+
+/// `print!` with the behaviour of [`outln!`].
+macro_rules! out {
+    ($($t:tt)*) => {
+        $crate::cli::out(format_args!($($t)*))
+    };
+}
+
 mod compare;
 mod curves;
 mod fit;
@@ -52,6 +68,61 @@ enum Command {
     Table3(table3::Args),
 }
 
+/// Writes to stdout for [`outln!`] and [`out!`].
+pub(crate) fn out(args: std::fmt::Arguments<'_>) {
+    use std::io::Write;
+    use std::sync::atomic::{AtomicBool, Ordering};
+    static FAILED: AtomicBool = AtomicBool::new(false);
+    if FAILED.load(Ordering::Relaxed) {
+        return;
+    }
+    if let Err(e) = std::io::stdout().lock().write_fmt(args) {
+        FAILED.store(true, Ordering::Relaxed);
+        if e.kind() != std::io::ErrorKind::BrokenPipe {
+            eprintln!("workloop: standard output: {e}; the rest of the output is dropped");
+        }
+    }
+}
+
+/// Signals (SIGINT, SIGTERM, SIGHUP): one handler for every command. It removes the
+/// temporary files of uncommitted outputs and exits with the interrupted status, so that a
+/// signal leaves no partial output. A command that can stop gracefully (a sweep writes its
+/// journal and a partial file) asks for [`signals::graceful`]: the first signal then only
+/// sets its stop flag, and a second one exits as above.
+pub(crate) mod signals {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::{Arc, OnceLock};
+
+    static STOP: OnceLock<Arc<AtomicBool>> = OnceLock::new();
+    static GRACEFUL: AtomicBool = AtomicBool::new(false);
+
+    fn stop() -> Arc<AtomicBool> {
+        STOP.get_or_init(|| Arc::new(AtomicBool::new(false)))
+            .clone()
+    }
+
+    /// Installs the handler (once per process; later calls do nothing).
+    pub fn install() {
+        let _ = ctrlc::set_handler(|| {
+            if GRACEFUL.load(Ordering::SeqCst) && !stop().swap(true, Ordering::SeqCst) {
+                return;
+            }
+            let removed = crate::io::atomic::remove_pending();
+            let e = crate::Error::Interrupted {
+                what: format!("by a signal; {removed} unfinished output(s) removed"),
+            };
+            eprintln!("workloop: {}", e.render());
+            std::process::exit(i32::from(e.exit_code()));
+        });
+    }
+
+    /// The stop flag of a command that stops gracefully on the first signal.
+    pub fn graceful() -> Arc<AtomicBool> {
+        GRACEFUL.store(true, Ordering::SeqCst);
+        stop()
+    }
+}
+
 /// The command line of this process (`std::env::args_os`).
 pub fn main() -> ExitCode {
     run(std::env::args_os())
@@ -72,6 +143,7 @@ where
             return ExitCode::from(u8::try_from(e.exit_code()).unwrap_or(2));
         }
     };
+    signals::install();
     let outcome = match cli.command {
         Command::Sweep(a) => sweep::run(a),
         Command::Merge(a) => merge::run(a),

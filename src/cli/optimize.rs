@@ -54,9 +54,13 @@ fn polish(
         .map(|&i| (bounds[i].lo, bounds[i].hi))
         .collect();
     let r = crate::reference::polish::polish(&start, &params, &b, 60, 1e-8)?;
-    println!(
+    outln!(
         "polish: P* {:.10} -> {:.10} W/kg in {} iterations ({}; scaled gradient {:.1e})",
-        r.p_star_start, r.p_star, r.iterations, r.outcome, r.scaled_gradient
+        r.p_star_start,
+        r.p_star,
+        r.iterations,
+        r.outcome,
+        r.scaled_gradient
     );
     if r.p_star > r.p_star_start {
         let mut values = opt.values.clone();
@@ -118,7 +122,7 @@ pub fn run(a: Args) -> Result<(), Error> {
     let secs = started.elapsed().as_secs_f64();
     let params: Vec<_> = oscillator::bounds().iter().map(|b| b.param).collect();
 
-    println!(
+    outln!(
         "best P* = {:.8} W/kg after {} simulations ({:.1} s, {:.1} simulations/s), seed {}",
         opt.p_star,
         opt.evaluations.len(),
@@ -126,18 +130,18 @@ pub fn run(a: Args) -> Result<(), Error> {
         opt.evaluations.len() as f64 / secs,
         a.seed
     );
-    println!("stopped: {:?}", opt.stopped);
+    outln!("stopped: {:?}", opt.stopped);
     for (p, v) in params.iter().zip(&opt.values) {
-        println!("  {} = {v:.10}", p.key);
+        outln!("  {} = {v:.10}", p.key);
     }
     // Is it a maximum? Every parameter moved either way should lower P*.
-    println!("neighbours (P* at -step, +step):");
+    outln!("neighbours (P* at -step, +step):");
     let mut is_max = true;
     let show = |p: Option<f64>| p.map_or("(bound)".to_string(), |p| format!("{p:.8}"));
     for n in oscillator::neighbours(&search, &opt.values) {
         let ok = n.is_lower(opt.p_star);
         is_max &= ok;
-        println!(
+        outln!(
             "  {} +-{:.4}: {}, {} {}",
             n.param.key,
             n.step,
@@ -163,7 +167,7 @@ pub fn run(a: Args) -> Result<(), Error> {
     );
     std::fs::write(toml_out.tmp_path(), text)
         .map_err(|e| Error::output_write(toml_out.path(), "", e))?;
-    crate::io::optimize_h5::write_optimization(h5_out.tmp_path(), &params, &opt, a.seed)?;
+    h5_out.fill(|tmp| crate::io::optimize_h5::write_optimization(tmp, &params, &opt, a.seed))?;
     let fig = Figure {
         panels: vec![Panel {
             title: "CMA-ES convergence".into(),

@@ -5,7 +5,7 @@ use crate::config::LoadedConfig;
 use crate::error::NumericalError;
 use crate::io::atomic::AtomicOutput;
 use crate::io::reference_h5::write_reference;
-use crate::reference::ladder::{reference, DEFAULT_RTOLS};
+use crate::reference::ladder::{check_ladder, reference, DEFAULT_RTOLS};
 use crate::reference::times::parse_times;
 use crate::Error;
 use std::path::PathBuf;
@@ -67,12 +67,8 @@ pub fn run(a: Args) -> Result<(), Error> {
     } else {
         a.rtols.clone()
     };
-    if rtols.len() < 3 || rtols.iter().any(|r| !(*r > 0.0 && *r < 1.0)) {
-        return Err(Error::flag(
-            "--rtols",
-            "give at least 3 tolerances in (0, 1), loosest first",
-        ));
-    }
+    // Before any work: a ladder that cannot measure an error is bad input.
+    check_ladder(&rtols)?;
     let out = a
         .output
         .as_deref()
@@ -83,7 +79,7 @@ pub fn run(a: Args) -> Result<(), Error> {
         eprintln!("workloop: warning: {w}");
     }
     if let Some(out) = out {
-        write_reference(out.tmp_path(), &loaded, &*model, &r)?;
+        out.fill(|tmp| write_reference(tmp, &loaded, &*model, &r))?;
         let path = out.path().to_path_buf();
         out.commit()?;
         if !a.json {
@@ -91,7 +87,7 @@ pub fn run(a: Args) -> Result<(), Error> {
         }
     }
     if a.json {
-        println!("{}", serde_json::to_string(&r).expect("serialises"));
+        outln!("{}", serde_json::to_string(&r).expect("serialises"));
     } else {
         let mut s = String::new();
         s += &line("P*", "W/kg", &r.p_star);
@@ -124,7 +120,7 @@ pub fn run(a: Args) -> Result<(), Error> {
                 g.rtol, g.p_star, g.method, g.periods
             );
         }
-        print!("{s}");
+        out!("{s}");
     }
     if !r.converged {
         return Err(NumericalError::LadderNotConverged {

@@ -45,7 +45,7 @@ pub fn run(a: Args) -> Result<(), Error> {
         .transpose()?;
     let result = crate::sim::simulate(&*model, &settings)?;
     if let Some(out) = out {
-        run_h5::write_run(out.tmp_path(), &loaded, &*model, &settings, &result)?;
+        out.fill(|tmp| run_h5::write_run(tmp, &loaded, &*model, &settings, &result))?;
         let path = out.path().to_path_buf();
         out.commit()?;
         if !a.json {
@@ -95,9 +95,9 @@ pub fn run(a: Args) -> Result<(), Error> {
             o.insert("method".into(), serde_json::json!("CVODES forward sensitivities at the steady cycle, dy*/dtheta = (I - M)^-1 dy(T)/dtheta"));
             v["gradient"] = serde_json::Value::Object(o);
         }
-        println!("{v}");
+        outln!("{v}");
     } else {
-        print!("{}", report::human_summary(&*model, &result));
+        out!("{}", report::human_summary(&*model, &result));
         if let Some(sh) = &result.shooting {
             if sh.converged() {
                 let mult: Vec<String> = sh
@@ -111,7 +111,7 @@ pub fn run(a: Args) -> Result<(), Error> {
                         }
                     })
                     .collect();
-                println!(
+                outln!(
                     "shooting  Newton converged in {} periods (residuals {}); Floquet multipliers [{}]: {}",
                     sh.periods,
                     sh.residuals.iter().map(|r| format!("{r:.1e}")).collect::<Vec<_>>().join(", "),
@@ -119,7 +119,7 @@ pub fn run(a: Args) -> Result<(), Error> {
                     if sh.stable { "stable" } else { "UNSTABLE" }
                 );
             } else {
-                println!(
+                outln!(
                     "shooting  FAILED ({}); the cycle was found by plain cycling",
                     sh.outcome
                 );
@@ -127,7 +127,7 @@ pub fn run(a: Args) -> Result<(), Error> {
         }
         if let Some(g) = &gradient {
             for (p, d) in g.params.iter().zip(&g.d_p_star) {
-                println!("dP*/d{:<6} {d:.10e}", p.symbol);
+                outln!("dP*/d{:<6} {d:.10e}", p.symbol);
             }
         }
     }

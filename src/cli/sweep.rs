@@ -4,8 +4,6 @@ use crate::error::NumericalError;
 use crate::sweep::{run_sweep, Options, Progress, Shard, Sweep};
 use crate::Error;
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
 use std::time::Duration;
 
 #[derive(clap::Args)]
@@ -102,21 +100,10 @@ pub fn run(a: Args) -> Result<(), Error> {
         return Err(bad("--threads", "0: must be >= 1".into()));
     }
     let sweep = Sweep::from_file(&a.spec)?;
-    let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = stop.clone();
-        // The first Ctrl-C (or SIGTERM, as Slurm sends at a time limit or scancel) stops starting
-        // runs: the journal and a partial file are written; a second one exits at once (the
-        // journal holds every finished run anyway).
-        let _ = ctrlc::set_handler(move || {
-            if stop.swap(true, Ordering::SeqCst) {
-                let e = Error::Interrupted {
-                    what: "a second signal".into(),
-                };
-                std::process::exit(i32::from(e.exit_code()));
-            }
-        });
-    }
+    // The first Ctrl-C (or SIGTERM, as Slurm sends at a time limit or scancel) stops starting
+    // runs: the journal and a partial file are written; a second one exits at once, leaving
+    // no temporary file (the journal holds every finished run anyway).
+    let stop = super::signals::graceful();
     let opts = Options {
         threads: a.threads.unwrap_or(0),
         shard,

@@ -184,7 +184,7 @@ pub fn run(a: Args) -> Result<(), Error> {
     let started = std::time::Instant::now();
     let rows = paper::run(&base)?;
     let secs = started.elapsed().as_secs_f64();
-    crate::io::table3_h5::write_table3(h5.tmp_path(), &rows)?;
+    h5.fill(|tmp| crate::io::table3_h5::write_table3(tmp, &rows))?;
     h5.commit()?;
     let mut written = vec![a.output.join("table3.h5")];
     written.extend(plot::save(&fig3(&rows), &a.output.join("fig3"), a.force)?);
@@ -206,11 +206,11 @@ pub fn run(a: Args) -> Result<(), Error> {
                 })
             })
             .collect();
-        println!("{}", serde_json::Value::Array(list));
+        outln!("{}", serde_json::Value::Array(list));
     } else {
-        println!("  f (Hz)  eps0 (1/s)  u_max  lambda   P* (W/kg)   paper   cycles");
+        outln!("  f (Hz)  eps0 (1/s)  u_max  lambda   P* (W/kg)   paper   cycles");
         for r in &rows {
-            println!(
+            outln!(
                 "  {:>6}  {:>10}  {:>5}  {:>6}  {:>10.4}  {:>6.2}  {:>3}{}",
                 r.frequency,
                 r.strain_rate_max,
@@ -222,7 +222,7 @@ pub fn run(a: Args) -> Result<(), Error> {
                 if r.result.steady { "" } else { "  NOT STEADY" }
             );
         }
-        println!("16 runs in {secs:.2} s");
+        outln!("16 runs in {secs:.2} s");
     }
     for p in written {
         eprintln!("wrote {}", p.display());

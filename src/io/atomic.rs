@@ -10,6 +10,71 @@
 use crate::error::Error;
 use std::fs;
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+/// The temporary files of this process's uncommitted outputs: removed on every exit path
+/// (commit renames, drop removes, [`remove_pending`] on a signal).
+static PENDING: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+fn pending() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
+    PENDING.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// Removes every temporary file of this process's uncommitted outputs (for a signal handler,
+/// before the process exits). Returns how many were removed.
+pub fn remove_pending() -> usize {
+    let mut p = pending();
+    let n = p.iter().filter(|t| fs::remove_file(t).is_ok()).count();
+    p.clear();
+    n
+}
+
+/// The longest file name most file systems take (bytes).
+const NAME_MAX: usize = 255;
+
+/// The temporary name for output `name` of process `pid`: `.NAME.tmp-PID`, or, when that
+/// would be longer than a file name may be, `.PREFIX~HASH.tmp-PID` (HASH of the whole name).
+fn tmp_name(name: &str, pid: u32) -> String {
+    let plain = format!(".{name}.tmp-{pid}");
+    if plain.len() <= NAME_MAX {
+        return plain;
+    }
+    let hash = name.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+    });
+    let mut prefix: String = String::new();
+    for c in name.chars() {
+        if prefix.len() + c.len_utf8() > 200 {
+            break;
+        }
+        prefix.push(c);
+    }
+    format!(".{prefix}~{hash:016x}.tmp-{pid}")
+}
+
+/// Removes temporaries of `name` left in `dir` by processes that no longer run (killed with
+/// SIGKILL, or a crash): `.NAME.tmp-PID` whose PID is not alive.
+fn remove_stale(dir: &Path, name: &str) {
+    let Ok(entries) = fs::read_dir(dir) else {
+        return;
+    };
+    let stem = tmp_name(name, 0);
+    let stem = stem.strip_suffix('0').unwrap_or(&stem);
+    for e in entries.flatten() {
+        let file = e.file_name();
+        let Some(pid) = file
+            .to_str()
+            .and_then(|f| f.strip_prefix(stem))
+            .and_then(|p| p.parse::<u32>().ok())
+        else {
+            continue;
+        };
+        let alive = Path::new("/proc").join(pid.to_string()).exists();
+        if !alive && pid != std::process::id() {
+            let _ = fs::remove_file(e.path());
+        }
+    }
+}
 
 /// An output path claimed for writing through a temporary file next to it.
 #[derive(Debug)]
@@ -38,6 +103,12 @@ impl AtomicOutput {
         };
         match fs::metadata(path) {
             Ok(m) if m.is_dir() => return Err(output_error(path, "is a directory")),
+            Ok(m) if !m.is_file() => {
+                return Err(output_error(
+                    path,
+                    "is not a regular file (a device, pipe or socket): only regular files are replaced, even with --force",
+                ))
+            }
             Ok(_) if !force => return Err(output_error(path, "exists; pass --force to overwrite")),
             _ => {}
         }
@@ -63,11 +134,9 @@ impl AtomicOutput {
                 ))
             }
         }
-        let tmp = dir.join(format!(
-            ".{}.tmp-{}",
-            name.to_string_lossy(),
-            std::process::id()
-        ));
+        let name = name.to_string_lossy();
+        remove_stale(dir, &name);
+        let tmp = dir.join(tmp_name(&name, std::process::id()));
         fs::OpenOptions::new()
             .write(true)
             .create(true)
@@ -82,6 +151,7 @@ impl AtomicOutput {
                     ),
                 )
             })?;
+        pending().push(tmp.clone());
         Ok(AtomicOutput {
             path: path.to_path_buf(),
             tmp,
@@ -93,6 +163,25 @@ impl AtomicOutput {
     /// The final path.
     pub fn path(&self) -> &Path {
         &self.path
+    }
+
+    /// Runs `write` on the temporary file; an output error about the temporary file is
+    /// reported against the final path (the one the user named).
+    pub fn fill(&self, write: impl FnOnce(&Path) -> Result<(), Error>) -> Result<(), Error> {
+        write(&self.tmp).map_err(|e| match e {
+            Error::Output {
+                path,
+                stage,
+                message,
+                source,
+            } if path == self.tmp => Error::Output {
+                path: self.path.clone(),
+                stage,
+                message: format!("{message} (writing {})", self.tmp.display()),
+                source,
+            },
+            other => other,
+        })
     }
 
     /// The temporary file to write into (it exists, empty, after [`prepare`](Self::prepare)).
@@ -125,6 +214,7 @@ impl AtomicOutput {
             )
         })?;
         self.committed = true;
+        pending().retain(|t| t != &self.tmp);
         // Make the rename itself durable; a failure here cannot undo the rename, so it is not
         // an error of the run.
         if let Some(dir) = self.tmp.parent() {
@@ -145,6 +235,7 @@ impl Drop for AtomicOutput {
     fn drop(&mut self) {
         if !self.committed {
             let _ = fs::remove_file(&self.tmp);
+            pending().retain(|t| t != &self.tmp);
         }
     }
 }

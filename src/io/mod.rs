@@ -3,7 +3,8 @@
 //!
 //! - [`h5`]: the low-level HDF5 helpers (no domain module imported);
 //! - [`run_h5`]: one run (`simulate -o`); [`reference_h5`]: reference files, and reading
-//!   other integrators' HDF5 output; [`sweep_h5`]: sweep tables and shards;
+//!   other integrators' HDF5 output; [`series_in`]: time series read for `compare`;
+//!   [`sweep_h5`]: sweep tables and shards;
 //!   [`optimize_h5`], [`table3_h5`]: the optimiser's and Table 3's files;
 //! - [`atomic`]: outputs that appear whole or not at all;
 //! - [`plot`]: figures; [`report`]: summaries for a terminal or as JSON.
@@ -15,5 +16,6 @@ pub mod plot;
 pub mod reference_h5;
 pub mod report;
 pub mod run_h5;
+pub mod series_in;
 pub mod sweep_h5;
 pub mod table3_h5;

@@ -323,6 +323,9 @@ pub(crate) fn write_series(file: &Group, name: &str, series: &TimeSeries) -> H5R
             g.name()
         )));
     }
+    let names: Vec<&str> = series.quantities.iter().map(|q| q.name).collect();
+    // The observables' order (the member order of a group is alphabetical), for readers.
+    str_attr(&g, "observables", &names.join(" "))?;
     let time = dimension(&g, "time", &series.t, "s", "time")?;
     variable(&g, &time, "u", &series.u, "1", "excitation u")?;
     for (q, column) in series.quantities.iter().zip(&series.columns) {

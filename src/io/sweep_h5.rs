@@ -48,7 +48,7 @@ use crate::error::Error;
 use crate::model::{Param, Quantity};
 use crate::sim::TimeSeries;
 use crate::sweep::row::{float_column_names, float_columns, Row, Series, Status, INT_COLUMNS};
-use crate::sweep::spec::{Sweep, ValueKind};
+use crate::sweep::spec::{Sweep, ValueKind, MAX_RUNS};
 use crate::sweep::Shard;
 use hdf5::types::VarLenUnicode;
 use hdf5::{Dataset, File, Group, H5Type};
@@ -396,15 +396,39 @@ pub fn read_sweep(path: &Path, rows: bool) -> Result<SweepFile, Error> {
     let file = File::open(path).map_err(|e| bad(format!("cannot open as HDF5: {e}")))?;
     let head = (|| -> H5Result<SweepFile> {
         let spec = file.group("spec")?;
+        // Every count is checked against what a sweep can be before it sizes anything.
+        let count = |name: &str, lo: i64, hi: i64| -> H5Result<u64> {
+            let v = read_attr_i64(&file, name)?;
+            if (lo..=hi).contains(&v) {
+                Ok(v as u64)
+            } else {
+                Err(hdf5::Error::from(format!(
+                    "attribute {name} = {v}: must be in [{lo}, {hi}]"
+                )))
+            }
+        };
+        let max = MAX_RUNS as i64;
+        let runs = count("runs", 1, max)?;
+        let shard = Shard {
+            count: count("shard_count", 1, max)?,
+            index: count("shard_index", 0, max - 1)?,
+        };
+        let (run_start, run_stop) = (count("run_start", 0, max)?, count("run_stop", 0, max)?);
+        if shard.index >= shard.count || (run_start, run_stop) != shard.range(runs) {
+            return Err(hdf5::Error::from(format!(
+                "shard {} of {} holds runs [{run_start}, {run_stop}), not the block [{}, {}) of {runs} runs",
+                shard.index,
+                shard.count,
+                shard.range(runs).0,
+                shard.range(runs).1
+            )));
+        }
         Ok(SweepFile {
             spec_hash: read_attr_str(&file, "spec_hash")?,
-            runs: read_attr_i64(&file, "runs")? as u64,
-            shard: Shard {
-                index: read_attr_i64(&file, "shard_index")? as u64,
-                count: read_attr_i64(&file, "shard_count")? as u64,
-            },
-            run_start: read_attr_i64(&file, "run_start")? as u64,
-            run_stop: read_attr_i64(&file, "run_stop")? as u64,
+            runs,
+            shard,
+            run_start,
+            run_stop,
             complete: file.attr("complete")?.read_scalar::<u8>()? == 1,
             save_series: file.attr("save_series")?.read_scalar::<u8>()? == 1,
             spec_text: read_attr_str(&spec, "input")?,
@@ -415,17 +439,38 @@ pub fn read_sweep(path: &Path, rows: bool) -> Result<SweepFile, Error> {
     .map_err(|e| bad(format!("is not a workloop sweep file: {e}")))?;
     let mut out = head;
     if rows {
-        out.rows = read_rows(&file, out.save_series)
+        out.rows = read_rows(&file, out.save_series, (out.run_start, out.run_stop))
             .map_err(|e| bad(format!("cannot read its rows: {e}")))?;
     }
     Ok(out)
 }
 
-fn read_rows(file: &File, save_series: bool) -> H5Result<Vec<Row>> {
+fn read_rows(file: &File, save_series: bool, (start, stop): (u64, u64)) -> H5Result<Vec<Row>> {
     let g = file.group("runs")?;
-    let run: Vec<i64> = g.dataset("run")?.read_raw()?;
-    let status: Vec<VarLenUnicode> = g.dataset("status")?.read_raw()?;
-    let error: Vec<VarLenUnicode> = g.dataset("error")?.read_raw()?;
+    // Each column's declared size, checked before it is read: one row per run of the block.
+    let n = (stop - start) as usize;
+    let column = |name: &str| -> H5Result<Dataset> {
+        let ds = g.dataset(name)?;
+        if ds.shape() != [n] {
+            return Err(hdf5::Error::from(format!(
+                "runs/{name} has shape {:?}; the block [{start}, {stop}) has {n} runs",
+                ds.shape()
+            )));
+        }
+        Ok(ds)
+    };
+    let run: Vec<i64> = column("run")?.read_raw()?;
+    if run
+        .iter()
+        .enumerate()
+        .any(|(i, &r)| r != start as i64 + i as i64)
+    {
+        return Err(hdf5::Error::from(format!(
+            "runs/run is not the block [{start}, {stop}) in order"
+        )));
+    }
+    let status: Vec<VarLenUnicode> = column("status")?.read_raw()?;
+    let error: Vec<VarLenUnicode> = column("error")?.read_raw()?;
     // The names of the work loop's observables, as the writer stored them.
     let axes = read_attr_str(&g, "work_loop")?;
     let (length, velocity) = axes.split_once(' ').ok_or_else(|| {
@@ -433,11 +478,11 @@ fn read_rows(file: &File, save_series: bool) -> H5Result<Vec<Row>> {
     })?;
     let floats: Vec<Vec<f64>> = float_column_names(length, velocity)
         .iter()
-        .map(|n| g.dataset(n)?.read_raw::<f64>())
+        .map(|n| column(n)?.read_raw::<f64>())
         .collect::<H5Result<_>>()?;
     let ints: Vec<Vec<i64>> = INT_COLUMNS
         .iter()
-        .map(|(n, _)| g.dataset(n)?.read_raw::<i64>())
+        .map(|(n, _)| column(n)?.read_raw::<i64>())
         .collect::<H5Result<_>>()?;
     let series_group = if save_series {
         Some(file.group("series")?)
@@ -485,16 +530,26 @@ fn read_rows(file: &File, save_series: bool) -> H5Result<Vec<Row>> {
 
 fn read_series(g: &Group) -> H5Result<Series> {
     let t: Vec<f64> = g.dataset("time")?.read_raw()?;
-    let u: Vec<f64> = g.dataset("u")?.read_raw()?;
-    let cycle: Vec<i64> = g.dataset("cycle")?.read_raw()?;
-    // The observables, in the model's order (the file's member order is alphabetical).
-    let model = crate::config::LoadedConfig::defaults()
-        .build_model()
-        .map_err(|e| hdf5::Error::from(e.to_string()))?;
-    let columns = model
-        .observables()
-        .iter()
-        .map(|q| g.dataset(q.name)?.read_raw::<f64>())
+    let same = |name: &str| -> H5Result<Dataset> {
+        let ds = g.dataset(name)?;
+        if ds.shape() != [t.len()] {
+            return Err(hdf5::Error::from(format!(
+                "{}/{name} has shape {:?}, time has {}",
+                g.name(),
+                ds.shape(),
+                t.len()
+            )));
+        }
+        Ok(ds)
+    };
+    let u: Vec<f64> = same("u")?.read_raw()?;
+    let cycle: Vec<i64> = same("cycle")?.read_raw()?;
+    // The observables, in the model's order as the writer recorded it (a group's member
+    // order is alphabetical).
+    let names = read_attr_str(g, "observables")?;
+    let columns = names
+        .split_whitespace()
+        .map(|q| same(q)?.read_raw::<f64>())
         .collect::<H5Result<_>>()?;
     Ok(Series {
         t,

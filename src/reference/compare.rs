@@ -1,5 +1,6 @@
 //! `workloop compare REFERENCE.h5 OTHER`: another integrator's output against a reference,
-//! point for point.
+//! point for point. The files are read by [`crate::io::series_in`]; everything read is
+//! checked ([`StateSeries::check`]) before it is compared.
 //!
 //! OTHER holds the same run (from the initial state the reference names, at t = 0 the start
 //! of an on-phase) at the reference's times, as either
@@ -25,7 +26,6 @@
 //! and the reference's own certified error bound (a difference below it is not resolved).
 
 use crate::error::Error;
-use crate::io::reference_h5::{read_other_h5, read_reference};
 use std::path::Path;
 
 /// Errors of one state column.
@@ -52,77 +52,53 @@ pub struct StateSeries {
     pub error: Vec<Option<f64>>,
 }
 
+impl StateSeries {
+    /// Checks the series against its own sizes and values: every column as long as `t`,
+    /// times finite and increasing, values finite. `what` names the file in the message.
+    pub fn check(&self, what: &Path) -> Result<(), Error> {
+        let bad = |m: String| Error::input(what, m);
+        if self.names.len() != self.columns.len() {
+            return Err(bad(format!(
+                "{} names for {} columns",
+                self.names.len(),
+                self.columns.len()
+            )));
+        }
+        for (n, c) in self.names.iter().zip(&self.columns) {
+            if c.len() != self.t.len() {
+                return Err(bad(format!(
+                    "state `{n}` has {} values for {} times",
+                    c.len(),
+                    self.t.len()
+                )));
+            }
+            if let Some(k) = c.iter().position(|v| !v.is_finite()) {
+                return Err(bad(format!(
+                    "state `{n}` is {} at time {k} (t = {}): not a finite number",
+                    c[k], self.t[k]
+                )));
+            }
+        }
+        if let Some(k) = self.t.iter().position(|t| !t.is_finite()) {
+            return Err(bad(format!(
+                "time {k} is {}: not a finite number",
+                self.t[k]
+            )));
+        }
+        if let Some(k) = self.t.windows(2).position(|w| !(w[1] > w[0])) {
+            return Err(bad(format!(
+                "time {} ({}) does not follow time {k} ({}): times must increase",
+                k + 1,
+                self.t[k + 1],
+                self.t[k]
+            )));
+        }
+        Ok(())
+    }
+}
+
 fn input_err(path: &Path, message: String) -> Error {
     Error::input(path, message)
-}
-
-fn read_csv(path: &Path) -> Result<StateSeries, Error> {
-    let text =
-        std::fs::read_to_string(path).map_err(|e| Error::input_from(path, "cannot read", e))?;
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
-    let (_, header) = lines
-        .next()
-        .ok_or_else(|| input_err(path, "no header line (t,a,x,xdot)".into()))?;
-    let names: Vec<String> = header.split(',').map(|s| s.trim().to_string()).collect();
-    let tcol = names
-        .iter()
-        .position(|n| n == "t" || n == "time")
-        .ok_or_else(|| {
-            input_err(
-                path,
-                format!("no time column `t` or `time` in the header `{header}`"),
-            )
-        })?;
-    let mut cols: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
-    for (lineno, line) in lines {
-        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
-        if fields.len() != names.len() {
-            return Err(input_err(
-                path,
-                format!(
-                    "line {}: {} fields, the header has {}",
-                    lineno + 1,
-                    fields.len(),
-                    names.len()
-                ),
-            ));
-        }
-        for (c, f) in cols.iter_mut().zip(&fields) {
-            c.push(f.parse().map_err(|_| {
-                input_err(path, format!("line {}: `{f}` is not a number", lineno + 1))
-            })?);
-        }
-    }
-    let t = cols[tcol].clone();
-    let mut out = StateSeries {
-        t,
-        ..Default::default()
-    };
-    for (i, n) in names.iter().enumerate() {
-        if i != tcol {
-            out.names.push(n.clone());
-            out.columns.push(cols[i].clone());
-            out.error.push(None);
-        }
-    }
-    Ok(out)
-}
-
-/// Reads OTHER (CSV or HDF5 by extension) for the states `wanted`.
-pub fn read_other(path: &Path, wanted: &[String]) -> Result<StateSeries, Error> {
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .unwrap_or("")
-        .to_ascii_lowercase();
-    if matches!(ext.as_str(), "h5" | "hdf5" | "nc") {
-        read_other_h5(path, wanted)
-    } else {
-        read_csv(path)
-    }
 }
 
 /// Compares two series at the same times.
@@ -131,6 +107,7 @@ pub fn compare_series(
     other: &StateSeries,
     other_path: &Path,
 ) -> Result<Vec<ColumnErrors>, Error> {
+    other.check(other_path)?;
     if reference.t.len() != other.t.len() {
         return Err(input_err(
             other_path,
@@ -190,11 +167,4 @@ pub fn compare_series(
         ));
     }
     Ok(out)
-}
-
-/// `workloop compare`: reads both files and compares.
-pub fn compare_files(reference: &Path, other: &Path) -> Result<Vec<ColumnErrors>, Error> {
-    let r = read_reference(reference)?;
-    let o = read_other(other, &r.names)?;
-    compare_series(&r, &o, other)
 }

@@ -119,6 +119,33 @@ pub struct Reference {
     pub warnings: Vec<String>,
 }
 
+/// The smallest ratio between consecutive rungs' tolerances: below it, the difference
+/// between two rungs measures noise, not the error of the looser one.
+pub const MIN_RUNG_RATIO: f64 = 2.0;
+
+/// A ladder certifies only if its differences can measure an error: at least 3 rungs,
+/// every rtol in [1e-14, 1) (below that, double precision cannot deliver it), each at
+/// most 1/[`MIN_RUNG_RATIO`] of the one before (loosest first).
+pub fn check_ladder(rtols: &[f64]) -> Result<(), Error> {
+    let bad = |m: String| Error::flag("--rtols", m);
+    if rtols.len() < 3 {
+        return Err(bad(format!(
+            "{} tolerances: give at least 3, loosest first",
+            rtols.len()
+        )));
+    }
+    if let Some(r) = rtols.iter().find(|r| !(**r >= 1e-14 && **r < 1.0)) {
+        return Err(bad(format!("{r:e}: each tolerance must be in [1e-14, 1)")));
+    }
+    if let Some(w) = rtols.windows(2).find(|w| !(w[1] * MIN_RUNG_RATIO <= w[0])) {
+        return Err(bad(format!(
+            "{:e} after {:e}: each tolerance must be at most 1/{MIN_RUNG_RATIO} of the one before (strictly decreasing, loosest first), so that the differences between rungs measure an error",
+            w[1], w[0]
+        )));
+    }
+    Ok(())
+}
+
 /// Settings for one rung: rtol = atol (in scale units) = `rtol`, steady tolerance 100 rtol.
 pub fn rung_settings<M: Model + ?Sized>(model: &M, base: &Settings, rtol: f64) -> Settings {
     let mut s = base.clone();
@@ -181,6 +208,7 @@ pub fn reference<M: Model + ?Sized>(
     rtols: &[f64],
     times: &[f64],
 ) -> Result<Reference, Error> {
+    check_ladder(rtols)?;
     let mut rungs = Vec::new();
     for &r in rtols {
         let s = rung_settings(model, base, r);

@@ -117,14 +117,7 @@ pub fn merge(inputs: &[PathBuf], output: &Path, force: bool, grid: bool) -> Resu
             "the shards' stored spec does not give their spec hash (written by another workloop version?)".into(),
         ));
     }
-    write_sweep(
-        out.tmp_path(),
-        &sweep,
-        Shard::WHOLE,
-        &rows,
-        f0.save_series,
-        grid,
-    )?;
+    out.fill(|tmp| write_sweep(tmp, &sweep, Shard::WHOLE, &rows, f0.save_series, grid))?;
     out.commit()?;
     Ok(sweep.runs)
 }

@@ -149,14 +149,7 @@ fn write_file(
     grid: bool,
 ) -> Result<(), Error> {
     let atomic = AtomicOutput::prepare(out, true)?;
-    write_sweep(
-        atomic.tmp_path(),
-        sweep,
-        opts.shard,
-        rows,
-        opts.save_series,
-        grid,
-    )?;
+    atomic.fill(|tmp| write_sweep(tmp, sweep, opts.shard, rows, opts.save_series, grid))?;
     atomic.commit()
 }
 

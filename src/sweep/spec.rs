@@ -147,6 +147,11 @@ fn fnv1a(parts: &[&str]) -> String {
     format!("{h:016x}")
 }
 
+/// The most runs a sweep may have: checking every run's config takes about 0.1 ms a run, so
+/// this bounds the checks before any work to minutes, and a sweep file's rows to about
+/// 300 MB.
+pub const MAX_RUNS: u64 = 1_000_000;
+
 /// The block of runs shard `index` of `count` does: [start, stop).
 pub fn shard_range(runs: u64, index: u64, count: u64) -> (u64, u64) {
     let r = u128::from(runs);
@@ -295,8 +300,12 @@ impl Sweep {
         for a in &axes {
             runs = runs
                 .checked_mul(a.len() as u64)
-                .filter(|&r| r <= 1 << 40)
-                .ok_or_else(|| bad("the grid has more than 2^40 runs".into()))?;
+                .filter(|&r| r <= MAX_RUNS)
+                .ok_or_else(|| {
+                    bad(format!(
+                        "the grid has more than {MAX_RUNS} runs (the product of the axis lengths); split it into several sweeps"
+                    ))
+                })?;
         }
         let hash = fnv1a(&["workloop-sweep-1", &spec_text, &base_text]);
         let sweep = Sweep {

@@ -1,0 +1,88 @@
+//! Time series read from files as [`StateSeries`]: another integrator's output (CSV or HDF5,
+//! formats in [`crate::reference::compare`]) and reference files, for `workloop compare`.
+
+use super::reference_h5::{read_other_h5, read_reference};
+use crate::error::Error;
+use crate::reference::compare::{compare_series, ColumnErrors, StateSeries};
+use std::path::Path;
+
+fn input_err(path: &Path, message: String) -> Error {
+    Error::input(path, message)
+}
+
+fn read_csv(path: &Path) -> Result<StateSeries, Error> {
+    let text =
+        std::fs::read_to_string(path).map_err(|e| Error::input_from(path, "cannot read", e))?;
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
+    let (_, header) = lines
+        .next()
+        .ok_or_else(|| input_err(path, "no header line (t,a,x,xdot)".into()))?;
+    let names: Vec<String> = header.split(',').map(|s| s.trim().to_string()).collect();
+    let tcol = names
+        .iter()
+        .position(|n| n == "t" || n == "time")
+        .ok_or_else(|| {
+            input_err(
+                path,
+                format!("no time column `t` or `time` in the header `{header}`"),
+            )
+        })?;
+    let mut cols: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
+    for (lineno, line) in lines {
+        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+        if fields.len() != names.len() {
+            return Err(input_err(
+                path,
+                format!(
+                    "line {}: {} fields, the header has {}",
+                    lineno + 1,
+                    fields.len(),
+                    names.len()
+                ),
+            ));
+        }
+        for (c, f) in cols.iter_mut().zip(&fields) {
+            c.push(f.parse().map_err(|_| {
+                input_err(path, format!("line {}: `{f}` is not a number", lineno + 1))
+            })?);
+        }
+    }
+    let t = cols[tcol].clone();
+    let mut out = StateSeries {
+        t,
+        ..Default::default()
+    };
+    for (i, n) in names.iter().enumerate() {
+        if i != tcol {
+            out.names.push(n.clone());
+            out.columns.push(cols[i].clone());
+            out.error.push(None);
+        }
+    }
+    Ok(out)
+}
+
+/// Reads OTHER (CSV or HDF5 by extension) for the states `wanted`.
+pub fn read_other(path: &Path, wanted: &[String]) -> Result<StateSeries, Error> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase();
+    if matches!(ext.as_str(), "h5" | "hdf5" | "nc") {
+        read_other_h5(path, wanted)
+    } else {
+        read_csv(path)
+    }
+}
+
+/// `workloop compare`: reads both files, checks them against their own sizes, and compares.
+pub fn compare_files(reference: &Path, other: &Path) -> Result<Vec<ColumnErrors>, Error> {
+    let r = read_reference(reference)?;
+    r.check(reference)?;
+    let o = read_other(other, &r.names)?;
+    compare_series(&r, &o, other)
+}
