@@ -145,7 +145,12 @@ fn times_from_a_file_and_a_non_converging_ladder_is_flagged() {
     assert_eq!(f.attr("converged").unwrap().read_scalar::<u8>().unwrap(), 0);
     // A ladder whose differences cannot measure an error is refused before any work: not
     // decreasing (tightest first, or equal rungs), or too few rungs.
-    for rtols in ["1e-9,1e-7,1e-5", "1e-6,1e-6,1e-6", "1e-6,7e-7,1e-8", "1e-6,1e-7"] {
+    for rtols in [
+        "1e-9,1e-7,1e-5",
+        "1e-6,1e-6,1e-6",
+        "1e-6,7e-7,1e-8",
+        "1e-6,1e-7",
+    ] {
         let o = run(
             dir.path(),
             &["reference", ex.to_str().unwrap(), "--rtols", rtols],

@@ -416,7 +416,7 @@ pub fn read_sweep(path: &Path, rows: bool) -> Result<SweepFile, Error> {
         let (run_start, run_stop) = (count("run_start", 0, max)?, count("run_stop", 0, max)?);
         if shard.index >= shard.count || (run_start, run_stop) != shard.range(runs) {
             return Err(hdf5::Error::from(format!(
-                "shard {} of {} holds runs [{run_start}, {run_stop}), not the block [{}, {}) of {runs} runs",
+                "attributes run_start, run_stop = [{run_start}, {run_stop}): shard {} of {} of {runs} runs is the block [{}, {})",
                 shard.index,
                 shard.count,
                 shard.range(runs).0,

@@ -1,0 +1,300 @@
+//! Hostile input and faults, second round: each test reproduces a reported defect (a false
+//! certificate, hidden NaN, a panic or abort on a damaged file, a panic on a closed pipe,
+//! temporaries left by a signal, a device replaced with --force) and checks the class is
+//! closed: one line on stderr, the documented exit status, no partial output.
+
+mod common;
+
+use common::{example, run, text, BIN};
+use std::path::Path;
+use std::process::{Command, Stdio};
+
+fn one_line(stderr: &[u8]) -> String {
+    let e = text(stderr);
+    assert_eq!(e.lines().count(), 1, "one line on stderr: {e}");
+    assert!(e.starts_with("workloop: "), "{e}");
+    e
+}
+
+/// Files in `dir` (names), sorted, hidden ones included.
+fn entries(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+fn reference_file(dir: &Path) {
+    let o = run(
+        dir,
+        &[
+            "reference",
+            example().to_str().unwrap(),
+            "-o",
+            "ref.h5",
+            "--times",
+            "0,0.1,0.2,0.3",
+            "--rtols",
+            "1e-6,1e-7,1e-8",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+}
+
+#[test]
+fn a_ladder_that_cannot_measure_an_error_is_refused_not_certified() {
+    // The report: equal rungs printed 14 correct digits with a true error of 3e-3.
+    let dir = tempfile::tempdir().unwrap();
+    let o = run(
+        dir.path(),
+        &[
+            "reference",
+            example().to_str().unwrap(),
+            "--rtols",
+            "1e-6,1e-6,1e-6",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(one_line(&o.stderr).contains("--rtols"));
+    assert!(text(&o.stdout).is_empty(), "nothing certified");
+}
+
+#[test]
+fn compare_refuses_nan_and_series_of_the_wrong_length() {
+    let dir = tempfile::tempdir().unwrap();
+    reference_file(dir.path());
+    let csv = |name: &str, body: &str| {
+        std::fs::write(dir.path().join(name), format!("t,a,x,xdot\n{body}")).unwrap();
+    };
+    // A NaN state value used to be skipped in the maximum (max error 0, exit 0).
+    csv(
+        "nan.csv",
+        "0,0,0.02,0\n0.1,nan,0.02,0\n0.2,0.5,0.02,0\n0.3,0.6,0.02,0\n",
+    );
+    let o = run(dir.path(), &["compare", "ref.h5", "nan.csv"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+    let e = one_line(&o.stderr);
+    assert!(
+        e.contains("nan.csv") && e.contains("`a`") && e.contains("t = 0.1"),
+        "{e}"
+    );
+    // All-NaN times used to pass the time check.
+    csv(
+        "nan_t.csv",
+        "nan,0,0.02,0\nnan,0,0.02,0\nnan,0,0.02,0\nnan,0,0.02,0\n",
+    );
+    let o = run(dir.path(), &["compare", "ref.h5", "nan_t.csv"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(one_line(&o.stderr).contains("time 0"));
+    // An HDF5 OTHER whose state is shorter than its times used to panic; a longer one was
+    // silently truncated.
+    for (name, n) in [("short.h5", 3usize), ("long.h5", 5)] {
+        let f = hdf5::File::create(dir.path().join(name)).unwrap();
+        f.new_dataset_builder()
+            .with_data(&[0.0, 0.1, 0.2, 0.3])
+            .create("t")
+            .unwrap();
+        f.new_dataset_builder()
+            .with_data(&vec![0.5; n])
+            .create("a")
+            .unwrap();
+        drop(f);
+        let o = run(dir.path(), &["compare", "ref.h5", name]);
+        assert_eq!(o.status.code(), Some(2), "{name}: {}", text(&o.stderr));
+        let e = one_line(&o.stderr);
+        assert!(e.contains(&format!("{n} values for 4 times")), "{e}");
+    }
+}
+
+/// A two-run sweep into `dir/s.h5`.
+fn sweep_file(dir: &Path) {
+    std::fs::write(
+        dir.join("base.toml"),
+        "[solver]\nrtol = 1e-6\natol = 1e-6\nsteady_tol = 1e-4\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("s.toml"),
+        "base = \"base.toml\"\n[[axis]]\nkey = \"excitation.u_max\"\nvalues = [0.5, 1.0]\n",
+    )
+    .unwrap();
+    let o = run(dir, &["sweep", "s.toml", "-o", "s.h5", "--quiet"]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+}
+
+fn set_attr_i64(path: &Path, name: &str, v: i64) {
+    let f = hdf5::File::open_rw(path).unwrap();
+    f.delete_attr(name).unwrap();
+    f.new_attr::<i64>()
+        .create(name)
+        .unwrap()
+        .write_scalar(&v)
+        .unwrap();
+}
+
+#[test]
+fn merge_checks_a_file_against_its_own_declared_sizes() {
+    let dir = tempfile::tempdir().unwrap();
+    sweep_file(dir.path());
+    let shards = dir.path().join("shards");
+    std::fs::create_dir(&shards).unwrap();
+    // runs = 1e15 used to abort on allocation (leaving a temporary file), runs = -1 to panic.
+    for (attr, v) in [
+        ("runs", 1_000_000_000_000_000i64),
+        ("runs", -1),
+        ("run_stop", 7),
+    ] {
+        let f = shards.join("s.h5");
+        std::fs::copy(dir.path().join("s.h5"), &f).unwrap();
+        set_attr_i64(&f, attr, v);
+        let o = run(dir.path(), &["merge", "shards/s.h5", "-o", "merged.h5"]);
+        assert_eq!(
+            o.status.code(),
+            Some(2),
+            "{attr} = {v}: {}",
+            text(&o.stderr)
+        );
+        let e = one_line(&o.stderr);
+        assert!(e.contains(attr), "{e}");
+        assert_eq!(
+            entries(dir.path()),
+            ["base.toml", "s.h5", "s.toml", "shards"]
+        );
+    }
+    // A column shorter than `run` used to panic.
+    let f = shards.join("s.h5");
+    std::fs::copy(dir.path().join("s.h5"), &f).unwrap();
+    {
+        let h = hdf5::File::open_rw(&f).unwrap();
+        let g = h.group("runs").unwrap();
+        g.unlink("p_star").unwrap();
+        g.new_dataset_builder()
+            .with_data(&[1.0])
+            .create("p_star")
+            .unwrap();
+    }
+    let o = run(dir.path(), &["merge", "shards/s.h5", "-o", "merged.h5"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+    assert!(one_line(&o.stderr).contains("p_star"));
+    assert_eq!(
+        entries(dir.path()),
+        ["base.toml", "s.h5", "s.toml", "shards"]
+    );
+}
+
+#[test]
+fn a_closed_stdout_is_not_a_panic_and_the_files_are_still_written() {
+    let dir = tempfile::tempdir().unwrap();
+    for args in [
+        vec!["simulate", example().to_str().unwrap(), "-o", "run.h5"],
+        vec!["curves", "-o", "curves"],
+    ] {
+        let mut child = Command::new(BIN)
+            .current_dir(dir.path())
+            .args(&args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        drop(child.stdout.take()); // the reader goes away before anything is printed
+        let o = child.wait_with_output().unwrap();
+        assert_eq!(o.status.code(), Some(0), "{args:?}: {}", text(&o.stderr));
+        assert!(!text(&o.stderr).contains("panicked"), "{}", text(&o.stderr));
+    }
+    let e = entries(dir.path());
+    for f in ["curves.png", "curves.svg", "run.h5"] {
+        assert!(e.contains(&f.to_string()), "{e:?}");
+    }
+}
+
+#[test]
+fn a_signal_leaves_no_temporary_file() {
+    let dir = tempfile::tempdir().unwrap();
+    // Long enough to be interrupted: at least 400 cycles.
+    let child = Command::new(BIN)
+        .current_dir(dir.path())
+        .args([
+            "simulate",
+            example().to_str().unwrap(),
+            "--set",
+            "solver.min_cycles=400",
+            "-o",
+            "run.h5",
+        ])
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait until the output is claimed (its temporary file exists).
+    let t0 = std::time::Instant::now();
+    while !entries(dir.path()).iter().any(|f| f.contains(".tmp-")) {
+        assert!(
+            t0.elapsed().as_secs() < 60,
+            "the run never claimed its output"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    let pid = child.id().to_string();
+    assert!(Command::new("kill")
+        .args(["-TERM", &pid])
+        .status()
+        .unwrap()
+        .success());
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(130), "{}", text(&o.stderr));
+    assert!(one_line(&o.stderr).contains("interrupted"));
+    assert!(entries(dir.path()).is_empty(), "{:?}", entries(dir.path()));
+}
+
+#[test]
+fn stale_temporaries_of_dead_processes_are_removed_and_long_names_fit() {
+    let dir = tempfile::tempdir().unwrap();
+    // A process id that cannot be running (above the kernel's pid_max).
+    let stale = ".run.h5.tmp-4194305";
+    std::fs::write(dir.path().join(stale), b"partial").unwrap();
+    let o = run(
+        dir.path(),
+        &["simulate", example().to_str().unwrap(), "-o", "run.h5"],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert_eq!(entries(dir.path()), ["run.h5"]);
+    // A valid output name near the 255-byte limit used to be refused: its temporary name
+    // was longer.
+    let long = format!("{}.h5", "x".repeat(250));
+    let o = run(
+        dir.path(),
+        &["simulate", example().to_str().unwrap(), "-o", &long],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert!(entries(dir.path()).contains(&long));
+    assert_eq!(entries(dir.path()).len(), 2);
+}
+
+#[test]
+fn force_replaces_only_regular_files() {
+    let dir = tempfile::tempdir().unwrap();
+    // A named pipe stands in for a device node (as root, -o /dev/null --force would have
+    // replaced /dev/null with an HDF5 file).
+    let fifo = dir.path().join("fifo");
+    assert!(Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap()
+        .success());
+    let o = run(
+        dir.path(),
+        &[
+            "simulate",
+            example().to_str().unwrap(),
+            "-o",
+            "fifo",
+            "--force",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+    assert!(one_line(&o.stderr).contains("not a regular file"));
+    let meta = std::fs::symlink_metadata(&fifo).unwrap();
+    assert!(!meta.is_file(), "the pipe is still there");
+    assert_eq!(entries(dir.path()), ["fifo"]);
+}
