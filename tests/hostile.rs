@@ -298,3 +298,44 @@ fn force_replaces_only_regular_files() {
     assert!(!meta.is_file(), "the pipe is still there");
     assert_eq!(entries(dir.path()), ["fifo"]);
 }
+
+#[test]
+fn two_resumes_of_one_sweep_at_once_cannot_interleave_the_journal() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("s.toml"),
+        "base = \"base.toml\"\n[[axis]]\nkey = \"excitation.frequency\"\nlinspace = { start = 0.5, stop = 2.0, num = 200 }\n",
+    )
+    .unwrap();
+    std::fs::write(dir.path().join("base.toml"), "").unwrap();
+    let spawn = || {
+        Command::new(BIN)
+            .current_dir(dir.path())
+            .args(["sweep", "s.toml", "-o", "s.h5", "--quiet", "--threads", "1"])
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap()
+    };
+    let first = spawn();
+    // Wait until the first holds the journal (it exists), then start a second writer.
+    let t0 = std::time::Instant::now();
+    while !dir.path().join("s.h5.journal").exists() {
+        assert!(
+            t0.elapsed().as_secs() < 60,
+            "no journal: {:?}",
+            entries(dir.path())
+        );
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let second = spawn().wait_with_output().unwrap();
+    let first = first.wait_with_output().unwrap();
+    assert_eq!(first.status.code(), Some(0), "{}", text(&first.stderr));
+    assert_eq!(second.status.code(), Some(2), "{}", text(&second.stderr));
+    assert!(one_line(&second.stderr).contains("another workloop process"));
+    // The finished sweep resumes as a no-op: its journal was never damaged.
+    let o = run(
+        dir.path(),
+        &["sweep", "s.toml", "-o", "s.h5", "--quiet", "--resume"],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+}

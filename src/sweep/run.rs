@@ -136,6 +136,52 @@ pub fn run_one(sweep: &Sweep, run: u64, save_series: bool) -> Row {
     }
 }
 
+/// One writer per output: an exclusive lock on the output's journal (created empty when
+/// there is none), held while the value lives; the kernel releases it when the process ends,
+/// however it ends. An empty journal this process created is removed again on drop.
+struct JournalLock {
+    _file: std::fs::File,
+    path: PathBuf,
+}
+
+impl Drop for JournalLock {
+    fn drop(&mut self) {
+        if std::fs::metadata(&self.path).is_ok_and(|m| m.len() == 0) {
+            let _ = std::fs::remove_file(&self.path);
+        }
+    }
+}
+
+fn lock_journal(out: &Path, jpath: &Path) -> Result<JournalLock, Error> {
+    let file = std::fs::OpenOptions::new()
+        .read(true)
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .open(jpath)
+        .map_err(|e| {
+            bad_output(
+                out,
+                format!("cannot open its journal {}: {e}", jpath.display()),
+            )
+        })?;
+    match file.try_lock() {
+        Ok(()) => Ok(JournalLock {
+            _file: file,
+            path: jpath.to_path_buf(),
+        }),
+        // Not ours: the file stays (the other process writes it).
+        Err(std::fs::TryLockError::WouldBlock) => Err(bad_output(
+            out,
+            "is being written by another workloop process (it holds the journal's lock); wait for it to finish, or stop it and pass --resume".into(),
+        )),
+        Err(std::fs::TryLockError::Error(e)) => Err(bad_output(
+            out,
+            format!("cannot lock its journal {}: {e}", jpath.display()),
+        )),
+    }
+}
+
 fn bad_output(path: &Path, message: String) -> Error {
     Error::output_claim(path, message)
 }
@@ -267,7 +313,10 @@ pub fn run_sweep(sweep: &Sweep, out: &Path, opts: &Options) -> Result<Summary, E
         shard_count: count,
         save_series: opts.save_series,
     };
-    let journal_exists = std::fs::symlink_metadata(&jpath).is_ok();
+    // One writer per output: two resumes at once would interleave the journal's lines.
+    let _lock = lock_journal(out, &jpath)?;
+    // A journal with content is an interrupted sweep's (the lock creates an empty one).
+    let journal_exists = std::fs::metadata(&jpath).is_ok_and(|m| m.len() > 0);
     let out_exists = std::fs::symlink_metadata(out).is_ok();
     if journal_exists && !opts.resume && !opts.force {
         return Err(bad_output(
