@@ -39,6 +39,10 @@ pub struct Args {
     force: bool,
 }
 
+/// The largest |value| in a data file: curves are of normalised quantities, and the plot's
+/// axes must be drawable.
+const MAX_DATA: f64 = 1e3;
+
 /// Reads x, y pairs; one line per pair.
 pub fn read_csv(path: &Path) -> Result<Vec<Point>, Error> {
     let bad = |m: String| Error::input(path, m);
@@ -54,6 +58,14 @@ pub fn read_csv(path: &Path) -> Result<Vec<Point>, Error> {
         let fields: Result<Vec<f64>, _> =
             line.split(',').map(|f| f.trim().parse::<f64>()).collect();
         match fields {
+            Ok(v) if v.len() == 2 && v.iter().any(|x| !(x.abs() <= MAX_DATA)) => {
+                return Err(bad(format!(
+                    "line {}: ({}, {}): every value must be finite and within +-{MAX_DATA} (normalised lengths, velocities and forces)",
+                    i + 1,
+                    v[0],
+                    v[1]
+                )))
+            }
             Ok(v) if v.len() == 2 => data.push([v[0], v[1]]),
             Ok(v) => {
                 return Err(bad(format!(

@@ -52,11 +52,17 @@ fn bad(flag: &str, message: String) -> Error {
     Error::flag(flag, message)
 }
 
+/// The longest interval a flag takes (s): a day.
+const MAX_INTERVAL: f64 = 86_400.0;
+
 fn seconds(flag: &str, v: f64) -> Result<Duration, Error> {
-    if v.is_finite() && v >= 0.0 {
+    if (0.0..=MAX_INTERVAL).contains(&v) {
         Ok(Duration::from_secs_f64(v))
     } else {
-        Err(bad(flag, format!("{v}: must be a number of seconds >= 0")))
+        Err(bad(
+            flag,
+            format!("{v}: must be a number of seconds in [0, {MAX_INTERVAL}]"),
+        ))
     }
 }
 
@@ -87,7 +93,14 @@ pub fn run(a: Args) -> Result<(), Error> {
                         )),
                     },
                 };
-            if count == 0 || index >= count {
+            let max = crate::sweep::spec::MAX_RUNS;
+            if count == 0 || count > max {
+                return Err(bad(
+                    "--shard-count",
+                    format!("{count}: must be in 1..={max} (a sweep has at most that many runs)"),
+                ));
+            }
+            if index >= count {
                 return Err(bad(
                     "--shard-index",
                     format!("{index} of --shard-count {count}: must be in 0..{count} (and the count >= 1)"),

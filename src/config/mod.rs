@@ -364,6 +364,34 @@ impl Default for OutputSection {
     }
 }
 
+/// The bounds on accepted values that keep a run's time and memory sane (README,
+/// "Configuration").
+pub struct Limits {
+    /// Largest `solver.max_cycles`.
+    pub max_cycles: u32,
+    /// Largest `solver.max_steps` (steps between two restarts).
+    pub max_steps: i64,
+    /// Largest `output.samples_per_cycle`.
+    pub samples_per_cycle: u32,
+    /// Most samples a run may store (samples per cycle, times the cycles with
+    /// `output.whole_run`).
+    pub samples: u64,
+    /// The range of `muscle.tau_act` (s).
+    pub tau_act: (f64, f64),
+    /// Largest |coordinate| of a curve's control point (normalised quantities).
+    pub curve_coordinate: f64,
+}
+
+/// The bounds in force.
+pub const LIMITS: Limits = Limits {
+    max_cycles: 100_000,
+    max_steps: 100_000_000,
+    samples_per_cycle: 1_000_000,
+    samples: 10_000_000,
+    tau_act: (1e-6, 1e6),
+    curve_coordinate: 1e3,
+};
+
 /// A parsed configuration with where it came from.
 #[derive(Clone, Debug)]
 pub struct LoadedConfig {
@@ -707,6 +735,7 @@ impl LoadedConfig {
 
     fn validate(&self) -> Result<(), Error> {
         let c = &self.config;
+        let m_tau = c.muscle.tau_act;
         let name = &c.model.formulation;
         let Some(f) = formulation::find(name) else {
             return Err(self.bad(
@@ -764,6 +793,19 @@ impl LoadedConfig {
                 Error::config(self.origin(&key), Some(&key), format!("{key}: {message}"))
             };
             let points = c.curves.points(kind).map_err(err)?;
+            // Normalised lengths, velocities and forces: far beyond this is a typo, and the
+            // plots' axes would not be drawable.
+            if let Some(p) = points
+                .iter()
+                .find(|p| p.iter().any(|v| !(v.abs() <= LIMITS.curve_coordinate)))
+            {
+                return Err(err(format!(
+                    "control point ({}, {}): every coordinate must be finite and within +-{} (normalised quantities)",
+                    num(p[0]),
+                    num(p[1]),
+                    LIMITS.curve_coordinate
+                )));
+            }
             build_curve(kind, &points).map_err(|e| err(e.message))?;
         }
         let v = &c.solver;
@@ -803,8 +845,25 @@ impl LoadedConfig {
                 &format!("must be <= solver.max_cycles = {}", v.max_cycles),
             ));
         }
-        if v.max_steps < 1 {
-            return Err(self.bad("solver.max_steps", v.max_steps, "must be >= 1"));
+        if v.max_cycles > LIMITS.max_cycles {
+            return Err(self.bad(
+                "solver.max_cycles",
+                v.max_cycles,
+                &format!(
+                    "must be <= {} (a bound that keeps a run's time sane)",
+                    LIMITS.max_cycles
+                ),
+            ));
+        }
+        if !(1..=LIMITS.max_steps).contains(&v.max_steps) {
+            return Err(self.bad(
+                "solver.max_steps",
+                v.max_steps,
+                &format!(
+                    "must be in 1..={} (a bound that keeps a run's time sane)",
+                    LIMITS.max_steps
+                ),
+            ));
         }
         if let Some(q) = v.max_order {
             let hi = match v.method {
@@ -822,12 +881,40 @@ impl LoadedConfig {
         if let Some(h) = v.max_step {
             positive("solver.max_step", h)?;
         }
-        if c.output.samples_per_cycle < 2 {
+        if !(2..=LIMITS.samples_per_cycle).contains(&c.output.samples_per_cycle) {
             return Err(self.bad(
                 "output.samples_per_cycle",
                 c.output.samples_per_cycle,
-                "must be >= 2",
+                &format!("must be in 2..={}", LIMITS.samples_per_cycle),
             ));
+        }
+        let stored = u64::from(c.output.samples_per_cycle)
+            * if c.output.whole_run {
+                u64::from(v.max_cycles)
+            } else {
+                1
+            };
+        if stored > LIMITS.samples {
+            return Err(self.bad(
+                "output.whole_run",
+                "true",
+                &format!(
+                    "with output.samples_per_cycle = {} and solver.max_cycles = {} it may store {stored} samples; at most {} (about 1 GB) are allowed",
+                    c.output.samples_per_cycle, v.max_cycles, LIMITS.samples
+                ),
+            ));
+        }
+        if let Some(t) = m_tau {
+            if !(LIMITS.tau_act.0..=LIMITS.tau_act.1).contains(&t) {
+                return Err(self.bad(
+                    "muscle.tau_act",
+                    num(t),
+                    &format!(
+                        "must be in [{:e}, {:e}] s (a bound that keeps the activation's stiffness, and so a run's time, sane)",
+                        LIMITS.tau_act.0, LIMITS.tau_act.1
+                    ),
+                ));
+            }
         }
         if f.name() == formulation::ROOT {
             self.validate_derived()?;

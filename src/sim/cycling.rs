@@ -260,9 +260,13 @@ pub fn simulate_from<M: Model + ?Sized>(
             Some(prev) => (p_star - prev.p_star).abs() / p_star.abs(),
             None => f64::NAN,
         };
+        // P* changes relative to itself, with a floor where P* is rounding: 100 eps of its
+        // natural unit f F0 l0 / m_m (else a P* of zero, u_max = 0, never becomes steady).
+        let p_floor = 100.0 * f64::EPSILON * f * model.work_scale() / mass;
         let is_steady = n > 0
             && residual < settings.steady_tol
-            && (p_star - cycles.last().unwrap().p_star).abs() <= settings.steady_tol * p_star.abs();
+            && (p_star - cycles.last().unwrap().p_star).abs()
+                <= (settings.steady_tol * p_star.abs()).max(p_floor);
         cycles.push(CycleRecord {
             index: n,
             t_start: t_on,

@@ -180,8 +180,14 @@ pub fn missing(
             }
         }
     };
-    if count == 0 {
-        return Err(Error::flag("--shard-count", "0: must be >= 1"));
+    if count == 0 || count > crate::sweep::spec::MAX_RUNS {
+        return Err(Error::flag(
+            "--shard-count",
+            format!(
+                "{count}: must be in 1..={} (a sweep has at most that many runs)",
+                crate::sweep::spec::MAX_RUNS
+            ),
+        ));
     }
     let todo = (0..count)
         .filter(|i| !found.contains(&(*i, count)))
