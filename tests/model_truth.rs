@@ -299,7 +299,7 @@ fn lambda_scaling_is_exact() {
     }
     let f1 = r1.steady_series.column("F_m").unwrap();
     let f10 = r10.steady_series.column("F_m").unwrap();
-    let f0 = 7.0685834705770345e-3; // sigma0 pi/4 (l0/R)^2 at the root size
+    let f0 = 7.068583470577035e-3; // sigma0 pi/4 (l0/R)^2 at the root size
     assert!(f1
         .iter()
         .zip(f10)

@@ -894,6 +894,8 @@ impl LoadedConfig {
     }
 
     /// Each phase of the excitation must be long enough to tell its edges apart.
+    // `!(a > b)` on purpose: a NaN fails the test.
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
     fn validate_excitation(&self) -> Result<(), Error> {
         let c = &self.config;
         // The shorter phase, in seconds, against the resolution of the times of late cycles.

@@ -52,6 +52,8 @@ fn to_bounds(z: &[f64], bounds: &[Bound]) -> Vec<f64> {
 /// Maximises `f` over the box `bounds` from `start` (inside the box). `scale` sets the size of
 /// a penalty unit (about the spread of f expected). With `parallel`, each generation is
 /// evaluated on the rayon pool. `on_generation` sees (evaluations, best so far).
+// Every argument is an independent setting of the search; a struct would only rename them.
+#[allow(clippy::too_many_arguments)]
 pub fn maximize<F>(
     f: F,
     bounds: &[Bound],

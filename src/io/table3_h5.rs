@@ -15,13 +15,16 @@ use crate::error::Error;
 use crate::paper::Row;
 use std::path::Path;
 
+/// One column of /table3: name, units, long_name and how to read it from a row.
+type Column = (&'static str, &'static str, &'static str, fn(&Row) -> f64);
+
 pub fn write_table3(path: &Path, rows: &[Row]) -> Result<(), Error> {
     create_file(path, |file| {
         provenance_attrs(file, "The paper's Table 3: 16 runs of workloop")?;
         let t = group(file, "table3")?;
         let idx: Vec<i64> = (0..rows.len() as i64).collect();
         let dim = dimension(&t, "run", &idx, "1", "run index (group /runs/run_NN)")?;
-        let cols: [(&str, &str, &str, fn(&Row) -> f64); 6] = [
+        let cols: [Column; 6] = [
             ("f", "Hz", "excitation frequency f", |r| r.frequency),
             (
                 "strain_rate_max",

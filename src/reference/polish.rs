@@ -94,7 +94,7 @@ impl Evaluator<'_> {
             sh = shoot(
                 &*model,
                 &settings,
-                &*model.initial_state(),
+                &model.initial_state(),
                 &ShootingOptions::new(settings.steady_tol),
             );
         }
@@ -216,8 +216,8 @@ pub fn polish(
             active_prev = active.clone();
         }
         let mut hf = h.clone();
-        for i in 0..k {
-            if active[i] {
+        for (i, &held) in active.iter().enumerate() {
+            if held {
                 hf.row_mut(i).fill(0.0);
                 hf.column_mut(i).fill(0.0);
             }

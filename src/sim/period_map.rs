@@ -117,8 +117,8 @@ impl<M: Model + ?Sized> OdeSystem for Augmented<'_, M> {
     fn sens_rhs(&mut self, _t: f64, y: &[f64], is: usize, s: &[f64], sdot: &mut [f64]) {
         self.full_jacobian(y);
         let m = self.n + 1;
-        for i in 0..m {
-            sdot[i] = (0..m).map(|j| self.jac[(i, j)] * s[j]).sum();
+        for (i, sd) in sdot[..m].iter_mut().enumerate() {
+            *sd = (0..m).map(|j| self.jac[(i, j)] * s[j]).sum();
         }
         if is >= self.n {
             let n = self.n;
