@@ -5,6 +5,7 @@
 //! [`ffi`], the only unsafe code) -> results -> [`io`] writers; the CLI sits at the edge.
 
 #![deny(unsafe_code)]
+#![deny(missing_docs)]
 
 pub mod cli;
 pub mod config;

@@ -21,14 +21,23 @@ pub const PAPER: [(f64, f64, f64, f64); 8] = [
 
 /// One run of the grid.
 pub struct Row {
+    /// f (Hz).
     pub frequency: f64,
+    /// eps0 (1/s).
     pub strain_rate_max: f64,
+    /// u_max.
     pub u_max: f64,
+    /// lambda.
     pub lambda: f64,
+    /// P* in the paper's Table 3 (W/kg).
     pub paper_p_star: f64,
+    /// The run's configuration (the base config with the run's overrides).
     pub config: LoadedConfig,
+    /// The model built from it.
     pub model: MuscleOscillator,
+    /// The simulation settings built from it.
     pub settings: Settings,
+    /// The simulation's result.
     pub result: RunResult,
 }
 

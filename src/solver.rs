@@ -7,7 +7,9 @@
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Method {
+    /// Backward differentiation formulas (stiff; CV_BDF).
     Bdf,
+    /// Adams-Moulton (non-stiff; CV_ADAMS).
     Adams,
 }
 
@@ -21,13 +23,18 @@ pub enum Nonlinear {
     FixedPoint,
 }
 
+/// What the integrator is asked to do. `None` leaves SUNDIALS' default.
 #[derive(Clone, Debug)]
 pub struct SolverOptions {
+    /// Linear multistep method.
     pub method: Method,
+    /// Nonlinear solver.
     pub nonlinear: Nonlinear,
+    /// Relative tolerance (of states).
     pub rtol: f64,
     /// Absolute tolerance per state component (CVodeSVtolerances).
     pub atol: Vec<f64>,
+    /// Relative tolerance of the quadratures; used when `quad_err_con`.
     pub quad_rtol: f64,
     /// Per quadrature component; used when `quad_err_con`.
     pub quad_atol: Vec<f64>,
@@ -37,11 +44,17 @@ pub struct SolverOptions {
     /// < 0: no limit. Enforced by [`Cvode::step`], since CVODE's own mxstep test counts steps
     /// per CVode call, which in CV_ONE_STEP mode is one (still passed to CVodeSetMaxNumSteps).
     pub max_steps: i64,
+    /// Largest method order (CVodeSetMaxOrd).
     pub max_order: Option<i32>,
+    /// First step size, in the units of t (CVodeSetInitStep).
     pub init_step: Option<f64>,
+    /// Largest step size, in the units of t (CVodeSetMaxStep).
     pub max_step: Option<f64>,
+    /// Smallest step size, in the units of t (CVodeSetMinStep).
     pub min_step: Option<f64>,
+    /// Error test failures allowed in one step (CVodeSetMaxErrTestFails).
     pub max_err_test_fails: Option<i32>,
+    /// Nonlinear convergence failures allowed in one step (CVodeSetMaxConvFails).
     pub max_conv_fails: Option<i32>,
 }
 
@@ -71,17 +84,27 @@ impl SolverOptions {
 /// Counters, cumulative over every restart of one [`Cvode`].
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
 pub struct SolverStats {
+    /// Internal steps taken (CVodeGetNumSteps).
     pub steps: i64,
+    /// Right-hand side evaluations (CVodeGetNumRhsEvals).
     pub rhs_evals: i64,
     /// Rhs evaluations spent on difference-quotient Jacobians (nfeLS; 0 with the analytic one).
     pub rhs_evals_jac: i64,
+    /// Jacobian evaluations (CVodeGetNumJacEvals; 0 with fixed point).
     pub jac_evals: i64,
+    /// Linear solver setups (CVodeGetNumLinSolvSetups).
     pub lin_setups: i64,
+    /// Local error test failures (CVodeGetNumErrTestFails).
     pub err_test_fails: i64,
+    /// Nonlinear solver iterations (CVodeGetNumNonlinSolvIters).
     pub nonlin_iters: i64,
+    /// Nonlinear solver convergence failures (CVodeGetNumNonlinSolvConvFails).
     pub nonlin_conv_fails: i64,
+    /// Root function evaluations (CVodeGetNumGEvals; 0 without roots).
     pub root_evals: i64,
+    /// Quadrature right-hand side evaluations (CVodeGetQuadNumRhsEvals; 0 without quadratures).
     pub quad_rhs_evals: i64,
+    /// Reinitialisations (restarts).
     pub reinits: i64,
 }
 

@@ -30,12 +30,19 @@ pub mod formulation;
 pub struct Config {
     /// `[model]`: which formulation, and its own table.
     pub model: ModelSection,
+    /// `[muscle]`: the root model's muscle.
     pub muscle: MuscleSection,
+    /// `[oscillator]`: the oscillator's coefficients.
     pub oscillator: OscillatorSection,
+    /// `[excitation]`: the square wave.
     pub excitation: ExcitationSection,
+    /// `[scaling]`: the geometric scale.
     pub scaling: ScalingSection,
+    /// `[curves.NAME]`: the three muscle curves.
     pub curves: CurvesSection,
+    /// `[solver]`: integrator and steady-state settings.
     pub solver: SolverSection,
+    /// `[output]`: what the time series hold.
     pub output: OutputSection,
 }
 
@@ -101,9 +108,11 @@ impl Default for MuscleSection {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct OscillatorSection {
+    /// c1: natural over driving angular frequency, omega_n = 2 pi c1 f_d (dimensionless).
     pub c1: f64,
-    /// kg/N.
+    /// c2: oscillator mass per unit root-model isometric force, m = c2 F0 (kg/N).
     pub c2: f64,
+    /// c3: resting length as a fraction of l_tot - l0, x0 = c3 (l_tot - l0) (dimensionless).
     pub c3: f64,
     /// Tuning frequency f_d (Hz); ignored (and must not be given) when `retune = true`.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -181,7 +190,12 @@ impl Default for ScalingSection {
 #[derive(Clone, Debug, PartialEq, Serialize)]
 #[serde(untagged)]
 pub enum CurveSpec<P> {
-    Points { points: Vec<Point> },
+    /// The curve's control points.
+    Points {
+        /// 3n+1 control points [x, y] of n cubic segments.
+        points: Vec<Point>,
+    },
+    /// The physiological parameters the control points are computed from.
     Params(P),
 }
 
@@ -235,11 +249,15 @@ impl<P> CurveSpec<P> {
     }
 }
 
+/// `[curves]`: the muscle's three curves (default: the shipped control points).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct CurvesSection {
+    /// `[curves.force_velocity]`: FV(vh).
     pub force_velocity: CurveSpec<ForceVelocityParams>,
+    /// `[curves.active_force_length]`: FA(lh).
     pub active_force_length: CurveSpec<ActiveForceLengthParams>,
+    /// `[curves.passive_force_length]`: FP(lh).
     pub passive_force_length: CurveSpec<PassiveForceLengthParams>,
 }
 
@@ -294,15 +312,18 @@ impl CurvesSection {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SolverSection {
+    /// "bdf" or "adams".
     pub method: Method,
     /// Newton (dense, analytic Jacobian) or fixed-point iteration.
     pub nonlinear: Nonlinear,
+    /// Relative tolerance.
     pub rtol: f64,
     /// Absolute tolerance in units of each quantity's natural scale (1 for a, l0 for x,
     /// l0 eps0 for xdot, F0 l0 for the work).
     pub atol: f64,
     /// Steady-state tolerance (see README); at least 100 rtol.
     pub steady_tol: f64,
+    /// Cycles simulated at most.
     pub max_cycles: u32,
     /// Simulate at least this many cycles, steady or not.
     pub min_cycles: u32,
@@ -318,6 +339,7 @@ pub struct SolverSection {
     /// (Newton on the one-period map with the monodromy matrix from forward sensitivities;
     /// falls back to cycling, saying so, when Newton fails).
     pub periodic: crate::sim::Periodic,
+    /// Largest method order (default: CVODE's, 5 for BDF, 12 for Adams).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_order: Option<i32>,
     /// Largest step, in units of the cycle period.
@@ -367,6 +389,7 @@ impl Default for OutputSection {
 /// A parsed configuration with where it came from.
 #[derive(Clone, Debug)]
 pub struct LoadedConfig {
+    /// The configuration: the file with the `--set` overrides and the assigned values applied.
     pub config: Config,
     /// The file's text, verbatim.
     pub source_text: String,

@@ -14,13 +14,19 @@ type Result<T> = std::result::Result<T, CvodeError>;
 
 /// The ODE system y' = f(t, y), with optional quadratures q' = fQ(t, y) and root functions g(t, y).
 pub trait OdeSystem {
+    /// Length n of y.
     fn n_states(&self) -> usize;
-    fn n_quadratures(&self) -> usize; // 0: no quadrature
-    fn n_roots(&self) -> usize; // 0: no root finding
+    /// Number of quadratures (0: none).
+    fn n_quadratures(&self) -> usize;
+    /// Number of root functions (0: no root finding).
+    fn n_roots(&self) -> usize;
+    /// ydot = f(t, y).
     fn rhs(&mut self, t: f64, y: &[f64], ydot: &mut [f64]);
     /// Dense Jacobian d(rhs)/dy, column-major, written into `jac` (n x n; pre-zeroed by the caller).
     fn jacobian(&mut self, t: f64, y: &[f64], jac: &mut nalgebra::DMatrixViewMut<'_, f64>);
+    /// qdot = fQ(t, y).
     fn quadrature_rhs(&mut self, t: f64, y: &[f64], qdot: &mut [f64]);
+    /// The root functions g(t, y).
     fn roots(&mut self, t: f64, y: &[f64], g: &mut [f64]);
     /// Right-hand side of forward sensitivity `is`: sdot = J(t, y) s + df/dp_is (see
     /// [`Cvode::sens_init`]). The default is J s from [`OdeSystem::jacobian`], right for
@@ -35,6 +41,7 @@ pub trait OdeSystem {
     }
 }
 
+/// How a call to [`Cvode::step`] returned.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum StepKind {
     /// An ordinary internal step.
@@ -45,9 +52,12 @@ pub enum StepKind {
     Root,
 }
 
+/// What [`Cvode::step`] reached.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StepOutcome {
+    /// The time reached.
     pub t: f64,
+    /// How the step returned.
     pub kind: StepKind,
 }
 
@@ -464,6 +474,9 @@ fn expect_len(what: &'static str, expected: usize, got: usize) -> Result<()> {
 }
 
 impl<S: OdeSystem> Cvode<S> {
+    /// A solver for `system` from (t0, y0) with quadratures from q0 (lengths checked against
+    /// the system), set up as `opts` says: method, Newton with the dense linear solver and
+    /// the system's Jacobian or fixed point, tolerances, limits, root functions.
     pub fn new(system: S, t0: f64, y0: &[f64], q0: &[f64], opts: &SolverOptions) -> Result<Self> {
         let (n, nq, nr) = (system.n_states(), system.n_quadratures(), system.n_roots());
         if n == 0 {
@@ -818,6 +831,7 @@ impl<S: OdeSystem> Cvode<S> {
         Ok(sens.s.iter().map(|v| v.as_slice().to_vec()).collect())
     }
 
+    /// Sets the stop time (CVodeSetStopTime): [`Cvode::step`] does not step past it.
     pub fn set_stop_time(&mut self, tstop: f64) -> Result<()> {
         // SAFETY: live memory block.
         let f = unsafe { sys::CVodeSetStopTime(self.mem.0, tstop) };
@@ -871,14 +885,17 @@ impl<S: OdeSystem> Cvode<S> {
         self.y.as_slice()
     }
 
+    /// The system's number of states.
     pub fn n_states(&self) -> usize {
         self.n
     }
 
+    /// The system's number of quadratures.
     pub fn n_quadratures(&self) -> usize {
         self.nq
     }
 
+    /// The system's number of root functions.
     pub fn n_roots(&self) -> usize {
         self.nr
     }
@@ -1085,12 +1102,14 @@ impl<S: OdeSystem> Cvode<S> {
         std::mem::take(&mut self.data.errors().warnings)
     }
 
+    /// The system the solver owns.
     pub fn system(&self) -> &S {
         // SAFETY: the user data lives as long as self; callbacks (the only other users) run only
         // inside SUNDIALS calls made with &mut self, and the error handler touches `errors` only.
         unsafe { &*ptr::addr_of!((*self.data.as_ptr()).system) }
     }
 
+    /// The system, mutably (e.g. to change the excitation between restarts).
     pub fn system_mut(&mut self) -> &mut S {
         // SAFETY: as above, and &mut self makes it exclusive.
         unsafe { &mut *ptr::addr_of_mut!((*self.data.as_ptr()).system) }

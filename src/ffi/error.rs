@@ -10,9 +10,13 @@ pub enum CvodeError {
     /// A SUNDIALS function returned a negative flag.
     #[error("{function} failed with {flag_name} ({flag}) at t = {t:.6e}: {message}")]
     Flag {
+        /// The SUNDIALS function that failed.
         function: &'static str,
+        /// Its return code.
         flag: i32,
+        /// The return code's name (e.g. "CV_TOO_MUCH_WORK").
         flag_name: String,
+        /// The integrator's time when it failed.
         t: f64,
         /// The message SUNDIALS passed to the error handler for this failure.
         message: String,
@@ -20,26 +24,39 @@ pub enum CvodeError {
     /// A user callback (rhs, jacobian, quadrature rhs, roots) panicked; the panic was caught.
     #[error("the {callback} callback panicked at t = {t:.6e}: {message}")]
     CallbackPanic {
+        /// Which callback.
         callback: &'static str,
+        /// The time it was called at.
         t: f64,
+        /// The panic's message.
         message: String,
     },
     /// A SUNDIALS constructor returned NULL.
     #[error("{what} returned NULL (out of memory or invalid arguments)")]
-    Alloc { what: &'static str },
+    Alloc {
+        /// The constructor.
+        what: &'static str,
+    },
     /// A slice had the wrong length.
     #[error("{what}: expected length {expected}, got {got}")]
     Dimension {
+        /// Which slice (or dimension).
         what: &'static str,
+        /// The length required.
         expected: usize,
+        /// The length given.
         got: usize,
     },
     /// Dense output requested outside the last internal step.
     #[error("{what} at t = {t:.6e} is outside the last step [{lo:.6e}, {hi:.6e}]")]
     OutOfRange {
+        /// Which output (e.g. "dense_y").
         what: &'static str,
+        /// The time requested.
         t: f64,
+        /// Start of the last step.
         lo: f64,
+        /// End of the last step.
         hi: f64,
     },
 }

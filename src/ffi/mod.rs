@@ -16,6 +16,7 @@ pub mod h5ds;
     dead_code,
     unused_imports,
     unsafe_op_in_unsafe_fn,
+    missing_docs,
     clippy::all
 )]
 pub mod sys {

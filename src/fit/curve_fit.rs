@@ -10,12 +10,17 @@ use crate::model::physio::{
 /// A curve's parameters, as fitted.
 #[derive(Clone, Debug, PartialEq)]
 pub enum CurveParams {
+    /// Of the force-velocity curve FV(vh).
     ForceVelocity(ForceVelocityParams),
+    /// Of the active force-length curve FA(lh).
     ActiveForceLength(ActiveForceLengthParams),
+    /// Of the passive force-length curve FP(lh).
     PassiveForceLength(PassiveForceLengthParams),
 }
 
 impl CurveParams {
+    /// The curve's control points, computed from the parameters (an error says which
+    /// parameter is out of its range).
     pub fn control_points(&self) -> Result<Vec<Point>, String> {
         match self {
             CurveParams::ForceVelocity(p) => p.control_points(),
@@ -165,11 +170,16 @@ pub fn r_squared(curve: &CompositeCurve, data: &[Point]) -> f64 {
     1.0 - ss_res / ss_tot
 }
 
+/// The result of [`fit_curve`].
 #[derive(Clone, Debug)]
 pub struct Fit {
+    /// The best parameters found.
     pub params: CurveParams,
+    /// The curve they give.
     pub curve: CompositeCurve,
+    /// Its r^2 on the data.
     pub r_squared: f64,
+    /// Objective evaluations spent.
     pub evaluations: usize,
 }
 

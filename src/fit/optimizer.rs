@@ -12,16 +12,23 @@ use std::sync::Mutex;
 /// One bounded parameter.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Bound {
+    /// The parameter's name.
     pub name: String,
+    /// Lower bound.
     pub lo: f64,
+    /// Upper bound (> lo).
     pub hi: f64,
 }
 
 /// The result of a maximisation.
 #[derive(Clone, Debug)]
 pub struct Maximum {
+    /// The best point found, inside the bounds (coordinates within 1e-6 of the range from a
+    /// bound put on it when that is no worse).
     pub x: Vec<f64>,
+    /// f at `x`.
     pub value: f64,
+    /// Evaluations of f.
     pub evaluations: usize,
     /// Best value so far after each generation.
     pub history: Vec<(usize, f64)>,

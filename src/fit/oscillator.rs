@@ -82,14 +82,20 @@ pub fn p_star(base: &LoadedConfig, values: &[f64]) -> f64 {
 /// One evaluation of the search.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Evaluation {
+    /// CMA-ES generation, from 0.
     pub generation: usize,
+    /// The optimised parameters' values, in the order of [`bounds`].
     pub values: Vec<f64>,
+    /// P* there (W/kg; -inf for a failed or unsteady run).
     pub p_star: f64,
 }
 
+/// The result of [`optimize`].
 #[derive(Clone, Debug)]
 pub struct Optimum {
+    /// The best values found, in the order of [`bounds`].
     pub values: Vec<f64>,
+    /// P* at `values` (W/kg).
     pub p_star: f64,
     /// Every evaluation, generation by generation (sorted by values within a generation, so
     /// that the order does not depend on the threads).
@@ -169,6 +175,7 @@ pub fn optimize(
 pub struct Neighbour {
     /// The parameter moved.
     pub param: Param,
+    /// How far it was moved, in the parameter's units.
     pub step: f64,
     /// P* at value - step, or None where that is outside the bounds.
     pub below: Option<f64>,

@@ -24,6 +24,7 @@ fn register() {
 /// How a series is drawn.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Mark {
+    /// A line through the points.
     Line,
     /// Markers only (data, control points).
     Points,
@@ -31,10 +32,14 @@ pub enum Mark {
     LinePoints,
 }
 
+/// One data series of a panel.
 #[derive(Clone, Debug)]
 pub struct Series {
+    /// Legend entry (empty: not in the legend).
     pub label: String,
+    /// The (x, y) points, in drawing order.
     pub points: Vec<(f64, f64)>,
+    /// How it is drawn.
     pub mark: Mark,
     /// Index into the palette.
     pub color: usize,
@@ -77,11 +82,16 @@ pub fn curve_x_label(kind: CurveKind) -> &'static str {
     }
 }
 
+/// One plot: axes with their labels and the series drawn on them.
 #[derive(Clone, Debug, Default)]
 pub struct Panel {
+    /// Title above the plot.
     pub title: String,
+    /// x axis label.
     pub x_label: String,
+    /// y axis label.
     pub y_label: String,
+    /// The series, drawn in order.
     pub series: Vec<Series>,
     /// Log scale on y (values must be > 0).
     pub log_y: bool,
@@ -90,7 +100,9 @@ pub struct Panel {
 /// Panels laid out on a grid, `cols` wide.
 #[derive(Clone, Debug)]
 pub struct Figure {
+    /// The panels, row by row.
     pub panels: Vec<Panel>,
+    /// Panels per row.
     pub cols: usize,
     /// Size of one panel in pixels.
     pub panel_size: (u32, u32),

@@ -367,14 +367,23 @@ fn key_variable(
 /// A sweep file read back.
 #[derive(Debug)]
 pub struct SweepFile {
+    /// Identity of the sweep (hash of the spec and base config texts).
     pub spec_hash: String,
+    /// Runs in the whole sweep.
     pub runs: u64,
+    /// Which shard the file holds (index 0 of 1 for a whole sweep or a merge).
     pub shard: Shard,
+    /// First run of the block the file holds.
     pub run_start: u64,
+    /// One past the last run of the block.
     pub run_stop: u64,
+    /// No run of the block is pending.
     pub complete: bool,
+    /// The steady cycle of each run is stored (`--save-series`).
     pub save_series: bool,
+    /// The sweep spec's text.
     pub spec_text: String,
+    /// The base config's text.
     pub base_text: String,
     /// The rows that are not pending, in run order (only when asked for).
     pub rows: Vec<Row>,

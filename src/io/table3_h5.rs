@@ -18,6 +18,7 @@ use std::path::Path;
 /// One column of /table3: name, units, long_name and how to read it from a row.
 type Column = (&'static str, &'static str, &'static str, fn(&Row) -> f64);
 
+/// Writes the Table 3 runs `rows` to the HDF5 file `path`, laid out as above.
 pub fn write_table3(path: &Path, rows: &[Row]) -> Result<(), Error> {
     create_file(path, |file| {
         provenance_attrs(file, "The paper's Table 3: 16 runs of workloop")?;

@@ -8,9 +8,12 @@
 //! - `beta`: ratio of tau_act to the deactivation time constant (dimensionless, in (0, 1]);
 //! - `u`: excitation in [0, 1]; `a`: activation in [0, 1].
 
+/// The activation dynamics of Eq 9.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Activation {
+    /// tau_act: activation time constant (s).
     pub tau_act: f64,
+    /// beta: tau_act over the deactivation time constant (dimensionless, in (0, 1]).
     pub beta: f64,
 }
 

@@ -17,15 +17,20 @@ use nalgebra::DMatrixViewMut;
 /// A named physical quantity, as it appears in outputs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Quantity {
+    /// Short name, as used for a column or dataset (e.g. "F_m").
     pub name: &'static str,
+    /// Units in UDUNITS form (e.g. "m s-1"; "1" for dimensionless).
     pub units: &'static str,
+    /// What the quantity is, in words.
     pub long_name: &'static str,
 }
 
 /// One state component with its natural scale (the unit in which tolerances are expressed).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StateVar {
+    /// Name, units and meaning of the component.
     pub quantity: Quantity,
+    /// Natural scale, in the component's units (absolute tolerances are multiples of it).
     pub scale: f64,
 }
 
@@ -87,6 +92,7 @@ pub trait Model: Send + Sync {
     fn muscle_mass(&self) -> f64;
     /// Root functions: where the right-hand side is not smooth, and the turns.
     fn roots(&self) -> &[RootSpec];
+    /// The root functions g at state y, in the order of [`Model::roots`].
     fn eval_roots(&self, y: &[f64], g: &mut [f64]);
     /// Derived quantities reported in time series.
     fn observables(&self) -> &[Quantity];

@@ -151,28 +151,41 @@ impl MuscleParams {
 /// The Hill-type muscle: curves, activation and geometry.
 #[derive(Clone, Debug)]
 pub struct Muscle {
+    /// The root-model properties and the scale lambda.
     pub params: MuscleParams,
+    /// The geometry at the scaled size, derived from `params`.
     pub geometry: MuscleGeometry,
+    /// Activation dynamics (tau_act, beta).
     pub activation: Activation,
+    /// The force-velocity, active and passive force-length curves.
     pub curves: MuscleCurves,
 }
 
 /// Muscle force and its parts at one state.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ForceParts {
+    /// Normalised length lh = l_m / l0 (dimensionless).
     pub lh: f64,
+    /// Normalised velocity vh = v_m / (l0 eps0) (dimensionless, shortening < 0).
     pub vh: f64,
+    /// Active force-length factor FA(lh) (dimensionless).
     pub fa: f64,
+    /// dFA/dlh.
     pub dfa: f64,
+    /// Force-velocity factor FV(vh) (dimensionless).
     pub fv: f64,
+    /// dFV/dvh.
     pub dfv: f64,
+    /// Passive force-length factor FP(lh) (dimensionless).
     pub fp: f64,
+    /// dFP/dlh.
     pub dfp: f64,
     /// F_m = F0 (a FA FV + FP) (N).
     pub force: f64,
 }
 
 impl Muscle {
+    /// The muscle with its geometry computed from `params` (at the scale `params.lambda`).
     pub fn new(params: MuscleParams, activation: Activation, curves: MuscleCurves) -> Self {
         Muscle {
             geometry: params.geometry(),

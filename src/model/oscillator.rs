@@ -47,6 +47,8 @@ pub const F_D: Param = Param {
 /// The oscillator's parameters, in config order.
 pub const OSCILLATOR_PARAMS: [Param; 4] = [C1, C2, C3, F_D];
 
+/// The oscillator's physical properties, m x'' + b x' + k (x - x0) = F_m (at the scaled
+/// size).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct Oscillator {
     /// Mass m (kg).

@@ -19,14 +19,22 @@ use nalgebra::DMatrixViewMut;
 /// differentiated by them ([`Model::d_rhs_d_param`]).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct OscillatorCoefficients {
+    /// c1: natural over driving angular frequency, omega_n = 2 pi c1 f_d (dimensionless).
     pub c1: f64,
+    /// c2: oscillator mass per unit root-model isometric force, m = c2 F0 (kg N-1).
     pub c2: f64,
+    /// c3: resting length as a fraction of l_tot - l0, x0 = c3 (l_tot - l0) (dimensionless).
     pub c3: f64,
+    /// f_d: the frequency the oscillator is tuned to (Hz).
     pub f_d: f64,
 }
 
+/// The root model (the formulation "root"): the muscle in series with the oscillator, state
+/// y = [a, x, xdot].
 pub struct MuscleOscillator {
+    /// The Hill-type muscle.
     pub muscle: Muscle,
+    /// The oscillator in series with it.
     pub oscillator: Oscillator,
     /// The coefficients the oscillator was built from; None: no parameter derivatives
     /// (only "u").
@@ -38,6 +46,7 @@ pub struct MuscleOscillator {
     vh_breaks: Vec<f64>,
 }
 
+/// The observables of [`Model::observables`], in order.
 pub const OBSERVABLES: [Quantity; 11] = [
     Quantity {
         name: "a",
@@ -130,6 +139,9 @@ pub const DERIVED: [Quantity; 10] = [
 ];
 
 impl MuscleOscillator {
+    /// The system of `muscle` and `oscillator`, with one root function per distinct curve
+    /// breakpoint and one for the turns (vh = 0); no parameter derivatives until
+    /// [`MuscleOscillator::with_coefficients`].
     pub fn new(muscle: Muscle, oscillator: Oscillator) -> Self {
         let g = muscle.geometry;
         let states = [

@@ -31,10 +31,13 @@ use std::path::Path;
 /// Errors of one state column.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct ColumnErrors {
+    /// The state's name.
     pub name: String,
+    /// Maximum absolute error, in the state's units.
     pub max_abs: f64,
     /// Time of the maximum error.
     pub t_max: f64,
+    /// Root mean square of the absolute error over the times.
     pub rms: f64,
     /// max_abs / max |reference value|.
     pub max_rel: f64,
@@ -45,8 +48,11 @@ pub struct ColumnErrors {
 /// A time series of named state columns (a reference's or another integrator's).
 #[derive(Clone, Debug, Default)]
 pub struct StateSeries {
+    /// Times (s).
     pub t: Vec<f64>,
+    /// State names, one per column.
     pub names: Vec<String>,
+    /// One column of values per name, one value per time.
     pub columns: Vec<Vec<f64>>,
     /// Per column: the certified error bound (references only).
     pub error: Vec<Option<f64>>,

@@ -42,6 +42,7 @@ pub struct Estimate {
     pub digits: u32,
     /// The magnitude digits are counted against (|value|, or the variable's largest |value|).
     pub magnitude: f64,
+    /// The ladder converged (see the module's rule); otherwise `digits` certify nothing.
     pub converged: bool,
 }
 
@@ -84,8 +85,11 @@ pub fn estimate(values: &[f64], magnitude: f64) -> Estimate {
 /// One rung of the ladder.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct Rung {
+    /// The rung's relative tolerance (also atol, in scale units).
     pub rtol: f64,
+    /// P* of the steady cycle (W/kg).
     pub p_star: f64,
+    /// W of the steady cycle (J).
     pub work: f64,
     /// State at the start of the steady cycle.
     pub cycle_start: Vec<f64>,
@@ -93,16 +97,21 @@ pub struct Rung {
     pub method: &'static str,
     /// Periods simulated to find the steady cycle.
     pub periods: u32,
+    /// The state at each output time of the run from the initial state.
     #[serde(skip)]
     pub series: Vec<Vec<f64>>,
+    /// Wall-clock time of the rung (s).
     pub wall_time_s: f64,
 }
 
 /// A certified reference solution.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct Reference {
+    /// The rungs, loosest first.
     pub rungs: Vec<Rung>,
+    /// P* of the steady cycle (W/kg).
     pub p_star: Estimate,
+    /// W of the steady cycle (J).
     pub work: Estimate,
     /// Each state component at the start of the steady cycle.
     pub cycle_start: Vec<Estimate>,

@@ -33,6 +33,7 @@ pub const U_MAX: Param = Param {
 /// The excitation's parameters, in config order.
 pub const EXCITATION_PARAMS: [Param; 3] = [FREQUENCY, DUTY, U_MAX];
 
+/// The square wave u(t) (the module's formula).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SquareWave {
     /// f (Hz).
@@ -57,6 +58,7 @@ impl SquareWave {
         }
     }
 
+    /// T = 1/f (s).
     pub fn period(&self) -> f64 {
         1.0 / self.frequency
     }

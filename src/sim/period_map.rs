@@ -161,7 +161,9 @@ pub struct ParamSens {
 /// The one-period map z(0) = [y0, 0] -> z(T) and its derivatives.
 #[derive(Clone, Debug)]
 pub struct PeriodMap {
+    /// y(T).
     pub y_end: Vec<f64>,
+    /// W over the period (J).
     pub work: f64,
     /// The monodromy matrix dy(T)/dy0 (n x n).
     pub dy_dy0: DMatrix<f64>,
@@ -173,6 +175,7 @@ pub struct PeriodMap {
     pub dw_dtheta: DVector<f64>,
     /// Internal steps taken.
     pub steps: i64,
+    /// Restarts at located roots.
     pub root_restarts: u64,
 }
 

@@ -44,7 +44,9 @@ pub struct CycleRecord {
     pub turns: Vec<Turn>,
     /// Curve breakpoints crossed (located by root finding).
     pub crossings: u32,
+    /// The state y at nT, in the model's state units.
     pub state_start: Vec<f64>,
+    /// The state y at (n+1)T.
     pub state_end: Vec<f64>,
     /// Operating range of the work loop's normalised length (exact at the turns) and of its
     /// normalised velocity (from the output samples): see [`crate::model::WorkLoopAxes`].
@@ -58,6 +60,7 @@ pub struct CycleRecord {
 pub struct TimeSeries {
     /// Names and units of `columns`, in order (the model's observables).
     pub quantities: Vec<Quantity>,
+    /// Output times (s).
     pub t: Vec<f64>,
     /// Excitation u at each time.
     pub u: Vec<f64>,
@@ -68,6 +71,7 @@ pub struct TimeSeries {
 }
 
 impl TimeSeries {
+    /// An empty series with one (empty) column per quantity.
     pub fn new(quantities: &[Quantity]) -> Self {
         TimeSeries {
             quantities: quantities.to_vec(),
@@ -76,14 +80,17 @@ impl TimeSeries {
         }
     }
 
+    /// Number of output times.
     pub fn len(&self) -> usize {
         self.t.len()
     }
 
+    /// Whether there are no output times.
     pub fn is_empty(&self) -> bool {
         self.t.is_empty()
     }
 
+    /// Appends one sample: time t (s), excitation u, cycle index and one value per quantity.
     pub fn push(&mut self, t: f64, u: f64, cycle: u32, values: &[f64]) {
         self.t.push(t);
         self.u.push(u);
@@ -93,6 +100,7 @@ impl TimeSeries {
         }
     }
 
+    /// Appends every sample of `other` (same quantities).
     pub fn append(&mut self, other: &TimeSeries) {
         self.t.extend_from_slice(&other.t);
         self.u.extend_from_slice(&other.u);
@@ -102,6 +110,7 @@ impl TimeSeries {
         }
     }
 
+    /// Removes every sample, keeping the quantities.
     pub fn clear(&mut self) {
         self.t.clear();
         self.u.clear();
@@ -121,6 +130,7 @@ impl TimeSeries {
 /// Everything one run produces.
 #[derive(Clone, Debug)]
 pub struct RunResult {
+    /// Every cycle simulated, in order.
     pub cycles: Vec<CycleRecord>,
     /// Whether the steady-state criterion was met within the cycle limit.
     pub steady: bool,
@@ -130,12 +140,18 @@ pub struct RunResult {
     pub steady_series: TimeSeries,
     /// The whole run from rest, cycle by cycle, when asked for.
     pub whole_run: Option<TimeSeries>,
+    /// The integrator's counters over the whole run.
     pub stats: SolverStats,
-    /// Restarts of the integrator at excitation edges and at located roots.
+    /// Restarts of the integrator at excitation edges.
     pub edge_restarts: u64,
+    /// Restarts of the integrator at located roots (curve breakpoints and turns).
     pub root_restarts: u64,
+    /// The state the run started from ([`crate::model::Model::initial_state`], or the
+    /// shooting's fixed point).
     pub initial_state: Vec<f64>,
+    /// What the initial state is, in words.
     pub initial_state_description: String,
+    /// Wall-clock time of the run (s).
     pub wall_time_s: f64,
     /// With `solver.periodic = "shooting"`: the Newton shooting (when it did not converge,
     /// the run fell back to plain cycling from the initial state).
@@ -150,10 +166,12 @@ impl RunResult {
         self.cycles.last().expect("a run has at least one cycle")
     }
 
+    /// P* of the last cycle (W/kg).
     pub fn p_star(&self) -> f64 {
         self.last().p_star
     }
 
+    /// W of the last cycle (J).
     pub fn work(&self) -> f64 {
         self.last().work
     }

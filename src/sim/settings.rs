@@ -7,14 +7,19 @@ use crate::solver::SolverOptions;
 /// How to simulate: the excitation and everything about the solver and the outputs.
 #[derive(Clone, Debug)]
 pub struct Settings {
+    /// The excitation u(t).
     pub wave: SquareWave,
+    /// Integrator options (method, tolerances, limits).
     pub solver: SolverOptions,
     /// Steady-state tolerance (scaled state change and relative P* change per cycle).
     pub steady_tol: f64,
+    /// Cycles simulated at most.
     pub max_cycles: u32,
     /// Cycles simulated at least, steady or not (the first steady cycle is still reported).
     pub min_cycles: u32,
+    /// Uniform output times per cycle, N in t = (n + j/N) T.
     pub samples_per_cycle: u32,
+    /// Also keep the time series of the whole run, not only of the last cycle.
     pub whole_run: bool,
     /// Locate the curve breakpoints and restart there; false: step through them under
     /// error control (turns are located and restarted at either way).

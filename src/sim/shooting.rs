@@ -9,6 +9,7 @@ use nalgebra::{DMatrix, DVector};
 /// Newton shooting options.
 #[derive(Clone, Copy, Debug)]
 pub struct ShootingOptions {
+    /// Newton iterations at most.
     pub max_iter: u32,
     /// Converged when max_i |y_i(T) - y_i(0)| / scale_i is below this.
     pub tol: f64,
@@ -86,7 +87,9 @@ pub struct ShootingResult {
     pub outcome: ShootingOutcome,
     /// State at the start of the steady cycle (the fixed point of the period map).
     pub state: Vec<f64>,
+    /// P* of the cycle from `state` (W/kg).
     pub p_star: f64,
+    /// W of that cycle (J).
     pub work: f64,
     /// Periods simulated (each with the state sensitivities).
     pub periods: u32,

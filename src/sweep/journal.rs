@@ -15,16 +15,24 @@ use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
+/// The journal's first line: which sweep (and shard) its rows belong to.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Header {
+    /// Version of the journal format.
     pub workloop_sweep_journal: u32,
+    /// Identity of the sweep (hash of the spec and base config texts).
     pub spec_hash: String,
+    /// Runs in the whole sweep.
     pub runs: u64,
+    /// This shard, from 0.
     pub shard_index: u64,
+    /// The number of shards.
     pub shard_count: u64,
+    /// Rows carry the steady cycle's time series.
     pub save_series: bool,
 }
 
+/// An open journal, appended to row by row.
 pub struct Journal {
     file: File,
     path: PathBuf,
@@ -154,6 +162,7 @@ impl Journal {
         Ok(())
     }
 
+    /// Flushes the journal to disk (fsync).
     pub fn sync(&mut self) -> Result<(), Error> {
         self.file
             .sync_data()
@@ -162,6 +171,7 @@ impl Journal {
         Ok(())
     }
 
+    /// The journal's path.
     pub fn path(&self) -> &Path {
         &self.path
     }

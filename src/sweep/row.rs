@@ -19,6 +19,7 @@ pub enum Status {
 }
 
 impl Status {
+    /// The name written to files: ok, not_steady, failed or pending.
     pub fn name(self) -> &'static str {
         match self {
             Status::Ok => "ok",
@@ -27,6 +28,7 @@ impl Status {
             Status::Pending => "pending",
         }
     }
+    /// The status of a [`Status::name`] (None for any other string).
     pub fn from_name(s: &str) -> Option<Status> {
         [
             Status::Ok,
@@ -120,11 +122,15 @@ pub const INT_COLUMNS: [(&str, &str); 15] = [
 /// model's observables, the same for every run).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Series {
+    /// Output times (s).
     #[serde(with = "bits_vec")]
     pub t: Vec<f64>,
+    /// Excitation u at each time.
     #[serde(with = "bits_vec")]
     pub u: Vec<f64>,
+    /// Cycle index of each time.
     pub cycle: Vec<u32>,
+    /// One column per observable.
     #[serde(with = "bits_vecs")]
     pub columns: Vec<Vec<f64>>,
 }
@@ -132,12 +138,18 @@ pub struct Series {
 /// One run's results. Floats are kept bit for bit (the journal stores their bits).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Row {
+    /// Global run index.
     pub run: u64,
+    /// How the run ended.
     pub status: Status,
+    /// Why the run failed or is not steady ("" when ok).
     pub error: String,
+    /// The values of [`float_columns`], in order (NaN when not available).
     #[serde(with = "bits_vec")]
     pub floats: Vec<f64>,
+    /// The values of [`INT_COLUMNS`], in order (-1 when not available).
     pub ints: Vec<i64>,
+    /// The steady cycle's series, when the sweep saves them.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub series: Option<Series>,
 }
@@ -155,6 +167,8 @@ impl Row {
         }
     }
 
+    /// The row of a finished run: ok when steady, else not steady with the last cycle's
+    /// residual and P* change as the reason; the series only with `save_series`.
     pub fn from_result(run: u64, r: &RunResult, save_series: bool) -> Row {
         let last = r.last();
         let s = &r.stats;
@@ -212,6 +226,7 @@ impl Row {
         }
     }
 
+    /// Whether the run counts as a failure: failed or not steady.
     pub fn failed(&self) -> bool {
         matches!(self.status, Status::Failed | Status::NotSteady)
     }

@@ -27,20 +27,29 @@ use std::time::{Duration, Instant};
 pub enum Progress {
     /// A bar with rate and ETA on a terminal, a plain line every `interval` otherwise.
     Auto {
+        /// Time between plain lines when stderr is not a terminal.
         interval: Duration,
     },
+    /// No progress display.
     Quiet,
 }
 
+/// How to run a sweep (the options of `workloop sweep`).
 #[derive(Clone, Debug)]
 pub struct Options {
     /// Worker threads (0: all cores).
     pub threads: usize,
+    /// Which block of runs to do.
     pub shard: Shard,
+    /// Keep each run's steady cycle (`--save-series`).
     pub save_series: bool,
+    /// Also write `/grid` (`--grid`; whole sweeps only).
     pub grid: bool,
+    /// Finish an interrupted sweep from its journal (`--resume`).
     pub resume: bool,
+    /// Start over, replacing an existing output or journal (`--force`).
     pub force: bool,
+    /// How progress is shown.
     pub progress: Progress,
     /// Least time between partial files.
     pub checkpoint: Duration,
@@ -65,6 +74,7 @@ impl Default for Options {
     }
 }
 
+/// What a sweep invocation did.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Summary {
     /// Runs in this block (shard).
@@ -73,19 +83,27 @@ pub struct Summary {
     pub done: u64,
     /// Done in this invocation.
     pub ran: u64,
+    /// Done runs that are steady.
     pub ok: u64,
+    /// Done runs that are not steady.
     pub not_steady: u64,
+    /// Done runs that failed (solver errors).
     pub failed: u64,
+    /// Stopped before every run of the block was done.
     pub interrupted: bool,
+    /// The HDF5 file written.
     pub output: PathBuf,
+    /// Wall-clock time of this invocation (s).
     pub seconds: f64,
 }
 
 impl Summary {
+    /// Runs that did not give a steady cycle: not steady plus failed.
     pub fn failures(&self) -> u64 {
         self.not_steady + self.failed
     }
 
+    /// The one-line report printed at the end of a sweep.
     pub fn line(&self) -> String {
         let rate = if self.seconds > 0.0 {
             self.ran as f64 / self.seconds

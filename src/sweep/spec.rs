@@ -74,17 +74,24 @@ struct Range {
 /// The type of a varied key's values, which is the type of its output column.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ValueKind {
+    /// Floating-point numbers (a column of f64).
     Float,
+    /// Integers (a column of i64).
     Integer,
+    /// Booleans (a column of u8).
     Bool,
+    /// Strings (a column of str).
     Str,
 }
 
 /// One varied config key and its values along its axis.
 #[derive(Clone, Debug)]
 pub struct Dim {
+    /// The config key, e.g. "excitation.u_max".
     pub key: String,
+    /// Its values, in run order.
     pub values: Vec<toml::Value>,
+    /// Their type.
     pub kind: ValueKind,
 }
 
@@ -98,15 +105,21 @@ impl Dim {
 /// An axis of the grid: one key, or several zipped keys of equal length.
 #[derive(Clone, Debug)]
 pub struct Axis {
+    /// The grid dimension's name: the given `name`, else the key (one key) or "axisN"
+    /// (zipped keys).
     pub name: String,
+    /// The keys varied along it (one unless zipped).
     pub dims: Vec<Dim>,
+    /// Given with `zip`.
     pub zipped: bool,
 }
 
 impl Axis {
+    /// Number of values along the axis.
     pub fn len(&self) -> usize {
         self.dims[0].values.len()
     }
+    /// Whether the axis has no values.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
@@ -115,11 +128,17 @@ impl Axis {
 /// A parsed, validated sweep.
 #[derive(Clone, Debug)]
 pub struct Sweep {
+    /// The spec's text, verbatim.
     pub spec_text: String,
+    /// The spec's file name, for messages.
     pub spec_name: String,
+    /// The base config's text, verbatim.
     pub base_text: String,
+    /// The base config's file name (its path), for messages.
     pub base_name: String,
+    /// The fixed `KEY=VALUE` overrides (`set`), applied to every run first.
     pub fixed: Vec<String>,
+    /// The axes, in the spec's order (the first varies slowest).
     pub axes: Vec<Axis>,
     /// Number of runs (the product of the axis lengths).
     pub runs: u64,
