@@ -41,8 +41,9 @@ pub struct SolverOptions {
     /// Put the quadratures under error control (CVodeQuadSVtolerances + CVodeSetQuadErrCon).
     pub quad_err_con: bool,
     /// Steps allowed per restart segment (CVodeReInit resets the count); 0: CVODE's default 500,
-    /// < 0: no limit. Enforced by [`Cvode::step`], since CVODE's own mxstep test counts steps
-    /// per CVode call, which in CV_ONE_STEP mode is one (still passed to CVodeSetMaxNumSteps).
+    /// < 0: no limit. Enforced by [`crate::ffi::cvode::Cvode::step`], since CVODE's own mxstep
+    /// test counts steps per CVode call, which in CV_ONE_STEP mode is one (still passed to
+    /// CVodeSetMaxNumSteps).
     pub max_steps: i64,
     /// Largest method order (CVodeSetMaxOrd).
     pub max_order: Option<i32>,
@@ -81,7 +82,7 @@ impl SolverOptions {
     }
 }
 
-/// Counters, cumulative over every restart of one [`Cvode`].
+/// Counters, cumulative over every restart of one [`crate::ffi::cvode::Cvode`].
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
 pub struct SolverStats {
     /// Internal steps taken (CVodeGetNumSteps).

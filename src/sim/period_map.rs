@@ -6,7 +6,7 @@
 //!
 //! Sensitivities (CVODES forward, staggered, analytic right-hand side s' = J s + df/dtheta):
 //! the first n are with respect to the initial state y0 (s(0) = e_j), then, when asked, one per
-//! parameter of [`GRADIENT_PARAMS`] (s(0) = 0).
+//! parameter of [`gradient_params`] (s(0) = 0).
 //!
 //! Restarts, and what happens to the sensitivities there:
 //! - at a located root t* (curve breakpoint or turn) the right-hand side is continuous (only
