@@ -73,6 +73,32 @@ pub struct RootSpec {
 /// A muscle formulation driven by an excitation u(t). The simulation needs nothing else, so a
 /// formulation with more states (series elasticity, mass segments, history dependence) plugs
 /// in without touching the CVODE layer or the driver.
+///
+/// # Example
+///
+/// The shipped root model (y = [a, x, xdot]) at its initial state, fully excited (u = 1):
+///
+/// ```
+/// use workloop::config::LoadedConfig;
+/// use workloop::model::Model;
+///
+/// let model = LoadedConfig::defaults().build_root().unwrap();
+/// let y0 = model.initial_state();
+/// // a = 0, x = l_tot - l0 = l0 = 0.02 m, xdot = 0.
+/// assert_eq!(y0, [0.0, 0.02, 0.0]);
+///
+/// let mut ydot = [0.0; 3];
+/// model.rhs(&y0, 1.0, &mut ydot);
+/// // Eq 9 at a = 0: da/dt = u / tau_act, with tau_act = 0.025 s (Table 1, eps0 = 10 1/s).
+/// assert_eq!(ydot[0], 1.0 / 0.025);
+/// // dx/dt = xdot = 0.
+/// assert_eq!(ydot[1], 0.0);
+/// // m xddot = F_m - k (x - x0) - b xdot with F_m = F0 (a FA FV + FP(1)) = 0 and x0 = c3 l0 = 0:
+/// // xddot = -omega_n^2 l0, omega_n = 2 pi c1 f_d (the default c1 and f_d).
+/// let omega_n = 2.0 * std::f64::consts::PI * 0.8861533714309515 * 1.4056371856640464;
+/// let xddot = -omega_n * omega_n * 0.02;
+/// assert!((ydot[2] / xddot - 1.0).abs() < 1e-12, "{} vs {xddot}", ydot[2]);
+/// ```
 pub trait Model: Send + Sync {
     /// State components, with names, units and natural scales.
     fn states(&self) -> &[StateVar];

@@ -13,8 +13,31 @@ use std::time::Instant;
 /// Simulates `model` under `settings` until the cycle is steady or the cycle limit is reached
 /// (then `steady` is false: the caller decides what that means). With `Periodic::Shooting`
 /// the steady cycle's start is found by Newton shooting from the initial state and the
-/// records come from cycling from there; if Newton fails, the run says so on stderr and in
-/// `RunResult::shooting` and falls back to plain cycling from the initial state.
+/// records come from cycling from there; if Newton fails, the run falls back to plain cycling
+/// from the initial state and says so in `RunResult::shooting`, for the caller to report (the
+/// CLI prints it on stderr).
+///
+/// # Example
+///
+/// The shipped model at loose tolerances (the `--set` overrides of the CLI) finds the steady
+/// cycle and its mass-specific power P* (certified at tight tolerance: 68.2814675 W/kg):
+///
+/// ```
+/// use workloop::config::LoadedConfig;
+/// use workloop::sim::simulate;
+///
+/// let sets = [
+///     "solver.rtol=1e-6".to_string(),
+///     "solver.atol=1e-6".into(),
+///     "solver.steady_tol=1e-4".into(),
+/// ];
+/// let lc = LoadedConfig::from_text("", "doc", &sets).unwrap();
+/// let model = lc.build_model().unwrap();
+/// let run = simulate(&*model, &lc.settings(&*model)).unwrap();
+/// assert!(run.steady);
+/// let p_star = run.p_star(); // W/kg
+/// assert!((p_star / 68.28146666 - 1.0).abs() < 1e-3, "P* = {p_star}");
+/// ```
 pub fn simulate<M: Model + ?Sized>(model: &M, settings: &Settings) -> Result<RunResult, Error> {
     let y0 = model.initial_state();
     if settings.periodic == Periodic::Cycling {
