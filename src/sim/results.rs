@@ -140,7 +140,7 @@ pub struct RunResult {
     pub steady_series: TimeSeries,
     /// The whole run from rest, cycle by cycle, when asked for.
     pub whole_run: Option<TimeSeries>,
-    /// The integrator's counters over the whole run.
+    /// The integrator's counters over the cycles recorded (not the shooting's periods).
     pub stats: SolverStats,
     /// Restarts of the integrator at excitation edges.
     pub edge_restarts: u64,
