@@ -6,7 +6,7 @@
 //!
 //! Sensitivities (CVODES forward, staggered, analytic right-hand side s' = J s + df/dtheta):
 //! the first n are with respect to the initial state y0 (s(0) = e_j), then, when asked, one per
-//! parameter of [`GRADIENT_PARAMS`] (s(0) = 0).
+//! parameter of [`gradient_params`] (s(0) = 0).
 //!
 //! Restarts, and what happens to the sensitivities there:
 //! - at a located root t* (curve breakpoint or turn) the right-hand side is continuous (only
@@ -117,8 +117,8 @@ impl<M: Model + ?Sized> OdeSystem for Augmented<'_, M> {
     fn sens_rhs(&mut self, _t: f64, y: &[f64], is: usize, s: &[f64], sdot: &mut [f64]) {
         self.full_jacobian(y);
         let m = self.n + 1;
-        for i in 0..m {
-            sdot[i] = (0..m).map(|j| self.jac[(i, j)] * s[j]).sum();
+        for (i, sd) in sdot[..m].iter_mut().enumerate() {
+            *sd = (0..m).map(|j| self.jac[(i, j)] * s[j]).sum();
         }
         if is >= self.n {
             let n = self.n;
@@ -161,7 +161,9 @@ pub struct ParamSens {
 /// The one-period map z(0) = [y0, 0] -> z(T) and its derivatives.
 #[derive(Clone, Debug)]
 pub struct PeriodMap {
+    /// y(T).
     pub y_end: Vec<f64>,
+    /// W over the period (J).
     pub work: f64,
     /// The monodromy matrix dy(T)/dy0 (n x n).
     pub dy_dy0: DMatrix<f64>,
@@ -173,6 +175,7 @@ pub struct PeriodMap {
     pub dw_dtheta: DVector<f64>,
     /// Internal steps taken.
     pub steps: i64,
+    /// Restarts at located roots.
     pub root_restarts: u64,
 }
 
