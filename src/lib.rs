@@ -6,6 +6,9 @@
 
 #![deny(unsafe_code)]
 #![deny(missing_docs)]
+// `!(a <= b)` is how this crate makes a NaN fail a check: a check written `a > b` would let
+// NaN through.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod cli;
 pub mod config;

@@ -281,10 +281,23 @@ bad_config! {
     min_cycles_above_max_cycles:
         "[solver]\nmin_cycles = 10\nmax_cycles = 5\n", [],
         ["solver.min_cycles", "10", "solver.max_cycles = 5"];
-    max_steps_zero: "[solver]\nmax_steps = 0\n", [], ["solver.max_steps", "= 0", ">= 1"];
+    max_steps_zero: "[solver]\nmax_steps = 0\n", [], ["solver.max_steps", "= 0", "1..="];
+    max_steps_huge: "[solver]\nmax_steps = 1000000000\n", [], ["solver.max_steps", "1..=100000000"];
+    max_cycles_huge: "[solver]\nmax_cycles = 4000000000\n", [], ["solver.max_cycles", "<= 100000"];
+    tau_act_tiny: "[muscle]\ntau_act = 1e-300\n", [], ["muscle.tau_act", "1e-300", "[1e-6, 1e6]"];
+    whole_run_too_big:
+        "[output]\nwhole_run = true\nsamples_per_cycle = 100000\n[solver]\nmax_cycles = 1000\n",
+        [],
+        ["output.whole_run", "100000000 samples", "at most 10000000"];
+    curve_point_far:
+        "[curves.passive_force_length]\npoints = [[0.7, 0.0], [1.1, 0.0], [1.45, 0.35], [1e300, 1.0]]\n",
+        [],
+        ["curves.passive_force_length", "1e300", "+-1000"];
     max_order_too_high: "[solver]\nmax_order = 9\n", [], ["solver.max_order", "9", "1..=5"];
     samples_per_cycle_zero:
-        "[output]\nsamples_per_cycle = 0\n", [], ["output.samples_per_cycle", "= 0", ">= 2"];
+        "[output]\nsamples_per_cycle = 0\n", [], ["output.samples_per_cycle", "= 0", "2..="];
+    samples_per_cycle_huge:
+        "[output]\nsamples_per_cycle = 4000000000\n", [], ["output.samples_per_cycle", "2..=1000000"];
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -339,3 +339,62 @@ fn two_resumes_of_one_sweep_at_once_cannot_interleave_the_journal() {
     );
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
 }
+
+#[test]
+fn values_the_config_and_flags_accept_have_sane_bounds() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = common::repo("examples/sweeps/paper.toml");
+    let spec = spec.to_str().unwrap();
+    for args in [
+        vec!["sweep", spec, "-o", "x.h5", "--checkpoint-interval", "1e20"],
+        vec!["sweep", spec, "-o", "x.h5", "--progress-interval", "1e300"],
+        vec!["missing", spec, ".", "--shard-count", "1000000000000"],
+        vec![
+            "sweep",
+            spec,
+            "-o",
+            "x.h5",
+            "--shard-index",
+            "0",
+            "--shard-count",
+            "1000000000000",
+        ],
+    ] {
+        let o = run(dir.path(), &args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", text(&o.stderr));
+        one_line(&o.stderr);
+        assert!(
+            entries(dir.path()).is_empty(),
+            "{args:?}: {:?}",
+            entries(dir.path())
+        );
+    }
+}
+
+#[test]
+fn u_max_zero_becomes_steady() {
+    // Documented as valid, it used to cycle 500 times (exit 3): a P* of 3e-15 never met the
+    // relative P* test. The absolute floor is 100 eps of P*'s natural unit f F0 l0 / m_m.
+    let dir = tempfile::tempdir().unwrap();
+    let o = run(
+        dir.path(),
+        &[
+            "simulate",
+            example().to_str().unwrap(),
+            "--set",
+            "excitation.u_max=0",
+            "--json",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["steady"], true);
+    assert!(v["cycles"].as_u64().unwrap() < 20, "{}", v["cycles"]);
+    // No excitation, no active force: the passive element is elastic and the net work is
+    // zero to rounding (natural unit of P*: sigma0 / rho = 212 W/kg at f = 1 Hz).
+    assert!(
+        v["p_star"].as_f64().unwrap().abs() < 1e-11,
+        "{}",
+        v["p_star"]
+    );
+}

@@ -818,12 +818,12 @@ impl LoadedConfig {
             let points = c.curves.points(kind).map_err(err)?;
             // Normalised lengths, velocities and forces: far beyond this is a typo, and the
             // plots' axes would not be drawable.
-            if let Some(p) = points
-                .iter()
-                .find(|p| p.iter().any(|v| !(v.abs() <= LIMITS.curve_coordinate)))
-            {
+            if let Some(p) = points.iter().find(|p| {
+                p.iter()
+                    .any(|v| v.is_finite() && v.abs() > LIMITS.curve_coordinate)
+            }) {
                 return Err(err(format!(
-                    "control point ({}, {}): every coordinate must be finite and within +-{} (normalised quantities)",
+                    "control point ({}, {}): every coordinate must be within +-{} (normalised quantities)",
                     num(p[0]),
                     num(p[1]),
                     LIMITS.curve_coordinate
@@ -1004,8 +1004,6 @@ impl LoadedConfig {
     }
 
     /// Each phase of the excitation must be long enough to tell its edges apart.
-    // `!(a > b)` on purpose: a NaN fails the test.
-    #[allow(clippy::neg_cmp_op_on_partial_ord)]
     fn validate_excitation(&self) -> Result<(), Error> {
         let c = &self.config;
         // The shorter phase, in seconds, against the resolution of the times of late cycles.

@@ -370,8 +370,6 @@ pub struct CompositeCurve {
 impl CompositeCurve {
     /// Builds the curve from 3n+1 control points (n segments sharing joints). Fails, naming
     /// the curve and the offending points, unless every segment's x(t) strictly increases.
-    // `!(a > b)` on purpose: a NaN fails the test.
-    #[allow(clippy::neg_cmp_op_on_partial_ord)]
     pub fn new(
         name: &str,
         points: &[Point],
@@ -382,7 +380,7 @@ impl CompositeCurve {
             curve: name.to_string(),
             message,
         };
-        if points.len() < 4 || (points.len() - 1) % 3 != 0 {
+        if points.len() < 4 || !(points.len() - 1).is_multiple_of(3) {
             return Err(err(format!(
                 "needs 3n+1 control points (4, 7, 10, ...), got {}",
                 points.len()
