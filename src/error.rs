@@ -95,6 +95,15 @@ pub enum NumericalError {
         /// Which check failed.
         detail: String,
     },
+    /// A search found no usable point: every evaluation failed or was not steady.
+    #[error("no evaluation of the {evaluations} gave a steady P*{}", first.as_ref().map(|f| format!("; the first failure was {f}")).unwrap_or_default())]
+    NoUsableEvaluation {
+        /// Evaluations made.
+        evaluations: usize,
+        /// The first failure (where and why), if any evaluation failed rather than being
+        /// unsteady.
+        first: Option<String>,
+    },
     /// Runs of a sweep failed.
     #[error("{failed} of {total} runs failed (pass --allow-failures to accept)")]
     RunsFailed {
@@ -244,7 +253,9 @@ impl Error {
                 | NumericalError::RunsFailed { .. } => 3,
                 NumericalError::LadderNotConverged { .. } => 4,
                 NumericalError::OptimumNotConfirmed { .. } => 5,
-                NumericalError::NoPeriodicOrbit { .. } | NumericalError::SingularMonodromy => 1,
+                NumericalError::NoPeriodicOrbit { .. }
+                | NumericalError::SingularMonodromy
+                | NumericalError::NoUsableEvaluation { .. } => 1,
             },
             Error::Interrupted { .. } => 130,
         }

@@ -398,3 +398,43 @@ fn u_max_zero_becomes_steady() {
         v["p_star"]
     );
 }
+
+#[test]
+fn optimize_with_every_simulation_failing_writes_nothing_and_names_the_flag() {
+    // It used to write optimized.toml with "P* = -inf" and name no CVODE flag.
+    let dir = tempfile::tempdir().unwrap();
+    let o = run(
+        dir.path(),
+        &[
+            "optimize",
+            "--set",
+            "solver.max_steps=3",
+            "--max-evals",
+            "12",
+            "--quiet",
+            "-o",
+            "opt",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o.stderr));
+    let e = one_line(&o.stderr);
+    assert!(e.contains("CV_TOO_MUCH_WORK"), "{e}");
+    assert!(
+        entries(&dir.path().join("opt")).is_empty(),
+        "{:?}",
+        entries(&dir.path().join("opt"))
+    );
+}
+
+#[test]
+fn table3_claims_its_figure_paths_before_the_work() {
+    // A figure path that cannot be written used to fail only after the 16 runs, leaving a new
+    // table3.h5 beside the stale figure.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("t3");
+    std::fs::create_dir_all(out.join("fig4.svg")).unwrap(); // a directory where a file goes
+    let o = run(dir.path(), &["table3", "-o", "t3"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+    assert!(one_line(&o.stderr).contains("fig4.svg"));
+    assert_eq!(entries(&out), ["fig4.svg"]);
+}

@@ -91,6 +91,7 @@ pub fn run(a: Args) -> Result<(), Error> {
     }
     let toml_out = AtomicOutput::prepare(&a.output.join("optimized.toml"), a.force)?;
     let h5_out = AtomicOutput::prepare(&a.output.join("optimize.h5"), a.force)?;
+    let fig_out = plot::claim(&a.output.join("convergence"), a.force)?;
 
     let bar = if a.quiet {
         ProgressBar::hidden()
@@ -116,6 +117,19 @@ pub fn run(a: Args) -> Result<(), Error> {
     };
     let mut opt = oscillator::optimize(&search, a.seed, a.max_evals, &progress);
     bar.finish_and_clear();
+    if !opt.p_star.is_finite() {
+        // Nothing to write: every output is still a temporary file, removed on return.
+        return Err(NumericalError::NoUsableEvaluation {
+            evaluations: opt.evaluations.len(),
+            first: opt.first_failure.clone(),
+        }
+        .into());
+    }
+    if let Some(f) = &opt.first_failure {
+        eprintln!(
+            "workloop: warning: some simulations failed (counted as P* = -inf); the first {f}"
+        );
+    }
     if a.polish {
         polish(&exact, &search, &mut opt)?;
     }
@@ -203,9 +217,10 @@ pub fn run(a: Args) -> Result<(), Error> {
         cols: 1,
         panel_size: (640, 420),
     };
+    let figures = fig_out.write(&fig)?;
     toml_out.commit()?;
     h5_out.commit()?;
-    for p in plot::save(&fig, &a.output.join("convergence"), a.force)? {
+    for p in figures {
         eprintln!("wrote {}", p.display());
     }
     eprintln!(

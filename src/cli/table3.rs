@@ -181,14 +181,17 @@ pub fn run(a: Args) -> Result<(), Error> {
     let base = crate::config::LoadedConfig::from_optional_file(a.config.as_deref(), &a.set)?;
     dir_ready(&a.output)?;
     let h5 = AtomicOutput::prepare(&a.output.join("table3.h5"), a.force)?;
+    // Every output is claimed before the work: a refused figure path fails at once.
+    let fig3_out = plot::claim(&a.output.join("fig3"), a.force)?;
+    let fig4_out = plot::claim(&a.output.join("fig4"), a.force)?;
     let started = std::time::Instant::now();
     let rows = paper::run(&base)?;
     let secs = started.elapsed().as_secs_f64();
     h5.fill(|tmp| crate::io::table3_h5::write_table3(tmp, &rows))?;
-    h5.commit()?;
     let mut written = vec![a.output.join("table3.h5")];
-    written.extend(plot::save(&fig3(&rows), &a.output.join("fig3"), a.force)?);
-    written.extend(plot::save(&fig4(&rows), &a.output.join("fig4"), a.force)?);
+    written.extend(fig3_out.write(&fig3(&rows))?);
+    written.extend(fig4_out.write(&fig4(&rows))?);
+    h5.commit()?;
     let unsteady = rows.iter().filter(|r| !r.result.steady).count();
     if a.json {
         let list: Vec<_> = rows

@@ -83,11 +83,12 @@ where
     // CMA-ES minimises; failures (NaN) count as very bad rather than stopping the search.
     let objective = |z: &DVector<f64>| {
         let (zc, penalty) = project(z);
-        let v = f(&to_bounds(&zc, bounds));
-        let v = if v.is_finite() { v } else { -1e30 };
+        let raw = f(&to_bounds(&zc, bounds));
+        let v = if raw.is_finite() { raw } else { -1e30 };
         let mut b = best.lock().unwrap();
         b.2 += 1;
-        if penalty == 0.0 && v > b.0 {
+        // Only a real value can be the best (a failure's stand-in -1e30 is not a P*).
+        if penalty == 0.0 && raw.is_finite() && v > b.0 {
             *b = (v, zc, b.2);
         }
         -(v - scale * 1e3 * penalty)

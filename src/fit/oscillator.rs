@@ -64,19 +64,21 @@ pub fn configure(base: &LoadedConfig, values: &[f64]) -> Result<LoadedConfig, Er
     base.with_values(&assigned)
 }
 
+/// P* at `values` (W/kg; -inf for a run that is not steady), or why the run failed.
+pub fn evaluate(base: &LoadedConfig, values: &[f64]) -> Result<f64, Error> {
+    let lc = configure(base, values)?;
+    let model = lc.build_model()?;
+    let r = crate::sim::simulate(&*model, &lc.settings(&*model))?;
+    Ok(if r.steady {
+        r.p_star()
+    } else {
+        f64::NEG_INFINITY
+    })
+}
+
 /// P* at `values`; a run that fails or is not steady counts as -inf.
 pub fn p_star(base: &LoadedConfig, values: &[f64]) -> f64 {
-    let run = || -> Result<f64, Error> {
-        let lc = configure(base, values)?;
-        let model = lc.build_model()?;
-        let r = crate::sim::simulate(&*model, &lc.settings(&*model))?;
-        Ok(if r.steady {
-            r.p_star()
-        } else {
-            f64::NEG_INFINITY
-        })
-    };
-    run().unwrap_or(f64::NEG_INFINITY)
+    evaluate(base, values).unwrap_or(f64::NEG_INFINITY)
 }
 
 /// One evaluation of the search.
@@ -104,6 +106,8 @@ pub struct Optimum {
     pub history: Vec<(usize, f64)>,
     /// Why the search stopped.
     pub stopped: Vec<cmaes::TerminationReason>,
+    /// The first simulation that failed (where and why), if any did.
+    pub first_failure: Option<String>,
 }
 
 /// Maximises P* over [`bounds`] from the base config's values (`base` as made by
@@ -133,8 +137,15 @@ pub fn optimize(
         .collect();
     let pending = Mutex::new(Vec::<(Vec<f64>, f64)>::new());
     let done = Mutex::new(Vec::<Evaluation>::new());
+    let first_failure = Mutex::new(None::<String>);
     let f = |v: &[f64]| {
-        let p = p_star(base, v);
+        let p = evaluate(base, v).unwrap_or_else(|e| {
+            first_failure
+                .lock()
+                .unwrap()
+                .get_or_insert_with(|| format!("at {v:?}: {}", e.render()));
+            f64::NEG_INFINITY
+        });
         pending.lock().unwrap().push((v.to_vec(), p));
         p
     };
@@ -167,6 +178,7 @@ pub fn optimize(
         evaluations: done.into_inner().unwrap(),
         history: best.history,
         stopped: best.stopped,
+        first_failure: first_failure.into_inner().unwrap(),
     }
 }
 

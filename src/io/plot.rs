@@ -289,17 +289,42 @@ where
     Ok(())
 }
 
+/// A figure's two files, `stem.png` and `stem.svg`, claimed before the work that fills them.
+pub struct FigureOutput {
+    png: AtomicOutput,
+    svg: AtomicOutput,
+}
+
+/// Claims `stem.png` and `stem.svg` (see [`AtomicOutput::prepare`]).
+pub fn claim(stem: &Path, force: bool) -> Result<FigureOutput, Error> {
+    Ok(FigureOutput {
+        png: AtomicOutput::prepare(&stem.with_extension("png"), force)?,
+        svg: AtomicOutput::prepare(&stem.with_extension("svg"), force)?,
+    })
+}
+
 /// Writes `stem.png` and `stem.svg`. Returns the two paths.
 pub fn save(fig: &Figure, stem: &Path, force: bool) -> Result<Vec<PathBuf>, Error> {
+    claim(stem, force)?.write(fig)
+}
+
+impl FigureOutput {
+    /// Draws `fig` into both files and commits them. Returns the two paths.
+    pub fn write(self, fig: &Figure) -> Result<Vec<PathBuf>, Error> {
+        write_figure(fig, self.png, self.svg)
+    }
+}
+
+fn write_figure(
+    fig: &Figure,
+    out_png: AtomicOutput,
+    out_svg: AtomicOutput,
+) -> Result<Vec<PathBuf>, Error> {
     register();
     let rows = fig.panels.len().div_ceil(fig.cols) as u32;
     let size = (fig.panel_size.0 * fig.cols as u32, fig.panel_size.1 * rows);
-    let png = stem.with_extension("png");
-    let svg = stem.with_extension("svg");
-    let (out_png, out_svg) = (
-        AtomicOutput::prepare(&png, force)?,
-        AtomicOutput::prepare(&svg, force)?,
-    );
+    let png = out_png.path().to_path_buf();
+    let svg = out_svg.path().to_path_buf();
     let fail = |path: &Path, m: String| Error::output_write(path, "cannot draw the figure", m);
 
     let mut buf = vec![0u8; (size.0 * size.1 * 3) as usize];

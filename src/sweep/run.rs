@@ -320,7 +320,13 @@ pub fn run_sweep(sweep: &Sweep, out: &Path, opts: &Options) -> Result<Summary, E
             )
         })?;
     // Every run's config must be valid before anything is written.
-    pool.install(|| sweep.check_all(0, sweep.runs))?;
+    let quiet = matches!(opts.progress, Progress::Quiet);
+    let report = |n: u64| {
+        if !quiet {
+            eprintln!("sweep: checked {n} of {} runs' configs", sweep.runs);
+        }
+    };
+    pool.install(|| sweep.check_all_with(0, sweep.runs, &opts.stop, &report))?;
 
     let jpath = journal_path(out);
     let header = Header {

@@ -32,6 +32,7 @@ use crate::config::LoadedConfig;
 use crate::error::{Error, Origin};
 use serde::Deserialize;
 use std::path::Path;
+use std::sync::atomic::AtomicBool;
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -419,16 +420,46 @@ impl Sweep {
     /// Builds the config and model of every run in [start, stop) (in parallel on the current
     /// rayon pool); the first bad one (by run index) is the error.
     pub fn check_all(&self, start: u64, stop: u64) -> Result<(), Error> {
+        self.check_all_with(start, stop, &AtomicBool::new(false), &|_| {})
+    }
+
+    /// [`Sweep::check_all`], answering `stop` (an interruption) and reporting the runs
+    /// checked so far to `progress` about every 10 000 runs.
+    pub fn check_all_with(
+        &self,
+        start: u64,
+        stop: u64,
+        stop_flag: &AtomicBool,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<(), Error> {
         use rayon::prelude::*;
+        use std::sync::atomic::{AtomicU64, Ordering};
+        let checked = AtomicU64::new(0);
         let bad = (start..stop)
             .into_par_iter()
             .filter_map(|i| {
+                if stop_flag.load(Ordering::Relaxed) {
+                    return None;
+                }
+                let n = checked.fetch_add(1, Ordering::Relaxed) + 1;
+                if n % 10_000 == 0 {
+                    progress(n);
+                }
                 self.config(i)
                     .and_then(|c| c.build_model().map(drop))
                     .err()
                     .map(|e| (i, e))
             })
             .min_by_key(|(i, _)| *i);
+        if stop_flag.load(Ordering::Relaxed) {
+            return Err(Error::Interrupted {
+                what: format!(
+                    "while checking the runs' configs ({} of {} checked); nothing was written",
+                    checked.load(Ordering::Relaxed),
+                    stop - start
+                ),
+            });
+        }
         match bad {
             Some((_, e)) => Err(e),
             None => Ok(()),
