@@ -442,7 +442,7 @@ impl Sweep {
                     return None;
                 }
                 let n = checked.fetch_add(1, Ordering::Relaxed) + 1;
-                if n % 10_000 == 0 {
+                if n.is_multiple_of(10_000) {
                     progress(n);
                 }
                 self.config(i)
