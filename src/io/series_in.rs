@@ -13,6 +13,13 @@ fn input_err(path: &Path, message: String) -> Error {
 fn read_csv(path: &Path) -> Result<StateSeries, Error> {
     let text =
         std::fs::read_to_string(path).map_err(|e| Error::input_from(path, "cannot read", e))?;
+    parse_csv(&text, path)
+}
+
+/// Parses CSV text (named `path` in messages) into a series: `#` comments, a header with
+/// `t` or `time` and the state columns, one row per time. The series is not yet checked
+/// ([`StateSeries::check`]).
+pub fn parse_csv(text: &str, path: &Path) -> Result<StateSeries, Error> {
     let mut lines = text
         .lines()
         .enumerate()
