@@ -11,7 +11,8 @@ use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use std::path::Path;
 use std::process::Command;
 use std::time::{Duration, Instant};
-use workloop::sweep::{run_sweep, Options, Sweep};
+use workloop::batch::{run_sweep, Options};
+use workloop::sweep::Sweep;
 
 fn spec_text(n_freq: usize, n_duty: usize) -> String {
     let base = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/root.toml");

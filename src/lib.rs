@@ -10,6 +10,7 @@
 // NaN through.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod batch;
 pub mod cli;
 pub mod config;
 pub mod error;

@@ -23,7 +23,7 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> Result<(), Error> {
-    let runs = crate::sweep::merge::merge(&a.shards, &a.output, a.force, a.grid)?;
+    let runs = crate::batch::merge::merge(&a.shards, &a.output, a.force, a.grid)?;
     if !a.quiet {
         eprintln!(
             "merge: {runs} runs from {} shard files; wrote {}",

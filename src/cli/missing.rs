@@ -19,14 +19,14 @@ pub struct Args {
 /// (e.g. `0-2,5`); prints nothing (and says so on stderr) when every shard is done.
 pub fn run(a: Args) -> Result<(), Error> {
     let sweep = Sweep::from_file(&a.spec)?;
-    let (count, todo, skipped) = crate::sweep::merge::missing(&sweep, &a.shard_dir, a.shard_count)?;
+    let (count, todo, skipped) = crate::batch::merge::missing(&sweep, &a.shard_dir, a.shard_count)?;
     for s in skipped {
         eprintln!("missing: skipped {s}");
     }
     if todo.is_empty() {
         eprintln!("missing: all {count} shards are done");
     } else {
-        outln!("{}", crate::sweep::merge::ranges(todo));
+        outln!("{}", crate::batch::merge::ranges(todo));
     }
     Ok(())
 }

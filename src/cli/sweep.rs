@@ -1,7 +1,8 @@
 //! `workloop sweep`.
 
+use crate::batch::{run_sweep, Options, Progress};
 use crate::error::NumericalError;
-use crate::sweep::{run_sweep, Options, Progress, Shard, Sweep};
+use crate::sweep::{Shard, Sweep};
 use crate::Error;
 use std::path::PathBuf;
 use std::time::Duration;

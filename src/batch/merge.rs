@@ -1,11 +1,11 @@
 //! Merging shard files into the file of the whole sweep, and finding the shards still to do.
 
-use super::row::Row;
-use super::spec::Sweep;
-use super::Shard;
 use crate::error::Error;
 use crate::io::atomic::AtomicOutput;
 use crate::io::sweep_h5::{read_sweep, write_sweep};
+use crate::sweep::row::Row;
+use crate::sweep::spec::Sweep;
+use crate::sweep::Shard;
 use std::path::{Path, PathBuf};
 
 fn refuse(message: String) -> Error {

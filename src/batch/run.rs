@@ -10,12 +10,12 @@
 //! the rows in run order and holds no wall time, so it equals an uninterrupted sweep's.
 
 use super::journal::{journal_path, Header, Journal};
-use super::row::{Row, Status};
-use super::spec::Sweep;
-use super::Shard;
 use crate::error::Error;
 use crate::io::atomic::AtomicOutput;
 use crate::io::sweep_h5::write_sweep;
+use crate::sweep::row::{Row, Status};
+use crate::sweep::spec::Sweep;
+use crate::sweep::Shard;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};

@@ -7,8 +7,8 @@
 //! end (so it survives a crash of the machine up to the last second). A torn last line (a
 //! crash in the middle of a write) is dropped on reading and cut off before appending.
 
-use super::row::Row;
 use crate::error::Error;
+use crate::sweep::row::Row;
 use serde::{Deserialize, Serialize};
 use std::fs::{File, OpenOptions};
 use std::io::{BufRead, BufReader, Write};
