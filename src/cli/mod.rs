@@ -20,6 +20,7 @@ macro_rules! out {
 
 mod compare;
 mod curves;
+mod extras;
 mod fit;
 mod merge;
 mod missing;
@@ -29,7 +30,7 @@ mod simulate;
 mod sweep;
 mod table3;
 
-use clap::{Parser, Subcommand};
+use clap::{FromArgMatches, Parser, Subcommand};
 use std::ffi::OsString;
 use std::process::ExitCode;
 
@@ -37,7 +38,8 @@ use std::process::ExitCode;
 #[command(
     name = "workloop",
     version,
-    about = "Hill-type muscle work loops on SUNDIALS CVODES (Ross, Nigam & Wakeling 2018)"
+    about = "Hill-type muscle work loops on SUNDIALS CVODES (Ross, Nigam & Wakeling 2018)",
+    after_help = extras::EXIT_HELP
 )]
 struct Cli {
     #[command(subcommand)]
@@ -66,6 +68,35 @@ enum Command {
     Optimize(optimize::Args),
     /// The paper's Table 3 (16 runs) beside the paper's values, one HDF5 file, Figs 3 and 4.
     Table3(table3::Args),
+    /// Print the effective configuration (every default filled in, overrides applied) as TOML.
+    Config(extras::ConfigArgs),
+    /// Print a shell completion script (bash, zsh, fish, elvish, powershell).
+    Completions(extras::CompletionsArgs),
+    /// Print the man page (roff), or write every page into a directory.
+    Man(extras::ManArgs),
+}
+
+/// The command line, with the version line that names the C libraries.
+fn command() -> clap::Command {
+    extras::with_version(extras::base_command())
+}
+
+/// A usage error as one line: clap's message (up to its usage block) without its "error: "
+/// prefix and tips, its lines joined.
+fn usage_line(e: &clap::Error) -> String {
+    if e.kind() == clap::error::ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
+        return "no command given (see `workloop --help`)".into();
+    }
+    let text = e.to_string();
+    let message: Vec<&str> = text
+        .lines()
+        .map(str::trim)
+        .take_while(|l| !l.starts_with("Usage:") && !l.starts_with("For more information"))
+        .filter(|l| !l.is_empty() && !l.starts_with("tip:"))
+        .collect();
+    let joined = message.join(" ");
+    let joined = joined.strip_prefix("error: ").unwrap_or(&joined);
+    format!("{joined} (see `workloop --help`)")
 }
 
 /// Writes to stdout for [`outln!`] and [`out!`].
@@ -136,11 +167,24 @@ where
     I: IntoIterator<Item = T>,
     T: Into<OsString> + Clone,
 {
-    let cli = match Cli::try_parse_from(args) {
+    let parsed = command()
+        .try_get_matches_from(args)
+        .and_then(|m| Cli::from_arg_matches(&m));
+    let cli = match parsed {
         Ok(cli) => cli,
         Err(e) => {
-            let _ = e.print();
-            return ExitCode::from(u8::try_from(e.exit_code()).unwrap_or(2));
+            use clap::error::ErrorKind;
+            return match e.kind() {
+                // What was asked for: help and version on stdout, status 0.
+                ErrorKind::DisplayHelp | ErrorKind::DisplayVersion => {
+                    let _ = e.print();
+                    ExitCode::SUCCESS
+                }
+                _ => {
+                    eprintln!("workloop: {}", usage_line(&e));
+                    ExitCode::from(2)
+                }
+            };
         }
     };
     signals::install();
@@ -155,6 +199,9 @@ where
         Command::Fit(a) => fit::run(a),
         Command::Optimize(a) => optimize::run(a),
         Command::Table3(a) => table3::run(a),
+        Command::Config(a) => extras::config(a),
+        Command::Completions(a) => extras::completions(a),
+        Command::Man(a) => extras::man(a),
     };
     match outcome {
         Ok(()) => ExitCode::SUCCESS,

@@ -41,6 +41,10 @@ pub struct Args {
     /// Exit 0 even if some runs failed or were not steady (they are recorded in the file).
     #[arg(long)]
     allow_failures: bool,
+    /// Print the summary as one JSON object on stdout (runs, done, ran, ok, not_steady,
+    /// failed, interrupted, output, seconds).
+    #[arg(long)]
+    json: bool,
     /// Seconds between progress lines when stderr is not a terminal.
     #[arg(long, value_name = "S", default_value_t = 10.0)]
     progress_interval: f64,
@@ -136,7 +140,22 @@ pub fn run(a: Args) -> Result<(), Error> {
         stop,
     };
     let summary = run_sweep(&sweep, &a.output, &opts)?;
-    if !a.quiet || summary.interrupted {
+    if a.json {
+        outln!(
+            "{}",
+            serde_json::json!({
+                "runs": summary.runs,
+                "done": summary.done,
+                "ran": summary.ran,
+                "ok": summary.ok,
+                "not_steady": summary.not_steady,
+                "failed": summary.failed,
+                "interrupted": summary.interrupted,
+                "output": summary.output,
+                "seconds": summary.seconds,
+            })
+        );
+    } else if !a.quiet || summary.interrupted {
         eprintln!("{}", summary.line());
     }
     if summary.interrupted {

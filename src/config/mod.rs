@@ -199,7 +199,7 @@ pub enum CurveSpec<P> {
     Params(P),
 }
 
-impl<'de, P: serde::de::DeserializeOwned> Deserialize<'de> for CurveSpec<P> {
+impl<'de, P: serde::de::DeserializeOwned + Serialize + Default> Deserialize<'de> for CurveSpec<P> {
     // By hand, so that errors name the key (an untagged enum would only say "no variant").
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         use serde::de::Error as _;
@@ -207,7 +207,7 @@ impl<'de, P: serde::de::DeserializeOwned> Deserialize<'de> for CurveSpec<P> {
         fn inner<T: serde::de::DeserializeOwned>(v: toml::Value) -> Result<T, String> {
             serde_path_to_error::deserialize(v).map_err(|e| {
                 let path = e.path().to_string();
-                let msg = e.into_inner().message().trim().replace('\n', " ");
+                let msg = with_suggestion(&e.into_inner().message().trim().replace('\n', " "));
                 if path == "." {
                     msg
                 } else {
@@ -230,8 +230,11 @@ impl<'de, P: serde::de::DeserializeOwned> Deserialize<'de> for CurveSpec<P> {
             })?;
             return Ok(CurveSpec::Points { points });
         }
+        // A parameter not given is the default curve's: one can be changed alone.
+        let mut full = toml::Table::try_from(P::default()).map_err(D::Error::custom)?;
+        full.extend(table);
         Ok(CurveSpec::Params(
-            inner(toml::Value::Table(table)).map_err(D::Error::custom)?,
+            inner(toml::Value::Table(full)).map_err(D::Error::custom)?,
         ))
     }
 }
@@ -413,6 +416,47 @@ pub const LIMITS: Limits = Limits {
     tau_act: (1e-6, 1e6),
     curve_coordinate: 1e3,
 };
+
+/// serde's "unknown field `x`, expected one of `a`, `b`" (or "unknown variant ...") with the
+/// closest expected name appended as a suggestion, when one is close.
+pub fn with_suggestion(message: &str) -> String {
+    let Some(rest) = message
+        .strip_prefix("unknown field `")
+        .or_else(|| message.strip_prefix("unknown variant `"))
+    else {
+        return message.to_string();
+    };
+    let Some((given, expected)) = rest.split_once('`') else {
+        return message.to_string();
+    };
+    let best = expected
+        .split('`')
+        .skip(1)
+        .step_by(2)
+        .map(|c| (strsim::damerau_levenshtein(given, c), c))
+        .min();
+    match best {
+        // Close: at most a third of the name's letters wrong (one in a short name).
+        Some((d, c)) if d > 0 && d <= given.chars().count().div_ceil(3).max(1) => {
+            format!("{message} (did you mean `{c}`?)")
+        }
+        _ => message.to_string(),
+    }
+}
+
+/// The text of an input file, and its name for messages: `-` is standard input, named
+/// "(stdin)". `what` names the kind of file in an error.
+pub fn read_input(path: &std::path::Path, what: &str) -> Result<(String, String), Error> {
+    if path.as_os_str() == "-" {
+        let mut text = String::new();
+        std::io::Read::read_to_string(&mut std::io::stdin(), &mut text)
+            .map_err(|e| Error::input_from("(stdin)", format!("cannot read the {what}"), e))?;
+        return Ok((text, "(stdin)".into()));
+    }
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| Error::input_from(path, format!("cannot read {what}"), e))?;
+    Ok((text, path.display().to_string()))
+}
 
 /// A parsed configuration with where it came from.
 #[derive(Clone, Debug)]
@@ -600,7 +644,7 @@ impl LoadedConfig {
         let config: Config =
             serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
                 let path = e.path().to_string();
-                let inner = e.into_inner().message().trim().replace('\n', " ");
+                let inner = with_suggestion(&e.into_inner().message().trim().replace('\n', " "));
                 let key = (path != ".").then_some(path.as_str());
                 Error::config(
                     origin(source_name, overrides, &path),
@@ -625,9 +669,8 @@ impl LoadedConfig {
 
     /// Reads and parses a config file.
     pub fn from_file(path: &std::path::Path, overrides: &[String]) -> Result<Self, Error> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| Error::input_from(path, "cannot read config", e))?;
-        Self::from_text(&text, &path.display().to_string(), overrides)
+        let (text, name) = read_input(path, "config")?;
+        Self::from_text(&text, &name, overrides)
     }
 
     /// A config file, or the defaults when there is none (for the commands whose CONFIG is

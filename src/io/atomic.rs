@@ -93,6 +93,12 @@ impl AtomicOutput {
     /// Claims `path`: fails if it exists and `force` is false, or if its directory does not
     /// exist or is not writable (found by creating the temporary file there).
     pub fn prepare(path: &Path, force: bool) -> Result<Self, Error> {
+        if path.as_os_str() == "-" {
+            return Err(output_error(
+                path,
+                "standard output cannot take this file (it is written whole, then renamed); give a file name",
+            ));
+        }
         let name = match path.file_name() {
             Some(n) if !path.as_os_str().to_string_lossy().ends_with('/') => n,
             _ => return Err(output_error(path, "is not a file name")),

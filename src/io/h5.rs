@@ -17,6 +17,12 @@ pub type H5Result<T> = hdf5::Result<T>;
 /// The paper the model comes from, as stored in the root attribute `model`.
 pub const MODEL_REFERENCE: &str = "Ross, Nigam & Wakeling 2018, PLoS Comput Biol 14(4): e1006123";
 
+/// The HDF5 library's version, "major.minor.release".
+pub fn library_version() -> String {
+    let (major, minor, release) = hdf5::library_version();
+    format!("{major}.{minor}.{release}")
+}
+
 /// "HDF5" or "HDF5: what".
 fn label(what: &str) -> String {
     if what.is_empty() {

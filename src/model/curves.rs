@@ -16,7 +16,7 @@
 //! The slopes returned by [`CompositeCurve::eval`] are dFV/dvh, dFA/dlh and dFP/dlh.
 
 use super::bezier::{CompositeCurve, CurveError, Extension, Point};
-use super::physio::{ActiveForceLengthParams, PassiveForceLengthParams};
+use super::physio::{ActiveForceLengthParams, ForceVelocityParams, PassiveForceLengthParams};
 
 /// Which of the three curves; names match the config sections `[curves.NAME]`.
 ///
@@ -137,6 +137,38 @@ pub const DEFAULT_PASSIVE_FORCE_LENGTH: PassiveForceLengthParams = PassiveForceL
     stiffness: 1.84401856627767,
     shape: [0.6916307239401748, 0.01],
 };
+
+/// The physiological parameters of the default force-velocity curve: the hand-made control
+/// points of [`CurveKind::default_points`] (isometric slope 4, F_max 1.5), which these give
+/// back to rounding (tests/physio_curves.rs). A parameter not given in a config takes its
+/// value from here.
+pub const DEFAULT_FORCE_VELOCITY: ForceVelocityParams = ForceVelocityParams {
+    slope_isometric: 4.0,
+    curvature: 0.75,
+    f_max: 1.5,
+    eccentric_shape: [0.6, 0.225 / 0.925],
+};
+
+/// The default curve's parameters.
+impl Default for ForceVelocityParams {
+    fn default() -> Self {
+        DEFAULT_FORCE_VELOCITY
+    }
+}
+
+/// The default curve's parameters.
+impl Default for ActiveForceLengthParams {
+    fn default() -> Self {
+        DEFAULT_ACTIVE_FORCE_LENGTH
+    }
+}
+
+/// The default curve's parameters.
+impl Default for PassiveForceLengthParams {
+    fn default() -> Self {
+        DEFAULT_PASSIVE_FORCE_LENGTH
+    }
+}
 
 fn check_point(
     kind: CurveKind,

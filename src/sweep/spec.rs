@@ -182,9 +182,8 @@ pub fn shard_range(runs: u64, index: u64, count: u64) -> (u64, u64) {
 impl Sweep {
     /// Reads a spec file and the base config it names (relative to the spec's directory).
     pub fn from_file(path: &Path) -> Result<Sweep, Error> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| Error::input_from(path, "cannot read the sweep spec", e))?;
-        let name = path.display().to_string();
+        // `-` is standard input; its base config is then relative to the working directory.
+        let (text, name) = crate::config::read_input(path, "the sweep spec")?;
         let raw = parse_raw(&text, &name)?;
         let dir = path.parent().unwrap_or(Path::new(""));
         let base_path = dir.join(&raw.base);
@@ -482,7 +481,8 @@ fn parse_raw(text: &str, name: &str) -> Result<RawSpec, Error> {
     })?;
     serde_path_to_error::deserialize(de).map_err(|e| {
         let path = e.path().to_string();
-        let inner = e.into_inner().message().trim().replace('\n', " ");
+        let inner =
+            crate::config::with_suggestion(&e.into_inner().message().trim().replace('\n', " "));
         // Paths read like axis[2].linspace.num; count axes from 1 as in other messages.
         let path = renumber(&path);
         let key = (path != ".").then_some(path.as_str());
