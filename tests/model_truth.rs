@@ -79,13 +79,17 @@ fn activation_error(method: &str, rtol: &str) -> f64 {
 }
 
 /// The global error of a multistep method accumulates over the ~10^3 steps of a run: at
-/// rtol 1e-11 Adams stays below 1e-9, BDF (lower order per step) at 3.1e-9; BDF needs
-/// rtol 1e-12 for 1e-9.
+/// rtol 1e-11 Adams stays near 1.7e-10, BDF (lower order per step) at 1.9e-9; BDF needs
+/// rtol 1e-12 for 2.1e-10. The README quotes these three figures; each bound is about 3x
+/// the measured value.
 #[test]
 fn activation_matches_piecewise_exponential() {
-    assert!(activation_error("adams", "1e-11") <= 1e-9);
-    assert!(activation_error("bdf", "1e-11") <= 5e-9);
-    assert!(activation_error("bdf", "1e-12") <= 1e-9);
+    let adams = activation_error("adams", "1e-11");
+    assert!(adams <= 5e-10, "{adams:e}"); // measured 1.72e-10
+    let bdf = activation_error("bdf", "1e-11");
+    assert!(bdf <= 5e-9, "{bdf:e}"); // measured 1.85e-9
+    let bdf_tight = activation_error("bdf", "1e-12");
+    assert!(bdf_tight <= 6e-10, "{bdf_tight:e}"); // measured 2.10e-10
 }
 
 /// With the muscle switched off (u_max = 0, FP = 0) the oscillator is free and critically damped.
@@ -114,7 +118,9 @@ fn free_oscillator_matches_critically_damped_response() {
         worst_v = worst_v.max((-vm[k] - v).abs() / g.v_scale);
     }
     eprintln!("free oscillator: worst |dx|/l0 {worst_x:e}, |dv|/(l0 eps0) {worst_v:e}");
-    assert!(worst_x < 1e-9 && worst_v < 1e-9, "{worst_x:e} {worst_v:e}");
+    // Measured 4.43e-11 of l0 (the README's figure) and 6.23e-11 of l0 eps0.
+    assert!(worst_x <= 1.3e-10, "{worst_x:e}");
+    assert!(worst_v <= 1.9e-10, "{worst_v:e}");
     // No muscle force, no work.
     assert!(r.cycles.iter().all(|c| c.work == 0.0));
 }
@@ -132,6 +138,7 @@ fn jacobian_matches_finite_differences() {
         .collect();
     let breaks_v = model.muscle.curves.force_velocity().breakpoints();
     let mut checked = 0;
+    let mut worst: f64 = 0.0;
     while checked < 200 {
         let a: f64 = rng.random_range(0.0..1.0);
         let lh: f64 = rng.random_range(0.3..2.0);
@@ -160,8 +167,9 @@ fn jacobian_matches_finite_differences() {
                     let scale = scales[j] / scales[i];
                     let (e_fd, e_an) = (fd * scale, jac[(i, j)] * scale);
                     let err = (e_fd - e_an).abs();
+                    worst = worst.max(err / (1.0 + e_an.abs()));
                     assert!(
-                        err <= 1e-6 * (1.0 + e_an.abs()),
+                        err <= 5e-9 * (1.0 + e_an.abs()), // worst measured 1.57e-9
                         "J[{i},{j}] at a={a} lh={lh} vh={vh} u={u}: analytic {e_an:e}, FD {e_fd:e}"
                     );
                 }
@@ -169,6 +177,7 @@ fn jacobian_matches_finite_differences() {
         }
         checked += 1;
     }
+    eprintln!("Jacobian against central differences: worst |error| / (1 + |entry|) {worst:e}");
 }
 
 /// Bézier evaluation inverts x(t): y(x(t)) = y(t) and dy/dx = y'(t)/x'(t) for random t.
@@ -270,40 +279,63 @@ fn curves_are_rejected_with_their_name_and_points() {
     assert!(e.is_err());
 }
 
-/// Table 2 scaling: every dimensionless output is the same at lambda = 1 and lambda = 10.
+/// Table 2 scaling: every dimensionless output is the same at every lambda. At lambda = 8 (a
+/// power of two) every scaled quantity is an exact binary multiple of the root model's, so the
+/// run is the same bit for bit. At lambda = 10 the scaled quantities round differently, CVODE's
+/// step-size choices (from local error estimates far below the state, so carrying its
+/// rounding) differ slightly, and the outputs agree to rounding amplified by the integrator:
+/// P* to 2.3e-14 here (the README's figure); see tests/paper_table3.rs for the rows of Table 3.
 #[test]
 fn lambda_scaling_is_exact() {
-    let (_, r1) = run(&["solver.rtol=1e-10"]);
-    let (_, r10) = run(&["solver.rtol=1e-10", "scaling.lambda=10"]);
-    assert!(r1.steady && r10.steady);
+    let (_, r1) = run(&[]);
+    let (_, r8) = run(&["scaling.lambda=8"]);
+    let (_, r10) = run(&["scaling.lambda=10"]);
+    assert!(r1.steady && r8.steady && r10.steady);
+    let series = |r: &RunResult, name: &str| r.steady_series.column(name).unwrap().to_vec();
+    // lambda = 8: exact. Work scales with lambda^3, forces with lambda^2.
+    assert_eq!(r8.p_star().to_bits(), r1.p_star().to_bits());
+    assert_eq!(r8.work(), 512.0 * r1.work());
+    assert_eq!(r8.stats, r1.stats);
+    for name in ["lh", "vh", "F_norm", "a"] {
+        assert_eq!(series(&r8, name), series(&r1, name), "{name} at lambda 8");
+    }
+    let f8: Vec<f64> = series(&r1, "F_m").iter().map(|f| 64.0 * f).collect();
+    assert_eq!(series(&r8, "F_m"), f8);
+    // lambda = 10: rounding, amplified.
     let d = rel(r10.p_star(), r1.p_star());
+    let dw = rel(r10.work(), 1000.0 * r1.work());
     eprintln!(
-        "lambda: P* {} vs {}, relative difference {d:e}",
+        "lambda 10: P* {} vs {}, relative difference {d:e}; work {dw:e}",
         r1.p_star(),
         r10.p_star()
     );
-    assert!(d <= 1e-9, "{d:e}");
-    // Dimensional work scales with lambda^3, forces with lambda^2.
-    assert!(rel(r10.work(), 1000.0 * r1.work()) <= 1e-9);
-    for name in ["lh", "vh", "F_norm", "a"] {
-        let (c1, c10) = (
-            r1.steady_series.column(name).unwrap(),
-            r10.steady_series.column(name).unwrap(),
-        );
-        let worst = c1
+    assert!(d <= 7e-14, "{d:e}"); // measured 2.29e-14
+    assert!(dw <= 7e-14, "{dw:e}");
+    // Measured: lh 1.06e-13, vh 5.4e-14, F_norm 1.01e-13, a 2.38e-13.
+    for (name, bound) in [
+        ("lh", 3.2e-13),
+        ("vh", 1.6e-13),
+        ("F_norm", 3e-13),
+        ("a", 7e-13),
+    ] {
+        let worst = series(&r1, name)
             .iter()
-            .zip(c10)
+            .zip(series(&r10, name))
             .map(|(a, b)| (a - b).abs())
             .fold(0.0, f64::max);
-        assert!(worst <= 1e-8, "{name}: {worst:e}");
+        eprintln!("lambda 10: {name} differs by {worst:e} at most");
+        assert!(worst <= bound, "{name}: {worst:e}");
     }
-    let f1 = r1.steady_series.column("F_m").unwrap();
-    let f10 = r10.steady_series.column("F_m").unwrap();
+    let f1 = series(&r1, "F_m");
+    let f10 = series(&r10, "F_m");
     let f0 = 7.0685834705770345e-3; // sigma0 pi/4 (l0/R)^2 at the root size
-    assert!(f1
+    let worst = f1
         .iter()
-        .zip(f10)
-        .all(|(a, b)| (b - 100.0 * a).abs() <= 1e-8 * f0 * 100.0));
+        .zip(&f10)
+        .map(|(a, b)| (b - 100.0 * a).abs() / (100.0 * f0))
+        .fold(0.0, f64::max);
+    eprintln!("lambda 10: F_m / (100 F0) differs by {worst:e} at most");
+    assert!(worst <= 3e-13, "F_m: {worst:e}"); // measured 1.01e-13
 }
 
 /// BDF and Adams (Newton and fixed point) agree on P* to the tolerance.
@@ -321,6 +353,8 @@ fn bdf_and_adams_agree() {
     let adams = p(&["solver.method=adams"]);
     let adams_fp = p(&["solver.method=adams", "solver.nonlinear=fixed_point"]);
     eprintln!("BDF {bdf:.12}, Adams {adams:.12}, Adams fixed-point {adams_fp:.12}");
+    // Measured 9.69e-9 (the README's 9.7e-9) and 9.55e-9: each method's own error at rtol
+    // 1e-10 (BDF 1.3e-8 below the certified reference, Adams 3.0e-9; see cli_errors.rs).
     assert!(rel(adams, bdf) <= 1e-8, "{:e}", rel(adams, bdf));
     assert!(rel(adams_fp, bdf) <= 1e-8, "{:e}", rel(adams_fp, bdf));
 }
@@ -348,7 +382,11 @@ fn p_star_converges_with_rtol() {
     for w in errors.windows(2) {
         assert!(w[1] < w[0], "{errors:?}");
     }
-    assert!(errors[3] < 1e-9, "{errors:?}");
+    // The README's figures: measured 2.93e-5, 1.79e-7, 1.28e-8 and 1.77e-10; bounds 3x.
+    let bounds = [9e-5, 5.4e-7, 3.9e-8, 5.4e-10];
+    for (k, (e, b)) in errors.iter().zip(bounds).enumerate() {
+        assert!(*e <= b, "rung {k}: {e:e} > {b:e} ({errors:?})");
+    }
 }
 
 /// The engine's steadiness and turns: two turns per cycle, shortening while on.
@@ -381,8 +419,8 @@ fn steady_cycle_has_two_turns_and_positive_work() {
 /// The stiff, slow muscle (eps0 = 0.05 1/s) lengthens past vh = 1, the end of the FV curve:
 /// the crossings are located and restarted at, and P* converges as on smooth problems.
 /// The oscillator is pinned (c1 = c2 = 1, c3 = 0.5, f_d = 1 Hz, D = 0.5): on it, stepping
-/// through the kinks instead was measured to leave a 50x larger error at rtol 1e-10. (With
-/// the shipped oscillator P* of this muscle is a small difference of large works, 0.14 W/kg,
+/// through the kinks instead leaves a 2.6x larger error at rtol 1e-10. (With
+/// the shipped oscillator P* of this muscle is a small difference of large works, 0.087 W/kg,
 /// and its relative error is dominated by that cancellation, with or without restarts.)
 #[test]
 fn kinks_are_located_and_accuracy_kept() {
@@ -417,5 +455,9 @@ fn kinks_are_located_and_accuracy_kept() {
     eprintln!(
         "eps0 = 0.05: P* error at rtol 1e-10 with restarts {with:e}, stepping through {without:e}"
     );
-    assert!(with < 1e-8, "{with:e}");
+    // The README's figures: measured 8.84e-10 with restarts, 2.26e-9 without.
+    assert!(with <= 2.5e-9, "{with:e}");
+    assert!(without <= 6.5e-9, "{without:e}");
+    // The restarts' benefit: measured 2.56x.
+    assert!(without >= 2.0 * with, "with {with:e}, without {without:e}");
 }

@@ -40,7 +40,15 @@ fn with(extra: &[&'static str]) -> Vec<&'static str> {
     v
 }
 
-fn shooting_matches_cycling(extra: &[&'static str]) {
+/// Shooting against cycling on a pinned config: the fixed point agrees to `state_bound`
+/// (worst scaled component) and P* to `p_bound` relative, each about 3x the value measured
+/// (the README's "3e-10 (P*) and 8e-11 (state)" are the worst of the four configs), and Newton
+/// takes `periods` periods where cycling takes `cycled` (the README's "3 to 5" and "5 to 13").
+fn shooting_matches_cycling(
+    extra: &[&'static str],
+    (periods, cycled): (u32, usize),
+    (state_bound, p_bound): (f64, f64),
+) {
     let (_, model, settings) = load(&with(extra));
     let cyc = simulate(&model, &settings).unwrap();
     assert!(cyc.steady);
@@ -52,56 +60,104 @@ fn shooting_matches_cycling(extra: &[&'static str]) {
     );
     assert!(sh.converged(), "{extra:?}: {}", sh.outcome);
     let start = &cyc.last().state_start;
+    let mut worst: f64 = 0.0;
     for (i, sv) in model.states().iter().enumerate() {
         let d = (sh.state[i] - start[i]).abs() / sv.scale;
-        assert!(d <= 1e-9, "{extra:?}: state {i} differs by {d:e} (scaled)");
+        worst = worst.max(d);
     }
+    assert!(
+        worst <= state_bound,
+        "{extra:?}: state differs by {worst:e} (scaled)"
+    );
     let dp = (sh.p_star - cyc.p_star()).abs() / cyc.p_star().abs();
     assert!(
-        dp <= 1e-9,
+        dp <= p_bound,
         "{extra:?}: P* {} vs {} ({dp:e})",
         sh.p_star,
         cyc.p_star()
     );
-    let cycled = cyc.cycles.len() as u32;
     eprintln!(
-        "{extra:?}: P* {:.12} shooting {} periods (residuals {:?}), cycling {cycled}; multipliers {:?}",
-        sh.p_star, sh.periods, sh.residuals, sh.floquet
+        "{extra:?}: P* {:.12} shooting {} periods (residuals {:?}), cycling {}; multipliers {:?}; state differs by {worst:e} (scaled), P* by {dp:e}",
+        sh.p_star, sh.periods, sh.residuals, cyc.cycles.len(), sh.floquet
     );
-    assert!(
-        sh.periods < cycled,
-        "{extra:?}: shooting {} >= cycling {cycled}",
-        sh.periods
-    );
+    assert_eq!(sh.periods, periods, "{extra:?}: shooting periods");
+    assert_eq!(cyc.cycles.len(), cycled, "{extra:?}: cycling periods");
     assert!(sh.stable);
 }
 
 #[test]
 fn shooting_matches_cycling_default() {
-    shooting_matches_cycling(&[]);
+    // Measured: state 7.2e-12, P* 4.6e-11.
+    shooting_matches_cycling(&[], (4, 10), (2.2e-11, 1.4e-10));
 }
 
 #[test]
 fn shooting_matches_cycling_slow_muscle_low_excitation() {
-    shooting_matches_cycling(&[
-        "muscle.strain_rate_max=5",
-        "excitation.u_max=0.1",
-        "excitation.frequency=0.5",
-    ]);
+    shooting_matches_cycling(
+        &[
+            "muscle.strain_rate_max=5",
+            "excitation.u_max=0.1",
+            "excitation.frequency=0.5",
+        ],
+        (3, 5),
+        (3.4e-11, 9.2e-10),
+    ); // measured: state 1.1e-11, P* 3.05e-10
 }
 
 #[test]
 fn shooting_matches_cycling_stiff() {
-    shooting_matches_cycling(&STIFF);
+    // Measured: state 7.6e-11, P* 4.1e-11.
+    shooting_matches_cycling(&STIFF, (5, 8), (2.3e-10, 1.3e-10));
 }
 
 #[test]
 fn shooting_matches_cycling_fast_drive() {
-    shooting_matches_cycling(&[
-        "excitation.frequency=2",
-        "excitation.duty=0.3",
-        "oscillator.c3=0.8",
-    ]);
+    shooting_matches_cycling(
+        &[
+            "excitation.frequency=2",
+            "excitation.duty=0.3",
+            "oscillator.c3=0.8",
+        ],
+        (4, 13),
+        (5.7e-12, 4.4e-11),
+    ); // measured: state 1.9e-12, P* 1.46e-11
+}
+
+/// The README's counts on the shipped example and the stiff muscle with the shipped
+/// oscillator, at the default tolerances: shooting 4 periods against cycling 5, and 5 against
+/// 11; and the example's Floquet multipliers, -5.3e-4, -6.3e-11 and about 1e-15 (that one is
+/// rounding: a multiplier below 1e-13 is zero to the monodromy matrix's accuracy).
+#[test]
+fn shooting_and_cycling_periods_on_the_shipped_configs() {
+    for (extra, periods, cycled) in [(&[][..], 4, 5), (&STIFF[..], 5, 11)] {
+        let (_, model, settings) = load(extra);
+        let sh = shoot(
+            &model,
+            &settings,
+            &model.initial_state(),
+            &ShootingOptions::new(settings.steady_tol),
+        );
+        let cyc = simulate(&model, &settings).unwrap();
+        eprintln!(
+            "{extra:?}: shooting {} periods, cycling {}; Floquet multipliers {:?}",
+            sh.periods,
+            cyc.cycles.len(),
+            sh.floquet
+        );
+        assert!(sh.converged() && sh.stable && cyc.steady, "{extra:?}");
+        assert_eq!(
+            (sh.periods, cyc.cycles.len()),
+            (periods, cycled),
+            "{extra:?}"
+        );
+        if extra.is_empty() {
+            let mu: Vec<f64> = sh.floquet.iter().map(|m| m.0).collect();
+            assert!(sh.floquet.iter().all(|m| m.1 == 0.0), "{:?}", sh.floquet);
+            assert!((mu[0] + 5.3e-4).abs() <= 0.05e-4, "{mu:?}");
+            assert!((mu[1] + 6.3e-11).abs() <= 0.05e-11, "{mu:?}");
+            assert!(mu[2].abs() <= 1e-13, "{mu:?}");
+        }
+    }
 }
 
 /// The monodromy matrix from the sensitivities against central differences of the period map.
@@ -143,14 +199,16 @@ fn monodromy_vs_fd(extra: &[&'static str], err_con: bool, bound: f64) {
 
 #[test]
 fn monodromy_matches_finite_differences() {
-    monodromy_vs_fd(&[], true, 1e-6);
-    monodromy_vs_fd(&[], false, 1e-6);
+    // Measured 6.5e-10 (sensitivities under error control) and 1.26e-8 (not).
+    monodromy_vs_fd(&[], true, 2e-9);
+    monodromy_vs_fd(&[], false, 3.8e-8);
 }
 
 #[test]
 fn monodromy_matches_finite_differences_stiff() {
-    monodromy_vs_fd(&STIFF, true, 1e-6);
-    monodromy_vs_fd(&STIFF, false, 1e-6);
+    // Measured 2.0e-7 (under error control) and 3.5e-8 (not).
+    monodromy_vs_fd(&STIFF, true, 6e-7);
+    monodromy_vs_fd(&STIFF, false, 1.1e-7);
 }
 
 fn p_star_at(sets: &[String], y_guess: &[f64]) -> f64 {
@@ -162,7 +220,10 @@ fn p_star_at(sets: &[String], y_guess: &[f64]) -> f64 {
     sh.p_star
 }
 
-fn gradient_vs_fd(extra: &[&'static str]) {
+/// Every component of dP*/dθ against a central difference of P*, relative to the difference:
+/// at most `bound`, except the component named in `exception` (symbol, relative bound,
+/// elasticity bound), which is nearly zero and limited by the central difference's noise.
+fn gradient_vs_fd(extra: &[&'static str], bound: f64, exception: Option<(&str, f64, f64)>) {
     let base: Vec<String> = with(extra).iter().map(|s| s.to_string()).collect();
     let (lc, model, settings) = load(&with(extra));
     let sh = shoot(
@@ -202,19 +263,23 @@ fn gradient_vs_fd(extra: &[&'static str]) {
         let mut sm = base.clone();
         sm.push(format!("{key}={:e}", v - h));
         let fd = (p_star_at(&sp, &sh.state) - p_star_at(&sm, &sh.state)) / (2.0 * h);
-        let e = (fd - g.d_p_star[k]).abs() / fd.abs().max(1e-3 * sh.p_star.abs());
+        let e = (fd - g.d_p_star[k]).abs() / fd.abs();
         // The same difference as an elasticity, (dP*/P*) / (dtheta/theta): where a component
         // is nearly zero (P* almost stationary in theta) the central difference is limited by
-        // the solver's noise, about 1e-7 in these units at rtol 1e-12, not by the gradient.
+        // the solver's noise, not by the gradient.
         let elasticity = (fd - g.d_p_star[k]).abs() * v.abs() / sh.p_star.abs();
         eprintln!(
             "{extra:?}: dP*/d{} = {:.10e} (FD {:.10e}, rel {e:.1e}, elasticity {elasticity:.1e})",
             g.params[k].symbol, g.d_p_star[k], fd
         );
+        let symbol = g.params[k].symbol;
+        let (rel_bound, el_bound) = match exception {
+            Some((name, r, el)) if name == symbol => (r, el),
+            _ => (bound, f64::INFINITY),
+        };
         assert!(
-            e <= 1e-5 || elasticity <= 1e-6,
-            "{extra:?}: dP*/d{}: {} vs FD {fd} ({e:e}, elasticity {elasticity:e})",
-            g.params[k].symbol,
+            e <= rel_bound && elasticity <= el_bound,
+            "{extra:?}: dP*/d{symbol}: {} vs FD {fd} ({e:e}, elasticity {elasticity:e})",
             g.d_p_star[k]
         );
     }
@@ -223,21 +288,32 @@ fn gradient_vs_fd(extra: &[&'static str]) {
 #[test]
 fn gradient_matches_finite_differences() {
     // u_max = 1 is the upper bound: a central difference needs room on both sides.
-    gradient_vs_fd(&["excitation.u_max=0.9"]);
+    // Measured: 5.3e-7 at worst (f), 8.7e-8 to 4.5e-7 for the others.
+    gradient_vs_fd(&["excitation.u_max=0.9"], 1.6e-6, None);
 }
 
 #[test]
 fn gradient_matches_finite_differences_retuned() {
-    gradient_vs_fd(&[
-        "oscillator.retune=true",
-        "excitation.frequency=1.5",
-        "excitation.u_max=0.5",
-    ]);
+    gradient_vs_fd(
+        &[
+            "oscillator.retune=true",
+            "excitation.frequency=1.5",
+            "excitation.u_max=0.5",
+        ],
+        9e-8,
+        None,
+    ); // measured 3.0e-8 at worst (f)
 }
 
 #[test]
 fn gradient_matches_finite_differences_stiff() {
-    gradient_vs_fd(&[STIFF[0], STIFF[1], "excitation.u_max=0.9"]);
+    // Measured: 8.8e-7 (c1, f_d) and 7.5e-7 (c3) at worst; dP*/df, nearly zero (2.5e-3 P* per
+    // Hz), 5.2e-6 relative and 1.3e-8 as an elasticity.
+    gradient_vs_fd(
+        &[STIFF[0], STIFF[1], "excitation.u_max=0.9"],
+        2.6e-6,
+        Some(("f", 1.6e-5, 4e-8)),
+    );
 }
 
 #[test]
