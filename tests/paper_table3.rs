@@ -2,67 +2,235 @@
 //! `table3` command's outputs.
 
 use workloop::config::LoadedConfig;
-use workloop::paper;
+use workloop::paper::{self, Row};
+use workloop::sim::RunResult;
 
 fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs()
 }
 
+/// The run of `rows` at (f, eps0, u_max, lambda).
+fn find(rows: &[Row], f: f64, eps0: f64, u: f64, lambda: f64) -> &RunResult {
+    &rows
+        .iter()
+        .find(|r| {
+            r.frequency == f && r.strain_rate_max == eps0 && r.u_max == u && r.lambda == lambda
+        })
+        .unwrap_or_else(|| panic!("no row f {f} eps0 {eps0} u_max {u} lambda {lambda}"))
+        .result
+}
+
+/// The paper's 8 (f, eps0, u_max) rows, in its order.
+fn grid() -> impl Iterator<Item = (f64, f64, f64, f64)> {
+    paper::PAPER.iter().copied()
+}
+
+/// The four (f, eps0) of the table.
+const F_EPS0: [(f64, f64); 4] = [(0.5, 5.0), (1.0, 5.0), (1.0, 10.0), (2.0, 10.0)];
+
+/// The README's table: P* to 4 decimals at lambda = 1 (and 10), and the relative
+/// deviation from the paper rounded to a whole per cent, as the README states it.
+fn check_column(rows: &[Row], printed: [&str; 8]) {
+    for ((f, eps0, u, _), want) in grid().zip(printed) {
+        for lambda in [1.0, 10.0] {
+            let p = find(rows, f, eps0, u, lambda).p_star();
+            assert_eq!(
+                format!("{p:.4}"),
+                want,
+                "f {f} eps0 {eps0} u_max {u} lambda {lambda}: P* {p}"
+            );
+        }
+    }
+}
+
+/// The paper's qualitative pattern, which the README says holds with both oscillators.
+fn check_pattern(rows: &[Row]) {
+    let p = |f, eps0, u| find(rows, f, eps0, u, 1.0).p_star();
+    // Fast beats slow at 1 Hz, at both excitations.
+    assert!(p(1.0, 10.0, 1.0) > p(1.0, 5.0, 1.0));
+    assert!(p(1.0, 10.0, 0.1) > p(1.0, 5.0, 0.1));
+    // 1 Hz beats 0.5 Hz for the slow muscle and 2 Hz for the fast one at u_max = 1.
+    assert!(p(1.0, 5.0, 1.0) > p(0.5, 5.0, 1.0));
+    assert!(p(1.0, 10.0, 1.0) > p(2.0, 10.0, 1.0));
+}
+
+/// min and max over the four (f, eps0) of P*(u_max = 1) / P*(u_max = 0.1) at lambda = 1.
+fn u_max_ratios(rows: &[Row]) -> (f64, f64) {
+    let r: Vec<f64> = F_EPS0
+        .iter()
+        .map(|&(f, e)| find(rows, f, e, 1.0, 1.0).p_star() / find(rows, f, e, 0.1, 1.0).p_star())
+        .collect();
+    eprintln!("u_max 1 / 0.1: {r:?}");
+    (
+        r.iter().copied().fold(f64::INFINITY, f64::min),
+        r.iter().copied().fold(0.0, f64::max),
+    )
+}
+
+/// Relative deviations P* / P*_paper - 1 at lambda = 1, in the paper's order.
+fn deviations(rows: &[Row]) -> Vec<f64> {
+    grid()
+        .map(|(f, e, u, paper)| find(rows, f, e, u, 1.0).p_star() / paper - 1.0)
+        .collect()
+}
+
 #[test]
-fn table3_has_the_papers_pattern_and_exact_lambda_invariance() {
+fn table3_has_the_papers_pattern_and_the_readmes_values() {
     let rows = paper::run(&LoadedConfig::defaults()).unwrap();
     assert_eq!(rows.len(), 16);
     assert!(rows.iter().all(|r| r.result.steady));
-    let p = |f: f64, eps0: f64, u: f64, lambda: f64| {
-        rows.iter()
-            .find(|r| {
-                r.frequency == f && r.strain_rate_max == eps0 && r.u_max == u && r.lambda == lambda
-            })
+    check_column(
+        &rows,
+        [
+            "0.0647", "27.1746", "0.1321", "35.2566", "0.1775", "68.2815", "0.4044", "56.0223",
+        ],
+    );
+    check_pattern(&rows);
+    let p = |f, eps0, u| find(&rows, f, eps0, u, 1.0).p_star();
+    // "u_max = 1 gives far more than u_max = 0.1: 139x to 420x here" (measured 138.5 to
+    // 419.9; the README rounds them).
+    let (lo, hi) = u_max_ratios(&rows);
+    assert_eq!((lo.round(), hi.round()), (139.0, 420.0), "{lo} {hi}");
+    // "at u_max = 1 our P* is 35% to 117% above the paper's; at u_max = 0.1 it is 3 to 19
+    // times below it" (measured 34.7% to 116.7%, 2.8 to 18.9 times).
+    let dev = deviations(&rows);
+    let strong: Vec<f64> = dev.iter().skip(1).step_by(2).copied().collect();
+    let weak: Vec<f64> = dev.iter().step_by(2).map(|d| 1.0 / (1.0 + d)).collect();
+    eprintln!("u_max = 1: {strong:?} above the paper; u_max = 0.1: {weak:?} times below");
+    let pct =
+        |v: &[f64], f: fn(f64, f64) -> f64, init| (v.iter().copied().fold(init, f) * 100.0).round();
+    assert_eq!(pct(&strong, f64::min, f64::INFINITY), 35.0);
+    assert_eq!(pct(&strong, f64::max, 0.0), 117.0);
+    assert_eq!(
+        weak.iter().copied().fold(f64::INFINITY, f64::min).round(),
+        3.0
+    );
+    assert_eq!(weak.iter().copied().fold(0.0, f64::max).round(), 19.0);
+    // "at u_max = 0.1 the fast muscle does better at 2 Hz than at 1 Hz (the paper: the opposite)".
+    assert!(p(2.0, 10.0, 0.1) > p(1.0, 10.0, 0.1));
+    // Operating lengths: at u_max = 0.1 only the end of the descending limb, lh 1.44 to 1.47,
+    // where FA is 0.24 to 0.29 and the active force a FA FV at most 0.046 F0, on a passive
+    // force of 0.15 to 0.20 F0; at u_max = 1 down into the ascending limb, to lh 0.64 to 0.86.
+    let (mut weak_lo, mut weak_hi, mut strong_lo) = (f64::INFINITY, 0.0_f64, vec![]);
+    let (mut fa, mut fp) = ((f64::INFINITY, 0.0_f64), (f64::INFINITY, 0.0_f64));
+    let mut active_max = 0.0_f64;
+    for &(f, e) in &F_EPS0 {
+        let w = find(&rows, f, e, 0.1, 1.0);
+        let (lo, hi) = w.last().length_range;
+        weak_lo = weak_lo.min(lo);
+        weak_hi = weak_hi.max(hi);
+        let active = w
+            .steady_series
+            .column("F_norm")
             .unwrap()
-            .result
-            .p_star()
-    };
-    for &(f, eps0, u, _) in &paper::PAPER {
-        let d = rel(p(f, eps0, u, 10.0), p(f, eps0, u, 1.0));
-        assert!(
-            d <= 1e-9,
-            "f {f} eps0 {eps0} u_max {u}: lambda 1 vs 10 differ by {d:e}"
-        );
-        if u == 1.0 {
-            let ratio = p(f, eps0, 1.0, 1.0) / p(f, eps0, 0.1, 1.0);
-            assert!(ratio > 5.0, "f {f} eps0 {eps0}: u_max 1 / 0.1 = {ratio}");
-        }
-    }
-    // Fast beats slow at 1 Hz, at both excitations.
-    assert!(p(1.0, 10.0, 1.0, 1.0) > p(1.0, 5.0, 1.0, 1.0));
-    assert!(p(1.0, 10.0, 0.1, 1.0) > p(1.0, 5.0, 0.1, 1.0));
-    // The ordering across f the paper has: 1 Hz beats 0.5 Hz (slow) and 2 Hz (fast).
-    assert!(p(1.0, 5.0, 1.0, 1.0) > p(0.5, 5.0, 1.0, 1.0));
-    assert!(p(1.0, 10.0, 1.0, 1.0) > p(2.0, 10.0, 1.0, 1.0));
-    // The paper's observation on operating lengths: at u_max = 0.1 the muscle works on the
-    // descending limb only (lh > 1); at u_max = 1 it shortens into the ascending limb, and its
-    // loop sits at shorter lengths.
-    for r in rows.iter().filter(|r| r.u_max == 1.0) {
-        let weak = rows
             .iter()
-            .find(|w| {
-                w.u_max == 0.1
-                    && w.frequency == r.frequency
-                    && w.strain_rate_max == r.strain_rate_max
-                    && w.lambda == r.lambda
-            })
-            .unwrap();
-        let (lo, hi) = r.result.last().length_range;
-        let (wlo, whi) = weak.result.last().length_range;
-        assert!(
-            wlo > 1.0,
-            "u_max 0.1 at f {} eps0 {}: lh [{wlo}, {whi}]",
-            r.frequency,
-            r.strain_rate_max
+            .zip(w.steady_series.column("FP").unwrap())
+            .map(|(f, p)| f - p);
+        active_max = active.fold(active_max, f64::max);
+        for (range, name) in [(&mut fa, "FA"), (&mut fp, "FP")] {
+            for &v in w.steady_series.column(name).unwrap() {
+                *range = (range.0.min(v), range.1.max(v));
+            }
+        }
+        let (lo, hi) = find(&rows, f, e, 1.0, 1.0).last().length_range;
+        assert!(lo < 1.0 && lo + hi < w.last().length_range.0 + w.last().length_range.1);
+        strong_lo.push(lo);
+    }
+    eprintln!(
+        "u_max = 0.1: lh {weak_lo} to {weak_hi}, FA {fa:?}, FP {fp:?}, active force at most {active_max}; u_max = 1: lh down to {strong_lo:?}"
+    );
+    let r2 = |x: f64| (x * 100.0).round() / 100.0;
+    assert_eq!((r2(weak_lo), r2(weak_hi)), (1.44, 1.47));
+    let (slo, shi) = (
+        strong_lo.iter().copied().fold(f64::INFINITY, f64::min),
+        strong_lo.iter().copied().fold(0.0, f64::max),
+    );
+    assert_eq!((r2(slo), r2(shi)), (0.64, 0.86));
+    assert_eq!((r2(fa.0), r2(fa.1)), (0.24, 0.29), "FA {fa:?}");
+    assert_eq!((r2(fp.0), r2(fp.1)), (0.15, 0.2), "FP {fp:?}");
+    assert_eq!((active_max * 1000.0).round(), 46.0, "{active_max}");
+}
+
+/// The README's last column, `workloop table3 --set oscillator.c3=0.5`, and what it says of it.
+#[test]
+fn table3_with_c3_one_half_comes_close_to_the_paper() {
+    let base = LoadedConfig::from_text("", "defaults", &["oscillator.c3=0.5".into()]).unwrap();
+    let rows = paper::run(&base).unwrap();
+    assert!(rows.iter().all(|r| r.result.steady));
+    check_column(
+        &rows,
+        [
+            "1.0286", "20.6997", "1.4899", "25.9757", "2.2089", "46.8952", "1.7926", "32.3536",
+        ],
+    );
+    check_pattern(&rows);
+    // "including 1 Hz over 2 Hz for the fast muscle at u_max = 0.1".
+    let p = |f, eps0, u| find(&rows, f, eps0, u, 1.0).p_star();
+    assert!(p(1.0, 10.0, 0.1) > p(2.0, 10.0, 0.1));
+    // "six of the eight values within 16% (three within 5%), and 2 Hz 57% and 25% above it".
+    let dev = deviations(&rows);
+    eprintln!("c3 = 0.5: deviations from the paper {dev:?}");
+    assert_eq!(dev.iter().filter(|d| d.abs() <= 0.16).count(), 6, "{dev:?}");
+    assert_eq!(dev.iter().filter(|d| d.abs() <= 0.05).count(), 3, "{dev:?}");
+    assert_eq!(
+        ((dev[6] * 100.0).round(), (dev[7] * 100.0).round()),
+        (57.0, 25.0)
+    );
+    // "the u_max ratio becomes 17x to 21x" (measured 17.4 to 21.2).
+    let (lo, hi) = u_max_ratios(&rows);
+    assert_eq!((lo.round(), hi.round()), (17.0, 21.0), "{lo} {hi}");
+}
+
+/// Lambda-invariance. The Table 2 laws make the scaled system a change of units, and the
+/// tolerances are scaled with it, so in exact arithmetic every row is the same at every
+/// lambda. At lambda = 8, a power of two, every scaled quantity is an exact binary multiple
+/// of the root model's: CVODE makes the same decisions and every row is the same bit for bit.
+/// At lambda = 10 the scaled numbers round differently; CVODE's step sizes come from local
+/// error estimates (a difference of predictor and corrector far below the state) in which that
+/// rounding is relatively large, so the step sizes differ (from the 25th step on, by up to
+/// 2.3e-4 relative in the 2 Hz, u_max = 0.1 row) and the two runs sample the rtol 1e-10
+/// truncation error on slightly different step grids.
+/// Seven rows agree to 5.1e-13 (measured), the 2 Hz, eps0 = 10, u_max = 0.1 row to 5.9e-11,
+/// 0.6% of its own integration error at rtol 1e-10 (9.8e-9 against rtol 1e-12); both runs of
+/// that row take 2586 steps and the same number of every counted event except root-function
+/// evaluations (2735 and 2732), and at rtol 1e-12 they agree to 4.6e-13.
+#[test]
+fn table3_is_lambda_invariant() {
+    let rows = paper::run(&LoadedConfig::defaults()).unwrap();
+    let base = LoadedConfig::defaults();
+    for (f, eps0, u, _) in grid() {
+        let one = find(&rows, f, eps0, u, 1.0);
+        let ten = find(&rows, f, eps0, u, 10.0);
+        let lc = LoadedConfig::from_text(
+            &base.source_text,
+            &base.source_name,
+            &paper::overrides(f, eps0, u, 8.0),
+        )
+        .unwrap();
+        let model = lc.build_root().unwrap();
+        let eight = workloop::sim::simulate(&model, &lc.settings(&model)).unwrap();
+        let d10 = rel(ten.p_star(), one.p_star());
+        eprintln!(
+            "f {f} eps0 {eps0} u_max {u}: lambda 10 differs by {d10:.1e}, lambda 8 by {:.1e}",
+            rel(eight.p_star(), one.p_star())
         );
+        assert_eq!(
+            eight.p_star().to_bits(),
+            one.p_star().to_bits(),
+            "f {f} eps0 {eps0} u_max {u}: lambda 8"
+        );
+        assert_eq!(eight.stats, one.stats);
+        assert_eq!(eight.cycles.len(), one.cycles.len());
+        // Both lambdas stop at the same cycle: the steady-state test is not the cause.
+        assert_eq!(ten.cycles.len(), one.cycles.len());
+        let bound = if (f, eps0, u) == (2.0, 10.0, 0.1) {
+            1.8e-10 // measured 5.9e-11
+        } else {
+            1.5e-12 // measured 2.3e-14 to 5.1e-13
+        };
         assert!(
-            lo < 1.0 && lo + hi < wlo + whi,
-            "u_max 1: lh [{lo}, {hi}] vs 0.1: [{wlo}, {whi}]"
+            d10 <= bound,
+            "f {f} eps0 {eps0} u_max {u}: lambda 1 vs 10 differ by {d10:e}"
         );
     }
 }
