@@ -233,6 +233,41 @@ fn table3_is_lambda_invariant() {
             "f {f} eps0 {eps0} u_max {u}: lambda 1 vs 10 differ by {d10:e}"
         );
     }
+    // The 2 Hz, u_max = 0.1 row in detail: the same counters but for root-function evaluations,
+    // a difference that is a small part of the row's own integration error, and that shrinks
+    // with it at rtol 1e-12.
+    let (one, ten) = (
+        find(&rows, 2.0, 10.0, 0.1, 1.0),
+        find(&rows, 2.0, 10.0, 0.1, 10.0),
+    );
+    assert_eq!((one.stats.steps, one.cycles.len()), (2586, 7));
+    assert_eq!((one.stats.root_evals, ten.stats.root_evals), (2735, 2732));
+    let mut ten_stats = ten.stats;
+    ten_stats.root_evals = one.stats.root_evals;
+    assert_eq!(ten_stats, one.stats);
+    let tight = |lambda: f64| {
+        let mut sets = paper::overrides(2.0, 10.0, 0.1, lambda);
+        sets.extend(
+            [
+                "solver.rtol=1e-12",
+                "solver.atol=1e-12",
+                "solver.steady_tol=1e-10",
+            ]
+            .map(String::from),
+        );
+        let lc = LoadedConfig::from_text("", "defaults", &sets).unwrap();
+        let model = lc.build_root().unwrap();
+        workloop::sim::simulate(&model, &lc.settings(&model))
+            .unwrap()
+            .p_star()
+    };
+    let (t1, t10) = (tight(1.0), tight(10.0));
+    let error = rel(one.p_star(), t1);
+    let d_tight = rel(t10, t1);
+    eprintln!("2 Hz, u_max 0.1: integration error at rtol 1e-10 {error:e}; lambda 1 vs 10 at rtol 1e-12 {d_tight:e}");
+    assert!(error >= 3e-9 && error <= 3e-8, "{error:e}"); // measured 9.85e-9
+    assert!(rel(ten.p_star(), one.p_star()) <= 0.02 * error); // measured 0.6%
+    assert!(d_tight <= 1.4e-12, "{d_tight:e}"); // measured 4.6e-13
 }
 
 #[test]
