@@ -429,27 +429,104 @@ fn example_json_summary() {
     );
     let v: serde_json::Value = serde_json::from_str(stdout.trim()).expect("stdout is JSON");
     assert!(v.is_object(), "{v}");
-    let p_star = v["p_star"].as_f64().expect("p_star is a number");
-    assert!(p_star.is_finite() && p_star > 0.0, "p_star = {p_star}");
-    assert_eq!(v["steady"], serde_json::Value::Bool(true));
-    let cycles = v["cycles"].as_u64().expect("cycles is an integer");
-    assert!(cycles >= 2, "cycles = {cycles}");
-    let steady_cycle = v["steady_cycle"]
-        .as_u64()
-        .expect("steady_cycle is an integer");
-    assert_eq!(
-        steady_cycle + 1,
-        cycles,
-        "the run stops at the steady cycle"
-    );
-    let work = v["work"].as_f64().expect("work is a number");
-    assert!(work.is_finite() && work > 0.0, "work = {work}");
-    let steps = v["solver"]["stats"]["steps"]
-        .as_u64()
-        .expect("solver.stats.steps is an integer");
-    assert!(steps > 0);
     assert!(entries(dir.path()).is_empty(), "no file without -o");
-    eprintln!("p_star = {p_star}, cycles = {cycles}, steps = {steps}");
+    check_example_summary(&v);
+}
+
+/// The README's example output, value by value. Floats are held to the digits the README
+/// prints (half a unit of the last one) plus 1e-11 relative (the solver's last digits may
+/// differ on another build of the same libraries), counters to 2%, the cycle and restart
+/// counts exactly.
+fn check_example_summary(v: &serde_json::Value) {
+    let num = |path: &[&str]| {
+        let mut x = v;
+        for k in path {
+            x = &x[*k];
+        }
+        x.as_f64()
+            .unwrap_or_else(|| panic!("{path:?} is not a number: {x}"))
+    };
+    let close = |what: &str, got: f64, want: f64, half_unit: f64| {
+        let tol = half_unit + 1e-11 * want.abs();
+        assert!(
+            (got - want).abs() <= tol,
+            "{what}: {got} vs the README's {want} (tolerance {tol:e})"
+        );
+    };
+    let p_star = num(&["p_star"]);
+    eprintln!("example: P* = {p_star}");
+    close("P*", p_star, 68.2814666649, 5e-11);
+    close("work", num(&["work"]), 4.5476661459e-5, 5e-16);
+    assert_eq!(v["steady"], serde_json::Value::Bool(true));
+    assert_eq!((num(&["cycles"]), num(&["steady_cycle"])), (5.0, 4.0));
+    close("lh min", v["lh_range"][0].as_f64().unwrap(), 0.679314, 5e-7);
+    close("lh max", v["lh_range"][1].as_f64().unwrap(), 1.508761, 5e-7);
+    close(
+        "vh min",
+        v["vh_range"][0].as_f64().unwrap(),
+        -0.180005,
+        5e-7,
+    );
+    close("vh max", v["vh_range"][1].as_f64().unwrap(), 0.346883, 5e-7);
+    let turns = v["turns"].as_array().unwrap();
+    assert_eq!(turns.len(), 2, "{turns:?}");
+    for (turn, (kind, t, lh)) in turns.iter().zip([
+        ("shortening_start", 4.036575228, 1.508761),
+        ("lengthening_start", 4.683638974, 0.679314),
+    ]) {
+        assert_eq!(turn["kind"], kind);
+        close("turn t", turn["t"].as_f64().unwrap(), t, 5e-10);
+        close("turn lh", turn["lh"].as_f64().unwrap(), lh, 5e-7);
+    }
+    let stats = &v["solver"]["stats"];
+    for (name, want) in [
+        ("steps", 4362.0),
+        ("rhs_evals", 5368.0),
+        ("jac_evals", 102.0),
+    ] {
+        let got = stats[name].as_f64().unwrap();
+        assert!(
+            (got - want).abs() <= 0.02 * want,
+            "{name}: {got} vs the README's {want}"
+        );
+    }
+    assert_eq!(stats["rhs_evals_jac"], 0);
+    assert_eq!(v["solver"]["edge_restarts"], 9);
+    assert_eq!(v["solver"]["root_restarts"], 29);
+    // Against the certified reference, 68.28146753 +- 6.6e-8 W/kg (tests/reference_cli.rs
+    // holds it): the default run is 1.27e-8 below it (the README's "1.3e-8 below").
+    let below = (68.28146753 - p_star) / 68.28146753;
+    assert!(
+        below > 0.0 && below <= 3.9e-8,
+        "{below:e} below the reference"
+    );
+}
+
+/// Adams at the default tolerances: P* 3.0e-9 below the certified reference (the README's
+/// "3e-9 with Adams").
+#[test]
+fn example_with_adams_against_the_reference() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = example();
+    let args = [
+        "simulate",
+        cfg.to_str().unwrap(),
+        "--json",
+        "--set",
+        "solver.method=adams",
+    ];
+    let out = run(dir.path(), &args);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let p = v["p_star"].as_f64().unwrap();
+    let below = (68.28146753 - p) / 68.28146753;
+    eprintln!("Adams: P* {p}, {below:e} below the reference");
+    assert!(below > 0.0 && below <= 9e-9, "{below:e}"); // measured 2.98e-9
 }
 
 #[test]

@@ -78,6 +78,31 @@ fn reference_then_compare_csv_and_hdf5() {
     assert!((a["rms"].as_f64().unwrap() - 1e-3 / (11f64).sqrt()).abs() < 1e-12);
     assert!(v[1]["max_abs"].as_f64().unwrap() < 1e-15);
 
+    // A known offset to a whole state (x by 3e-7 m at every time): max and RMS errors are the
+    // offset (to the rounding of x + offset), the other states' errors zero.
+    let offset = 3e-7;
+    let mut cols = r.columns.clone();
+    cols[1].iter_mut().for_each(|x| *x += offset);
+    write_csv(&dir.path().join("offset.csv"), &r.t, &cols);
+    let o = run(dir.path(), &["compare", "ref.h5", "offset.csv", "--json"]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v[1]["name"], "x");
+    let ulp = f64::EPSILON * 0.03; // x is at most 0.027 m
+    for key in ["max_abs", "rms"] {
+        let e = v[1][key].as_f64().unwrap();
+        assert!((e - offset).abs() <= ulp, "x {key}: {e:e} vs {offset:e}");
+    }
+    let max_x = r.columns[1].iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+    let max_rel = v[1]["max_rel"].as_f64().unwrap();
+    assert!(
+        (max_rel - offset / max_x).abs() <= 2.0 * ulp / max_x,
+        "{max_rel:e}"
+    );
+    for i in [0, 2] {
+        assert_eq!(v[i]["max_abs"].as_f64().unwrap(), 0.0, "{}", v[i]["name"]);
+    }
+
     // A looser integrator: its error is resolved by the reference.
     let lc = LoadedConfig::from_file(&example(), &[]).unwrap();
     let model = lc.build_root().unwrap();
@@ -94,6 +119,36 @@ fn reference_then_compare_csv_and_hdf5() {
         out.contains("max abs error") && out.lines().count() == 4,
         "{out}"
     );
+    // Its errors, as compare reports them, are the differences computed here.
+    let o = run(dir.path(), &["compare", "ref.h5", "loose.csv", "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    for i in 0..3 {
+        let d: Vec<f64> = (0..r.t.len())
+            .map(|k| (cols[i][k] - r.columns[i][k]).abs())
+            .collect();
+        let max = d.iter().copied().fold(0.0, f64::max);
+        let rms = (d.iter().map(|e| e * e).sum::<f64>() / d.len() as f64).sqrt();
+        let (got_max, got_rms) = (
+            v[i]["max_abs"].as_f64().unwrap(),
+            v[i]["rms"].as_f64().unwrap(),
+        );
+        eprintln!(
+            "rtol 1e-5 against the reference, {}: max {max:e}, rms {rms:e}",
+            v[i]["name"]
+        );
+        assert!(max > 0.0, "{}", v[i]["name"]);
+        // To an ulp: serde_json's default float parser is not correctly rounded.
+        assert!(
+            (got_max - max).abs() <= 2.0 * f64::EPSILON * max,
+            "{}: {got_max:e} vs {max:e}",
+            v[i]["name"]
+        );
+        assert!(
+            (got_rms - rms).abs() <= 1e-12 * rms,
+            "{}: {got_rms:e} vs {rms:e}",
+            v[i]["name"]
+        );
+    }
 
     // Wrong times are refused, naming the first mismatch.
     let mut t = r.t.clone();
@@ -102,6 +157,40 @@ fn reference_then_compare_csv_and_hdf5() {
     let o = run(dir.path(), &["compare", "ref.h5", "bad.csv"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(text(&o.stderr).contains("time 5"), "{}", text(&o.stderr));
+}
+
+/// The README's reference for the shipped example: P* = 6.828146753011075e1 W/kg +- 6.6e-8
+/// (9 correct digits) and the work 4.547666203501229e-5 J +- 4.4e-14 (9 digits). Values to
+/// 1e-12 relative (the last digits of another build), the error estimates to their 2 digits.
+#[test]
+fn reference_of_the_example_has_the_readmes_digits() {
+    let dir = tempfile::tempdir().unwrap();
+    let ex = example();
+    let o = run(dir.path(), &["reference", ex.to_str().unwrap(), "--json"]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["converged"], true);
+    for (key, value, error) in [
+        ("p_star", 6.828146753011075e1, 6.6e-8),
+        ("work", 4.547666203501229e-5, 4.4e-14),
+    ] {
+        let e = &v[key];
+        let (got, err) = (e["value"].as_f64().unwrap(), e["error"].as_f64().unwrap());
+        eprintln!(
+            "reference {key}: {got:e} +- {err:e}, {} digits",
+            e["digits"]
+        );
+        assert!(
+            (got - value).abs() <= 1e-12 * value,
+            "{key}: {got:e} vs {value:e}"
+        );
+        assert_eq!(
+            format!("{err:.1e}"),
+            format!("{error:.1e}"),
+            "{key} error estimate"
+        );
+        assert_eq!(e["digits"], 9, "{key}");
+    }
 }
 
 #[test]

@@ -5,7 +5,9 @@ use workloop::config::LoadedConfig;
 use workloop::model::Model;
 use workloop::reference::ladder::{estimate, reference, rung, rung_settings};
 
-fn honest(sets: &[&str]) {
+/// Checks the estimate on `sets` and returns (P*, its error estimate, its true error, the
+/// worst true / estimated error over the series).
+fn honest(sets: &[&str]) -> (f64, f64, f64, f64) {
     let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
     let lc = LoadedConfig::from_text("", "test", &sets).unwrap();
     let model = lc.build_root().unwrap();
@@ -65,17 +67,35 @@ fn honest(sets: &[&str]) {
             e.digits
         );
     }
-    eprintln!("{sets:?}: worst true/estimated error ratio over the series {worst_ratio:.2}");
+    eprintln!("{sets:?}: worst true/estimated error ratio over the series {worst_ratio:.3}");
+    (
+        r.p_star.value,
+        r.p_star.error,
+        (r.p_star.value - truth.p_star).abs(),
+        worst_ratio,
+    )
 }
 
 #[test]
 fn estimate_is_honest_default() {
-    honest(&[]);
+    // The README's figures: an estimate of 3.8e-5 (asserted to its 2 digits), a true error of
+    // 9.4e-6 (measured 9.43e-6), at most 0.1 of the bound over the series (measured 0.093).
+    let (_, estimate, true_error, ratio) = honest(&[]);
+    assert_eq!(format!("{estimate:.1e}"), "3.8e-5");
+    assert!(true_error <= 2.8e-5, "{true_error:e}");
+    assert!(ratio <= 0.1, "{ratio}");
 }
 
 #[test]
 fn estimate_is_honest_stiff() {
-    honest(&["muscle.strain_rate_max=0.05", "muscle.tau_act=0.025"]);
+    // The README's figures: P* 0.087 W/kg, an estimate of 3.4e-8, a true error of 6.6e-11
+    // (measured 6.6e-11), at most 0.1 of the bound over the series (measured 0.057).
+    let (p, estimate, true_error, ratio) =
+        honest(&["muscle.strain_rate_max=0.05", "muscle.tau_act=0.025"]);
+    assert_eq!(format!("{p:.3}"), "0.087");
+    assert_eq!(format!("{estimate:.1e}"), "3.4e-8");
+    assert!(true_error <= 2e-10, "{true_error:e}");
+    assert!(ratio <= 0.1, "{ratio}");
 }
 
 #[test]
