@@ -1,0 +1,171 @@
+//! The same model written independently in C (`benches/c/workloop_baseline.c`, the baseline of
+//! `benches/c_baseline.rs`) against the same CVODES: P* and the work bit for bit, and every
+//! solver counter equal, on the shipped example at rtol 1e-10 and 1e-8 and on the stiff
+//! muscle (the README's "identical P* (bit for bit) and identical counters").
+//!
+//! The C file is compiled here as the bench compiles it (`$CC`, default `cc`, `-std=c99 -O2`)
+//! into a temporary directory, and given every number the Rust model is built from. A missing
+//! C compiler fails the test with one line naming the Debian packages (scripts/install-deps
+//! installs them).
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use workloop::config::LoadedConfig;
+use workloop::model::curves::CurveKind;
+
+mod common;
+use common::{example, repo, text};
+
+const CASES: [(&str, &[&str]); 3] = [
+    ("example, rtol 1e-10", &[]),
+    (
+        "example, rtol 1e-8",
+        &["solver.rtol=1e-8", "solver.steady_tol=1e-6"],
+    ),
+    (
+        "stiff, rtol 1e-10",
+        &["muscle.strain_rate_max=0.05", "muscle.tau_act=0.025"],
+    ),
+];
+
+fn compile(dir: &Path) -> PathBuf {
+    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
+    let src = repo("benches/c/workloop_baseline.c");
+    let exe = dir.join("workloop_baseline");
+    let out = match Command::new(&cc)
+        .args(["-std=c99", "-O2", "-Wall", "-Wextra", "-o"])
+        .arg(&exe)
+        .arg(&src)
+        .args([
+            "-lsundials_cvodes",
+            "-lsundials_nvecserial",
+            "-lsundials_sunmatrixdense",
+            "-lsundials_sunlinsoldense",
+            "-lm",
+        ])
+        .output()
+    {
+        Ok(out) => out,
+        Err(e) => panic!(
+            "cannot run the C compiler `{cc}` ({e}): install the Debian packages gcc and libc6-dev (scripts/install-deps does)"
+        ),
+    };
+    assert!(
+        out.status.success(),
+        "compiling {} with `{cc}` failed:\n{}",
+        src.display(),
+        text(&out.stderr)
+    );
+    exe
+}
+
+/// The C program's arguments: every number the Rust model and settings are built from, in
+/// shortest round-trip form (as benches/c_baseline.rs gives them).
+fn c_args(lc: &LoadedConfig) -> Vec<String> {
+    let model = lc.build_root().unwrap();
+    let s = lc.settings(&model);
+    let c = &lc.config;
+    let pts = |k: CurveKind| {
+        c.curves
+            .points(k)
+            .unwrap()
+            .iter()
+            .flat_map(|p| [format!("{:e}", p[0]), format!("{:e}", p[1])])
+            .collect::<Vec<_>>()
+            .join(",")
+    };
+    let (m, o, v) = (&c.muscle, &c.oscillator, &c.solver);
+    assert!(s.kink_restart && v.quad_err_con && v.max_order.is_none() && v.max_step.is_none());
+    [
+        ("l0", m.l0),
+        ("sigma0", m.sigma0),
+        ("rho", m.rho),
+        ("aspect_ratio", m.aspect_ratio),
+        ("strain_rate_max", m.strain_rate_max),
+        ("tau_act", lc.tau_act().unwrap()),
+        ("beta", m.beta),
+        ("lambda", c.scaling.lambda),
+        ("c1", o.c1),
+        ("c2", o.c2),
+        ("c3", o.c3),
+        ("f_d", lc.f_d()),
+        ("frequency", s.wave.frequency),
+        ("duty", s.wave.duty),
+        ("u_max", s.wave.u_max),
+        ("rtol", v.rtol),
+        ("atol", v.atol),
+        ("steady_tol", s.steady_tol),
+    ]
+    .iter()
+    .map(|(k, x)| format!("{k}={x:e}"))
+    .chain([
+        format!("fv={}", pts(CurveKind::ForceVelocity)),
+        format!("fa={}", pts(CurveKind::ActiveForceLength)),
+        format!("fp={}", pts(CurveKind::PassiveForceLength)),
+        format!("max_cycles={}", s.max_cycles),
+        format!("min_cycles={}", s.min_cycles),
+        format!("max_steps={}", s.solver.max_steps),
+        format!("samples={}", s.samples_per_cycle),
+        "reps=0".into(),
+    ])
+    .collect()
+}
+
+#[test]
+fn c_baseline_gives_the_same_p_star_bit_for_bit() {
+    let dir = tempfile::tempdir().unwrap();
+    let exe = compile(dir.path());
+    for (name, sets) in CASES {
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        let lc = LoadedConfig::from_file(&example(), &sets).unwrap();
+        let out = Command::new(&exe).args(c_args(&lc)).output().unwrap();
+        assert!(
+            out.status.success(),
+            "{name}: C baseline failed: {}",
+            text(&out.stderr)
+        );
+        let c: BTreeMap<String, String> = text(&out.stdout)
+            .lines()
+            .filter_map(|l| l.split_once('='))
+            .map(|(k, v)| (k.to_string(), v.to_string()))
+            .collect();
+        let num = |k: &str| -> f64 {
+            c.get(k)
+                .unwrap_or_else(|| panic!("{name}: the C program printed no {k}"))
+                .parse()
+                .unwrap()
+        };
+        let model = lc.build_root().unwrap();
+        let r = workloop::sim::simulate(&model, &lc.settings(&model)).unwrap();
+        eprintln!(
+            "{name}: P* Rust {:.17e}, C {:.17e}; steps {} / {}",
+            r.p_star(),
+            num("p_star"),
+            r.stats.steps,
+            num("steps")
+        );
+        // %.17g round-trips: equal doubles print and parse to equal doubles.
+        assert_eq!(r.p_star().to_bits(), num("p_star").to_bits(), "{name}: P*");
+        assert_eq!(r.work().to_bits(), num("work").to_bits(), "{name}: work");
+        let s = &r.stats;
+        for (key, rust) in [
+            ("cycles", r.cycles.len() as i64),
+            ("steady_cycle", r.steady_cycle.map_or(-1, |n| n as i64)),
+            ("steps", s.steps),
+            ("rhs_evals", s.rhs_evals),
+            ("jac_evals", s.jac_evals),
+            ("lin_setups", s.lin_setups),
+            ("err_test_fails", s.err_test_fails),
+            ("nonlin_iters", s.nonlin_iters),
+            ("nonlin_conv_fails", s.nonlin_conv_fails),
+            ("root_evals", s.root_evals),
+            ("quad_rhs_evals", s.quad_rhs_evals),
+            ("reinits", s.reinits),
+            ("edge_restarts", r.edge_restarts as i64),
+            ("root_restarts", r.root_restarts as i64),
+        ] {
+            assert_eq!(num(key) as i64, rust, "{name}: {key}");
+        }
+    }
+}
