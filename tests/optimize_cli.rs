@@ -1,0 +1,164 @@
+//! `workloop optimize`: a short search from the README's start, its files, and its neighbour
+//! check, which must refuse a point that is not a maximum (exit 5) and confirm the shipped
+//! optimum. Every P* the command prints is recomputed here by a plain simulation.
+
+use workloop::config::LoadedConfig;
+use workloop::fit::oscillator::{self, FIXED};
+
+mod common;
+use common::{repo, run, text};
+
+/// P* of `config` (a file) with the search's fixed settings and `extra` overrides.
+fn p_star(config: &std::path::Path, extra: &[String]) -> f64 {
+    let mut sets: Vec<String> = FIXED.iter().map(|s| s.to_string()).collect();
+    sets.extend_from_slice(extra);
+    let lc = LoadedConfig::from_file(config, &sets).unwrap();
+    let model = lc.build_root().unwrap();
+    let r = workloop::sim::simulate(&model, &lc.settings(&model)).unwrap();
+    assert!(r.steady);
+    r.p_star()
+}
+
+/// The number after `prefix` in `line`.
+fn number_after(line: &str, prefix: &str) -> f64 {
+    line.split(prefix)
+        .nth(1)
+        .and_then(|s| s.split_whitespace().next())
+        .and_then(|s| s.trim_end_matches(',').parse().ok())
+        .unwrap_or_else(|| panic!("no number after {prefix:?} in {line:?}"))
+}
+
+/// 60 evaluations from examples/optimize-start.toml with seed 1 (the README's search, cut
+/// short): from P* = 50.8586 W/kg at the start to 62.45794128 W/kg after 64 simulations (the
+/// last generation completes), not yet a maximum, so every parameter has a higher neighbour
+/// and the command exits 5 after writing its files.
+#[test]
+fn a_short_search_improves_and_is_not_confirmed() {
+    let dir = tempfile::tempdir().unwrap();
+    let start = repo("examples/optimize-start.toml");
+    let o = run(
+        dir.path(),
+        &[
+            "optimize",
+            start.to_str().unwrap(),
+            "--max-evals",
+            "60",
+            "--seed",
+            "1",
+            "-o",
+            "opt",
+            "--quiet",
+        ],
+    );
+    let (stdout, stderr) = (text(&o.stdout), text(&o.stderr));
+    assert_eq!(o.status.code(), Some(5), "{stdout}\n{stderr}");
+    let last = stderr.lines().last().unwrap();
+    assert!(
+        last.starts_with("workloop: the optimum is not confirmed"),
+        "{stderr}"
+    );
+    assert_eq!(stderr.matches("workloop:").count(), 1, "{stderr}");
+
+    let p_start = p_star(&start, &[]);
+    eprintln!("start: P* {p_start}");
+    assert!((p_start - 50.8586).abs() <= 5e-5, "{p_start}");
+    let best_line = stdout
+        .lines()
+        .find(|l| l.starts_with("best P* = "))
+        .expect(&stdout);
+    let best = number_after(best_line, "best P* = ");
+    assert!(best_line.contains("after 64 simulations"), "{best_line}");
+    // Loose: another build may take other last digits, and CMA-ES follows them.
+    assert!((best - 62.45794128).abs() <= 1e-3, "{best_line}");
+    assert!(best > p_start + 10.0);
+
+    // The files: the optimised config reproduces the printed P* by a plain simulation.
+    let toml_path = dir.path().join("opt/optimized.toml");
+    let p_opt = p_star(&toml_path, &[]);
+    assert!(
+        (p_opt - best).abs() <= 5e-9,
+        "optimized.toml gives {p_opt}, printed {best}"
+    );
+    let h5 = std::fs::read(dir.path().join("opt/optimize.h5")).unwrap();
+    assert!(h5.starts_with(b"\x89HDF\r\n\x1a\n"));
+    let png = std::fs::read(dir.path().join("opt/convergence.png")).unwrap();
+    assert!(png.starts_with(b"\x89PNG\r\n\x1a\n"));
+    let svg = std::fs::read_to_string(dir.path().join("opt/convergence.svg")).unwrap();
+    assert!(svg.contains("<svg"), "{}", &svg[..svg.len().min(200)]);
+
+    // Each neighbour line (the README's rule: 1% of each oscillator parameter, 0.01 for D),
+    // recomputed here, and each "NOT LOWER" really has a side at least as high as the best.
+    let lc = LoadedConfig::from_file(&toml_path, &[]).unwrap();
+    let lines: Vec<&str> = stdout
+        .lines()
+        .skip_while(|l| !l.starts_with("neighbours"))
+        .skip(1)
+        .collect();
+    assert_eq!(lines.len(), 5, "{stdout}");
+    for (line, b) in lines.iter().zip(oscillator::bounds()) {
+        let key = b.param.key;
+        let value = lc.get(&b.param).unwrap();
+        assert!(value > b.lo && value < b.hi, "{key} = {value}");
+        let step = if key == "excitation.duty" {
+            0.01
+        } else {
+            0.01 * value
+        };
+        assert!(
+            line.trim_start()
+                .starts_with(&format!("{key} +-{step:.4}: ")),
+            "{line}"
+        );
+        let printed: Vec<f64> = line
+            .split(": ")
+            .nth(1)
+            .unwrap()
+            .split(", ")
+            .map(|s| s.split_whitespace().next().unwrap().parse().unwrap())
+            .collect();
+        let mut higher = false;
+        for (side, sign) in printed.iter().zip([-1.0, 1.0]) {
+            let p = p_star(&toml_path, &[format!("{key}={:?}", value + sign * step)]);
+            assert!((p - side).abs() <= 5e-9, "{line}: recomputed {p}");
+            higher |= p >= best;
+        }
+        assert!(higher && line.ends_with("NOT LOWER"), "{line}");
+    }
+}
+
+/// At the shipped optimum every neighbour (1% of each oscillator parameter, 1% of the range
+/// for c3 on its bound 0, 0.01 for D) is lower, at the search's tolerances: the check passes.
+#[test]
+fn the_shipped_optimum_is_confirmed_by_its_neighbours() {
+    let fixed: Vec<String> = FIXED.iter().map(|s| s.to_string()).collect();
+    let search = oscillator::with_fixed(&LoadedConfig::defaults(), &fixed).unwrap();
+    let values: Vec<f64> = oscillator::bounds()
+        .iter()
+        .map(|b| search.get(&b.param).unwrap())
+        .collect();
+    let p = oscillator::p_star(&search, &values);
+    eprintln!("shipped optimum at the search's tolerances: P* {p}");
+    // The README's "P* = 68.28145444 W/kg (at the search's own tolerances)".
+    assert_eq!(format!("{p:.8}"), "68.28145444");
+    let n = oscillator::neighbours(&search, &values);
+    for nb in &n {
+        eprintln!("{}: {:?} {:?}", nb.param.key, nb.below, nb.above);
+        assert!(nb.is_lower(p), "{nb:?} vs {p}");
+    }
+    // c3 = 0 is on its bound: checked from inside only.
+    let c3 = n.iter().find(|nb| nb.param.key == "oscillator.c3").unwrap();
+    assert!(c3.below.is_none() && c3.above.is_some());
+    // The neighbours are what a plain simulation gives there.
+    let d = n
+        .iter()
+        .find(|nb| nb.param.key == "excitation.duty")
+        .unwrap();
+    let lc = search
+        .with_values(&[(workloop::sim::excitation::DUTY, values[4] + 0.01)])
+        .unwrap();
+    let model = lc.build_root().unwrap();
+    let plain = workloop::sim::simulate(&model, &lc.settings(&model))
+        .unwrap()
+        .p_star();
+    assert_eq!(Some(plain), d.above);
+}
