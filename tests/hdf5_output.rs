@@ -726,8 +726,42 @@ fn empty_dimensions_are_valid() {
     assert_eq!(h5["kind_values"], serde_json::json!([]));
 }
 
+/// Two separate `workloop simulate -o` processes of the same config (the whole run kept, so
+/// every cycle is in the file) write the same bytes: nothing time-dependent is stored, and the
+/// simulation itself is deterministic.
 #[test]
-fn files_are_reproducible_bit_for_bit() {
+fn two_simulations_write_the_same_bytes() {
+    let dir = tempfile::tempdir().unwrap();
+    let ex = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/root.toml");
+    let simulate = |name: &str| {
+        let out = Command::new(env!("CARGO_BIN_EXE_workloop"))
+            .current_dir(dir.path())
+            .arg("simulate")
+            .arg(&ex)
+            .args(["--set", "output.whole_run=true", "-o", name])
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        fs::read(dir.path().join(name)).unwrap()
+    };
+    let (a, b) = (simulate("a.h5"), simulate("b.h5"));
+    assert!(a.len() > 10_000, "{} bytes", a.len());
+    assert!(
+        a == b,
+        "two simulations of the same config differ ({} and {} bytes, first difference at byte {:?})",
+        a.len(),
+        b.len(),
+        a.iter().zip(&b).position(|(x, y)| x != y)
+    );
+}
+
+/// The writer alone: one result written twice gives the same bytes.
+#[test]
+fn one_result_written_twice_gives_the_same_bytes() {
     let dir = tempfile::tempdir().unwrap();
     let a = write(dir.path(), "a.h5", &run().result);
     let b = write(dir.path(), "b.h5", &run().result);
