@@ -402,8 +402,8 @@ fn simulate_writes_its_own_observables_parameters_and_the_exact_p_star() {
     let p = attr_f64(&f, "p_star");
     let rel = (p - p_exact).abs() / p_exact.abs();
     eprintln!("P* {p:.12} exact {p_exact:.12} rel {rel:.1e}");
-    assert!(rel < 1e-7, "P* {p} vs exact {p_exact} ({rel:e})");
-    // Its own observables, with units and long names, on the time dimension.
+    assert!(rel <= 9e-9, "P* {p} vs exact {p_exact} ({rel:e})"); // measured 2.9e-9
+                                                                 // Its own observables, with units and long names, on the time dimension.
     let g = f.group("steady_cycle").unwrap();
     for q in OBSERVABLES {
         let ds = g.dataset(q.name).unwrap();
@@ -479,8 +479,13 @@ fn shooting_finds_the_exact_orbit_and_floquet_multipliers() {
     assert_eq!(sh.floquet.len(), 2);
     for (k, (re, im)) in sh.floquet.iter().enumerate() {
         let m = re.hypot(*im);
+        eprintln!(
+            "|mu_{k}| {m:e}, e^(-zeta w T) {:e}, relative difference {:e}",
+            moduli[k],
+            (m - moduli[k]).abs() / moduli[k]
+        );
         assert!(
-            (m - moduli[k]).abs() < 1e-6 * moduli[k],
+            (m - moduli[k]).abs() <= 1.2e-8 * moduli[k], // measured 3.8e-9
             "|mu| {m} vs {}",
             moduli[k]
         );
@@ -551,7 +556,13 @@ fn gradient_of_the_formulation_parameters_matches_the_closed_form() {
             "dP*/d{}: {:.10e} closed form {fd:.10e} ({rel:.1e})",
             names[k], g.d_p_star[k]
         );
-        assert!(rel < 1e-6, "dP*/d{}: {} vs {fd}", names[k], g.d_p_star[k]);
+        // Measured 5.1e-11 to 7.7e-9 (D, the worst).
+        assert!(
+            rel <= 2.3e-8,
+            "dP*/d{}: {} vs {fd}",
+            names[k],
+            g.d_p_star[k]
+        );
     }
     // The typed setter sets a formulation parameter (no text), and get reads it back.
     let moved = lc.with_values(&[(FORCE, 0.3)]).unwrap();
@@ -575,7 +586,13 @@ fn reference_certifies_the_exact_p_star() {
     let (_, p_exact, _) = exact(&table(), 1.0, 0.4, 1.0);
     eprintln!("reference P* {p:.14} +- {err:.1e}, exact {p_exact:.14}");
     assert!((p - p_exact).abs() <= err, "the bound must hold");
-    assert!(err < 1e-8 * p_exact);
+    // Measured: true error 5.1e-10, bound 4.4e-9 (the README's figures).
+    assert!(
+        (p - p_exact).abs() <= 1.5e-9,
+        "true error {:e}",
+        (p - p_exact).abs()
+    );
+    assert_eq!(format!("{err:.1e}"), "4.4e-9");
     let series = f.group("series").unwrap();
     assert!(series.link_exists("x") && series.link_exists("v"));
 }
