@@ -142,8 +142,8 @@ fn bad_data_is_refused() {
 
 mod common;
 
-/// `workloop fit` on a shipped data file: (r^2, the printed parameter table).
-fn fit_shipped(curve: &str, file: &str) -> (f64, toml::Table) {
+/// `workloop fit` on a shipped data file: (r^2, the printed parameter table, evaluations).
+fn fit_shipped(curve: &str, file: &str) -> (f64, toml::Table, usize) {
     let dir = tempfile::tempdir().unwrap();
     let data = common::repo(&format!("data/{file}"));
     let out = common::run(
@@ -158,13 +158,53 @@ fn fit_shipped(curve: &str, file: &str) -> (f64, toml::Table) {
         .and_then(|s| s.split_whitespace().next())
         .and_then(|s| s.parse().ok())
         .unwrap_or_else(|| panic!("no r^2 in {stdout}"));
+    let evaluations: usize = stdout
+        .split(" evaluations")
+        .next()
+        .and_then(|s| s.rsplit('(').next())
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| panic!("no evaluation count in {stdout}"));
     let table: toml::Table = toml::from_str(&stdout).expect("the fit prints TOML");
     let section = curve.replace('-', "_");
     let params = table["curves"][section.as_str()]
         .as_table()
         .unwrap()
         .clone();
-    (r2, params)
+    (r2, params, evaluations)
+}
+
+/// A shipped data file's (x, y) points, read here (comments, then a header).
+fn data(file: &str) -> Vec<[f64; 2]> {
+    std::fs::read_to_string(common::repo(&format!("data/{file}")))
+        .unwrap()
+        .lines()
+        .filter(|l| !l.trim().is_empty() && !l.starts_with('#'))
+        .skip(1)
+        .map(|l| {
+            let (x, y) = l.split_once(',').unwrap();
+            [x.trim().parse().unwrap(), y.trim().parse().unwrap()]
+        })
+        .collect()
+}
+
+/// r^2 of a default curve on a data file, computed here: 1 - SS_res / SS_tot.
+fn r2_by_hand(kind: CurveKind, points: &[[f64; 2]]) -> f64 {
+    let curve = build_curve(kind, &kind.default_points()).unwrap();
+    let n = points.len() as f64;
+    let mean = points.iter().map(|p| p[1]).sum::<f64>() / n;
+    let ss_tot: f64 = points.iter().map(|p| (p[1] - mean) * (p[1] - mean)).sum();
+    let ss_res: f64 = points
+        .iter()
+        .map(|p| (p[1] - curve.eval(p[0]).0) * (p[1] - curve.eval(p[0]).0))
+        .sum();
+    1.0 - ss_res / ss_tot
+}
+
+/// The x range of a data file, to 2 decimals.
+fn range(points: &[[f64; 2]]) -> (String, String) {
+    let lo = points.iter().map(|p| p[0]).fold(f64::INFINITY, f64::min);
+    let hi = points.iter().map(|p| p[0]).fold(0.0, f64::max);
+    (format!("{lo:.2}"), format!("{hi:.2}"))
 }
 
 fn num(t: &toml::Table, key: &str) -> f64 {
@@ -181,12 +221,18 @@ fn pair(t: &toml::Table, key: &str) -> [f64; 2] {
 #[test]
 fn default_force_length_curves_are_the_fits_of_the_shipped_data() {
     use workloop::model::curves::{DEFAULT_ACTIVE_FORCE_LENGTH, DEFAULT_PASSIVE_FORCE_LENGTH};
-    let (r2, t) = fit_shipped(
-        "active-force-length",
-        "active_force_length_tomalka_2017.csv",
-    );
-    eprintln!("active: r^2 = {r2}");
-    assert!(r2 > 0.87, "{r2}");
+    let file = "active_force_length_tomalka_2017.csv";
+    let (r2, t, evaluations) = fit_shipped("active-force-length", file);
+    let points = data(file);
+    let hand = r2_by_hand(CurveKind::ActiveForceLength, &points);
+    eprintln!("active: r^2 = {r2} (by hand {hand}), {evaluations} evaluations");
+    // The README's table: r^2 0.9829 on 24 points covering lh 0.56 to 1.31, well inside the
+    // 20,000 evaluations.
+    assert!((r2 - hand).abs() <= 5e-7, "printed {r2}, by hand {hand}");
+    assert_eq!(format!("{hand:.4}"), "0.9829");
+    assert_eq!(points.len(), 24);
+    assert_eq!(range(&points), ("0.56".into(), "1.31".into()));
+    assert!(evaluations < 5_000, "{evaluations}");
     let fitted = ActiveForceLengthParams {
         l_min: num(&t, "l_min"),
         l_max: num(&t, "l_max"),
@@ -195,12 +241,15 @@ fn default_force_length_curves_are_the_fits_of_the_shipped_data() {
     };
     assert_eq!(fitted, DEFAULT_ACTIVE_FORCE_LENGTH);
 
-    let (r2, t) = fit_shipped(
-        "passive-force-length",
-        "passive_force_length_stephenson_williams_1982.csv",
-    );
-    eprintln!("passive: r^2 = {r2}");
-    assert!(r2 > 0.87, "{r2}");
+    let file = "passive_force_length_stephenson_williams_1982.csv";
+    let (r2, t, evaluations) = fit_shipped("passive-force-length", file);
+    let points = data(file);
+    let hand = r2_by_hand(CurveKind::PassiveForceLength, &points);
+    eprintln!("passive: r^2 = {r2} (by hand {hand}), {evaluations} evaluations");
+    assert!((r2 - hand).abs() <= 5e-7, "printed {r2}, by hand {hand}");
+    assert_eq!(format!("{hand:.4}"), "0.9784"); // the README's table, 27 points
+    assert_eq!(points.len(), 27);
+    assert!(evaluations < 5_000, "{evaluations}");
     let fitted = PassiveForceLengthParams {
         l_start: num(&t, "l_start"),
         l_end: num(&t, "l_end"),
@@ -209,4 +258,30 @@ fn default_force_length_curves_are_the_fits_of_the_shipped_data() {
         shape: pair(&t, "shape"),
     };
     assert_eq!(fitted, DEFAULT_PASSIVE_FORCE_LENGTH);
+    // "Two fitted fractions sit on their lower bound 0.01 (the first ascending-limb control
+    // point, and the length of the passive curve's last leg)"; none of the others does.
+    let a = DEFAULT_ACTIVE_FORCE_LENGTH;
+    let p = DEFAULT_PASSIVE_FORCE_LENGTH;
+    let fractions = [
+        a.ascending_shape[0],
+        a.ascending_shape[1],
+        a.descending_shape[0],
+        a.descending_shape[1],
+        p.shape[0],
+        p.shape[1],
+    ];
+    let on_bound: Vec<usize> = (0..6).filter(|&i| fractions[i] == 0.01).collect();
+    assert_eq!(on_bound, [0, 5], "{fractions:?}");
+    // The end of the descending limb, l_max = 1.745, is beyond the data (an extrapolation).
+    assert_eq!(format!("{:.3}", a.l_max), "1.745");
+}
+
+/// Stephenson & Williams's active data: lh 0.82 to 1.80, fitted with r^2 0.954 (the README).
+#[test]
+fn stephenson_williams_active_data_fit() {
+    let file = "active_force_length_stephenson_williams_1982.csv";
+    let (r2, _, _) = fit_shipped("active-force-length", file);
+    eprintln!("Stephenson & Williams active: r^2 = {r2}");
+    assert_eq!(format!("{r2:.3}"), "0.954");
+    assert_eq!(range(&data(file)), ("0.82".into(), "1.80".into()));
 }
