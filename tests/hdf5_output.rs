@@ -496,6 +496,8 @@ fn h5py_reads_the_exact_values_and_attributes() {
             "u_max"
         ])
     );
+    // That the model's own fields are what is written (the layout); that they are the
+    // README's formulas is checked against hand arithmetic in tests/model_formulas.rs.
     let g = &r.model.muscle.geometry;
     assert_eq!(params["f0"].as_f64().unwrap(), g.f0);
     assert_eq!(params["muscle_mass"].as_f64().unwrap(), g.mass);
