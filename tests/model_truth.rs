@@ -328,7 +328,7 @@ fn lambda_scaling_is_exact() {
     }
     let f1 = series(&r1, "F_m");
     let f10 = series(&r10, "F_m");
-    let f0 = 7.0685834705770345e-3; // sigma0 pi/4 (l0/R)^2 at the root size
+    let f0 = 7.068583470577035e-3; // sigma0 pi/4 (l0/R)^2 at the root size
     let worst = f1
         .iter()
         .zip(&f10)

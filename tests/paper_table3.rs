@@ -265,7 +265,7 @@ fn table3_is_lambda_invariant() {
     let error = rel(one.p_star(), t1);
     let d_tight = rel(t10, t1);
     eprintln!("2 Hz, u_max 0.1: integration error at rtol 1e-10 {error:e}; lambda 1 vs 10 at rtol 1e-12 {d_tight:e}");
-    assert!(error >= 3e-9 && error <= 3e-8, "{error:e}"); // measured 9.85e-9
+    assert!((3e-9..=3e-8).contains(&error), "{error:e}"); // measured 9.85e-9
     assert!(rel(ten.p_star(), one.p_star()) <= 0.02 * error); // measured 0.6%
     assert!(d_tight <= 1.4e-12, "{d_tight:e}"); // measured 4.6e-13
 }
