@@ -108,6 +108,24 @@ fn table3_has_the_papers_pattern_and_the_readmes_values() {
     assert_eq!(weak.iter().copied().fold(0.0, f64::max).round(), 19.0);
     // "at u_max = 0.1 the fast muscle does better at 2 Hz than at 1 Hz (the paper: the opposite)".
     assert!(p(2.0, 10.0, 0.1) > p(1.0, 10.0, 0.1));
+    let paper = |f, eps0, u| {
+        paper::PAPER
+            .iter()
+            .find(|r| (r.0, r.1, r.2) == (f, eps0, u))
+            .unwrap()
+            .3
+    };
+    assert!(paper(2.0, 10.0, 0.1) < paper(1.0, 10.0, 0.1));
+    // "17x to 23x in the paper" (16.5 to 22.7).
+    let ratios: Vec<f64> = F_EPS0
+        .iter()
+        .map(|&(f, e)| paper(f, e, 1.0) / paper(f, e, 0.1))
+        .collect();
+    let (plo, phi) = (
+        ratios.iter().copied().fold(f64::INFINITY, f64::min),
+        ratios.iter().copied().fold(0.0, f64::max),
+    );
+    assert_eq!((plo.round(), phi.round()), (17.0, 23.0), "{ratios:?}");
     // Operating lengths: at u_max = 0.1 only the end of the descending limb, lh 1.44 to 1.47,
     // where FA is 0.24 to 0.29 and the active force a FA FV at most 0.046 F0, on a passive
     // force of 0.15 to 0.20 F0; at u_max = 1 down into the ascending limb, to lh 0.64 to 0.86.
