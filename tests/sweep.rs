@@ -378,6 +378,25 @@ fn a_torn_journal_line_is_dropped_on_resume() {
     let out = run(d.path(), &["sweep", s, "-o", "j.h5", "--resume", "-q"]);
     assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
     h5diff(&d.path().join("full.h5"), &d.path().join("j.h5"));
+    // A damaged last line ending in a newline (a crash, or a disk returning garbage for the
+    // last block) is dropped too, without losing the lines before it; a damaged line with
+    // more after it is refused, naming its line.
+    let good = format!(
+        "{}\n{{\"run\":1,\"status\":\"o\n",
+        header.replace("HASH", hash.trim())
+    );
+    std::fs::write(d.path().join("k.h5.journal"), &good).unwrap();
+    let out = run(d.path(), &["sweep", s, "-o", "k.h5", "--resume", "-q"]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    h5diff(&d.path().join("full.h5"), &d.path().join("k.h5"));
+    std::fs::write(
+        d.path().join("m.h5.journal"),
+        format!("{good}{{\"run\":2}}\n"),
+    )
+    .unwrap();
+    let out = run(d.path(), &["sweep", s, "-o", "m.h5", "--resume", "-q"]);
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
+    assert!(text(&out.stderr).contains("journal line 2 is damaged"));
 }
 
 fn shards(dir: &Path, spec: &Path, k: u64) -> Vec<PathBuf> {

@@ -110,6 +110,7 @@ impl Journal {
         let mut rows = Vec::new();
         let mut line = String::new();
         let mut lineno = 0;
+        let mut damaged: Option<Error> = None;
         loop {
             line.clear();
             let n = reader
@@ -122,6 +123,10 @@ impl Journal {
             if !line.ends_with('\n') {
                 break; // torn by a crash: dropped
             }
+            if let Some(e) = damaged.take() {
+                // A damaged line with more after it is not a crash's torn end.
+                return Err(e);
+            }
             if header.is_none() {
                 header = Some(serde_json::from_str(&line).map_err(|e| {
                     read_err(
@@ -130,10 +135,18 @@ impl Journal {
                     )
                 })?);
             } else {
-                let row: Row = serde_json::from_str(&line).map_err(|e| {
-                    read_err(path, format!("journal line {lineno} is damaged: {e}"))
-                })?;
-                rows.push(row);
+                match serde_json::from_str::<Row>(&line) {
+                    Ok(row) => rows.push(row),
+                    Err(e) => {
+                        // Dropped if it is the last line (a crash mid-write), an error if
+                        // anything follows it.
+                        damaged = Some(read_err(
+                            path,
+                            format!("journal line {lineno} is damaged: {e}"),
+                        ));
+                        continue;
+                    }
+                }
             }
             good_len += n as u64;
         }
