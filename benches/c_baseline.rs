@@ -17,6 +17,9 @@
 //! K C runs, alternating, medians per simulation of wall time and of thread CPU time), the
 //! ratios Rust / C, and P* and the counters of both with their differences.
 
+#[path = "c/harness.rs"]
+mod harness;
+
 use criterion::Criterion;
 use std::collections::BTreeMap;
 use std::hint::black_box;
@@ -24,7 +27,6 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::{Duration, Instant};
 use workloop::config::LoadedConfig;
-use workloop::model::curves::CurveKind;
 use workloop::model::system::MuscleOscillator;
 use workloop::sim::{simulate, RunResult, Settings};
 
@@ -74,85 +76,12 @@ fn build_c() -> PathBuf {
     let target = std::env::var_os("CARGO_TARGET_DIR")
         .map(PathBuf::from)
         .unwrap_or_else(|| manifest().join("target"));
-    let dir = target.join("c_baseline");
-    std::fs::create_dir_all(&dir).expect("create target/c_baseline");
-    let exe = dir.join("workloop_baseline");
-    let src = manifest().join("benches/c/workloop_baseline.c");
-    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
-    let out = Command::new(&cc)
-        .args(["-std=c99", "-O2", "-Wall", "-Wextra", "-o"])
-        .arg(&exe)
-        .arg(&src)
-        .args([
-            "-lsundials_cvodes",
-            "-lsundials_nvecserial",
-            "-lsundials_sunmatrixdense",
-            "-lsundials_sunlinsoldense",
-            "-lm",
-        ])
-        .output()
-        .unwrap_or_else(|e| panic!("cannot run the C compiler `{cc}`: {e}"));
-    if !out.status.success() || !out.stderr.is_empty() {
-        eprintln!("{}", String::from_utf8_lossy(&out.stderr));
-    }
-    assert!(out.status.success(), "compiling {} failed", src.display());
-    exe
+    harness::compile(&manifest(), &target.join("c_baseline"))
 }
 
-/// The C program's arguments: every number the Rust model and settings are built from, in
-/// shortest round-trip form so that both sides parse the same doubles.
+/// The C program's arguments for `case` (see [`harness::c_args`]).
 fn c_args(case: &Case, reps: usize) -> Vec<String> {
-    let c = &case.loaded.config;
-    let s = &case.settings;
-    let pts = |k: CurveKind| {
-        c.curves
-            .points(k)
-            .expect("points")
-            .iter()
-            .flat_map(|p| [format!("{:e}", p[0]), format!("{:e}", p[1])])
-            .collect::<Vec<_>>()
-            .join(",")
-    };
-    let m = &c.muscle;
-    let o = &c.oscillator;
-    let v = &c.solver;
-    assert!(
-        s.kink_restart && v.quad_err_con && v.max_order.is_none() && v.max_step.is_none(),
-        "the C baseline implements the default solver options only"
-    );
-    [
-        ("l0", m.l0),
-        ("sigma0", m.sigma0),
-        ("rho", m.rho),
-        ("aspect_ratio", m.aspect_ratio),
-        ("strain_rate_max", m.strain_rate_max),
-        ("tau_act", case.loaded.tau_act().expect("tau_act")),
-        ("beta", m.beta),
-        ("lambda", c.scaling.lambda),
-        ("c1", o.c1),
-        ("c2", o.c2),
-        ("c3", o.c3),
-        ("f_d", case.loaded.f_d()),
-        ("frequency", s.wave.frequency),
-        ("duty", s.wave.duty),
-        ("u_max", s.wave.u_max),
-        ("rtol", v.rtol),
-        ("atol", v.atol),
-        ("steady_tol", s.steady_tol),
-    ]
-    .iter()
-    .map(|(k, x)| format!("{k}={x:e}"))
-    .chain([
-        format!("fv={}", pts(CurveKind::ForceVelocity)),
-        format!("fa={}", pts(CurveKind::ActiveForceLength)),
-        format!("fp={}", pts(CurveKind::PassiveForceLength)),
-        format!("max_cycles={}", s.max_cycles),
-        format!("min_cycles={}", s.min_cycles),
-        format!("max_steps={}", s.solver.max_steps),
-        format!("samples={}", s.samples_per_cycle),
-        format!("reps={reps}"),
-    ])
-    .collect()
+    harness::c_args(&case.loaded, reps)
 }
 
 /// What the C program printed: per-repetition ns and the `key=value` results.

@@ -12,9 +12,10 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use workloop::config::LoadedConfig;
-use workloop::model::curves::CurveKind;
 
 mod common;
+#[path = "../benches/c/harness.rs"]
+mod harness;
 use common::{example, repo, text};
 
 const CASES: [(&str, &[&str]); 3] = [
@@ -30,86 +31,11 @@ const CASES: [(&str, &[&str]); 3] = [
 ];
 
 fn compile(dir: &Path) -> PathBuf {
-    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
-    let src = repo("benches/c/workloop_baseline.c");
-    let exe = dir.join("workloop_baseline");
-    let out = match Command::new(&cc)
-        .args(["-std=c99", "-O2", "-Wall", "-Wextra", "-o"])
-        .arg(&exe)
-        .arg(&src)
-        .args([
-            "-lsundials_cvodes",
-            "-lsundials_nvecserial",
-            "-lsundials_sunmatrixdense",
-            "-lsundials_sunlinsoldense",
-            "-lm",
-        ])
-        .output()
-    {
-        Ok(out) => out,
-        Err(e) => panic!(
-            "cannot run the C compiler `{cc}` ({e}): install the Debian packages gcc and libc6-dev (scripts/install-deps does)"
-        ),
-    };
-    assert!(
-        out.status.success(),
-        "compiling {} with `{cc}` failed:\n{}",
-        src.display(),
-        text(&out.stderr)
-    );
-    exe
+    harness::compile(&repo(""), dir)
 }
 
-/// The C program's arguments: every number the Rust model and settings are built from, in
-/// shortest round-trip form (as benches/c_baseline.rs gives them).
 fn c_args(lc: &LoadedConfig) -> Vec<String> {
-    let model = lc.build_root().unwrap();
-    let s = lc.settings(&model);
-    let c = &lc.config;
-    let pts = |k: CurveKind| {
-        c.curves
-            .points(k)
-            .unwrap()
-            .iter()
-            .flat_map(|p| [format!("{:e}", p[0]), format!("{:e}", p[1])])
-            .collect::<Vec<_>>()
-            .join(",")
-    };
-    let (m, o, v) = (&c.muscle, &c.oscillator, &c.solver);
-    assert!(s.kink_restart && v.quad_err_con && v.max_order.is_none() && v.max_step.is_none());
-    [
-        ("l0", m.l0),
-        ("sigma0", m.sigma0),
-        ("rho", m.rho),
-        ("aspect_ratio", m.aspect_ratio),
-        ("strain_rate_max", m.strain_rate_max),
-        ("tau_act", lc.tau_act().unwrap()),
-        ("beta", m.beta),
-        ("lambda", c.scaling.lambda),
-        ("c1", o.c1),
-        ("c2", o.c2),
-        ("c3", o.c3),
-        ("f_d", lc.f_d()),
-        ("frequency", s.wave.frequency),
-        ("duty", s.wave.duty),
-        ("u_max", s.wave.u_max),
-        ("rtol", v.rtol),
-        ("atol", v.atol),
-        ("steady_tol", s.steady_tol),
-    ]
-    .iter()
-    .map(|(k, x)| format!("{k}={x:e}"))
-    .chain([
-        format!("fv={}", pts(CurveKind::ForceVelocity)),
-        format!("fa={}", pts(CurveKind::ActiveForceLength)),
-        format!("fp={}", pts(CurveKind::PassiveForceLength)),
-        format!("max_cycles={}", s.max_cycles),
-        format!("min_cycles={}", s.min_cycles),
-        format!("max_steps={}", s.solver.max_steps),
-        format!("samples={}", s.samples_per_cycle),
-        "reps=0".into(),
-    ])
-    .collect()
+    harness::c_args(lc, 0)
 }
 
 #[test]
