@@ -406,9 +406,10 @@ fn h5py_reads_the_exact_values_and_attributes() {
     assert_eq!(types["cycles"], "int64");
     assert_eq!(types["p_star"], "float64");
     assert_eq!(types["work"], "float64");
+    assert_eq!(types["Conventions"], "str");
     assert_eq!(
         types.as_object().unwrap().len(),
-        10,
+        11,
         "unexpected root attributes: {types}"
     );
     let solver_types = &rep["solver_attr_types"];
@@ -890,4 +891,46 @@ fn atomic_output_dropped_without_commit_leaves_no_file() {
         "left behind: {:?}",
         dir_entries(dir.path())
     );
+}
+
+/// The README's xarray snippet, run as written (after `simulate -o root.h5`): the work-loop
+/// observables lh and vh are coordinates, so `cyc.F_norm.plot(x="lh")` works; the file says
+/// it follows CF-1.11.
+#[test]
+fn the_readme_xarray_snippet_runs_as_written() {
+    let readme =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md")).unwrap();
+    let start = readme
+        .find("Open a group, for example:")
+        .expect("the snippet");
+    let snippet: String = readme[start..]
+        .lines()
+        .skip(1)
+        .skip_while(|l| l.trim().is_empty())
+        .take_while(|l| l.starts_with("    "))
+        .map(|l| format!("{}\n", &l[4..]))
+        .collect();
+    assert!(snippet.contains("plot(x=\"lh\")"), "{snippet}");
+    let dir = tempfile::tempdir().unwrap();
+    let ex = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/root.toml");
+    let o = Command::new(env!("CARGO_BIN_EXE_workloop"))
+        .current_dir(dir.path())
+        .args(["simulate", ex.to_str().unwrap(), "-o", "root.h5"])
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let script = format!(
+        "import os, sys, json\nos.chdir(sys.argv[1])\nimport matplotlib\nmatplotlib.use('Agg')\n{snippet}\nr = xr.open_dataset('root.h5', engine='h5netcdf')\nprint(json.dumps({{'coords': sorted(str(c) for c in cyc.coords), 'conventions': r.attrs.get('Conventions')}}))\n"
+    );
+    let rep = python(
+        &script,
+        &[dir.path()],
+        &[
+            ("xarray", "python3-xarray"),
+            ("h5netcdf", "python3-h5netcdf"),
+            ("matplotlib", "python3-matplotlib"),
+        ],
+    );
+    assert_eq!(rep["coords"], serde_json::json!(["lh", "time", "vh"]));
+    assert_eq!(rep["conventions"], "CF-1.11");
 }

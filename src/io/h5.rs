@@ -63,6 +63,8 @@ pub(crate) fn create_file(
 
 /// The attributes every workloop file starts with: what it is and what made it.
 pub(crate) fn provenance_attrs(file: &Group, title: &str) -> H5Result<()> {
+    // CF conventions for the readers that check them (netCDF tools, xarray, CF checkers).
+    str_attr(file, "Conventions", "CF-1.11")?;
     str_attr(file, "title", title)?;
     str_attr(
         file,

@@ -127,9 +127,11 @@ pub(crate) fn write_all(
     write_parameters(file, model, settings)?;
     write_curves(file, model)?;
     write_solver(file, config, settings, result)?;
-    write_series(file, "steady_cycle", &result.steady_series)?;
+    let q = model.observables();
+    let coords = [q[result.axes.length].name, q[result.axes.velocity].name];
+    write_series(file, "steady_cycle", &result.steady_series, &coords)?;
     if let Some(whole) = &result.whole_run {
-        write_series(file, "whole_run", whole)?;
+        write_series(file, "whole_run", whole, &coords)?;
     }
     write_cycles(file, model, result)?;
     write_turns(file, model, result)?;
@@ -310,7 +312,16 @@ fn write_solver(
     Ok(())
 }
 
-pub(crate) fn write_series(file: &Group, name: &str, series: &TimeSeries) -> H5Result<()> {
+/// The time series `series` as group `name`, on a `time` dimension. The observables named in
+/// `coordinates` (the work loop's length and velocity) are CF auxiliary coordinates of every
+/// other variable (attribute `coordinates`), so that xarray and netCDF tools index and plot
+/// by them (`cyc.F_norm.plot(x="lh")`).
+pub(crate) fn write_series(
+    file: &Group,
+    name: &str,
+    series: &TimeSeries,
+    coordinates: &[&str],
+) -> H5Result<()> {
     let g = group(file, name)?;
     let n = series.t.len();
     let same_length = series.u.len() == n
@@ -326,20 +337,30 @@ pub(crate) fn write_series(file: &Group, name: &str, series: &TimeSeries) -> H5R
     let names: Vec<&str> = series.quantities.iter().map(|q| q.name).collect();
     // The observables' order (the member order of a group is alphabetical), for readers.
     str_attr(&g, "observables", &names.join(" "))?;
+    let coords = coordinates.join(" ");
+    let with_coords = |ds: hdf5::Dataset| -> H5Result<()> {
+        if !coords.is_empty() {
+            str_attr(&ds, "coordinates", &coords)?;
+        }
+        Ok(())
+    };
     let time = dimension(&g, "time", &series.t, "s", "time")?;
-    variable(&g, &time, "u", &series.u, "1", "excitation u")?;
+    with_coords(variable(&g, &time, "u", &series.u, "1", "excitation u")?)?;
     for (q, column) in series.quantities.iter().zip(&series.columns) {
-        variable(&g, &time, q.name, column, q.units, q.long_name)?;
+        let ds = variable(&g, &time, q.name, column, q.units, q.long_name)?;
+        if !coordinates.contains(&q.name) {
+            with_coords(ds)?;
+        }
     }
     let cycle: Vec<i64> = series.cycle.iter().map(|&c| i64::from(c)).collect();
-    variable(
+    with_coords(variable(
         &g,
         &time,
         "cycle",
         &cycle,
         "1",
         "cycle index n of the sample",
-    )?;
+    )?)?;
     Ok(())
 }
 

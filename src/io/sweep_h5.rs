@@ -210,7 +210,12 @@ fn write_all(
                     cycle: s.cycle.clone(),
                     columns: s.columns.clone(),
                 };
-                write_series(&sg, &format!("run_{:0width$}", r.run), &ts)?;
+                write_series(
+                    &sg,
+                    &format!("run_{:0width$}", r.run),
+                    &ts,
+                    &[work_loop.0.name, work_loop.1.name],
+                )?;
             }
         }
     }
