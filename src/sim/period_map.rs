@@ -1,5 +1,5 @@
-//! The one-period map with forward sensitivities, Newton shooting for the periodic orbit,
-//! Floquet multipliers, and the gradient of P*.
+//! The one-period map with forward sensitivities (what Newton shooting and the gradient of
+//! P* are built on), and the run at given times ([`trajectory`]).
 //!
 //! The integrated state is the model's state plus the work W (as a state, so that it and its
 //! sensitivities are under error control): z = [y, W], z' = [f(y, u), power(y)].
