@@ -434,3 +434,51 @@ fn table3_claims_its_figure_paths_before_the_work() {
     assert!(one_line(&o.stderr).contains("fig4.svg"));
     assert_eq!(entries(&out), ["fig4.svg"]);
 }
+
+#[test]
+fn a_file_whose_hdf5_structure_is_damaged_is_one_line_not_a_crash() {
+    // Files the tool wrote, then mutated by the fuzz targets (fuzz/): libhdf5 itself crashes
+    // reading them (a segmentation fault in its global heap). The binary reads such a file in
+    // a child process first, so the crash is an input error, exit 2, and nothing is written.
+    let dir = tempfile::tempdir().unwrap();
+    for (file, cmd) in [
+        ("damaged_sweep.h5", "merge"),
+        ("damaged_sweep.h5", "compare"),
+        ("damaged_reference.h5", "compare"),
+        ("damaged_reference.h5", "merge"),
+    ] {
+        let path = common::repo("tests/data").join(file);
+        let p = path.to_str().unwrap();
+        let args: Vec<&str> = match cmd {
+            "merge" => vec!["merge", p, "-o", "out.h5"],
+            _ => vec!["compare", p, p],
+        };
+        let o = run(dir.path(), &args);
+        assert_eq!(
+            o.status.code(),
+            Some(2),
+            "{cmd} {file}: {}",
+            text(&o.stderr)
+        );
+        let e = one_line(&o.stderr);
+        assert!(e.contains(file), "{e}");
+        assert!(entries(dir.path()).is_empty(), "{:?}", entries(dir.path()));
+    }
+    // At least one of them crashes the library in the child: the message says so.
+    let o = run(
+        dir.path(),
+        &[
+            "merge",
+            common::repo("tests/data/damaged_sweep.h5")
+                .to_str()
+                .unwrap(),
+            "-o",
+            "out.h5",
+        ],
+    );
+    assert!(
+        text(&o.stderr).contains("the file is damaged"),
+        "{}",
+        text(&o.stderr)
+    );
+}

@@ -154,9 +154,46 @@ pub(crate) mod signals {
     }
 }
 
-/// The command line of this process (`std::env::args_os`).
+/// The command line of this process (`std::env::args_os`). As the binary's own process, it
+/// reads untrusted HDF5 files in a child first ([`crate::io::guard`]).
 pub fn main() -> ExitCode {
-    run(std::env::args_os())
+    let args: Vec<OsString> = std::env::args_os().collect();
+    if args.get(1).is_some_and(|a| a == "__probe-h5") {
+        return probe(&args[2..]);
+    }
+    crate::io::guard::enable();
+    run(args)
+}
+
+/// The child of [`crate::io::guard::check`]: reads the file as its kind, exit 0 when it
+/// reads, 2 when it fails normally (a crash or a hang is the parent's to report).
+fn probe(args: &[OsString]) -> ExitCode {
+    use crate::io::guard::Kind;
+    crate::io::guard::disable();
+    let (Some(kind), Some(path)) = (
+        args.first()
+            .and_then(|k| k.to_str())
+            .and_then(Kind::from_name),
+        args.get(1),
+    ) else {
+        return ExitCode::from(2);
+    };
+    let path = std::path::Path::new(path);
+    let wanted: Vec<String> = args[2..]
+        .iter()
+        .map(|a| a.to_string_lossy().into_owned())
+        .collect();
+    let read = match kind {
+        Kind::Reference => {
+            crate::io::reference_h5::read_reference(path).and_then(|s| s.check(path))
+        }
+        Kind::Sweep => crate::io::sweep_h5::read_sweep(path, true).map(drop),
+        Kind::Other => crate::io::reference_h5::read_other_h5(path, &wanted).map(drop),
+    };
+    match read {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(_) => ExitCode::from(2),
+    }
 }
 
 /// Runs the command line `args` (the first is the program name) in this process: prints

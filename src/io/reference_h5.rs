@@ -196,6 +196,7 @@ fn h5err(path: &Path) -> impl Fn(hdf5::Error) -> Error + '_ {
 
 /// Reads the /series of a reference file.
 pub fn read_reference(path: &Path) -> Result<StateSeries, Error> {
+    super::guard::check(path, super::guard::Kind::Reference, &[])?;
     let e = h5err(path);
     let file = File::open(path).map_err(&e)?;
     let format: String = file
@@ -235,6 +236,7 @@ pub fn read_reference(path: &Path) -> Result<StateSeries, Error> {
 /// Reads another integrator's HDF5 output: 1-D f64 datasets `t` or `time` and the `wanted`
 /// states (those present), in `/series` if there is one, else at the root.
 pub fn read_other_h5(path: &Path, wanted: &[String]) -> Result<StateSeries, Error> {
+    super::guard::check(path, super::guard::Kind::Other, wanted)?;
     let e = |err: hdf5::Error| read_error(path, "", err);
     let file = hdf5::File::open(path).map_err(e)?;
     let root: hdf5::Group = if file.link_exists("series") {

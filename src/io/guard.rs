@@ -1,0 +1,114 @@
+//! Reading untrusted HDF5 files in a child process first. libhdf5 1.10 is not robust against
+//! a file whose structure is damaged: fuzzing found segmentation faults and endless loops
+//! inside the library (the global heap, object headers), which no check in this process can
+//! catch. So before a file is read here, the `workloop` binary reads it once in a child
+//! process (`workloop __probe-h5 KIND FILE`); a child killed by a signal, or still reading
+//! after [`PROBE_SECONDS`], makes the file an input error (one line, exit 2) and this
+//! process never touches it. A child that fails normally leaves the error to the reader
+//! here, which fails the same way.
+//!
+//! Only the binary's own process probes (see [`enable`]): a library user reading files
+//! in-process (the tests calling [`crate::cli::run`]) reads directly.
+
+use crate::error::Error;
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+/// How long a child may read one file (s): a damaged file can make libhdf5 loop forever.
+pub const PROBE_SECONDS: u64 = 60;
+
+static ENABLED: AtomicBool = AtomicBool::new(false);
+
+/// Turns probing on for this process (the `workloop` binary does, at start).
+pub fn enable() {
+    ENABLED.store(true, Ordering::SeqCst);
+}
+
+/// Turns probing off (inside the probing child itself).
+pub fn disable() {
+    ENABLED.store(false, Ordering::SeqCst);
+}
+
+/// What kind of file a probe reads.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    /// A reference file ([`super::reference_h5::read_reference`]).
+    Reference,
+    /// A sweep or shard file, with its rows ([`super::sweep_h5::read_sweep`]).
+    Sweep,
+    /// Another integrator's HDF5 output ([`super::reference_h5::read_other_h5`]).
+    Other,
+}
+
+impl Kind {
+    /// The name on the probe's command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Kind::Reference => "reference",
+            Kind::Sweep => "sweep",
+            Kind::Other => "other",
+        }
+    }
+
+    /// The kind named `name`.
+    pub fn from_name(name: &str) -> Option<Kind> {
+        [Kind::Reference, Kind::Sweep, Kind::Other]
+            .into_iter()
+            .find(|k| k.name() == name)
+    }
+}
+
+/// Reads `path` as `kind` in a child process first (when enabled); an error when the child
+/// crashed or hung. `extra` are the reader's further arguments (the states wanted).
+pub fn check(path: &Path, kind: Kind, extra: &[String]) -> Result<(), Error> {
+    if !ENABLED.load(Ordering::SeqCst) {
+        return Ok(());
+    }
+    let Ok(exe) = std::env::current_exe() else {
+        return Ok(()); // nothing to probe with: read directly
+    };
+    let mut child = match Command::new(exe)
+        .arg("__probe-h5")
+        .arg(kind.name())
+        .arg(path)
+        .args(extra)
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+    {
+        Ok(c) => c,
+        Err(_) => return Ok(()),
+    };
+    let started = Instant::now();
+    loop {
+        match child.try_wait() {
+            Ok(Some(status)) => {
+                use std::os::unix::process::ExitStatusExt;
+                if let Some(sig) = status.signal() {
+                    return Err(Error::input(
+                        path,
+                        format!(
+                            "HDF5: the file is damaged: reading it crashed the HDF5 library (signal {sig}); nothing was read"
+                        ),
+                    ));
+                }
+                return Ok(());
+            }
+            Ok(None) if started.elapsed() > Duration::from_secs(PROBE_SECONDS) => {
+                let _ = child.kill();
+                let _ = child.wait();
+                return Err(Error::input(
+                    path,
+                    format!(
+                        "HDF5: the file is damaged: reading it did not finish in {PROBE_SECONDS} s (the HDF5 library loops on it); nothing was read"
+                    ),
+                ));
+            }
+            Ok(None) => std::thread::sleep(Duration::from_millis(5)),
+            Err(_) => return Ok(()),
+        }
+    }
+}
