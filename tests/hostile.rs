@@ -482,3 +482,21 @@ fn a_file_whose_hdf5_structure_is_damaged_is_one_line_not_a_crash() {
         text(&o.stderr)
     );
 }
+
+#[test]
+fn a_file_that_declares_huge_datasets_is_refused_before_allocating() {
+    // Fuzzing found a reference file whose one changed byte declares 4e9 times (read_reference
+    // aborted allocating 34 GB), and a sweep file whose f64 column declares 2 GB elements
+    // (merge reached 2 GB of memory). Declared sizes and element sizes are checked first.
+    let dir = tempfile::tempdir().unwrap();
+    let r = common::repo("tests/data/oversized_reference.h5");
+    let r = r.to_str().unwrap();
+    let o = run(dir.path(), &["compare", r, r]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+    assert!(one_line(&o.stderr).contains("declares 4227858436 values"));
+    let s = common::repo("tests/data/oversized_sweep.h5");
+    let o = run(dir.path(), &["merge", s.to_str().unwrap(), "-o", "out.h5"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+    assert!(one_line(&o.stderr).contains("8-byte floats were expected"));
+    assert!(entries(dir.path()).is_empty());
+}

@@ -91,7 +91,7 @@ pub fn check(path: &Path, kind: Kind, extra: &[String]) -> Result<(), Error> {
                     return Err(Error::input(
                         path,
                         format!(
-                            "HDF5: the file is damaged: reading it crashed the HDF5 library (signal {sig}); nothing was read"
+                            "HDF5: the file is damaged: reading it crashed the reader (signal {sig}, inside the HDF5 library or an allocation the file asks for); nothing was read"
                         ),
                     ));
                 }

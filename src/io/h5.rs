@@ -23,6 +23,44 @@ pub fn library_version() -> String {
     format!("{major}.{minor}.{release}")
 }
 
+/// The most values one 1-D column read from a file may hold (checked against its declared
+/// size before anything is allocated): 1e8 f64, 800 MB.
+pub const MAX_COLUMN: usize = 100_000_000;
+
+/// Reads dataset `ds` as a 1-D f64 column, after checking what the file declares: one
+/// dimension, at most [`MAX_COLUMN`] values (exactly `len` when given), 8-byte elements.
+/// A file that declares more is refused before anything is allocated.
+pub fn read_f64_column(ds: &Dataset, len: Option<usize>) -> H5Result<Vec<f64>> {
+    let shape = ds.shape();
+    let n = match shape.as_slice() {
+        [n] => *n,
+        _ => {
+            return Err(hdf5::Error::from(format!(
+                "{} has shape {shape:?}; a 1-D column was expected",
+                ds.name()
+            )))
+        }
+    };
+    if n > MAX_COLUMN || len.is_some_and(|l| l != n) {
+        return Err(hdf5::Error::from(format!(
+            "{} declares {n} values; {}",
+            ds.name(),
+            match len {
+                Some(l) => format!("{l} were expected"),
+                None => format!("at most {MAX_COLUMN} are read"),
+            }
+        )));
+    }
+    let size = ds.dtype()?.size();
+    if size != 8 {
+        return Err(hdf5::Error::from(format!(
+            "{} has {size}-byte elements; 8-byte floats were expected",
+            ds.name()
+        )));
+    }
+    ds.read_raw()
+}
+
 /// "HDF5" or "HDF5: what".
 fn label(what: &str) -> String {
     if what.is_empty() {

@@ -25,7 +25,7 @@
 
 use super::h5::{
     array_attr, create_file, dimension, flag, group, num_attr, provenance_attrs, read_error,
-    str_attr, variable,
+    read_f64_column, str_attr, variable,
 };
 use crate::config::LoadedConfig;
 use crate::error::Error;
@@ -218,14 +218,18 @@ pub fn read_reference(path: &Path) -> Result<StateSeries, Error> {
         .and_then(|a| a.read_scalar::<hdf5::types::VarLenUnicode>())
         .map(|s| s.as_str().to_string())
         .map_err(&e)?;
-    let t: Vec<f64> = g.dataset("time").and_then(|d| d.read_raw()).map_err(&e)?;
+    let t: Vec<f64> = g
+        .dataset("time")
+        .and_then(|d| read_f64_column(&d, None))
+        .map_err(&e)?;
+    let n = t.len();
     let mut out = StateSeries {
         t,
         ..Default::default()
     };
     for name in names.split_whitespace() {
         let ds = g.dataset(name).map_err(&e)?;
-        out.columns.push(ds.read_raw().map_err(&e)?);
+        out.columns.push(read_f64_column(&ds, Some(n)).map_err(&e)?);
         out.error
             .push(ds.attr("error").and_then(|a| a.read_scalar::<f64>()).ok());
         out.names.push(name.to_string());
@@ -248,15 +252,22 @@ pub fn read_other_h5(path: &Path, wanted: &[String]) -> Result<StateSeries, Erro
         .into_iter()
         .find(|n| root.link_exists(n))
         .ok_or_else(|| Error::input(path, "no dataset `t` or `time`"))?;
-    let t: Vec<f64> = root.dataset(tname).and_then(|d| d.read_raw()).map_err(e)?;
+    let t: Vec<f64> = root
+        .dataset(tname)
+        .and_then(|d| read_f64_column(&d, None))
+        .map_err(e)?;
     let mut out = StateSeries {
         t,
         ..Default::default()
     };
     for n in wanted {
         if root.link_exists(n) {
-            out.columns
-                .push(root.dataset(n).and_then(|d| d.read_raw()).map_err(e)?);
+            // Any length: a mismatch with the times is reported by the series' check.
+            out.columns.push(
+                root.dataset(n)
+                    .and_then(|d| read_f64_column(&d, None))
+                    .map_err(e)?,
+            );
             out.names.push(n.clone());
             out.error.push(None);
         }

@@ -41,7 +41,7 @@
 
 use super::h5::{
     attach, cf_attrs, context, create_file, dimension, group, mark_scale, num_attr,
-    provenance_attrs, str_attr, variable, H5Result,
+    provenance_attrs, read_f64_column, str_attr, variable, H5Result,
 };
 use super::run_h5::write_series;
 use crate::error::Error;
@@ -493,7 +493,7 @@ fn read_rows(file: &File, save_series: bool, (start, stop): (u64, u64)) -> H5Res
     })?;
     let floats: Vec<Vec<f64>> = float_column_names(length, velocity)
         .iter()
-        .map(|n| column(n)?.read_raw::<f64>())
+        .map(|name| read_f64_column(&column(name)?, Some(n)))
         .collect::<H5Result<_>>()?;
     let ints: Vec<Vec<i64>> = INT_COLUMNS
         .iter()
