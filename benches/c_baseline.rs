@@ -214,23 +214,7 @@ fn paired_table(exe: &Path, cases: &[Case]) {
             p_rust - p_c,
             (p_rust - p_c).abs() / p_rust.abs()
         );
-        let s = &r.stats;
-        let pairs: [(&str, i64); 14] = [
-            ("cycles", r.cycles.len() as i64),
-            ("steady_cycle", r.steady_cycle.map_or(-1, |n| n as i64)),
-            ("steps", s.steps),
-            ("rhs_evals", s.rhs_evals),
-            ("jac_evals", s.jac_evals),
-            ("lin_setups", s.lin_setups),
-            ("err_test_fails", s.err_test_fails),
-            ("nonlin_iters", s.nonlin_iters),
-            ("nonlin_conv_fails", s.nonlin_conv_fails),
-            ("root_evals", s.root_evals),
-            ("quad_rhs_evals", s.quad_rhs_evals),
-            ("reinits", s.reinits),
-            ("edge_restarts", r.edge_restarts as i64),
-            ("root_restarts", r.root_restarts as i64),
-        ];
+        let pairs = harness::counters(&r);
         for (name, rust) in pairs {
             let c = cr.num(name) as i64;
             eprintln!(

@@ -74,23 +74,7 @@ fn c_baseline_gives_the_same_p_star_bit_for_bit() {
         // %.17g round-trips: equal doubles print and parse to equal doubles.
         assert_eq!(r.p_star().to_bits(), num("p_star").to_bits(), "{name}: P*");
         assert_eq!(r.work().to_bits(), num("work").to_bits(), "{name}: work");
-        let s = &r.stats;
-        for (key, rust) in [
-            ("cycles", r.cycles.len() as i64),
-            ("steady_cycle", r.steady_cycle.map_or(-1, |n| n as i64)),
-            ("steps", s.steps),
-            ("rhs_evals", s.rhs_evals),
-            ("jac_evals", s.jac_evals),
-            ("lin_setups", s.lin_setups),
-            ("err_test_fails", s.err_test_fails),
-            ("nonlin_iters", s.nonlin_iters),
-            ("nonlin_conv_fails", s.nonlin_conv_fails),
-            ("root_evals", s.root_evals),
-            ("quad_rhs_evals", s.quad_rhs_evals),
-            ("reinits", s.reinits),
-            ("edge_restarts", r.edge_restarts as i64),
-            ("root_restarts", r.root_restarts as i64),
-        ] {
+        for (key, rust) in harness::counters(&r) {
             assert_eq!(num(key) as i64, rust, "{name}: {key}");
         }
     }

@@ -96,3 +96,24 @@ pub fn c_args(lc: &LoadedConfig, reps: usize) -> Vec<String> {
     ])
     .collect()
 }
+
+/// The counters both sides print, by the C program's names, from a Rust run.
+pub fn counters(r: &workloop::sim::RunResult) -> [(&'static str, i64); 14] {
+    let s = &r.stats;
+    [
+        ("cycles", r.cycles.len() as i64),
+        ("steady_cycle", r.steady_cycle.map_or(-1, |n| n as i64)),
+        ("steps", s.steps),
+        ("rhs_evals", s.rhs_evals),
+        ("jac_evals", s.jac_evals),
+        ("lin_setups", s.lin_setups),
+        ("err_test_fails", s.err_test_fails),
+        ("nonlin_iters", s.nonlin_iters),
+        ("nonlin_conv_fails", s.nonlin_conv_fails),
+        ("root_evals", s.root_evals),
+        ("quad_rhs_evals", s.quad_rhs_evals),
+        ("reinits", s.reinits),
+        ("edge_restarts", r.edge_restarts as i64),
+        ("root_restarts", r.root_restarts as i64),
+    ]
+}
