@@ -711,6 +711,14 @@ impl LoadedConfig {
         )
     }
 
+    /// The table `[model.NAME]` of formulation `name` (empty when absent).
+    fn table_of(&self, name: &str) -> toml::Table {
+        match self.config.model.tables.get(name) {
+            Some(toml::Value::Table(t)) => t.clone(),
+            _ => toml::Table::new(),
+        }
+    }
+
     /// The selected formulation and its table, when `p` is one of its parameters.
     fn formulation_table(
         &self,
@@ -720,11 +728,7 @@ impl LoadedConfig {
         if !f.params().contains(p) {
             return None;
         }
-        let table = match self.config.model.tables.get(f.name()) {
-            Some(toml::Value::Table(t)) => t.clone(),
-            _ => toml::Table::new(),
-        };
-        Some((f, table))
+        Some((f, self.table_of(f.name())))
     }
 
     /// The selected formulation (known after validation).
@@ -985,21 +989,19 @@ impl LoadedConfig {
         if f.name() == formulation::ROOT {
             self.validate_derived()?;
         } else {
-            let table = match c.model.tables.get(f.name()) {
-                Some(toml::Value::Table(t)) => t.clone(),
-                _ => toml::Table::new(),
-            };
-            f.build(&table, self).map(drop).map_err(|e| {
-                let key = match &e.key {
-                    Some(k) => format!("model.{}.{k}", f.name()),
-                    None => format!("model.{}", f.name()),
-                };
-                Error::config(
-                    self.origin(&key),
-                    Some(&key),
-                    format!("{key}: {}", e.message),
-                )
-            })?;
+            f.build(&self.table_of(f.name()), self)
+                .map(drop)
+                .map_err(|e| {
+                    let key = match &e.key {
+                        Some(k) => format!("model.{}.{k}", f.name()),
+                        None => format!("model.{}", f.name()),
+                    };
+                    Error::config(
+                        self.origin(&key),
+                        Some(&key),
+                        format!("{key}: {}", e.message),
+                    )
+                })?;
         }
         self.validate_excitation()
     }
@@ -1120,11 +1122,7 @@ impl LoadedConfig {
         if f.name() == formulation::ROOT {
             return Ok(Box::new(self.build_root()?));
         }
-        let table = match self.config.model.tables.get(f.name()) {
-            Some(toml::Value::Table(t)) => t.clone(),
-            _ => toml::Table::new(),
-        };
-        f.build(&table, self).map_err(|e| {
+        f.build(&self.table_of(f.name()), self).map_err(|e| {
             Error::config(
                 Origin::File(self.source_name.clone()),
                 e.key.as_deref(),

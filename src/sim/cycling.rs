@@ -178,11 +178,7 @@ pub fn simulate_from<M: Model + ?Sized>(
     let f = wave.frequency;
     let mass = model.muscle_mass();
     let quantities = model.observables();
-    // Turns are always watched (they are reported, and vh = 0 is the FV joint); the curve
-    // breakpoints only with kink_restart, else the integrator steps through them.
-    let watched: Vec<usize> = (0..model.roots().len())
-        .filter(|&i| settings.kink_restart || model.roots()[i].turn)
-        .collect();
+    let watched = settings.watched_roots(model);
     let driven = Driven {
         model,
         u: wave.u_max,

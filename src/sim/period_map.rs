@@ -249,9 +249,7 @@ fn new_solver<'a, M: Model + ?Sized>(
         );
     }
     let direct_len = direct.len();
-    let watched: Vec<usize> = (0..model.roots().len())
-        .filter(|&i| settings.kink_restart || model.roots()[i].turn)
-        .collect();
+    let watched = settings.watched_roots(model);
     let aug = Augmented {
         model,
         u: settings.wave.u_max,

@@ -39,3 +39,14 @@ pub enum Periodic {
     /// then two cycles from the fixed point for the records; plain cycling when Newton fails.
     Shooting,
 }
+
+impl Settings {
+    /// The model's root functions the integrator watches (indices into `model.roots()`):
+    /// the turns always (they are reported, and vh = 0 is the FV joint), the curve
+    /// breakpoints only with `kink_restart` (else the integrator steps through them).
+    pub fn watched_roots<M: crate::model::Model + ?Sized>(&self, model: &M) -> Vec<usize> {
+        (0..model.roots().len())
+            .filter(|&i| self.kink_restart || model.roots()[i].turn)
+            .collect()
+    }
+}
