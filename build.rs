@@ -17,6 +17,8 @@ const LIBS: &[&str] = &[
     "sundials_nvecserial",
     "sundials_sunmatrixdense",
     "sundials_sunlinsoldense",
+    "sundials_sunmatrixband",
+    "sundials_sunlinsolband",
     "sundials_sunnonlinsolfixedpoint",
 ];
 
@@ -179,9 +181,9 @@ fn main() {
         .allowlist_function("N_VNew_Serial|N_VDestroy|N_VGetArrayPointer|N_VGetLength")
         .allowlist_function("SUNContext_Create|SUNContext_Free")
         .allowlist_function(
-            "SUNDenseMatrix|SUNDenseMatrix_(Data|Column|Rows|Columns)|SUNMatDestroy|SUNMatZero",
+            "SUNDenseMatrix|SUNDenseMatrix_(Data|Column|Rows|Columns)|SUNMatDestroy|SUNMatZero|SUNBandMatrix|SUNBandMatrix_(Data|LDim|StoredUpperBandwidth)",
         )
-        .allowlist_function("SUNLinSol_Dense|SUNLinSolFree")
+        .allowlist_function("SUNLinSol_Dense|SUNLinSol_Band|SUNLinSolFree")
         .allowlist_function("SUNNonlinSol_FixedPoint|SUNNonlinSolFree")
         .allowlist_var("CV_.*|CVLS_.*")
         .allowlist_type("realtype|sunrealtype|sunindextype|booleantype")

@@ -138,3 +138,69 @@ pub struct SensOptions {
     /// Include the sensitivities in the error test (CVodeSetSensErrCon).
     pub err_con: bool,
 }
+
+/// A banded Jacobian being filled: entry (i, j) of an n x n matrix with j - mu <= i <= j + ml,
+/// in SUNDIALS' band storage (column j at `j * ldim`, its diagonal at offset `smu`). Indexing
+/// outside the band panics (a model that declares too narrow a band is a bug, caught).
+pub struct BandMut<'a> {
+    data: &'a mut [f64],
+    n: usize,
+    ldim: usize,
+    smu: usize,
+    mu: usize,
+    ml: usize,
+}
+
+impl<'a> BandMut<'a> {
+    /// A view of `data` as band storage; None when the sizes do not fit together.
+    pub fn new(
+        data: &'a mut [f64],
+        n: usize,
+        ldim: usize,
+        smu: usize,
+        (mu, ml): (usize, usize),
+    ) -> Option<Self> {
+        (smu >= mu && ldim > smu + ml && data.len() >= n * ldim).then_some(BandMut {
+            data,
+            n,
+            ldim,
+            smu,
+            mu,
+            ml,
+        })
+    }
+
+    /// The bandwidths (upper, lower).
+    pub fn bandwidths(&self) -> (usize, usize) {
+        (self.mu, self.ml)
+    }
+
+    /// Whether (i, j) is inside the band.
+    pub fn contains(&self, i: usize, j: usize) -> bool {
+        i < self.n && j < self.n && i + self.mu >= j && j + self.ml >= i
+    }
+
+    fn offset(&self, (i, j): (usize, usize)) -> usize {
+        assert!(
+            self.contains(i, j),
+            "Jacobian entry ({i}, {j}) is outside the declared band (upper {}, lower {})",
+            self.mu,
+            self.ml
+        );
+        j * self.ldim + self.smu + i - j
+    }
+}
+
+impl std::ops::Index<(usize, usize)> for BandMut<'_> {
+    type Output = f64;
+    fn index(&self, ij: (usize, usize)) -> &f64 {
+        &self.data[self.offset(ij)]
+    }
+}
+
+impl std::ops::IndexMut<(usize, usize)> for BandMut<'_> {
+    fn index_mut(&mut self, ij: (usize, usize)) -> &mut f64 {
+        let k = self.offset(ij);
+        &mut self.data[k]
+    }
+}

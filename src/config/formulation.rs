@@ -50,6 +50,103 @@ pub trait Formulation: Send + Sync + 'static {
     ) -> Result<Box<dyn Model>, TableError>;
     /// The value of one of its [`Formulation::params`] in `table`: given, or its default.
     fn get(&self, table: &toml::Table, p: &Param) -> Option<f64>;
+    /// Whether it is built on the root model's muscle and oscillator: then the `[muscle]`,
+    /// `[oscillator]`, `[curves]` and `[scaling]` sections keep their meaning and their
+    /// parameters are its parameters too (before those of its own table). False by default.
+    fn on_root(&self) -> bool {
+        false
+    }
+}
+
+/// Reads a formulation's table of scalar parameters: every key must be one of `params` (or
+/// of `other_keys`, which the formulation reads itself), each value a number (integer or
+/// float) in its parameter's domain. Returns the values in the order of `params`, the
+/// default where a key is absent. Nothing is clamped.
+pub fn read_params(
+    table: &toml::Table,
+    params: &[Param],
+    defaults: &[f64],
+    other_keys: &[&str],
+) -> Result<Vec<f64>, TableError> {
+    let short = |p: &Param| p.key.rsplit('.').next().unwrap_or(p.key);
+    for key in table.keys() {
+        if !params.iter().any(|p| short(p) == key) && !other_keys.contains(&key.as_str()) {
+            let expected: Vec<String> = params
+                .iter()
+                .map(|p| format!("`{}`", short(p)))
+                .chain(other_keys.iter().map(|k| format!("`{k}`")))
+                .collect();
+            return Err(TableError::at(
+                key,
+                super::with_suggestion(&format!(
+                    "unknown field `{key}`, expected one of {}",
+                    expected.join(", ")
+                )),
+            ));
+        }
+    }
+    params
+        .iter()
+        .zip(defaults)
+        .map(|(p, d)| {
+            let v = match table.get(short(p)) {
+                None => *d,
+                Some(toml::Value::Float(v)) => *v,
+                Some(toml::Value::Integer(i)) => *i as f64,
+                Some(other) => {
+                    return Err(TableError::at(
+                        short(p),
+                        format!(
+                            "{other}: must be a number ({}, {})",
+                            p.long_name,
+                            p.domain.describe()
+                        ),
+                    ))
+                }
+            };
+            if !p.domain.contains(v) {
+                return Err(TableError::at(
+                    short(p),
+                    format!("{v}: {} ({})", p.domain.describe(), p.long_name),
+                ));
+            }
+            Ok(v)
+        })
+        .collect()
+}
+
+/// A string option of a formulation's table: absent gives `default`; otherwise one of
+/// `allowed`.
+pub fn read_choice(
+    table: &toml::Table,
+    key: &str,
+    allowed: &[&'static str],
+    default: &'static str,
+) -> Result<&'static str, TableError> {
+    match table.get(key) {
+        None => Ok(default),
+        Some(toml::Value::String(s)) => allowed
+            .iter()
+            .find(|a| **a == s.as_str())
+            .copied()
+            .ok_or_else(|| {
+                TableError::at(
+                    key,
+                    super::with_suggestion(&format!(
+                        "unknown variant `{s}`, expected one of {}",
+                        allowed
+                            .iter()
+                            .map(|a| format!("`{a}`"))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    )),
+                )
+            }),
+        Some(other) => Err(TableError::at(
+            key,
+            format!("{other}: must be a string, one of {allowed:?}"),
+        )),
+    }
 }
 
 /// The paper's model: a Hill-type muscle in series with a critically damped oscillator.
@@ -76,7 +173,7 @@ impl Formulation for Root {
         config: &LoadedConfig,
     ) -> Result<Box<dyn Model>, TableError> {
         config
-            .build_root()
+            .root_parts()
             .map(|m| Box::new(m) as Box<dyn Model>)
             .map_err(|e| TableError {
                 key: None,
@@ -89,7 +186,10 @@ impl Formulation for Root {
 }
 
 /// The formulations every build has.
-pub const BUILT_IN: &[&dyn Formulation] = &[&Root];
+pub const BUILT_IN: &[&dyn Formulation] = &[
+    &Root,
+    &super::formulations::muscle_mass::MuscleMassFormulation,
+];
 
 static REGISTERED: RwLock<Vec<&'static dyn Formulation>> = RwLock::new(Vec::new());
 

@@ -23,6 +23,7 @@ use crate::solver::{Method, Nonlinear};
 use serde::{Deserialize, Serialize};
 
 pub mod formulation;
+pub mod formulations;
 
 /// A configuration file, section by section (every key has a default).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -740,8 +741,12 @@ impl LoadedConfig {
     /// excitation's.
     pub fn params(&self) -> Vec<Param> {
         let f = self.formulation();
-        let own: Vec<Param> = if f.name() == formulation::ROOT {
-            MUSCLE_PARAMS.into_iter().chain(OSCILLATOR_PARAMS).collect()
+        let own: Vec<Param> = if f.name() == formulation::ROOT || f.on_root() {
+            MUSCLE_PARAMS
+                .into_iter()
+                .chain(OSCILLATOR_PARAMS)
+                .chain(f.params().iter().copied())
+                .collect()
         } else {
             f.params().to_vec()
         };
@@ -986,9 +991,10 @@ impl LoadedConfig {
                 ));
             }
         }
-        if f.name() == formulation::ROOT {
+        if f.name() == formulation::ROOT || f.on_root() {
             self.validate_derived()?;
-        } else {
+        }
+        if f.name() != formulation::ROOT {
             f.build(&self.table_of(f.name()), self)
                 .map(drop)
                 .map_err(|e| {
@@ -1011,7 +1017,7 @@ impl LoadedConfig {
     /// of the excitation must be long enough to tell its edges apart.
     fn validate_derived(&self) -> Result<(), Error> {
         let c = &self.config;
-        let model = self.build_root()?;
+        let model = self.root_parts()?;
         let g = model.muscle.geometry;
         let o = model.oscillator;
         let from_muscle = "muscle.l0, muscle.sigma0, muscle.rho, muscle.aspect_ratio, muscle.strain_rate_max, scaling.lambda";
@@ -1145,6 +1151,14 @@ impl LoadedConfig {
                 ),
             ));
         }
+        self.root_parts()
+    }
+
+    /// The root model's muscle and oscillator as the `[muscle]`, `[oscillator]`, `[curves]`
+    /// and `[scaling]` sections give them, whatever the formulation: what a formulation
+    /// built on the root model ([`formulation::Formulation::on_root`]) starts from.
+    pub fn root_parts(&self) -> Result<MuscleOscillator, Error> {
+        let c = &self.config;
         let m = &c.muscle;
         let params = MuscleParams {
             l0: m.l0,

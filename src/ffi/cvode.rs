@@ -24,6 +24,25 @@ pub trait OdeSystem {
     fn rhs(&mut self, t: f64, y: &[f64], ydot: &mut [f64]);
     /// Dense Jacobian d(rhs)/dy, column-major, written into `jac` (n x n; pre-zeroed by the caller).
     fn jacobian(&mut self, t: f64, y: &[f64], jac: &mut nalgebra::DMatrixViewMut<'_, f64>);
+    /// The Jacobian's bandwidths (upper, lower) when it is banded: CVODE then uses the band
+    /// matrix and linear solver and [`OdeSystem::jacobian_band`]. None (dense) by default.
+    fn bandwidths(&self) -> Option<(usize, usize)> {
+        None
+    }
+    /// The banded Jacobian (pre-zeroed by the caller). The default copies the band of the
+    /// dense [`OdeSystem::jacobian`].
+    fn jacobian_band(&mut self, t: f64, y: &[f64], jac: &mut crate::solver::BandMut<'_>) {
+        let n = y.len();
+        let mut dense = nalgebra::DMatrix::<f64>::zeros(n, n);
+        self.jacobian(t, y, &mut dense.as_view_mut());
+        for j in 0..n {
+            for i in 0..n {
+                if jac.contains(i, j) {
+                    jac[(i, j)] = dense[(i, j)];
+                }
+            }
+        }
+    }
     /// qdot = fQ(t, y).
     fn quadrature_rhs(&mut self, t: f64, y: &[f64], qdot: &mut [f64]);
     /// The root functions g(t, y).
@@ -130,11 +149,11 @@ impl Drop for NVector {
     }
 }
 
-struct DenseMatrix(sys::SUNMatrix);
+struct Matrix(sys::SUNMatrix);
 
-impl Drop for DenseMatrix {
+impl Drop for Matrix {
     fn drop(&mut self) {
-        // SAFETY: created by SUNDenseMatrix; CVODE does not free user matrices.
+        // SAFETY: created by SUNDenseMatrix or SUNBandMatrix; CVODE does not free user matrices.
         unsafe { sys::SUNMatDestroy(self.0) };
     }
 }
@@ -143,7 +162,8 @@ struct LinearSolver(sys::SUNLinearSolver);
 
 impl Drop for LinearSolver {
     fn drop(&mut self) {
-        // SAFETY: created by SUNLinSol_Dense; CVODE does not free user linear solvers.
+        // SAFETY: created by SUNLinSol_Dense or SUNLinSol_Band; CVODE does not free user linear
+        // solvers.
         unsafe { sys::SUNLinSolFree(self.0) };
     }
 }
@@ -329,6 +349,33 @@ extern "C" fn jac_trampoline<S: OdeSystem>(
     }
 }
 
+extern "C" fn jac_band_trampoline<S: OdeSystem>(
+    t: sys::realtype,
+    y: sys::N_Vector,
+    _fy: sys::N_Vector,
+    jac: sys::SUNMatrix,
+    ud: *mut c_void,
+    _tmp1: sys::N_Vector,
+    _tmp2: sys::N_Vector,
+    _tmp3: sys::N_Vector,
+) -> c_int {
+    // SAFETY: jac is our band matrix (SUNBandMatrix(n, mu, ml)): n columns of ldim entries.
+    unsafe {
+        guarded::<S>(ud, "jacobian", t, |s, n, _, _| {
+            let ldim = sys::SUNBandMatrix_LDim(jac) as usize;
+            let smu = sys::SUNBandMatrix_StoredUpperBandwidth(jac) as usize;
+            let data = std::slice::from_raw_parts_mut(sys::SUNBandMatrix_Data(jac), n * ldim);
+            data.fill(0.0);
+            let widths = s
+                .bandwidths()
+                .expect("a band matrix only for banded systems");
+            let mut view = crate::solver::BandMut::new(data, n, ldim, smu, widths)
+                .expect("SUNBandMatrix storage fits its bandwidths");
+            s.jacobian_band(t, nv_slice(y, n), &mut view)
+        })
+    }
+}
+
 extern "C" fn sens_trampoline<S: OdeSystem>(
     _ns: c_int,
     t: sys::realtype,
@@ -411,7 +458,9 @@ pub struct Cvode<S: OdeSystem> {
     sens: Option<Sensitivities>,
     nls: Option<NonlinearSolver>,
     ls: Option<LinearSolver>,
-    mat: Option<DenseMatrix>,
+    mat: Option<Matrix>,
+    /// `mat` is a band matrix (the system declared its bandwidths).
+    banded: bool,
     y: NVector,
     q: Option<NVector>,
     atol: NVector,
@@ -479,6 +528,8 @@ impl<S: OdeSystem> Cvode<S> {
     /// the system's Jacobian or fixed point, tolerances, limits, root functions.
     pub fn new(system: S, t0: f64, y0: &[f64], q0: &[f64], opts: &SolverOptions) -> Result<Self> {
         let (n, nq, nr) = (system.n_states(), system.n_quadratures(), system.n_roots());
+        // A band as wide as the matrix is dense: use the dense solver then.
+        let band = system.bandwidths().filter(|&(mu, ml)| mu.max(ml) + 1 < n);
         if n == 0 {
             return Err(CvodeError::Dimension {
                 what: "n_states (at least 1)",
@@ -526,7 +577,31 @@ impl<S: OdeSystem> Cvode<S> {
             None
         };
         let newton = opts.nonlinear == Nonlinear::Newton;
-        let (mat, ls, nls) = if newton {
+        let (mat, ls, nls) = if let (true, Some((mu, ml))) = (newton, band) {
+            // SAFETY: constructors; NULL checked.
+            let m = unsafe {
+                sys::SUNBandMatrix(
+                    n as sys::sunindextype,
+                    mu as sys::sunindextype,
+                    ml as sys::sunindextype,
+                    ctx.0,
+                )
+            };
+            if m.is_null() {
+                return Err(CvodeError::Alloc {
+                    what: "SUNBandMatrix",
+                });
+            }
+            let mat = Matrix(m);
+            // SAFETY: y and mat are valid and compatible (n, n x n band).
+            let l = unsafe { sys::SUNLinSol_Band(y.v, mat.0, ctx.0) };
+            if l.is_null() {
+                return Err(CvodeError::Alloc {
+                    what: "SUNLinSol_Band",
+                });
+            }
+            (Some(mat), Some(LinearSolver(l)), None)
+        } else if newton {
             // SAFETY: constructors; NULL checked.
             let m = unsafe {
                 sys::SUNDenseMatrix(n as sys::sunindextype, n as sys::sunindextype, ctx.0)
@@ -536,7 +611,7 @@ impl<S: OdeSystem> Cvode<S> {
                     what: "SUNDenseMatrix",
                 });
             }
-            let mat = DenseMatrix(m);
+            let mat = Matrix(m);
             // SAFETY: y and mat are valid and compatible (n, n x n).
             let l = unsafe { sys::SUNLinSol_Dense(y.v, mat.0, ctx.0) };
             if l.is_null() {
@@ -574,6 +649,7 @@ impl<S: OdeSystem> Cvode<S> {
             nls,
             ls,
             mat,
+            banded: band.is_some() && newton,
             y,
             q,
             atol,
@@ -633,7 +709,12 @@ impl<S: OdeSystem> Cvode<S> {
                 )
             };
             self.ck(Ls, "CVodeSetLinearSolver", f, t0)?;
-            let f = unsafe { sys::CVodeSetJacFn(mem, Some(jac_trampoline::<S>)) };
+            let jac_fn = if self.banded {
+                jac_band_trampoline::<S>
+            } else {
+                jac_trampoline::<S>
+            };
+            let f = unsafe { sys::CVodeSetJacFn(mem, Some(jac_fn)) };
             self.ck(Ls, "CVodeSetJacFn", f, t0)?;
         } else {
             let nls = self.nls.as_ref().map(|s| s.0).unwrap_or(ptr::null_mut());

@@ -5,6 +5,7 @@ pub mod activation;
 pub mod bezier;
 pub mod curves;
 pub mod muscle;
+pub mod muscle_mass;
 pub mod oscillator;
 pub mod param;
 pub mod physio;
@@ -13,6 +14,25 @@ pub mod system;
 pub use param::{Domain, Param};
 
 use nalgebra::DMatrixViewMut;
+
+/// A name made at run time (a state of the n-th segment, say) as the `&'static str` a
+/// [`Quantity`] holds. Each distinct name is stored once per process, so building the same
+/// model many times (a sweep, an optimiser) does not grow memory.
+pub fn interned(name: String) -> &'static str {
+    use std::collections::HashSet;
+    use std::sync::{Mutex, OnceLock};
+    static NAMES: OnceLock<Mutex<HashSet<&'static str>>> = OnceLock::new();
+    let mut set = NAMES
+        .get_or_init(|| Mutex::new(HashSet::new()))
+        .lock()
+        .unwrap_or_else(|e| e.into_inner());
+    if let Some(s) = set.get(name.as_str()) {
+        return s;
+    }
+    let s: &'static str = Box::leak(name.into_boxed_str());
+    set.insert(s);
+    s
+}
 
 /// A named physical quantity, as it appears in outputs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -110,6 +130,26 @@ pub trait Model: Send + Sync {
     fn rhs(&self, y: &[f64], u: f64, ydot: &mut [f64]);
     /// Dense Jacobian d(rhs)/dy (column-major, pre-zeroed).
     fn jacobian(&self, y: &[f64], u: f64, jac: &mut DMatrixViewMut<'_, f64>);
+    /// The Jacobian's bandwidths (upper, lower), when every entry outside them is zero: the
+    /// plain simulation then solves with a band matrix (cost linear in the state's length).
+    /// None (dense) by default.
+    fn bandwidths(&self) -> Option<(usize, usize)> {
+        None
+    }
+    /// The banded Jacobian (pre-zeroed), for a model that declares
+    /// [`Model::bandwidths`]. The default copies the band of [`Model::jacobian`].
+    fn jacobian_band(&self, y: &[f64], u: f64, jac: &mut crate::solver::BandMut<'_>) {
+        let n = y.len();
+        let mut dense = nalgebra::DMatrix::<f64>::zeros(n, n);
+        self.jacobian(y, u, &mut dense.as_view_mut());
+        for j in 0..n {
+            for i in 0..n {
+                if jac.contains(i, j) {
+                    jac[(i, j)] = dense[(i, j)];
+                }
+            }
+        }
+    }
     /// Power delivered by the muscle (W): the integrand of the work quadrature.
     fn power(&self, y: &[f64], u: f64) -> f64;
     /// Natural scale of the work (J), for the quadrature's absolute tolerance.

@@ -39,6 +39,12 @@ impl<M: Model + ?Sized> OdeSystem for Driven<'_, M> {
     fn jacobian(&mut self, _t: f64, y: &[f64], jac: &mut DMatrixViewMut<'_, f64>) {
         self.model.jacobian(y, self.u, jac)
     }
+    fn bandwidths(&self) -> Option<(usize, usize)> {
+        self.model.bandwidths()
+    }
+    fn jacobian_band(&mut self, _t: f64, y: &[f64], jac: &mut crate::solver::BandMut<'_>) {
+        self.model.jacobian_band(y, self.u, jac)
+    }
     fn quadrature_rhs(&mut self, _t: f64, y: &[f64], qdot: &mut [f64]) {
         qdot[0] = self.model.power(y, self.u)
     }

@@ -1,0 +1,360 @@
+//! The muscle with mass (formulation "muscle_mass") against what it must reduce to and what
+//! its scaling must keep: the root model in its limits, the one dimensionless group its mass
+//! adds, its Jacobian (dense and banded) against central differences, its gradient against
+//! differences of P*, and its config errors.
+
+mod common;
+
+use nalgebra::DMatrix;
+use workloop::config::LoadedConfig;
+use workloop::model::{Model, Param, Quantity, RootSpec, StateVar, WorkLoopAxes};
+use workloop::sim::gradient::gradient;
+use workloop::sim::shooting::{shoot, ShootingOptions};
+use workloop::sim::{simulate, RunResult};
+use workloop::solver::BandMut;
+
+fn load(sets: &[&str]) -> LoadedConfig {
+    let mut all = vec!["model.formulation=muscle_mass".to_string()];
+    all.extend(sets.iter().map(|s| s.to_string()));
+    LoadedConfig::from_text("", "test", &all).unwrap()
+}
+
+fn run_model(model: &dyn Model, lc: &LoadedConfig) -> RunResult {
+    let r = simulate(model, &lc.settings(model)).unwrap();
+    assert!(r.steady, "not steady");
+    r
+}
+
+fn p_star(sets: &[&str]) -> (f64, RunResult, LoadedConfig) {
+    let lc = load(sets);
+    let model = lc.build_model().unwrap();
+    let r = run_model(&*model, &lc);
+    (r.p_star(), r, lc)
+}
+
+fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs()
+}
+
+const TIGHT: [&str; 4] = [
+    "solver.rtol=1e-10",
+    "solver.atol=1e-10",
+    "solver.steady_tol=1e-8",
+    "solver.max_cycles=400",
+];
+
+/// N = 1 with no inertia is the root model: the same state, the same formulas, the same
+/// numbers, to the last bit.
+#[test]
+fn one_massless_segment_is_the_root_model_exactly() {
+    let (p, r, _) = p_star(&[
+        "model.muscle_mass.segments=1",
+        "model.muscle_mass.inertial_fraction=0",
+    ]);
+    let root = LoadedConfig::defaults();
+    let rm = root.build_root().unwrap();
+    let rr = simulate(&rm, &root.settings(&rm)).unwrap();
+    assert_eq!(p, rr.p_star());
+    assert_eq!(r.last().state_start, rr.last().state_start);
+    assert_eq!(r.stats.steps, rr.stats.steps);
+}
+
+/// N = 1 with the whole muscle mass on the moving node is the root model with the
+/// oscillator's mass m replaced by m + m_m (its k and b unchanged).
+#[test]
+fn one_segment_with_its_mass_at_the_end_is_the_root_model_with_m_plus_m_m() {
+    for lambda in ["1", "50"] {
+        let lam = format!("scaling.lambda={lambda}");
+        let mut sets = vec![
+            "model.muscle_mass.segments=1",
+            "model.muscle_mass.distribution=\"moving_end\"",
+            &lam,
+        ];
+        sets.extend(TIGHT);
+        let (p, _, _) = p_star(&sets);
+        let mut root_sets: Vec<String> = TIGHT.iter().map(|s| s.to_string()).collect();
+        root_sets.push(lam.clone());
+        let root = LoadedConfig::from_text("", "test", &root_sets).unwrap();
+        let mut rm = root.build_root().unwrap();
+        rm.oscillator.m += rm.muscle.geometry.mass;
+        let rr = simulate(&rm, &root.settings(&rm)).unwrap();
+        assert!(
+            rel(p, rr.p_star()) < 1e-9,
+            "lambda {lambda}: {p} vs {}",
+            rr.p_star()
+        );
+        // The mass matters at lambda = 50 (a 1 m muscle): the check is not vacuous there.
+        if lambda == "50" {
+            let plain = simulate(&root.build_root().unwrap(), &root.settings(&rm)).unwrap();
+            assert!(rel(p, plain.p_star()) > 1e-2, "{p} vs {}", plain.p_star());
+        }
+    }
+}
+
+/// m_m -> 0 with N > 1 approaches the root model (massless interior nodes are not a state:
+/// the limit is singular). The error falls with the square of the inertial fraction: the
+/// inertial forces are in quadrature with the velocity, so to first order they do no net
+/// work over a cycle. Measured at lambda = 100, N = 4: order 2.1 over two decades of f_in
+/// (locally between 0.8 and 2.7, as the chain's internal modes, whose frequencies go as
+/// 1/sqrt(f_in), pass the harmonics of the square wave).
+#[test]
+fn the_massless_limit_is_approached_quadratically() {
+    let mut root_sets: Vec<String> = TIGHT.iter().map(|s| s.to_string()).collect();
+    root_sets.push("scaling.lambda=100".into());
+    let root = LoadedConfig::from_text("", "test", &root_sets).unwrap();
+    let rm = root.build_root().unwrap();
+    let p_root = simulate(&rm, &root.settings(&rm)).unwrap().p_star();
+    let mut errors = Vec::new();
+    for f_in in ["0.1", "0.01", "0.001"] {
+        let fi = format!("model.muscle_mass.inertial_fraction={f_in}");
+        let mut sets = vec!["model.muscle_mass.segments=4", "scaling.lambda=100", &fi];
+        sets.extend(TIGHT);
+        let (p, _, _) = p_star(&sets);
+        errors.push(rel(p, p_root));
+    }
+    eprintln!("relative P* change at f_in = 0.1, 0.01, 0.001: {errors:?}");
+    let order = (errors[0] / errors[2]).log10() / 2.0;
+    assert!((order - 2.0).abs() < 0.25, "order {order} ({errors:?})");
+    assert!(errors[2] < 1e-5, "{errors:?}");
+}
+
+/// With mass, P* is no longer lambda-invariant, but only through G = rho l0^2 f^2 / sigma0:
+/// two sizes with the same G (rho changed to compensate) do the same dimensionless work
+/// W/(F0 l0), and P* = f (sigma0/rho) W/(F0 l0) follows sigma0/rho. A size with another G
+/// does not (the control).
+#[test]
+fn mass_breaks_lambda_invariance_only_through_one_group() {
+    let dimensionless = |sets: &[&str]| {
+        let mut all = vec!["model.muscle_mass.segments=4"];
+        all.extend(sets);
+        all.extend(TIGHT);
+        let lc = load(&all);
+        let model = lc.build_model().unwrap();
+        let r = run_model(&*model, &lc);
+        let d = model.derived();
+        let get = |n: &str| d.iter().find(|(q, _)| q.name == n).unwrap().1;
+        (r.last().work / (get("f0") * get("l0")), r.p_star())
+    };
+    let (w10, p10) = dimensionless(&["scaling.lambda=10"]);
+    let (w20, p20) = dimensionless(&["scaling.lambda=20", "muscle.rho=265"]);
+    let (w20_other, _) = dimensionless(&["scaling.lambda=20"]);
+    eprintln!("W/(F0 l0): {w10} (lambda 10), {w20} (lambda 20, rho/4), {w20_other} (lambda 20)");
+    assert!(rel(w20, w10) < 1e-8, "{w20} vs {w10}");
+    assert!(rel(p20 / p10, 4.0) < 1e-8, "{p20} / {p10}");
+    assert!(rel(w20_other, w10) > 1e-4, "control: {w20_other} vs {w10}");
+}
+
+/// The Jacobian against central differences of the right-hand side, at a state away from
+/// rest and from the curves' breakpoints, dense and banded, and nothing outside the band.
+#[test]
+fn jacobian_matches_central_differences_dense_and_banded() {
+    let lc = load(&["model.muscle_mass.segments=3", "scaling.lambda=10"]);
+    let model = lc.build_model().unwrap();
+    let n = model.states().len();
+    let mut y = model.initial_state();
+    let l0 = 0.2;
+    for i in 0..3 {
+        y[3 * i] = 0.3 + 0.1 * i as f64;
+        y[3 * i + 1] += [0.011, -0.004, 0.023][i] * l0;
+        y[3 * i + 2] = [0.7, -0.3, 0.45][i] * l0;
+    }
+    let u = 0.8;
+    let mut dense = DMatrix::<f64>::zeros(n, n);
+    model.jacobian(&y, u, &mut dense.as_view_mut());
+    let mut fd = DMatrix::<f64>::zeros(n, n);
+    for j in 0..n {
+        let h = 1e-6 * model.states()[j].scale;
+        let (mut yp, mut ym) = (y.clone(), y.clone());
+        yp[j] += h;
+        ym[j] -= h;
+        let (mut fp, mut fm) = (vec![0.0; n], vec![0.0; n]);
+        model.rhs(&yp, u, &mut fp);
+        model.rhs(&ym, u, &mut fm);
+        for i in 0..n {
+            fd[(i, j)] = (fp[i] - fm[i]) / (2.0 * h);
+        }
+    }
+    let scale = fd.amax();
+    assert!(
+        (&dense - &fd).amax() < 1e-6 * scale,
+        "max |J - FD| = {:e} of {scale:e}",
+        (&dense - &fd).amax()
+    );
+    let (mu, ml) = model.bandwidths().unwrap();
+    let ldim = mu + ml + 1 + ml;
+    let mut data = vec![0.0; n * ldim];
+    let mut band = BandMut::new(&mut data, n, ldim, mu + ml, (mu, ml)).unwrap();
+    model.jacobian_band(&y, u, &mut band);
+    for j in 0..n {
+        for i in 0..n {
+            if band.contains(i, j) {
+                assert_eq!(band[(i, j)], dense[(i, j)], "({i}, {j})");
+            } else {
+                assert_eq!(dense[(i, j)], 0.0, "({i}, {j}) outside the band");
+            }
+        }
+    }
+}
+
+/// The same chain solved with the dense linear solver (a wrapper that hides the band) and
+/// with the band solver gives the same P*.
+#[test]
+fn band_and_dense_solvers_agree() {
+    struct Dense<'a>(&'a dyn Model);
+    impl Model for Dense<'_> {
+        fn states(&self) -> &[StateVar] {
+            self.0.states()
+        }
+        fn initial_state(&self) -> Vec<f64> {
+            self.0.initial_state()
+        }
+        fn initial_state_description(&self) -> String {
+            self.0.initial_state_description()
+        }
+        fn rhs(&self, y: &[f64], u: f64, ydot: &mut [f64]) {
+            self.0.rhs(y, u, ydot)
+        }
+        fn jacobian(&self, y: &[f64], u: f64, jac: &mut nalgebra::DMatrixViewMut<'_, f64>) {
+            self.0.jacobian(y, u, jac)
+        }
+        fn power(&self, y: &[f64], u: f64) -> f64 {
+            self.0.power(y, u)
+        }
+        fn work_scale(&self) -> f64 {
+            self.0.work_scale()
+        }
+        fn muscle_mass(&self) -> f64 {
+            self.0.muscle_mass()
+        }
+        fn roots(&self) -> &[RootSpec] {
+            self.0.roots()
+        }
+        fn eval_roots(&self, y: &[f64], g: &mut [f64]) {
+            self.0.eval_roots(y, g)
+        }
+        fn observables(&self) -> &[Quantity] {
+            self.0.observables()
+        }
+        fn observe(&self, y: &[f64], u: f64, out: &mut [f64]) {
+            self.0.observe(y, u, out)
+        }
+        fn work_loop(&self) -> WorkLoopAxes {
+            self.0.work_loop()
+        }
+        fn name(&self) -> &'static str {
+            self.0.name()
+        }
+        fn parameters(&self) -> Vec<(Param, f64)> {
+            self.0.parameters()
+        }
+        fn derived(&self) -> Vec<(Quantity, f64)> {
+            self.0.derived()
+        }
+    }
+    let mut sets = vec!["model.muscle_mass.segments=8", "scaling.lambda=30"];
+    sets.extend(TIGHT);
+    let lc = load(&sets);
+    let model = lc.build_model().unwrap();
+    let banded = run_model(&*model, &lc);
+    let dense = run_model(&Dense(&*model), &lc);
+    assert!(
+        rel(banded.p_star(), dense.p_star()) < 1e-8,
+        "{} vs {}",
+        banded.p_star(),
+        dense.p_star()
+    );
+}
+
+/// dP*/d(c1, c2, c3, f_d) from the sensitivities against central differences of P* from
+/// Newton-converged orbits.
+#[test]
+fn gradient_matches_central_differences() {
+    let base = [
+        "model.muscle_mass.segments=2",
+        "scaling.lambda=50",
+        "oscillator.c3=0.2",
+        "solver.rtol=1e-10",
+        "solver.atol=1e-10",
+    ];
+    let converged = |extra: &[String]| {
+        let mut sets: Vec<&str> = base.to_vec();
+        sets.extend(extra.iter().map(|s| s.as_str()));
+        let lc = load(&sets);
+        let model = lc.build_model().unwrap();
+        let settings = lc.settings(&*model);
+        let r = simulate(&*model, &settings).unwrap();
+        let sh = shoot(
+            &*model,
+            &settings,
+            &r.last().state_start,
+            &ShootingOptions::new(1e-11),
+        );
+        assert!(sh.converged());
+        (lc, model, settings, sh.state)
+    };
+    let (lc, model, settings, y_star) = converged(&[]);
+    let g = gradient(&*model, &settings, &y_star, &lc.param_sens(&*model)).unwrap();
+    for (k, p) in g.params.iter().enumerate() {
+        if !["c1", "c2", "c3", "f_d"].contains(&p.name) {
+            continue;
+        }
+        let v = lc.get(p).unwrap();
+        let h = 1e-4 * v.abs().max(0.1);
+        let at = |x: f64| {
+            let (lc, model, settings, y) = converged(&[format!("{}={x:e}", p.key)]);
+            let _ = lc;
+            gradient(&*model, &settings, &y, &Default::default())
+                .unwrap()
+                .p_star
+        };
+        let fd = (at(v + h) - at(v - h)) / (2.0 * h);
+        let scale = g.p_star / v.abs().max(0.1);
+        assert!(
+            (g.d_p_star[k] - fd).abs() < 1e-4 * scale,
+            "{}: {} vs {fd}",
+            p.name,
+            g.d_p_star[k]
+        );
+    }
+}
+
+/// Each bad value of the table: exit 2, one line naming the key and what is allowed.
+#[test]
+fn bad_tables_are_one_line_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let cases: [(&str, &str); 8] = [
+        ("segments = 2.5", "model.muscle_mass.segments"),
+        ("segments = 0", "model.muscle_mass.segments"),
+        ("segments = 1001", "model.muscle_mass.segments"),
+        (
+            "inertial_fraction = -1",
+            "model.muscle_mass.inertial_fraction",
+        ),
+        (
+            "segments = 3\ninertial_fraction = 0",
+            "model.muscle_mass.inertial_fraction",
+        ),
+        (
+            "distribution = \"uniform\"",
+            "model.muscle_mass.distribution",
+        ),
+        (
+            "segments = 2\ndistribution = \"moving_end\"",
+            "model.muscle_mass.distribution",
+        ),
+        ("segment = 4", "did you mean `segments`"),
+    ];
+    for (table, expect) in cases {
+        let path = dir.path().join("c.toml");
+        std::fs::write(
+            &path,
+            format!("[model]\nformulation = \"muscle_mass\"\n[model.muscle_mass]\n{table}\n"),
+        )
+        .unwrap();
+        let out = common::run(dir.path(), &["simulate", path.to_str().unwrap()]);
+        let err = common::text(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{table}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{table}: {err}");
+        assert!(err.contains(expect), "{table}: {err}");
+    }
+}
