@@ -5,11 +5,8 @@
 
 mod common;
 
-use nalgebra::DMatrix;
 use workloop::config::LoadedConfig;
 use workloop::model::{Model, Param, Quantity, RootSpec, StateVar, WorkLoopAxes};
-use workloop::sim::gradient::gradient;
-use workloop::sim::shooting::{shoot, ShootingOptions};
 use workloop::sim::{simulate, RunResult};
 use workloop::solver::BandMut;
 
@@ -159,27 +156,7 @@ fn jacobian_matches_central_differences_dense_and_banded() {
         y[3 * i + 2] = [0.7, -0.3, 0.45][i] * l0;
     }
     let u = 0.8;
-    let mut dense = DMatrix::<f64>::zeros(n, n);
-    model.jacobian(&y, u, &mut dense.as_view_mut());
-    let mut fd = DMatrix::<f64>::zeros(n, n);
-    for j in 0..n {
-        let h = 1e-6 * model.states()[j].scale;
-        let (mut yp, mut ym) = (y.clone(), y.clone());
-        yp[j] += h;
-        ym[j] -= h;
-        let (mut fp, mut fm) = (vec![0.0; n], vec![0.0; n]);
-        model.rhs(&yp, u, &mut fp);
-        model.rhs(&ym, u, &mut fm);
-        for i in 0..n {
-            fd[(i, j)] = (fp[i] - fm[i]) / (2.0 * h);
-        }
-    }
-    let scale = fd.amax();
-    assert!(
-        (&dense - &fd).amax() < 1e-6 * scale,
-        "max |J - FD| = {:e} of {scale:e}",
-        (&dense - &fd).amax()
-    );
+    let dense = common::formulation::check_jacobian(&*model, &y, u, 1e-6);
     let (mu, ml) = model.bandwidths().unwrap();
     let ldim = mu + ml + 1 + ml;
     let mut data = vec![0.0; n * ldim];
@@ -269,59 +246,22 @@ fn band_and_dense_solvers_agree() {
 /// Newton-converged orbits.
 #[test]
 fn gradient_matches_central_differences() {
-    let base = [
-        "model.muscle_mass.segments=2",
-        "scaling.lambda=50",
-        "oscillator.c3=0.2",
-        "solver.rtol=1e-10",
-        "solver.atol=1e-10",
-    ];
-    let converged = |extra: &[String]| {
-        let mut sets: Vec<&str> = base.to_vec();
-        sets.extend(extra.iter().map(|s| s.as_str()));
-        let lc = load(&sets);
-        let model = lc.build_model().unwrap();
-        let settings = lc.settings(&*model);
-        let r = simulate(&*model, &settings).unwrap();
-        let sh = shoot(
-            &*model,
-            &settings,
-            &r.last().state_start,
-            &ShootingOptions::new(1e-11),
-        );
-        assert!(sh.converged());
-        (lc, model, settings, sh.state)
-    };
-    let (lc, model, settings, y_star) = converged(&[]);
-    let g = gradient(&*model, &settings, &y_star, &lc.param_sens(&*model)).unwrap();
-    for (k, p) in g.params.iter().enumerate() {
-        if !["c1", "c2", "c3", "f_d"].contains(&p.name) {
-            continue;
-        }
-        let v = lc.get(p).unwrap();
-        let h = 1e-4 * v.abs().max(0.1);
-        let at = |x: f64| {
-            let (lc, model, settings, y) = converged(&[format!("{}={x:e}", p.key)]);
-            let _ = lc;
-            gradient(&*model, &settings, &y, &Default::default())
-                .unwrap()
-                .p_star
-        };
-        let fd = (at(v + h) - at(v - h)) / (2.0 * h);
-        let scale = g.p_star / v.abs().max(0.1);
-        assert!(
-            (g.d_p_star[k] - fd).abs() < 1e-4 * scale,
-            "{}: {} vs {fd}",
-            p.name,
-            g.d_p_star[k]
-        );
-    }
+    common::formulation::check_gradient(
+        &[
+            "model.formulation=muscle_mass",
+            "model.muscle_mass.segments=2",
+            "scaling.lambda=50",
+            "oscillator.c3=0.2",
+            "solver.rtol=1e-10",
+            "solver.atol=1e-10",
+        ],
+        1e-4,
+    );
 }
 
 /// Each bad value of the table: exit 2, one line naming the key and what is allowed.
 #[test]
 fn bad_tables_are_one_line_errors() {
-    let dir = tempfile::tempdir().unwrap();
     let cases: [(&str, &str); 8] = [
         ("segments = 2.5", "model.muscle_mass.segments"),
         ("segments = 0", "model.muscle_mass.segments"),
@@ -345,16 +285,6 @@ fn bad_tables_are_one_line_errors() {
         ("segment = 4", "did you mean `segments`"),
     ];
     for (table, expect) in cases {
-        let path = dir.path().join("c.toml");
-        std::fs::write(
-            &path,
-            format!("[model]\nformulation = \"muscle_mass\"\n[model.muscle_mass]\n{table}\n"),
-        )
-        .unwrap();
-        let out = common::run(dir.path(), &["simulate", path.to_str().unwrap()]);
-        let err = common::text(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "{table}: {err}");
-        assert_eq!(err.trim_end().lines().count(), 1, "{table}: {err}");
-        assert!(err.contains(expect), "{table}: {err}");
+        common::formulation::check_table_error("muscle_mass", table, expect);
     }
 }

@@ -189,6 +189,8 @@ impl Formulation for Root {
 pub const BUILT_IN: &[&dyn Formulation] = &[
     &Root,
     &super::formulations::muscle_mass::MuscleMassFormulation,
+    &super::formulations::activation_shift::ActivationShiftFormulation,
+    &super::formulations::fibre_types::FibreTypesFormulation,
 ];
 
 static REGISTERED: RwLock<Vec<&'static dyn Formulation>> = RwLock::new(Vec::new());

@@ -2,8 +2,10 @@
 //! [`Model`] interface through which the simulation drives any formulation.
 
 pub mod activation;
+pub mod activation_shift;
 pub mod bezier;
 pub mod curves;
+pub mod fibre_types;
 pub mod muscle;
 pub mod muscle_mass;
 pub mod oscillator;

@@ -579,33 +579,20 @@ impl Model for MuscleMass {
         }
     }
 
-    /// The oscillator's coefficients enter only the moving node's acceleration,
-    /// (F_N - m (w^2 (z - x0) + 2 w zdot)) / (m + M_N), with w = 2 pi c1 f_d, m = lambda c2
-    /// F0_root and x0 = c3 l0. k indexes [c1, c2, c3, f_d].
+    /// The oscillator's coefficients enter only the moving node's acceleration, whose mass
+    /// is m + M_N.
     fn d_rhs_d_param(&self, k: usize, y: &[f64], _u: f64, out: &mut [f64]) {
         out.fill(0.0);
-        let Some(c) = self.root.coefficients else {
-            return;
-        };
-        let o = &self.root.oscillator;
         let b = 3 * (self.n - 1);
-        let (z, zd) = (y[b + 1], y[b + 2]);
-        let w = o.omega_n();
-        let r = o.m / self.end_mass;
-        let two_pi = 2.0 * std::f64::consts::PI;
-        let d_dw = r * (-2.0 * w * (z - o.x0) - 2.0 * zd);
-        out[b + 2] = match k {
-            0 => d_dw * two_pi * c.f_d,
-            1 => {
-                let (l, v) = self.segment_lv(y, self.n);
-                let f = self.segment.force(y[b], l, v).force;
-                let q = w * w * (z - o.x0) + 2.0 * w * zd;
-                (-q * self.node_mass[self.n - 1] - f) / (self.end_mass * self.end_mass) * o.m / c.c2
-            }
-            2 => r * w * w * self.root.muscle.geometry.l0,
-            3 => d_dw * two_pi * c.c1,
-            _ => 0.0,
-        };
+        let (l, v) = self.segment_lv(y, self.n);
+        let force = self.segment.force(y[b], l, v).force;
+        out[b + 2] = self.root.d_accel_d_coefficient(
+            k,
+            y[b + 1],
+            y[b + 2],
+            force,
+            self.node_mass[self.n - 1],
+        );
     }
 
     /// power = F_N zdot_N; F_N depends on a_N, z_{N-1}, z_N, zdot_{N-1}, zdot_N.

@@ -219,6 +219,44 @@ impl MuscleOscillator {
         self
     }
 
+    /// d(xddot)/d(theta_k) for the oscillator's coefficients theta = [c1, c2, c3, f_d], with
+    /// xddot = (F - m (w^2 (x - x0) + 2 w xdot)) / (m + m_extra): w = 2 pi c1 f_d,
+    /// m = lambda c2 F0_root, x0 = c3 l0, and `m_extra` a mass moving with the oscillator's
+    /// (0 for the root model). `force` is the muscle force on it. Zero without coefficients.
+    pub fn d_accel_d_coefficient(
+        &self,
+        k: usize,
+        x: f64,
+        xdot: f64,
+        force: f64,
+        m_extra: f64,
+    ) -> f64 {
+        let Some(c) = self.coefficients else {
+            return 0.0;
+        };
+        let o = &self.oscillator;
+        let w = o.omega_n();
+        let total = o.m + m_extra;
+        let r = o.m / total;
+        let d_dw = r * (-2.0 * w * (x - o.x0) - 2.0 * xdot);
+        let two_pi = 2.0 * std::f64::consts::PI;
+        match k {
+            0 => d_dw * two_pi * c.f_d,
+            1 => {
+                // d/dm of (F - m q) / (m + M) = (-q M - F) / (m + M)^2, times dm/dc2 = m/c2.
+                if m_extra == 0.0 {
+                    // The same expression as ever for the root model (its bits unchanged).
+                    return -force / (o.m * c.c2);
+                }
+                let q = w * w * (x - o.x0) + 2.0 * w * xdot;
+                (-q * m_extra - force) / (total * total) * o.m / c.c2
+            }
+            2 => r * w * w * self.muscle.geometry.l0,
+            3 => d_dw * two_pi * c.c1,
+            _ => 0.0,
+        }
+    }
+
     #[inline]
     fn length_velocity(&self, y: &[f64]) -> (f64, f64) {
         (self.muscle.geometry.l_tot - y[1], -y[2])
@@ -384,24 +422,11 @@ impl Model for MuscleOscillator {
 
     /// ydot2 = F/m - w^2 (x - x0) - 2 w xdot with w = 2 pi c1 f_d, m proportional to c2 and
     /// x0 = c3 l0 (scaled l0: l_tot - l0 = l0). k indexes [c1, c2, c3, f_d].
-    fn d_rhs_d_param(&self, k: usize, y: &[f64], u: f64, out: &mut [f64]) {
+    fn d_rhs_d_param(&self, k: usize, y: &[f64], _u: f64, out: &mut [f64]) {
         out.fill(0.0);
-        let Some(c) = self.coefficients else { return };
-        let o = &self.oscillator;
-        let w = o.omega_n();
-        let d_dw = -2.0 * w * (y[1] - o.x0) - 2.0 * y[2];
-        let two_pi = 2.0 * std::f64::consts::PI;
-        out[2] = match k {
-            0 => d_dw * two_pi * c.f_d,
-            1 => {
-                let (l_m, v_m) = self.length_velocity(y);
-                -self.muscle.force(y[0], l_m, v_m).force / (o.m * c.c2)
-            }
-            2 => w * w * self.muscle.geometry.l0,
-            3 => d_dw * two_pi * c.c1,
-            _ => 0.0,
-        };
-        let _ = u;
+        let (l_m, v_m) = self.length_velocity(y);
+        let force = self.muscle.force(y[0], l_m, v_m).force;
+        out[2] = self.d_accel_d_coefficient(k, y[1], y[2], force, 0.0);
     }
 
     /// power = F_m xdot: dF_m/da = F0 FA FV, dF_m/dx = -F0 (a FA' FV + FP') / l0,

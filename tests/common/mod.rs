@@ -68,3 +68,121 @@ pub mod random_params {
         }
     }
 }
+
+/// Checks for any formulation: its Jacobian and its gradient against central differences.
+pub mod formulation {
+    use nalgebra::DMatrix;
+    use workloop::config::LoadedConfig;
+    use workloop::model::Model;
+    use workloop::sim::gradient::gradient;
+    use workloop::sim::shooting::{shoot, ShootingOptions};
+    use workloop::sim::simulate;
+
+    /// The dense Jacobian at (y, u) against central differences of the right-hand side (step
+    /// 1e-6 of each state's scale): the largest difference must be below `tol` times the
+    /// largest entry. Returns the dense Jacobian.
+    pub fn check_jacobian(model: &dyn Model, y: &[f64], u: f64, tol: f64) -> DMatrix<f64> {
+        let n = model.states().len();
+        let mut dense = DMatrix::<f64>::zeros(n, n);
+        model.jacobian(y, u, &mut dense.as_view_mut());
+        let mut fd = DMatrix::<f64>::zeros(n, n);
+        for j in 0..n {
+            let h = 1e-6 * model.states()[j].scale;
+            let (mut yp, mut ym) = (y.to_vec(), y.to_vec());
+            yp[j] += h;
+            ym[j] -= h;
+            let (mut fp, mut fm) = (vec![0.0; n], vec![0.0; n]);
+            model.rhs(&yp, u, &mut fp);
+            model.rhs(&ym, u, &mut fm);
+            for i in 0..n {
+                fd[(i, j)] = (fp[i] - fm[i]) / (2.0 * h);
+            }
+        }
+        let scale = fd.amax();
+        let worst = (&dense - &fd).amax();
+        assert!(worst < tol * scale, "max |J - FD| = {worst:e} of {scale:e}");
+        // d(power)/dy too: the gradient's work term.
+        let mut dp = vec![0.0; n];
+        model.d_power_dy(y, u, &mut dp);
+        for j in 0..n {
+            let h = 1e-6 * model.states()[j].scale;
+            let (mut yp, mut ym) = (y.to_vec(), y.to_vec());
+            yp[j] += h;
+            ym[j] -= h;
+            let fd = (model.power(&yp, u) - model.power(&ym, u)) / (2.0 * h);
+            let scale = model.power(y, u).abs().max(fd.abs()) / model.states()[j].scale;
+            assert!(
+                (dp[j] - fd).abs() <= tol * scale.max(1e-300) + 1e-12 * fd.abs(),
+                "d power / d y[{j}]: {} vs {fd}",
+                dp[j]
+            );
+        }
+        dense
+    }
+
+    /// dP*/d(c1, c2, c3, f_d) from the sensitivities against central differences of P* at
+    /// Newton-converged orbits, for the config `base` (overrides): each within `tol` of
+    /// P*/value.
+    pub fn check_gradient(base: &[&str], tol: f64) {
+        let converged = |extra: Option<String>| {
+            let mut sets: Vec<String> = base.iter().map(|s| s.to_string()).collect();
+            sets.extend(extra);
+            let lc = LoadedConfig::from_text("", "test", &sets).unwrap();
+            let model = lc.build_model().unwrap();
+            let settings = lc.settings(&*model);
+            let r = simulate(&*model, &settings).unwrap();
+            let sh = shoot(
+                &*model,
+                &settings,
+                &r.last().state_start,
+                &ShootingOptions::new(1e-11),
+            );
+            assert!(sh.converged());
+            (lc, model, settings, sh.state)
+        };
+        let (lc, model, settings, y_star) = converged(None);
+        let g = gradient(&*model, &settings, &y_star, &lc.param_sens(&*model)).unwrap();
+        let mut checked = 0;
+        for (k, p) in g.params.iter().enumerate() {
+            if !["c1", "c2", "c3", "f_d"].contains(&p.name) {
+                continue;
+            }
+            let v = lc.get(p).unwrap();
+            let h = 1e-4 * v.abs().max(0.1);
+            let at = |x: f64| {
+                let (_, model, settings, y) = converged(Some(format!("{}={x:e}", p.key)));
+                gradient(&*model, &settings, &y, &Default::default())
+                    .unwrap()
+                    .p_star
+            };
+            let fd = (at(v + h) - at(v - h)) / (2.0 * h);
+            let scale = g.p_star / v.abs().max(0.1);
+            assert!(
+                (g.d_p_star[k] - fd).abs() < tol * scale,
+                "{}: {} vs {fd}",
+                p.name,
+                g.d_p_star[k]
+            );
+            checked += 1;
+        }
+        assert_eq!(checked, 4);
+    }
+
+    /// Writes `[model] formulation = NAME` with `table` as `[model.NAME]` and runs
+    /// `simulate`: exit 2 and one line on stderr that contains `expect`.
+    pub fn check_table_error(name: &str, table: &str, expect: &str) {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("c.toml");
+        std::fs::write(
+            &path,
+            format!("[model]\nformulation = \"{name}\"\n[model.{name}]\n{table}\n"),
+        )
+        .unwrap();
+        let out = super::run(dir.path(), &["simulate", path.to_str().unwrap()]);
+        let err = super::text(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{table}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{table}: {err}");
+        assert!(err.contains(expect), "{table}: {err}");
+        assert!(out.stdout.is_empty(), "{table}: output on stdout");
+    }
+}

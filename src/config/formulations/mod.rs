@@ -1,4 +1,6 @@
 //! The config tables of the built-in formulations beyond the root model: one file each, which
 //! reads `[model.NAME]`, checks it, and builds the model from its file in `crate::model`.
 
+pub mod activation_shift;
+pub mod fibre_types;
 pub mod muscle_mass;
