@@ -189,6 +189,7 @@ impl Formulation for Root {
 pub const BUILT_IN: &[&dyn Formulation] = &[
     &Root,
     &super::formulations::muscle_mass::MuscleMassFormulation,
+    &super::formulations::series_elastic::SeriesElasticFormulation,
 ];
 
 static REGISTERED: RwLock<Vec<&'static dyn Formulation>> = RwLock::new(Vec::new());

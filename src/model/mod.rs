@@ -9,6 +9,7 @@ pub mod muscle_mass;
 pub mod oscillator;
 pub mod param;
 pub mod physio;
+pub mod series_elastic;
 pub mod system;
 
 pub use param::{Domain, Param};

@@ -2,3 +2,4 @@
 //! reads `[model.NAME]`, checks it, and builds the model from its file in `crate::model`.
 
 pub mod muscle_mass;
+pub mod series_elastic;

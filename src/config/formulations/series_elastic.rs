@@ -1,0 +1,69 @@
+//! `[model.series_elastic]`: the root muscle in series with a tendon
+//! ([`crate::model::series_elastic`]), on the root model's `[muscle]`, `[oscillator]`,
+//! `[curves]` and `[scaling]`.
+//!
+//! ```toml
+//! [model]
+//! formulation = "series_elastic"
+//! [model.series_elastic]
+//! slack_ratio = 1.0   # l_s / l0, > 0 (default 1)
+//! k_t = 35.0          # kT of fT = 0.2 exp(kT (lt - 1)) - 0.2, > 0 (default 35)
+//! damping = 0.1       # beta_T, the tendon damper in F0 per l0 eps0, > 0 (default 0.1)
+//! ```
+
+use crate::config::formulation::{read_params, Formulation, TableError};
+use crate::config::LoadedConfig;
+use crate::model::series_elastic::{SeriesElastic, TendonError, DEFAULTS, NAME, PARAMS};
+use crate::model::{Model, Param};
+
+/// The formulation.
+pub struct SeriesElasticFormulation;
+
+fn values(table: &toml::Table) -> Result<Vec<f64>, TableError> {
+    let v = read_params(table, &PARAMS, &DEFAULTS, &[])?;
+    // The domains say > 0; infinity passes them but makes no tendon.
+    for (p, x) in PARAMS.iter().zip(&v) {
+        if !x.is_finite() {
+            return Err(TableError::at(
+                p.name,
+                format!("{x}: must be finite and > 0 ({})", p.long_name),
+            ));
+        }
+    }
+    Ok(v)
+}
+
+impl Formulation for SeriesElasticFormulation {
+    fn name(&self) -> &'static str {
+        NAME
+    }
+    fn summary(&self) -> &'static str {
+        "the root muscle in series with a tendon (De Groote et al. 2016 curve, damped equilibrium)"
+    }
+    fn params(&self) -> &'static [Param] {
+        &PARAMS
+    }
+    fn build(
+        &self,
+        table: &toml::Table,
+        config: &LoadedConfig,
+    ) -> Result<Box<dyn Model>, TableError> {
+        let v = values(table)?;
+        let root = config.root_parts().map_err(|e| TableError {
+            key: None,
+            message: e.render(),
+        })?;
+        SeriesElastic::new(root, v[0], v[1], v[2])
+            .map(|m| Box::new(m) as Box<dyn Model>)
+            .map_err(|e| match e {
+                TendonError::NotPositive(key, _) => TableError::at(key, e.to_string()),
+            })
+    }
+    fn get(&self, table: &toml::Table, p: &Param) -> Option<f64> {
+        let v = values(table).ok()?;
+        PARAMS.iter().position(|q| q == p).map(|i| v[i])
+    }
+    fn on_root(&self) -> bool {
+        true
+    }
+}

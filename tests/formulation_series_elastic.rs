@@ -1,0 +1,416 @@
+//! The muscle with a tendon (formulation "series_elastic") against what it must reduce to
+//! and what it must conserve: the root model as the tendon stiffens (with the measured rate),
+//! no net work by the tendon spring over a steady cycle (so the fibre's work is the MTU's
+//! plus what the tendon damper dissipates), an independent scipy integration of the same
+//! equations, its Jacobian and gradient against differences, and its config errors.
+
+mod common;
+
+use nalgebra::DMatrix;
+use std::io::Write;
+use std::process::{Command, Stdio};
+use workloop::config::LoadedConfig;
+use workloop::model::series_elastic::{POWER_CE, POWER_DAMPER, POWER_PE, POWER_TENDON};
+use workloop::model::{Model, Param, Quantity, RootSpec, StateVar, WorkLoopAxes};
+use workloop::sim::gradient::gradient;
+use workloop::sim::shooting::{shoot, ShootingOptions};
+use workloop::sim::{simulate, RunResult};
+
+fn load(sets: &[&str]) -> LoadedConfig {
+    let mut all = vec!["model.formulation=series_elastic".to_string()];
+    all.extend(sets.iter().map(|s| s.to_string()));
+    LoadedConfig::from_text("", "test", &all).unwrap()
+}
+
+fn run(sets: &[&str]) -> (RunResult, Box<dyn Model>, LoadedConfig) {
+    let lc = load(sets);
+    let model = lc.build_model().unwrap();
+    let r = simulate(&*model, &lc.settings(&*model)).unwrap();
+    assert!(r.steady, "not steady: {sets:?}");
+    (r, model, lc)
+}
+
+fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs()
+}
+
+const TIGHT: [&str; 3] = [
+    "solver.rtol=1e-10",
+    "solver.atol=1e-10",
+    "solver.steady_tol=1e-8",
+];
+
+/// As kT grows the tendon's strain, and with it everything the tendon changes, falls as
+/// 1/kT: the relative change of P* from the root model's is first order in 1/kT. Measured
+/// (default config, slack_ratio 1): 5.1e-3, 4.7e-4, 4.7e-5, 4.7e-6 at kT = 1e2 ... 1e5,
+/// order 1.00. The geometry (the wall moved out by l_s) makes the limit the root model for
+/// any slack ratio; slack_ratio = 0.5 is checked to approach it too.
+#[test]
+fn stiff_tendon_converges_to_the_root_model_at_first_order() {
+    let root = LoadedConfig::from_text("", "test", &TIGHT.map(String::from)).unwrap();
+    let rm = root.build_root().unwrap();
+    let p_root = simulate(&rm, &root.settings(&rm)).unwrap().p_star();
+    let mut errors = Vec::new();
+    for k in ["1e2", "1e3", "1e4", "1e5"] {
+        let kt = format!("model.series_elastic.k_t={k}");
+        let mut sets = vec![kt.as_str()];
+        sets.extend(TIGHT);
+        let (r, _, _) = run(&sets);
+        errors.push(rel(r.p_star(), p_root));
+    }
+    eprintln!("relative P* change from the root model at kT = 1e2, 1e3, 1e4, 1e5: {errors:?}");
+    let orders: Vec<f64> = errors.windows(2).map(|w| (w[0] / w[1]).log10()).collect();
+    eprintln!("orders: {orders:?}");
+    for o in &orders {
+        assert!((o - 1.0).abs() < 0.1, "order {o} ({errors:?})");
+    }
+    assert!(errors[3] < 1e-5, "{errors:?}");
+    let mut sets = vec!["model.series_elastic.k_t=1e5", "model.series_elastic.slack_ratio=0.5"];
+    sets.extend(TIGHT);
+    let (r, _, _) = run(&sets);
+    assert!(rel(r.p_star(), p_root) < 5e-6, "{} vs {p_root}", r.p_star());
+}
+
+/// The model with its power replaced by one observable: the work quadrature then integrates
+/// that element's power under error control.
+struct PowerOf<'a> {
+    model: &'a dyn Model,
+    index: usize,
+    y0: Vec<f64>,
+}
+
+impl Model for PowerOf<'_> {
+    fn states(&self) -> &[StateVar] {
+        self.model.states()
+    }
+    fn initial_state(&self) -> Vec<f64> {
+        self.y0.clone()
+    }
+    fn initial_state_description(&self) -> String {
+        "the steady cycle's start".into()
+    }
+    fn rhs(&self, y: &[f64], u: f64, ydot: &mut [f64]) {
+        self.model.rhs(y, u, ydot)
+    }
+    fn jacobian(&self, y: &[f64], u: f64, jac: &mut nalgebra::DMatrixViewMut<'_, f64>) {
+        self.model.jacobian(y, u, jac)
+    }
+    fn power(&self, y: &[f64], u: f64) -> f64 {
+        let mut out = vec![0.0; self.model.observables().len()];
+        self.model.observe(y, u, &mut out);
+        out[self.index]
+    }
+    fn work_scale(&self) -> f64 {
+        self.model.work_scale()
+    }
+    fn muscle_mass(&self) -> f64 {
+        self.model.muscle_mass()
+    }
+    fn roots(&self) -> &[RootSpec] {
+        self.model.roots()
+    }
+    fn eval_roots(&self, y: &[f64], g: &mut [f64]) {
+        self.model.eval_roots(y, g)
+    }
+    fn observables(&self) -> &[Quantity] {
+        self.model.observables()
+    }
+    fn observe(&self, y: &[f64], u: f64, out: &mut [f64]) {
+        self.model.observe(y, u, out)
+    }
+    fn work_loop(&self) -> WorkLoopAxes {
+        self.model.work_loop()
+    }
+    fn name(&self) -> &'static str {
+        self.model.name()
+    }
+    fn parameters(&self) -> Vec<(Param, f64)> {
+        self.model.parameters()
+    }
+    fn derived(&self) -> Vec<(Quantity, f64)> {
+        self.model.derived()
+    }
+}
+
+/// Over the steady cycle (a Newton-converged orbit) the tendon spring returns what it stores:
+/// its net work is zero to the orbit's closure; the parallel elastic element's too. So the
+/// contractile element's work is the MTU's plus the tendon damper's dissipation, and the
+/// four elements' works add up to the MTU's. Each work is CVODE's quadrature of that
+/// element's power over one period (rtol = atol = 1e-10). Measured (default config):
+/// W_tendon / W = 2e-11, W_pe / W = 0 (the fibre stays below FP's first point), the damper
+/// dissipates 0.13 % of W, sum of the four against W: 4e-11.
+#[test]
+fn tendon_does_no_net_work_over_the_steady_cycle() {
+    let (r, model, lc) = run(&TIGHT);
+    let mut settings = lc.settings(&*model);
+    let sh = shoot(
+        &*model,
+        &settings,
+        &r.last().state_start,
+        &ShootingOptions::new(1e-12),
+    );
+    assert!(sh.converged(), "shooting did not converge");
+    settings.max_cycles = 1;
+    settings.min_cycles = 0;
+    let work_of = |index: usize| {
+        let m = PowerOf {
+            model: &*model,
+            index,
+            y0: sh.state.clone(),
+        };
+        simulate(&m, &settings).unwrap().last().work
+    };
+    let w = work_of(7);
+    let (ce, pe, tendon, damper) = (
+        work_of(POWER_CE),
+        work_of(POWER_PE),
+        work_of(POWER_TENDON),
+        work_of(POWER_DAMPER),
+    );
+    eprintln!(
+        "W = {w:e} J; W_ce = {ce:e}, W_pe = {pe:e}, W_tendon = {tendon:e}, W_damper = {damper:e}; \
+         W_tendon/W = {:e}, W_damper/W = {:e}, (sum - W)/W = {:e}",
+        tendon / w,
+        damper / w,
+        (ce + pe + tendon + damper - w) / w
+    );
+    assert!((tendon / w).abs() < 1e-8, "tendon {tendon} of {w}");
+    assert!((pe / w).abs() < 1e-8, "pe {pe} of {w}");
+    assert!(damper < 0.0 && -damper / w < 1e-2, "damper {damper} of {w}");
+    assert!(((ce + pe + tendon + damper) - w).abs() / w < 1e-8);
+    assert!(rel(ce, w - damper) < 1e-8, "{ce} vs {}", w - damper);
+}
+
+/// The same equations integrated by scipy (tests/peers/series_elastic.py: its own Bézier
+/// evaluation, brentq for the fibre velocity, Radau at rtol 1e-11, the work as a state),
+/// from the same initial state for as many cycles as the Rust run took: the last cycle's
+/// work agrees to 1e-7 relative (measured: 3e-10), the end state to 1e-6 of each scale.
+/// Fails (does not skip) without /usr/bin/python3 and scipy: scripts/install-deps installs
+/// python3-scipy.
+#[test]
+fn scipy_peer_agrees() {
+    let (r, model, lc) = run(&TIGHT);
+    let settings = lc.settings(&*model);
+    let get = |name: &str| {
+        model
+            .derived()
+            .iter()
+            .find(|(q, _)| q.name == name)
+            .map(|(_, v)| *v)
+            .unwrap_or_else(|| panic!("derived {name}"))
+    };
+    let param = |name: &str| {
+        model
+            .parameters()
+            .iter()
+            .find(|(p, _)| p.name == name)
+            .map(|(_, v)| *v)
+            .unwrap_or_else(|| panic!("parameter {name}"))
+    };
+    let mut spec = serde_json::json!({
+        "f0": get("f0"), "l0": get("l0"), "v_scale": get("v_scale"), "m": get("m"),
+        "k": get("k"), "b": get("b"), "x0": get("x0"), "l_s": get("l_s"),
+        "span": get("l_span"), "muscle_mass": get("muscle_mass"),
+        "tau_act": param("tau_act"), "beta": param("beta"), "k_t": param("k_t"),
+        "damping": param("damping"),
+        "frequency": settings.wave.frequency, "duty": settings.wave.duty,
+        "u_max": settings.wave.u_max,
+        "y0": model.initial_state(), "cycles": r.cycles.len(), "rtol": 1e-11,
+    });
+    for c in model.curves() {
+        let key = match c.name {
+            "force_velocity" => "fv",
+            "active_force_length" => "fa",
+            "passive_force_length" => "fp",
+            other => panic!("curve {other}"),
+        };
+        spec[key] = serde_json::json!({
+            "points": c.curve.points(),
+            "left": format!("{:?}", c.curve.left_extension()),
+            "right": format!("{:?}", c.curve.right_extension()),
+        });
+    }
+    let script = common::repo("tests/peers/series_elastic.py");
+    let start = std::time::Instant::now();
+    let mut child = Command::new("/usr/bin/python3")
+        .arg(&script)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("/usr/bin/python3 (scripts/install-deps installs it with python3-scipy)");
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(spec.to_string().as_bytes())
+        .unwrap();
+    let out = child.wait_with_output().unwrap();
+    assert!(
+        out.status.success(),
+        "the scipy peer failed ({}): {}",
+        out.status,
+        common::text(&out.stderr)
+    );
+    let peer: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let w_peer = peer["work"].as_f64().unwrap();
+    let w = r.last().work;
+    eprintln!(
+        "work of cycle {}: Rust {w:e}, scipy {w_peer:e}, relative difference {:e}; P* {} vs {}; \
+         scipy took {:.1} s",
+        r.cycles.len() - 1,
+        rel(w, w_peer),
+        r.p_star(),
+        peer["p_star"],
+        start.elapsed().as_secs_f64()
+    );
+    assert!(rel(w, w_peer) < 1e-7, "{w} vs {w_peer}");
+    let end = &r.last().state_end;
+    for (i, sv) in model.states().iter().enumerate() {
+        let v = peer["state_end"][i].as_f64().unwrap();
+        assert!(
+            (end[i] - v).abs() < 1e-6 * sv.scale,
+            "{}: {} vs {v}",
+            sv.quantity.name,
+            end[i]
+        );
+    }
+}
+
+/// The Jacobian (through the implicit fibre velocity) against central differences of the
+/// right-hand side, at states in the active and in the passive regime.
+#[test]
+fn jacobian_matches_central_differences() {
+    let lc = load(&["scaling.lambda=10"]);
+    let model = lc.build_model().unwrap();
+    let n = model.states().len();
+    let l0 = 0.2;
+    let y0 = model.initial_state();
+    for (y, u) in [
+        (vec![0.6, 1.07 * l0, y0[2] - 0.04 * l0, -0.8 * l0], 1.0),
+        (vec![0.2, 0.93 * l0, y0[2] + 0.02 * l0, 0.5 * l0], 0.0),
+        (vec![0.05, 1.2 * l0, y0[2] - 0.25 * l0, 0.3 * l0], 0.0),
+    ] {
+        let mut jac = DMatrix::<f64>::zeros(n, n);
+        model.jacobian(&y, u, &mut jac.as_view_mut());
+        let mut fd = DMatrix::<f64>::zeros(n, n);
+        for j in 0..n {
+            let h = 1e-6 * model.states()[j].scale;
+            let (mut yp, mut ym) = (y.clone(), y.clone());
+            yp[j] += h;
+            ym[j] -= h;
+            let (mut fp, mut fm) = (vec![0.0; n], vec![0.0; n]);
+            model.rhs(&yp, u, &mut fp);
+            model.rhs(&ym, u, &mut fm);
+            for i in 0..n {
+                fd[(i, j)] = (fp[i] - fm[i]) / (2.0 * h);
+            }
+        }
+        // Row by row: the rows have different units.
+        for i in 0..n {
+            let scale = fd.row(i).amax().max(1e-30);
+            let err = (jac.row(i) - fd.row(i)).amax();
+            assert!(err < 1e-6 * scale, "{y:?} row {i}: |J - FD| = {err:e} of {scale:e}");
+        }
+        // d(power)/dy too.
+        let mut dp = vec![0.0; n];
+        model.d_power_dy(&y, u, &mut dp);
+        for j in 0..n {
+            let h = 1e-6 * model.states()[j].scale;
+            let (mut yp, mut ym) = (y.clone(), y.clone());
+            yp[j] += h;
+            ym[j] -= h;
+            let fd = (model.power(&yp, u) - model.power(&ym, u)) / (2.0 * h);
+            assert!(
+                (dp[j] - fd).abs() < 1e-6 * fd.abs().max(1e-3 * model.work_scale()),
+                "dP/dy{j}: {} vs {fd}",
+                dp[j]
+            );
+        }
+    }
+}
+
+/// dP*/d(c1, c2, c3, f_d) from the sensitivities against central differences of P* from
+/// Newton-converged orbits.
+#[test]
+fn gradient_matches_central_differences() {
+    let base = [
+        "scaling.lambda=50",
+        "oscillator.c3=0.2",
+        "solver.rtol=1e-10",
+        "solver.atol=1e-10",
+    ];
+    let converged = |extra: &[String]| {
+        let mut sets: Vec<&str> = base.to_vec();
+        sets.extend(extra.iter().map(|s| s.as_str()));
+        let lc = load(&sets);
+        let model = lc.build_model().unwrap();
+        let settings = lc.settings(&*model);
+        let r = simulate(&*model, &settings).unwrap();
+        let sh = shoot(
+            &*model,
+            &settings,
+            &r.last().state_start,
+            &ShootingOptions::new(1e-11),
+        );
+        assert!(sh.converged());
+        (lc, model, settings, sh.state)
+    };
+    let (lc, model, settings, y_star) = converged(&[]);
+    let g = gradient(&*model, &settings, &y_star, &lc.param_sens(&*model)).unwrap();
+    let mut checked = 0;
+    for (k, p) in g.params.iter().enumerate() {
+        if !["c1", "c2", "c3", "f_d"].contains(&p.name) {
+            continue;
+        }
+        let v = lc.get(p).unwrap();
+        let h = 1e-4 * v.abs().max(0.1);
+        let at = |x: f64| {
+            let (_, model, settings, y) = converged(&[format!("{}={x:e}", p.key)]);
+            gradient(&*model, &settings, &y, &Default::default())
+                .unwrap()
+                .p_star
+        };
+        let fd = (at(v + h) - at(v - h)) / (2.0 * h);
+        let scale = g.p_star / v.abs().max(0.1);
+        eprintln!("dP*/d{}: {} vs {fd}", p.name, g.d_p_star[k]);
+        assert!(
+            (g.d_p_star[k] - fd).abs() < 1e-4 * scale,
+            "{}: {} vs {fd}",
+            p.name,
+            g.d_p_star[k]
+        );
+        checked += 1;
+    }
+    assert_eq!(checked, 4);
+}
+
+/// Each bad value of the table: exit 2, one line naming the key and what is allowed.
+#[test]
+fn bad_tables_are_one_line_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let cases: [(&str, &str); 8] = [
+        ("slack_ratio = 0", "model.series_elastic.slack_ratio"),
+        ("slack_ratio = -1", "model.series_elastic.slack_ratio"),
+        ("slack_ratio = \"long\"", "model.series_elastic.slack_ratio"),
+        ("k_t = 0", "model.series_elastic.k_t"),
+        ("k_t = inf", "model.series_elastic.k_t"),
+        ("damping = 0", "model.series_elastic.damping"),
+        ("damping = nan", "model.series_elastic.damping"),
+        ("kt = 35", "did you mean `k_t`"),
+    ];
+    for (table, expect) in cases {
+        let path = dir.path().join("c.toml");
+        std::fs::write(
+            &path,
+            format!("[model]\nformulation = \"series_elastic\"\n[model.series_elastic]\n{table}\n"),
+        )
+        .unwrap();
+        let out = common::run(dir.path(), &["simulate", path.to_str().unwrap()]);
+        let err = common::text(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{table}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{table}: {err}");
+        assert!(err.contains(expect), "{table}: {err}");
+        assert!(err.contains("> 0") || err.contains("expected one of"), "{table}: {err}");
+    }
+}

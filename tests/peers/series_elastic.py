@@ -1,0 +1,144 @@
+#!/usr/bin/python3
+"""Independent peer of the "series_elastic" formulation (src/model/series_elastic.rs).
+
+Reads one JSON object on stdin (the parameters, the three curves' control points and end
+rules, the initial state, the excitation and the number of cycles), integrates the same
+equations with scipy's Radau (or LSODA) at tight tolerances, phase by phase (the excitation's
+edges are never stepped across), with the work W as a fifth state, and prints one JSON object:
+the work of the last cycle, P* = f W / m_m, and the state at the end.
+
+Written from the equations in the module's documentation, not from the Rust code: the
+composite Bezier curves are evaluated by bisection-safeguarded Newton on x(t) = x per
+segment, and the fibre velocity is the root of h(vh) by scipy.optimize.brentq.
+
+    l_mtu = span - x, v_mtu = -xdot, l_T = l_mtu - l_m, lt = l_T / l_s
+    fT(lt) = 0.2 exp(kT (lt - 1)) - 0.2
+    h(vh) = a FA FV(vh) + FP + beta_T vh - fT - beta_T v_mtu / v_scale = 0
+    F = F0 (a FA FV + FP)
+    a' = (u - a (beta + u (1 - beta))) / tau_act, l_m' = v_scale vh, x'' = (F - k (x - x0) - b x') / m
+"""
+import json
+import math
+import sys
+
+try:
+    import numpy as np
+    from scipy.integrate import solve_ivp
+    from scipy.optimize import brentq
+except ImportError as e:  # the Rust test fails on a non-zero exit
+    print(f"series_elastic.py: {e} (install python3-scipy)", file=sys.stderr)
+    sys.exit(3)
+
+
+class Curve:
+    """y(x) from a composite cubic Bezier curve given by 3n+1 control points."""
+
+    def __init__(self, spec):
+        pts = spec["points"]
+        self.segs = [pts[i:i + 4] for i in range(0, len(pts) - 1, 3)]
+        self.left, self.right = spec["left"], spec["right"]
+        self.x_lo, self.y_lo = pts[0]
+        self.x_hi, self.y_hi = pts[-1]
+        self.ls = (pts[1][1] - pts[0][1]) / (pts[1][0] - pts[0][0])
+        self.rs = (pts[-1][1] - pts[-2][1]) / (pts[-1][0] - pts[-2][0])
+        self.ends = [s[3][0] for s in self.segs]
+
+    @staticmethod
+    def _bez(p0, p1, p2, p3, t):
+        s = 1.0 - t
+        return s * s * s * p0 + 3 * s * s * t * p1 + 3 * s * t * t * p2 + t * t * t * p3
+
+    @staticmethod
+    def _dbez(p0, p1, p2, p3, t):
+        s = 1.0 - t
+        return 3 * s * s * (p1 - p0) + 6 * s * t * (p2 - p1) + 3 * t * t * (p3 - p2)
+
+    def __call__(self, x):
+        if x < self.x_lo:
+            return self.y_lo if self.left == "Constant" else self.y_lo + self.ls * (x - self.x_lo)
+        if x > self.x_hi:
+            return self.y_hi if self.right == "Constant" else self.y_hi + self.rs * (x - self.x_hi)
+        k = 0
+        while k + 1 < len(self.ends) and x > self.ends[k]:
+            k += 1
+        (x0, y0), (x1, y1), (x2, y2), (x3, y3) = self.segs[k]
+        lo, hi = 0.0, 1.0
+        t = (x - x0) / (x3 - x0)
+        for _ in range(100):
+            f = self._bez(x0, x1, x2, x3, t) - x
+            if f == 0.0:
+                break
+            if f > 0:
+                hi = t
+            else:
+                lo = t
+            d = self._dbez(x0, x1, x2, x3, t)
+            tn = t - f / d if d > 0 else 0.5 * (lo + hi)
+            if not (lo < tn < hi):
+                tn = 0.5 * (lo + hi)
+            if abs(tn - t) < 1e-16:
+                t = tn
+                break
+            t = tn
+        return self._bez(y0, y1, y2, y3, t)
+
+
+def main():
+    p = json.load(sys.stdin)
+    fa, fp, fv = Curve(p["fa"]), Curve(p["fp"]), Curve(p["fv"])
+    f0, l0, vs = p["f0"], p["l0"], p["v_scale"]
+    m, k, b, x0 = p["m"], p["k"], p["b"], p["x0"]
+    tau, beta = p["tau_act"], p["beta"]
+    l_s, span, kt, bt = p["l_s"], p["span"], p["k_t"], p["damping"]
+    freq, duty, u_max = p["frequency"], p["duty"], p["u_max"]
+    fv_lo = min(q[1] for q in p["fv"]["points"])
+    fv_hi = max(q[1] for q in p["fv"]["points"])
+
+    def force(y):
+        a, l_m, x, xd = y[0], y[1], y[2], y[3]
+        lh = l_m / l0
+        lt = (span - x - l_m) / l_s
+        ft = 0.2 * math.exp(kt * (lt - 1.0)) - 0.2
+        afa = a * fa(lh)
+        pas = fp(lh)
+        r = ft - pas + bt * (-xd / vs)
+        h = lambda w: afa * fv(w) + bt * w - r
+        c = (afa * fv_lo, afa * fv_hi)
+        lo, hi = (r - max(c)) / bt, (r - min(c)) / bt
+        if hi - lo < 1e-300:
+            w = lo
+        else:
+            w = brentq(h, lo - 1e-12 * (1 + abs(lo)), hi + 1e-12 * (1 + abs(hi)),
+                       xtol=1e-300, rtol=4 * np.finfo(float).eps, maxiter=500)
+        return f0 * (afa * fv(w) + pas), w
+
+    def rhs(u):
+        def f(t, y):
+            F, w = force(y)
+            a = y[0]
+            return [(u - a * (beta + u * (1 - beta))) / tau, vs * w, y[3],
+                    (F - k * (y[2] - x0) - b * y[3]) / m, F * y[3]]
+        return f
+
+    period = 1.0 / freq
+    y = list(p["y0"]) + [0.0]
+    scale = np.array([1.0, l0, l0, vs, f0 * l0])
+    rtol = p.get("rtol", 1e-11)
+    method = p.get("method", "Radau")
+    works = []
+    for n in range(p["cycles"]):
+        w_start = y[4]
+        for (t_a, t_b, u) in ((0.0, duty * period, u_max), (duty * period, period, 0.0)):
+            sol = solve_ivp(rhs(u), (n * period + t_a, n * period + t_b), y, method=method,
+                            rtol=rtol, atol=rtol * scale)
+            if not sol.success:
+                print(f"series_elastic.py: {sol.message}", file=sys.stderr)
+                sys.exit(4)
+            y = list(sol.y[:, -1])
+        works.append(y[4] - w_start)
+    json.dump({"work": works[-1], "works": works,
+               "p_star": freq * works[-1] / p["muscle_mass"], "state_end": y[:4]}, sys.stdout)
+
+
+if __name__ == "__main__":
+    main()
