@@ -42,8 +42,8 @@ const TIGHT: [&str; 3] = [
 
 /// As kT grows the tendon's strain, and with it everything the tendon changes, falls as
 /// 1/kT: the relative change of P* from the root model's is first order in 1/kT. Measured
-/// (default config, slack_ratio 1): 5.1e-3, 4.7e-4, 4.7e-5, 4.7e-6 at kT = 1e2 ... 1e5,
-/// order 1.00. The geometry (the wall moved out by l_s) makes the limit the root model for
+/// (default config, slack_ratio 1, rtol = atol = 1e-10): 5.11e-3, 4.75e-4, 4.71e-5,
+/// 4.70e-6 at kT = 1e2 ... 1e5, local orders 1.03, 1.003, 1.001. The geometry (the wall moved out by l_s) makes the limit the root model for
 /// any slack ratio; slack_ratio = 0.5 is checked to approach it too.
 #[test]
 fn stiff_tendon_converges_to_the_root_model_at_first_order() {
@@ -65,7 +65,10 @@ fn stiff_tendon_converges_to_the_root_model_at_first_order() {
         assert!((o - 1.0).abs() < 0.1, "order {o} ({errors:?})");
     }
     assert!(errors[3] < 1e-5, "{errors:?}");
-    let mut sets = vec!["model.series_elastic.k_t=1e5", "model.series_elastic.slack_ratio=0.5"];
+    let mut sets = vec![
+        "model.series_elastic.k_t=1e5",
+        "model.series_elastic.slack_ratio=0.5",
+    ];
     sets.extend(TIGHT);
     let (r, _, _) = run(&sets);
     assert!(rel(r.p_star(), p_root) < 5e-6, "{} vs {p_root}", r.p_star());
@@ -137,8 +140,8 @@ impl Model for PowerOf<'_> {
 /// contractile element's work is the MTU's plus the tendon damper's dissipation, and the
 /// four elements' works add up to the MTU's. Each work is CVODE's quadrature of that
 /// element's power over one period (rtol = atol = 1e-10). Measured (default config):
-/// W_tendon / W = 2e-11, W_pe / W = 0 (the fibre stays below FP's first point), the damper
-/// dissipates 0.13 % of W, sum of the four against W: 4e-11.
+/// W_tendon / W = -9.5e-10, W_pe / W = 1.1e-9, the damper dissipates 0.053 % of W, the sum
+/// of the four against W: 2.3e-9.
 #[test]
 fn tendon_does_no_net_work_over_the_steady_cycle() {
     let (r, model, lc) = run(&TIGHT);
@@ -184,7 +187,8 @@ fn tendon_does_no_net_work_over_the_steady_cycle() {
 /// The same equations integrated by scipy (tests/peers/series_elastic.py: its own Bézier
 /// evaluation, brentq for the fibre velocity, Radau at rtol 1e-11, the work as a state),
 /// from the same initial state for as many cycles as the Rust run took: the last cycle's
-/// work agrees to 1e-7 relative (measured: 3e-10), the end state to 1e-6 of each scale.
+/// work agrees to 1e-7 relative (measured: 4.7e-9; P* 67.136173718 against 67.136174035
+/// W/kg), the end state to 1e-6 of each scale. The peer takes about 10 s.
 /// Fails (does not skip) without /usr/bin/python3 and scipy: scripts/install-deps installs
 /// python3-scipy.
 #[test]
@@ -310,7 +314,10 @@ fn jacobian_matches_central_differences() {
         for i in 0..n {
             let scale = fd.row(i).amax().max(1e-30);
             let err = (jac.row(i) - fd.row(i)).amax();
-            assert!(err < 1e-6 * scale, "{y:?} row {i}: |J - FD| = {err:e} of {scale:e}");
+            assert!(
+                err < 1e-6 * scale,
+                "{y:?} row {i}: |J - FD| = {err:e} of {scale:e}"
+            );
         }
         // d(power)/dy too.
         let mut dp = vec![0.0; n];
@@ -411,6 +418,9 @@ fn bad_tables_are_one_line_errors() {
         assert_eq!(out.status.code(), Some(2), "{table}: {err}");
         assert_eq!(err.trim_end().lines().count(), 1, "{table}: {err}");
         assert!(err.contains(expect), "{table}: {err}");
-        assert!(err.contains("> 0") || err.contains("expected one of"), "{table}: {err}");
+        assert!(
+            err.contains("> 0") || err.contains("expected one of"),
+            "{table}: {err}"
+        );
     }
 }

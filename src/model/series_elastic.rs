@@ -129,7 +129,11 @@ pub const OBSERVABLES: [Quantity; 21] = [
     q("FA", "1", "active force-length factor of the fibre"),
     q("FV", "1", "force-velocity factor of the fibre"),
     q("FP", "1", "passive force-length factor of the fibre"),
-    q("power", "W", "power delivered by the MTU to the oscillator, F_m xdot"),
+    q(
+        "power",
+        "W",
+        "power delivered by the MTU to the oscillator, F_m xdot",
+    ),
     q("lh", "1", "normalised fibre length l_m/l0"),
     q("vh", "1", "normalised fibre velocity v_m/(l0 eps0)"),
     q("F_norm", "1", "normalised MTU force F_m/F0"),
@@ -551,7 +555,10 @@ impl Model for SeriesElastic {
     fn derived(&self) -> Vec<(Quantity, f64)> {
         let mut d = self.root.derived();
         d.extend([
-            (q("l_s", "m", "tendon slack length l_s = slack_ratio l0"), self.l_s),
+            (
+                q("l_s", "m", "tendon slack length l_s = slack_ratio l0"),
+                self.l_s,
+            ),
             (
                 q(
                     "l_span",
