@@ -4,3 +4,4 @@
 pub mod activation_shift;
 pub mod fibre_types;
 pub mod muscle_mass;
+pub mod series_elastic;
