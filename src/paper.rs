@@ -3,7 +3,7 @@
 
 use crate::config::LoadedConfig;
 use crate::error::Error;
-use crate::model::system::MuscleOscillator;
+use crate::model::Model;
 use crate::sim::{RunResult, Settings};
 use rayon::prelude::*;
 
@@ -33,8 +33,8 @@ pub struct Row {
     pub paper_p_star: f64,
     /// The run's configuration (the base config with the run's overrides).
     pub config: LoadedConfig,
-    /// The model built from it.
-    pub model: MuscleOscillator,
+    /// The model built from it (the base config's formulation).
+    pub model: Box<dyn Model>,
     /// The simulation settings built from it.
     pub settings: Settings,
     /// The simulation's result.
@@ -67,9 +67,9 @@ pub fn run(base: &LoadedConfig) -> Result<Vec<Row>, Error> {
             let mut sets = base.overrides.clone();
             sets.extend(overrides(f, eps0, u_max, lambda));
             let config = LoadedConfig::from_text(&base.source_text, &base.source_name, &sets)?;
-            let model = config.build_root()?;
-            let settings = config.settings(&model);
-            let result = crate::sim::simulate(&model, &settings)?;
+            let model = config.build_model()?;
+            let settings = config.settings(&*model);
+            let result = crate::sim::simulate(&*model, &settings)?;
             Ok(Row {
                 frequency: f,
                 strain_rate_max: eps0,

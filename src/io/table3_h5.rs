@@ -63,7 +63,7 @@ pub fn write_table3(path: &Path, rows: &[Row]) -> Result<(), Error> {
         let runs = group(file, "runs")?;
         for (i, r) in rows.iter().enumerate() {
             let g = group(&runs, &format!("run_{i:02}"))?;
-            write_all(&g, &r.config, &r.model, &r.settings, &r.result)?;
+            write_all(&g, &r.config, &*r.model, &r.settings, &r.result)?;
         }
         Ok(())
     })
