@@ -18,6 +18,7 @@ pub mod error;
 pub mod ffi;
 pub mod fit;
 pub mod io;
+pub mod lab;
 pub mod model;
 pub mod paper;
 pub mod reference;

@@ -18,6 +18,7 @@ macro_rules! out {
     };
 }
 
+mod analyze;
 mod compare;
 mod curves;
 mod extras;
@@ -54,6 +55,8 @@ enum Command {
     Reference(reference::Args),
     /// Compare another integrator's output (CSV or HDF5) with a reference file, per state.
     Compare(compare::Args),
+    /// Measured work loops (CSV or DMC .ddf): cycles, work, net power, strain, peak force.
+    Analyze(analyze::Args),
     /// Run a sweep spec (a grid of configs) in parallel into one HDF5 table; resumable, shardable.
     Sweep(sweep::Args),
     /// Merge the shard files of a sweep (every run exactly once) into one HDF5 file.
@@ -232,6 +235,7 @@ where
         Command::Simulate(a) => simulate::run(a),
         Command::Reference(a) => reference::run(a),
         Command::Compare(a) => compare::run(a),
+        Command::Analyze(a) => analyze::run(a),
         Command::Curves(a) => curves::run(a),
         Command::Fit(a) => fit::run(a),
         Command::Optimize(a) => optimize::run(a),
