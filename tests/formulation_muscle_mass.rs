@@ -243,10 +243,12 @@ fn band_and_dense_solvers_agree() {
 }
 
 /// dP*/d(c1, c2, c3, f_d) from the sensitivities against central differences of P* from
-/// Newton-converged orbits.
+/// Newton-converged orbits. With N > 1 the segments' kinks are stepped through, the period
+/// map is smooth only to about the tolerance and Newton stalls near 1e-8: shooting to 1e-7,
+/// steps of 1e-3 (difference error about 1e-4 of scale).
 #[test]
 fn gradient_matches_central_differences() {
-    common::formulation::check_gradient(
+    common::formulation::check_gradient_with(
         &[
             "model.formulation=muscle_mass",
             "model.muscle_mass.segments=2",
@@ -255,7 +257,9 @@ fn gradient_matches_central_differences() {
             "solver.rtol=1e-10",
             "solver.atol=1e-10",
         ],
-        1e-4,
+        1e-7,
+        1e-3,
+        1e-3,
     );
 }
 

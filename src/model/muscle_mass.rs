@@ -246,28 +246,27 @@ impl MuscleMass {
             }
         }
         let vh_breaks: Vec<f64> = c.force_velocity().breakpoints();
+        // One segment: the root model's root functions (its kinks and its turns). More: only
+        // the whole muscle's turns. The segments' kinks are stepped through under error
+        // control: their velocities ring about the FV breakpoints at low activation, and a
+        // restart at every crossing cost 1.2 million restarts and 116 s where stepping
+        // through took 1 s for the same P* to 1e-9 (examples/formulations/muscle_mass.toml,
+        // rtol 1e-11).
         let mut roots = Vec::new();
-        for i in 1..=n {
-            let seg = if n > 1 {
-                format!(" of segment {i}")
-            } else {
-                String::new()
-            };
+        if n == 1 {
             for b in &lh_breaks {
                 roots.push(RootSpec {
-                    name: format!("lh = {b}{seg}"),
+                    name: format!("lh = {b}"),
                     turn: false,
                 });
             }
             for b in &vh_breaks {
                 roots.push(RootSpec {
-                    name: format!("vh = {b}{seg}"),
-                    turn: n == 1 && *b == 0.0,
+                    name: format!("vh = {b}"),
+                    turn: *b == 0.0,
                 });
             }
         }
-        // The turns of the whole muscle (for one segment, its vh = 0 when that is a
-        // breakpoint).
         if n > 1 || !vh_breaks.contains(&0.0) {
             roots.push(RootSpec {
                 name: "vh = 0 (turn)".into(),
@@ -454,10 +453,10 @@ impl Model for MuscleMass {
     }
 
     fn eval_roots(&self, y: &[f64], g: &mut [f64]) {
-        let sg = &self.segment.geometry;
         let mut k = 0;
-        for i in 1..=self.n {
-            let (l, v) = self.segment_lv(y, i);
+        if self.n == 1 {
+            let sg = &self.segment.geometry;
+            let (l, v) = self.segment_lv(y, 1);
             let (lh, vh) = (l / sg.l0, v / sg.v_scale);
             for b in &self.lh_breaks {
                 g[k] = lh - b;

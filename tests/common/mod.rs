@@ -122,8 +122,15 @@ pub mod formulation {
 
     /// dP*/d(c1, c2, c3, f_d) from the sensitivities against central differences of P* at
     /// Newton-converged orbits, for the config `base` (overrides): each within `tol` of
-    /// P*/value.
+    /// P*/value. Shooting to 1e-9, differences at a step of 1e-4 of each value.
     pub fn check_gradient(base: &[&str], tol: f64) {
+        check_gradient_with(base, 1e-9, 1e-4, tol)
+    }
+
+    /// [`check_gradient`] with the shooting tolerance and the relative step given: where the
+    /// period map is smooth only to about the integration tolerance (kinks stepped through),
+    /// Newton stalls near 1e-8 and the step must be larger.
+    pub fn check_gradient_with(base: &[&str], shoot_tol: f64, step: f64, tol: f64) {
         let converged = |extra: Option<String>| {
             let mut sets: Vec<String> = base.iter().map(|s| s.to_string()).collect();
             sets.extend(extra);
@@ -135,9 +142,9 @@ pub mod formulation {
                 &*model,
                 &settings,
                 &r.last().state_start,
-                &ShootingOptions::new(1e-11),
+                &ShootingOptions::new(shoot_tol),
             );
-            assert!(sh.converged());
+            assert!(sh.converged(), "{:?}", sh.outcome);
             (lc, model, settings, sh.state)
         };
         let (lc, model, settings, y_star) = converged(None);
@@ -148,7 +155,7 @@ pub mod formulation {
                 continue;
             }
             let v = lc.get(p).unwrap();
-            let h = 1e-4 * v.abs().max(0.1);
+            let h = step * v.abs().max(0.1);
             let at = |x: f64| {
                 let (_, model, settings, y) = converged(Some(format!("{}={x:e}", p.key)));
                 gradient(&*model, &settings, &y, &Default::default())
