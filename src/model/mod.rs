@@ -6,6 +6,7 @@ pub mod activation_shift;
 pub mod bezier;
 pub mod curves;
 pub mod fibre_types;
+pub mod history;
 pub mod muscle;
 pub mod muscle_mass;
 pub mod oscillator;

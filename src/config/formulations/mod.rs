@@ -3,5 +3,6 @@
 
 pub mod activation_shift;
 pub mod fibre_types;
+pub mod history;
 pub mod muscle_mass;
 pub mod series_elastic;
