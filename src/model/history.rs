@@ -22,7 +22,7 @@
 //! falls. A state whose coefficient is zero is not integrated at all (its value would stay
 //! exactly 0): with k_fe = k_fd = 0 the state is [a, x, xdot] and every operation is the root
 //! model's, so P* is the root model's to the bit. The extra states follow [a, x, xdot]:
-//! [e] and/or [d], in that order, when their coefficient is nonzero.
+//! e and/or d, in that order, each only when its coefficient is nonzero.
 
 use super::param::{Domain, Param};
 use super::system::{MuscleOscillator, OBSERVABLES as ROOT_OBSERVABLES};
@@ -140,7 +140,7 @@ impl History {
     /// The root model with k_fe, k_fd >= 0 and tau_h > 0 (finite); None otherwise.
     pub fn new(root: MuscleOscillator, k_fe: f64, k_fd: f64, tau_h: f64) -> Option<Self> {
         let ok = |v: f64| v.is_finite() && v >= 0.0;
-        if !ok(k_fe) || !ok(k_fd) || !(tau_h.is_finite() && tau_h > 0.0) {
+        if !(ok(k_fe) && ok(k_fd) && tau_h.is_finite() && tau_h > 0.0) {
             return None;
         }
         let mut states = root.states().to_vec();
