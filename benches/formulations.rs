@@ -4,9 +4,11 @@
 //!
 //! - `formulation/NAME`: each shipped example of `examples/formulations/` at lambda = 1,
 //!   and the root model (`examples/root.toml`);
-//! - `muscle_mass/N`: the chain at lambda = 30 with N = 1 ... 100 segments (band solver);
-//!   the time per step is printed after the runs, so the growth with N can be read apart
-//!   from the number of steps.
+//! - `muscle_mass/N`: the chain at lambda = 30 with N = 1 ... 16 segments (band solver);
+//!   after the criterion runs, one run each for N up to 100 prints the steps and the time
+//!   per step, so the cost of a step (linear in N with the band solver) can be read apart
+//!   from the number of steps (which grows with N: the chain's internal modes, stiffer and
+//!   barely damped, must be resolved).
 
 use criterion::Criterion;
 use std::hint::black_box;
@@ -28,7 +30,8 @@ fn load(file: &str, extra: &[String]) -> (Box<dyn Model>, Settings) {
     (model, settings)
 }
 
-const SEGMENTS: [usize; 8] = [1, 2, 4, 8, 16, 32, 64, 100];
+const SEGMENTS: [usize; 5] = [1, 2, 4, 8, 16];
+const SEGMENTS_ONCE: [usize; 8] = [1, 2, 4, 8, 16, 32, 64, 100];
 
 fn main() {
     let mut c = Criterion::default().without_plots().configure_from_args();
@@ -68,7 +71,7 @@ fn main() {
     }
     c.final_summary();
     eprintln!("muscle_mass at lambda = 30: N, P* (W/kg), steps, time per step (us)");
-    for n in SEGMENTS {
+    for n in SEGMENTS_ONCE {
         let (model, settings) = load(
             "examples/formulations/muscle_mass.toml",
             &[format!("model.muscle_mass.segments={n}")],

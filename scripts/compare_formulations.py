@@ -24,8 +24,11 @@ lines = [
 for i, r in enumerate(first):
     cells = [f"{r['f']:g}", f"{r['strain_rate_max']:g}", f"{r['u_max']:g}", f"{r['lambda']:g}",
              f"{r['paper_p_star']:.2f}"]
-    cells += [f"{rows[n][i]['p_star']:.4g}" for n in names]
+    cells += [f"{rows[n][i]['p_star']:.4g}" + ("" if rows[n][i]["steady"] else " (not steady)")
+              for n in names]
     lines.append("| " + " | ".join(cells) + " |")
+lines.append("")
+lines.append("P* in W/kg; \"(not steady)\": the run's last cycle after solver.max_cycles.")
 (out / "comparison.md").write_text("\n".join(lines) + "\n")
 print("\n".join(lines))
 
