@@ -192,6 +192,7 @@ pub const BUILT_IN: &[&dyn Formulation] = &[
     &super::formulations::series_elastic::SeriesElasticFormulation,
     &super::formulations::activation_shift::ActivationShiftFormulation,
     &super::formulations::fibre_types::FibreTypesFormulation,
+    &super::formulations::prescribed_length::PrescribedLengthFormulation,
 ];
 
 static REGISTERED: RwLock<Vec<&'static dyn Formulation>> = RwLock::new(Vec::new());

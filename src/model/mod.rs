@@ -11,6 +11,7 @@ pub mod muscle_mass;
 pub mod oscillator;
 pub mod param;
 pub mod physio;
+pub mod prescribed_length;
 pub mod series_elastic;
 pub mod system;
 

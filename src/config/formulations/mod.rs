@@ -4,4 +4,5 @@
 pub mod activation_shift;
 pub mod fibre_types;
 pub mod muscle_mass;
+pub mod prescribed_length;
 pub mod series_elastic;

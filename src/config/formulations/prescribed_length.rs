@@ -1,0 +1,203 @@
+//! `[model.prescribed_length]`: the root muscle with its length prescribed, the lab's work
+//! loop ([`crate::model::prescribed_length`]), on the root model's `[muscle]`, `[curves]`
+//! and `[scaling]` sections (the `[oscillator]` section is not used). The drive's frequency
+//! is the excitation's, `excitation.frequency`.
+//!
+//! ```toml
+//! [model]
+//! formulation = "prescribed_length"
+//! [model.prescribed_length]
+//! waveform = "sine"        # "sine" (default), "sawtooth" or "table"
+//! mean_length = 1.0        # L over l0, > 0 (default 1); sine and sawtooth
+//! amplitude = 0.1          # X over l0, 0 < X < L (default 0.1); sine and sawtooth
+//! phase = 0.0              # the length cycle's phase at the on-edge, in cycles, [0, 1]
+//! # shortening_fraction = 0.5  # sawtooth only, in (0, 1) (default 0.5)
+//! # file = "cycle.csv"        # table only: CSV `t,lh` over one period, t in [0, 1/f)
+//! ```
+//!
+//! The table's file: a header line `t,lh`, then rows of the time (s, from the stimulation
+//! on-edge, strictly increasing in [0, 1/f)) and the length over l0 (> 0); at least 4 rows.
+//! A relative path is taken from the config file's directory. `phase` shifts it: lh(t) =
+//! spline(t + phase / f).
+
+use crate::config::formulation::{read_choice, read_params, Formulation, TableError};
+use crate::config::LoadedConfig;
+use crate::model::prescribed_length::{
+    Drive, PeriodicSpline, PrescribedLength, Waveform, DEFAULTS, NAME, PARAMS,
+};
+use crate::model::{Model, Param};
+use std::path::{Path, PathBuf};
+
+/// The formulation.
+pub struct PrescribedLengthFormulation;
+
+const WAVEFORMS: [&str; 3] = ["sine", "sawtooth", "table"];
+
+fn values(table: &toml::Table) -> Result<Vec<f64>, TableError> {
+    read_params(table, &PARAMS, &DEFAULTS, &["waveform", "file"])
+}
+
+/// Reads the table's CSV file `path` (t, lh) for frequency `f`: the spline over q = f t.
+pub fn read_table(path: &Path, f: f64) -> Result<PeriodicSpline, String> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let period = 1.0 / f;
+    let mut q = Vec::new();
+    let mut y = Vec::new();
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty());
+    match lines.next() {
+        Some((_, h)) if h.replace(' ', "") == "t,lh" => {}
+        _ => return Err(format!("{}: the first line must be `t,lh`", path.display())),
+    }
+    for (i, line) in lines {
+        let bad = |what: &str| format!("{} line {}: {what}", path.display(), i + 1);
+        let mut parts = line.split(',').map(str::trim);
+        let (Some(a), Some(b), None) = (parts.next(), parts.next(), parts.next()) else {
+            return Err(bad("expected two columns t,lh"));
+        };
+        let (Ok(t), Ok(l)) = (a.parse::<f64>(), b.parse::<f64>()) else {
+            return Err(bad("not two numbers"));
+        };
+        if !t.is_finite() || !(0.0..period).contains(&t) {
+            return Err(bad(&format!("t = {t} must be in [0, 1/f) = [0, {period})")));
+        }
+        if !(l.is_finite() && l > 0.0) {
+            return Err(bad(&format!("lh = {l} must be > 0")));
+        }
+        if let Some(last) = q.last() {
+            if !(t * f > *last) {
+                return Err(bad("t must increase strictly"));
+            }
+        }
+        q.push(t * f);
+        y.push(l);
+    }
+    if q.len() < 4 {
+        return Err(format!(
+            "{}: at least 4 samples are needed, found {}",
+            path.display(),
+            q.len()
+        ));
+    }
+    PeriodicSpline::new(q, y).ok_or_else(|| format!("{}: no periodic spline", path.display()))
+}
+
+fn table_path(config: &LoadedConfig, file: &str) -> PathBuf {
+    let p = Path::new(file);
+    if p.is_absolute() {
+        return p.to_path_buf();
+    }
+    match Path::new(&config.source_name).parent() {
+        Some(dir) if Path::new(&config.source_name).is_file() => dir.join(p),
+        _ => p.to_path_buf(),
+    }
+}
+
+fn drive(table: &toml::Table, config: &LoadedConfig) -> Result<Drive, TableError> {
+    let v = values(table)?;
+    let (mean_length, amplitude, phase, sigma) = (v[0], v[1], v[2], v[3]);
+    let frequency = config.config.excitation.frequency;
+    let kind = read_choice(table, "waveform", &WAVEFORMS, "sine")?;
+    let given = |k: &str| table.contains_key(k);
+    if kind != "sawtooth" && given("shortening_fraction") {
+        return Err(TableError::at(
+            "shortening_fraction",
+            format!("only for waveform = \"sawtooth\" (waveform = \"{kind}\")"),
+        ));
+    }
+    if kind != "table" && given("file") {
+        return Err(TableError::at(
+            "file",
+            format!("only for waveform = \"table\" (waveform = \"{kind}\")"),
+        ));
+    }
+    let waveform = match kind {
+        "table" => {
+            for k in ["mean_length", "amplitude"] {
+                if given(k) {
+                    return Err(TableError::at(
+                        k,
+                        "not used with waveform = \"table\" (the file gives the length)",
+                    ));
+                }
+            }
+            let file = match table.get("file") {
+                Some(toml::Value::String(s)) => s,
+                Some(other) => {
+                    return Err(TableError::at(
+                        "file",
+                        format!("{other}: must be a string, the path of a CSV file `t,lh`"),
+                    ))
+                }
+                None => {
+                    return Err(TableError::at(
+                        "file",
+                        "missing: waveform = \"table\" needs a CSV file `t,lh` over one period",
+                    ))
+                }
+            };
+            let sp = read_table(&table_path(config, file), frequency)
+                .map_err(|m| TableError::at("file", m))?;
+            if sp.range().0 <= 0.0 {
+                return Err(TableError::at("file", "the length must stay > 0"));
+            }
+            Waveform::Table(sp)
+        }
+        _ => {
+            if amplitude >= mean_length {
+                return Err(TableError::at(
+                    "amplitude",
+                    format!(
+                        "{amplitude}: must be below mean_length = {mean_length} (else the length goes <= 0)"
+                    ),
+                ));
+            }
+            if kind == "sawtooth" {
+                Waveform::Sawtooth { sigma }
+            } else {
+                Waveform::Sine
+            }
+        }
+    };
+    Ok(Drive {
+        waveform,
+        mean_length,
+        amplitude,
+        phase,
+        frequency,
+    })
+}
+
+impl Formulation for PrescribedLengthFormulation {
+    fn name(&self) -> &'static str {
+        NAME
+    }
+    fn summary(&self) -> &'static str {
+        "the root muscle with its length prescribed (sine, sawtooth or table): the lab's work loop"
+    }
+    fn params(&self) -> &'static [Param] {
+        &PARAMS
+    }
+    fn build(
+        &self,
+        table: &toml::Table,
+        config: &LoadedConfig,
+    ) -> Result<Box<dyn Model>, TableError> {
+        let d = drive(table, config)?;
+        let root = config.root_parts().map_err(|e| TableError {
+            key: None,
+            message: e.render(),
+        })?;
+        Ok(Box::new(PrescribedLength::new(root, d)))
+    }
+    fn get(&self, table: &toml::Table, p: &Param) -> Option<f64> {
+        let v = values(table).ok()?;
+        PARAMS.iter().position(|q| q == p).map(|i| v[i])
+    }
+    fn on_root(&self) -> bool {
+        true
+    }
+}

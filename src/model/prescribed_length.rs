@@ -1,0 +1,642 @@
+//! The lab's work loop (formulation "prescribed_length"): the root model's muscle with its
+//! length prescribed instead of set by an oscillator (Josephson 1985; Askew & Marsh 1997),
+//! stimulated by the same square wave.
+//!
+//! The model gets the excitation u but not the time, so the drive's clock is part of the
+//! state: a phase pair (c, s) that is exactly (cos 2 pi q, sin 2 pi q), q = f t + phi the
+//! length cycle's phase in cycles, f the excitation frequency and phi the `phase`
+//! parameter (the length's phase at the stimulation on-edge t = 0). State y = [a, c, s]:
+//!
+//! ```text
+//! da/dt = (u - a (beta + u (1 - beta))) / tau_act                   (the root model's Eq 9)
+//! dc/dt = -w s + w (1 - c^2 - s^2) c,   w = 2 pi f
+//! ds/dt =  w c + w (1 - c^2 - s^2) s,   (c, s)(0) = (cos 2 pi phi, sin 2 pi phi)
+//! ```
+//!
+//! The radial term vanishes on the unit circle, so the exact solution is
+//! (cos 2 pi (f t + phi), sin 2 pi (f t + phi)); it makes the circle attracting (a radial
+//! error decays by exp(-4 pi) per cycle), so integration errors do not accumulate in the
+//! amplitude. The phase itself is neutral: its error grows only by the solver's per-step
+//! error, and the period map has a Floquet multiplier 1 along it (Newton shooting is
+//! singular there; plain cycling, the default, is what this formulation is for).
+//!
+//! The muscle length l_m = l0 lh(q) and velocity v_m = l0 f dlh/dq:
+//!
+//! - `sine`: lh = L + X sin 2 pi q = L + X s, v_m = l0 X w c (Josephson's sinusoid);
+//! - `sawtooth`: lengthening at constant speed during the fraction 1 - sigma of the cycle,
+//!   shortening during sigma (Askew & Marsh's shortening fraction): with h = (1 - sigma)/2
+//!   and q taken in [-h, 1 - h), lh = L + X q / h for q < h, L + X (1 - 2 (q - h) / sigma)
+//!   after (q = 0 is mid-lengthening at L, as for the sine: sigma = 1/2 is the triangle wave
+//!   in phase with the sine);
+//! - `table`: a periodic cubic spline (C2) through samples (t, lh) over one period, read
+//!   from a CSV file ([`PeriodicSpline`]).
+//!
+//! The force is the root muscle's, F_m = F0 (a FA(lh) FV(vh) + FP(lh)), vh = v_m/(l0 eps0),
+//! and the power delivered by the muscle is -F_m v_m (positive when shortening under force,
+//! as the root model's F_m xdot). The force does not feed back on the state, so the
+//! right-hand side is the activation and the clock only; P* = f W / m_m as ever.
+//!
+//! Root functions: lh = c at the active and passive curves' breakpoints, vh = c at the
+//! force-velocity curve's (sine and table), and the turns: g = vh (sine and table), or, for
+//! the sawtooth, whose velocity jumps at its corners, g = cos 2 pi q - cos 2 pi h, positive
+//! while lengthening and zero exactly at the two corners (linear in (c, s)).
+
+use super::muscle::{Muscle, MUSCLE_PARAMS};
+use super::param::{Domain, Param};
+use super::system::{MuscleOscillator, DERIVED as ROOT_DERIVED, OBSERVABLES as ROOT_OBSERVABLES};
+use super::{CurveInfo, Model, Quantity, RootSpec, StateVar, WorkLoopAxes};
+use nalgebra::DMatrixViewMut;
+use std::f64::consts::PI;
+
+/// The formulation's name.
+pub const NAME: &str = "prescribed_length";
+
+/// L: mean muscle length over l0.
+pub const MEAN_LENGTH: Param = Param {
+    name: "mean_length",
+    symbol: "L",
+    key: "model.prescribed_length.mean_length",
+    units: "1",
+    long_name: "mean prescribed muscle length L over l0",
+    domain: Domain::Positive,
+};
+/// X: amplitude of the length over l0 (half the peak-to-peak excursion).
+pub const AMPLITUDE: Param = Param {
+    name: "amplitude",
+    symbol: "X",
+    key: "model.prescribed_length.amplitude",
+    units: "1",
+    long_name: "amplitude X of the prescribed length over l0 (half the excursion), X < L",
+    domain: Domain::Positive,
+};
+/// phi: phase of the length cycle at the stimulation on-edge, in cycles.
+pub const PHASE: Param = Param {
+    name: "phase",
+    symbol: "phi",
+    key: "model.prescribed_length.phase",
+    units: "1",
+    long_name: "phase phi of the length cycle at the stimulation on-edge, in cycles (0: mid-lengthening at L)",
+    domain: Domain::UnitClosed,
+};
+/// sigma: shortening fraction of the sawtooth.
+pub const SHORTENING_FRACTION: Param = Param {
+    name: "shortening_fraction",
+    symbol: "sigma",
+    key: "model.prescribed_length.shortening_fraction",
+    units: "1",
+    long_name: "fraction sigma of the cycle spent shortening (sawtooth only)",
+    domain: Domain::UnitOpen,
+};
+
+/// The parameters of `[model.prescribed_length]`.
+pub const PARAMS: [Param; 4] = [MEAN_LENGTH, AMPLITUDE, PHASE, SHORTENING_FRACTION];
+
+/// Defaults of [`PARAMS`], in order.
+pub const DEFAULTS: [f64; 4] = [1.0, 0.1, 0.0, 0.5];
+
+/// A periodic cubic spline of period 1 in q through (q_i, y_i), q_0 = 0 < q_1 < ... < 1: C2,
+/// with the periodic end conditions (the second derivative continuous across q = 1 = 0).
+/// Its error for a smooth trajectory is O(h^4) in the value and O(h^3) in the derivative.
+#[derive(Clone, Debug)]
+pub struct PeriodicSpline {
+    q: Vec<f64>,
+    y: Vec<f64>,
+    /// Second derivatives at the knots.
+    m: Vec<f64>,
+}
+
+impl PeriodicSpline {
+    /// The spline through `q` (strictly increasing in [0, 1)) and `y`; None for fewer than
+    /// 4 points, an unordered or out-of-range q, or non-finite values.
+    pub fn new(q: Vec<f64>, y: Vec<f64>) -> Option<Self> {
+        let n = q.len();
+        if n < 4 || y.len() != n || q[0] < 0.0 || q[n - 1] >= 1.0 {
+            return None;
+        }
+        if q.windows(2).any(|w| !(w[1] > w[0])) || y.iter().any(|v| !v.is_finite()) {
+            return None;
+        }
+        let h = |i: usize| {
+            if i + 1 < n {
+                q[i + 1] - q[i]
+            } else {
+                q[0] + 1.0 - q[n - 1]
+            }
+        };
+        // Cyclic tridiagonal system: h_{i-1} M_{i-1} + 2 (h_{i-1} + h_i) M_i + h_i M_{i+1}
+        // = 6 ((y_{i+1} - y_i)/h_i - (y_i - y_{i-1})/h_{i-1}), indices mod n; solved by
+        // Sherman-Morrison around the Thomas algorithm.
+        let (mut a, mut b, mut c, mut r) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        for i in 0..n {
+            let im = (i + n - 1) % n;
+            let ip = (i + 1) % n;
+            a[i] = h(im);
+            b[i] = 2.0 * (h(im) + h(i));
+            c[i] = h(i);
+            r[i] = 6.0 * ((y[ip] - y[i]) / h(i) - (y[i] - y[im]) / h(im));
+        }
+        let alpha = c[n - 1]; // A[n-1][0]
+        let beta = a[0]; // A[0][n-1]
+        let gamma = -b[0];
+        let mut bb = b.clone();
+        bb[0] -= gamma;
+        bb[n - 1] -= alpha * beta / gamma;
+        let solve = |rhs: &[f64]| -> Vec<f64> {
+            let mut cp = vec![0.0; n];
+            let mut dp = vec![0.0; n];
+            cp[0] = c[0] / bb[0];
+            dp[0] = rhs[0] / bb[0];
+            for i in 1..n {
+                let den = bb[i] - a[i] * cp[i - 1];
+                cp[i] = c[i] / den;
+                dp[i] = (rhs[i] - a[i] * dp[i - 1]) / den;
+            }
+            let mut x = vec![0.0; n];
+            x[n - 1] = dp[n - 1];
+            for i in (0..n - 1).rev() {
+                x[i] = dp[i] - cp[i] * x[i + 1];
+            }
+            x
+        };
+        let x = solve(&r);
+        let mut uvec = vec![0.0; n];
+        uvec[0] = gamma;
+        uvec[n - 1] = alpha;
+        let z = solve(&uvec);
+        let fact = (x[0] + beta * x[n - 1] / gamma) / (1.0 + z[0] + beta * z[n - 1] / gamma);
+        let m: Vec<f64> = x.iter().zip(&z).map(|(x, z)| x - fact * z).collect();
+        if m.iter().any(|v| !v.is_finite()) {
+            return None;
+        }
+        Some(PeriodicSpline { q, y, m })
+    }
+
+    /// (value, d/dq, d2/dq2) at q (any real: taken mod 1).
+    pub fn eval(&self, q: f64) -> (f64, f64, f64) {
+        let n = self.q.len();
+        let q = q - q.floor();
+        // The interval [q_i, q_{i+1}) holding q (the last one wraps to q_0 + 1).
+        let i = match self.q.partition_point(|&k| k <= q) {
+            0 => n - 1,
+            p => p - 1,
+        };
+        let (x0, x1, ip) = if i + 1 < n {
+            (self.q[i], self.q[i + 1], i + 1)
+        } else {
+            (self.q[i], self.q[0] + 1.0, 0)
+        };
+        // q below q_0 (> 0) belongs to the wrapping interval, one period on.
+        let q = if q < x0 { q + 1.0 } else { q };
+        let h = x1 - x0;
+        let (a, b) = ((x1 - q) / h, (q - x0) / h);
+        let (m0, m1, y0, y1) = (self.m[i], self.m[ip], self.y[i], self.y[ip]);
+        let v = a * y0 + b * y1 + ((a * a * a - a) * m0 + (b * b * b - b) * m1) * h * h / 6.0;
+        let d = (y1 - y0) / h + (-(3.0 * a * a - 1.0) * m0 + (3.0 * b * b - 1.0) * m1) * h / 6.0;
+        (v, d, a * m0 + b * m1)
+    }
+
+    /// The smallest and largest sample.
+    pub fn range(&self) -> (f64, f64) {
+        self.y
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
+                (lo.min(v), hi.max(v))
+            })
+    }
+}
+
+/// The shape of the prescribed length.
+#[derive(Clone, Debug)]
+pub enum Waveform {
+    /// lh = L + X sin 2 pi q.
+    Sine,
+    /// Piecewise linear, shortening during the fraction `sigma` of the cycle.
+    Sawtooth {
+        /// sigma in (0, 1).
+        sigma: f64,
+    },
+    /// A periodic cubic spline of lh over q (L and X unused).
+    Table(PeriodicSpline),
+}
+
+/// The drive: waveform, mean, amplitude, phase and frequency.
+#[derive(Clone, Debug)]
+pub struct Drive {
+    /// The waveform.
+    pub waveform: Waveform,
+    /// L (over l0).
+    pub mean_length: f64,
+    /// X (over l0).
+    pub amplitude: f64,
+    /// phi, in cycles.
+    pub phase: f64,
+    /// f (Hz), the excitation's frequency.
+    pub frequency: f64,
+}
+
+/// Kinematics at one state, with the derivatives by (c, s).
+struct Kin {
+    lh: f64,
+    /// dlh/dt (1/s).
+    lh_dot: f64,
+    dlh: [f64; 2],
+    dlh_dot: [f64; 2],
+}
+
+impl Drive {
+    /// The normalised length lh and its rate (1/s) at phase state (c, s).
+    fn kin(&self, c: f64, s: f64) -> Kin {
+        let w = 2.0 * PI * self.frequency;
+        let (l, x) = (self.mean_length, self.amplitude);
+        match &self.waveform {
+            Waveform::Sine => Kin {
+                lh: l + x * s,
+                lh_dot: x * w * c,
+                dlh: [0.0, x],
+                dlh_dot: [x * w, 0.0],
+            },
+            Waveform::Sawtooth { sigma } => {
+                let h = 0.5 * (1.0 - sigma);
+                let r2 = c * c + s * s;
+                let dq = [-s / (2.0 * PI * r2), c / (2.0 * PI * r2)];
+                let mut q = s.atan2(c) / (2.0 * PI);
+                if q < -h {
+                    q += 1.0;
+                }
+                let (lh, slope) = if q < h {
+                    (l + x * q / h, x / h)
+                } else {
+                    (l + x * (1.0 - 2.0 * (q - h) / sigma), -2.0 * x / sigma)
+                };
+                Kin {
+                    lh,
+                    lh_dot: slope * self.frequency,
+                    dlh: [slope * dq[0], slope * dq[1]],
+                    dlh_dot: [0.0, 0.0],
+                }
+            }
+            Waveform::Table(sp) => {
+                let r2 = c * c + s * s;
+                let dq = [-s / (2.0 * PI * r2), c / (2.0 * PI * r2)];
+                let q = s.atan2(c) / (2.0 * PI);
+                let (v, d, dd) = sp.eval(q);
+                Kin {
+                    lh: v,
+                    lh_dot: d * self.frequency,
+                    dlh: [d * dq[0], d * dq[1]],
+                    dlh_dot: [dd * self.frequency * dq[0], dd * self.frequency * dq[1]],
+                }
+            }
+        }
+    }
+
+    /// The smallest and largest lh over the cycle (for the table: of its samples).
+    pub fn length_range(&self) -> (f64, f64) {
+        match &self.waveform {
+            Waveform::Table(sp) => sp.range(),
+            _ => (
+                self.mean_length - self.amplitude,
+                self.mean_length + self.amplitude,
+            ),
+        }
+    }
+}
+
+/// The observables: the root model's, with the power as -F_m v_m, then the phase.
+pub const OBSERVABLES: [Quantity; 12] = {
+    let r = ROOT_OBSERVABLES;
+    [
+        r[0],
+        r[1],
+        r[2],
+        r[3],
+        r[4],
+        r[5],
+        r[6],
+        Quantity {
+            name: "power",
+            units: "W",
+            long_name: "power delivered by the muscle, -F_m v_m",
+        },
+        r[8],
+        r[9],
+        r[10],
+        Quantity {
+            name: "phase_length",
+            units: "1",
+            long_name: "phase q of the prescribed length cycle, in cycles, in [0, 1)",
+        },
+    ]
+};
+
+const STATES: [StateVar; 3] = [
+    StateVar {
+        quantity: Quantity {
+            name: "a",
+            units: "1",
+            long_name: "muscle activation",
+        },
+        scale: 1.0,
+    },
+    StateVar {
+        quantity: Quantity {
+            name: "c",
+            units: "1",
+            long_name: "drive clock cos 2 pi q, q = f t + phi",
+        },
+        scale: 1.0,
+    },
+    StateVar {
+        quantity: Quantity {
+            name: "s",
+            units: "1",
+            long_name: "drive clock sin 2 pi q, q = f t + phi",
+        },
+        scale: 1.0,
+    },
+];
+
+/// The root muscle under a prescribed length.
+pub struct PrescribedLength {
+    muscle: Muscle,
+    drive: Drive,
+    roots: Vec<RootSpec>,
+    lh_breaks: Vec<f64>,
+    /// vh = c root functions (not for the sawtooth, whose velocity is piecewise constant).
+    vh_breaks: Vec<f64>,
+}
+
+impl PrescribedLength {
+    /// The muscle of `root` (its oscillator is not used) under `drive`.
+    pub fn new(root: MuscleOscillator, drive: Drive) -> Self {
+        let muscle = root.muscle;
+        let mut roots = Vec::new();
+        let mut lh_breaks = Vec::new();
+        for curve in [
+            muscle.curves.active_force_length(),
+            muscle.curves.passive_force_length(),
+        ] {
+            for c in curve.breakpoints() {
+                if !lh_breaks.contains(&c) {
+                    lh_breaks.push(c);
+                    roots.push(RootSpec {
+                        name: format!("lh = {c} ({})", curve.name()),
+                        turn: false,
+                    });
+                }
+            }
+        }
+        let mut vh_breaks = Vec::new();
+        if !matches!(drive.waveform, Waveform::Sawtooth { .. }) {
+            for c in muscle.curves.force_velocity().breakpoints() {
+                if c != 0.0 {
+                    vh_breaks.push(c);
+                    roots.push(RootSpec {
+                        name: format!("vh = {c} ({})", muscle.curves.force_velocity().name()),
+                        turn: false,
+                    });
+                }
+            }
+        }
+        roots.push(RootSpec {
+            name: match drive.waveform {
+                Waveform::Sawtooth { .. } => "sawtooth corner (turn)".into(),
+                _ => "vh = 0 (turn)".into(),
+            },
+            turn: true,
+        });
+        PrescribedLength {
+            muscle,
+            drive,
+            roots,
+            lh_breaks,
+            vh_breaks,
+        }
+    }
+
+    /// The drive.
+    pub fn drive(&self) -> &Drive {
+        &self.drive
+    }
+
+    /// The muscle.
+    pub fn muscle(&self) -> &Muscle {
+        &self.muscle
+    }
+
+    /// The muscle length (m) and velocity (m/s) at phase state (c, s).
+    pub fn length_velocity(&self, c: f64, s: f64) -> (f64, f64) {
+        let k = self.drive.kin(c, s);
+        let l0 = self.muscle.geometry.l0;
+        (l0 * k.lh, l0 * k.lh_dot)
+    }
+
+    fn omega(&self) -> f64 {
+        2.0 * PI * self.drive.frequency
+    }
+}
+
+impl Model for PrescribedLength {
+    fn states(&self) -> &[StateVar] {
+        &STATES
+    }
+    fn initial_state(&self) -> Vec<f64> {
+        let p = 2.0 * PI * self.drive.phase;
+        vec![0.0, p.cos(), p.sin()]
+    }
+    fn initial_state_description(&self) -> String {
+        "a = 0 and the drive's clock at phase phi (c, s) = (cos 2 pi phi, sin 2 pi phi) at t = 0, the start of an on-phase".into()
+    }
+    fn rhs(&self, y: &[f64], u: f64, ydot: &mut [f64]) {
+        let w = self.omega();
+        let rad = w * (1.0 - y[1] * y[1] - y[2] * y[2]);
+        ydot[0] = self.muscle.activation.rate(y[0], u);
+        ydot[1] = -w * y[2] + rad * y[1];
+        ydot[2] = w * y[1] + rad * y[2];
+    }
+    fn jacobian(&self, y: &[f64], u: f64, jac: &mut DMatrixViewMut<'_, f64>) {
+        let w = self.omega();
+        let (c, s) = (y[1], y[2]);
+        let rad = w * (1.0 - c * c - s * s);
+        jac[(0, 0)] = self.muscle.activation.d_rate_da(u);
+        jac[(1, 1)] = rad - 2.0 * w * c * c;
+        jac[(1, 2)] = -w - 2.0 * w * c * s;
+        jac[(2, 1)] = w - 2.0 * w * c * s;
+        jac[(2, 2)] = rad - 2.0 * w * s * s;
+    }
+    fn power(&self, y: &[f64], _u: f64) -> f64 {
+        let (l_m, v_m) = self.length_velocity(y[1], y[2]);
+        -self.muscle.force(y[0], l_m, v_m).force * v_m
+    }
+    fn d_power_dy(&self, y: &[f64], _u: f64, out: &mut [f64]) {
+        let k = self.drive.kin(y[1], y[2]);
+        let g = &self.muscle.geometry;
+        let (l_m, v_m) = (g.l0 * k.lh, g.l0 * k.lh_dot);
+        let f = self.muscle.force(y[0], l_m, v_m);
+        let a = y[0];
+        out[0] = -g.f0 * f.fa * f.fv * v_m;
+        for j in 0..2 {
+            // vh = l0 lh_dot / v_scale.
+            let dvh = g.l0 * k.dlh_dot[j] / g.v_scale;
+            let d_force = g.f0 * ((a * f.dfa * f.fv + f.dfp) * k.dlh[j] + a * f.fa * f.dfv * dvh);
+            out[1 + j] = -(d_force * v_m + f.force * g.l0 * k.dlh_dot[j]);
+        }
+    }
+    fn work_scale(&self) -> f64 {
+        self.muscle.geometry.f0 * self.muscle.geometry.l0
+    }
+    fn muscle_mass(&self) -> f64 {
+        self.muscle.geometry.mass
+    }
+    fn roots(&self) -> &[RootSpec] {
+        &self.roots
+    }
+    fn eval_roots(&self, y: &[f64], gout: &mut [f64]) {
+        let k = self.drive.kin(y[1], y[2]);
+        let g = &self.muscle.geometry;
+        let vh = g.l0 * k.lh_dot / g.v_scale;
+        let n = self.lh_breaks.len();
+        for (i, c) in self.lh_breaks.iter().enumerate() {
+            gout[i] = k.lh - c;
+        }
+        for (i, c) in self.vh_breaks.iter().enumerate() {
+            gout[n + i] = vh - c;
+        }
+        let last = n + self.vh_breaks.len();
+        gout[last] = match self.drive.waveform {
+            Waveform::Sawtooth { sigma } => y[1] - (PI * (1.0 - sigma)).cos(),
+            _ => vh,
+        };
+    }
+    fn observables(&self) -> &[Quantity] {
+        &OBSERVABLES
+    }
+    fn observe(&self, y: &[f64], _u: f64, out: &mut [f64]) {
+        let (l_m, v_m) = self.length_velocity(y[1], y[2]);
+        let f = self.muscle.force(y[0], l_m, v_m);
+        let q = y[2].atan2(y[1]) / (2.0 * PI);
+        let vals = [
+            y[0],
+            l_m,
+            v_m,
+            f.force,
+            f.fa,
+            f.fv,
+            f.fp,
+            -f.force * v_m,
+            f.lh,
+            f.vh,
+            f.force / self.muscle.geometry.f0,
+            q - q.floor(),
+        ];
+        out[..vals.len()].copy_from_slice(&vals);
+    }
+    fn work_loop(&self) -> WorkLoopAxes {
+        WorkLoopAxes {
+            length: 8,
+            velocity: 9,
+            force: 10,
+        }
+    }
+    fn name(&self) -> &'static str {
+        NAME
+    }
+    fn parameters(&self) -> Vec<(Param, f64)> {
+        let p = &self.muscle.params;
+        let act = &self.muscle.activation;
+        let muscle = [
+            p.l0,
+            p.sigma0,
+            p.rho,
+            p.aspect_ratio,
+            p.strain_rate_max,
+            act.tau_act,
+            act.beta,
+            p.lambda,
+        ];
+        let mut out: Vec<(Param, f64)> = MUSCLE_PARAMS.into_iter().zip(muscle).collect();
+        let d = &self.drive;
+        match d.waveform {
+            Waveform::Sine => {
+                out.extend([(MEAN_LENGTH, d.mean_length), (AMPLITUDE, d.amplitude)]);
+            }
+            Waveform::Sawtooth { sigma } => out.extend([
+                (MEAN_LENGTH, d.mean_length),
+                (AMPLITUDE, d.amplitude),
+                (SHORTENING_FRACTION, sigma),
+            ]),
+            Waveform::Table(_) => {}
+        }
+        out.push((PHASE, d.phase));
+        out
+    }
+    fn derived(&self) -> Vec<(Quantity, f64)> {
+        let g = &self.muscle.geometry;
+        let (lo, hi) = self.drive.length_range();
+        let mut out: Vec<(Quantity, f64)> = ROOT_DERIVED[..6]
+            .iter()
+            .copied()
+            .zip([g.l0, g.l_tot, g.area, g.f0, g.mass, g.v_scale])
+            .collect();
+        out.extend([
+            (
+                Quantity {
+                    name: "drive_frequency",
+                    units: "Hz",
+                    long_name: "frequency of the prescribed length, the excitation's f",
+                },
+                self.drive.frequency,
+            ),
+            (
+                Quantity {
+                    name: "lh_min",
+                    units: "1",
+                    long_name: "smallest prescribed lh (table: of its samples)",
+                },
+                lo,
+            ),
+            (
+                Quantity {
+                    name: "lh_max",
+                    units: "1",
+                    long_name: "largest prescribed lh (table: of its samples)",
+                },
+                hi,
+            ),
+        ]);
+        out
+    }
+    fn curves(&self) -> Vec<CurveInfo<'_>> {
+        // The root model's curves: the same muscle.
+        use super::curves::CurveKind;
+        CurveKind::ALL
+            .into_iter()
+            .map(|kind| {
+                let (x_long_name, y_long_name) = match kind {
+                    CurveKind::ForceVelocity => {
+                        ("normalised muscle velocity vh", "force-velocity factor FV")
+                    }
+                    CurveKind::ActiveForceLength => (
+                        "normalised muscle length lh",
+                        "active force-length factor FA",
+                    ),
+                    CurveKind::PassiveForceLength => (
+                        "normalised muscle length lh",
+                        "passive force-length factor FP",
+                    ),
+                };
+                CurveInfo {
+                    name: kind.name(),
+                    x_long_name,
+                    y_long_name,
+                    curve: self.muscle.curves.get(kind),
+                }
+            })
+            .collect()
+    }
+    fn d_rhs_d_u(&self, y: &[f64], _u: f64, out: &mut [f64]) {
+        out.fill(0.0);
+        let act = &self.muscle.activation;
+        out[0] = (1.0 - y[0] * (1.0 - act.beta)) / act.tau_act;
+    }
+}

@@ -1,0 +1,357 @@
+//! The prescribed-length drive (formulation "prescribed_length", the lab's work loop): no net
+//! work without activation, the root model's steady cycle replayed from a table gives its
+//! force and P*, the sine's work against an independent quadrature, the turns where the
+//! waveform puts them, the Jacobian, and the config errors.
+
+mod common;
+
+use std::f64::consts::PI;
+use workloop::config::LoadedConfig;
+use workloop::model::prescribed_length::{Drive, PrescribedLength, Waveform};
+use workloop::sim::results::TurnKind;
+use workloop::sim::simulate;
+
+fn load(sets: &[&str]) -> LoadedConfig {
+    let mut all = vec!["model.formulation=prescribed_length".to_string()];
+    all.extend(sets.iter().map(|s| s.to_string()));
+    LoadedConfig::from_text("", "test", &all).unwrap()
+}
+
+const TIGHT: [&str; 3] = [
+    "solver.rtol=1e-10",
+    "solver.atol=1e-10",
+    "solver.steady_tol=1e-8",
+];
+
+/// (a) The passive element is elastic: without excitation the net work per cycle is zero,
+/// to the quadrature's tolerance.
+#[test]
+fn no_excitation_no_net_work() {
+    for extra in [
+        &["model.prescribed_length.amplitude=0.3"][..],
+        &[
+            "model.prescribed_length.waveform=sawtooth",
+            "model.prescribed_length.shortening_fraction=0.25",
+            "model.prescribed_length.amplitude=0.35",
+            "model.prescribed_length.mean_length=1.2",
+            "model.prescribed_length.phase=0.3",
+        ][..],
+    ] {
+        // With W = 0 the driver's P* criterion (relative, with a floor of 100 eps) asks
+        // for bit-identical cycles, which the sawtooth does not give: every cycle is checked.
+        let mut sets = vec!["excitation.u_max=0", "solver.max_cycles=10"];
+        sets.extend(TIGHT);
+        sets.extend(extra);
+        let lc = load(&sets);
+        let model = lc.build_model().unwrap();
+        let r = simulate(&*model, &lc.settings(&*model)).unwrap();
+        let scale = model.work_scale();
+        let w = r
+            .cycles
+            .iter()
+            .map(|c| c.work)
+            .fold(0.0, |m: f64, w| if w.abs() > m.abs() { w } else { m });
+        eprintln!(
+            "{extra:?}: largest |W| over {} cycles = {w:e} J = {:e} F0 l0",
+            r.cycles.len(),
+            w / scale
+        );
+        // The passive force does work: the control that the loop is not trivially zero.
+        let fp = r.steady_series.column("FP").unwrap();
+        assert!(fp.iter().cloned().fold(0.0, f64::max) > 0.01);
+        assert!(w.abs() < 100.0 * 1e-10 * scale, "W = {w:e}");
+    }
+}
+
+/// The length cycle's phase convention: q = f t + phase, q = 0 mid-lengthening at L; the
+/// sine shortens from q = 1/4 to 3/4, the sawtooth from (1 - sigma)/2 to (1 + sigma)/2.
+#[test]
+fn turns_are_where_the_waveform_puts_them() {
+    for (extra, start, end) in [
+        (&["model.prescribed_length.phase=0.1"][..], 0.15, 0.65),
+        (
+            &[
+                "model.prescribed_length.waveform=sawtooth",
+                "model.prescribed_length.shortening_fraction=0.3",
+                "model.prescribed_length.phase=0.05",
+            ][..],
+            0.30,
+            0.60,
+        ),
+    ] {
+        let mut sets = TIGHT.to_vec();
+        sets.extend(extra);
+        let lc = load(&sets);
+        let model = lc.build_model().unwrap();
+        let r = simulate(&*model, &lc.settings(&*model)).unwrap();
+        let c = r.last();
+        let at = |kind: TurnKind| {
+            let t = c.turns.iter().find(|t| t.kind == kind).unwrap();
+            t.t - c.t_start
+        };
+        assert!((at(TurnKind::ShorteningStart) - start).abs() < 1e-8);
+        assert!((at(TurnKind::LengtheningStart) - end).abs() < 1e-8);
+        let (lo, hi) = c.length_range;
+        assert!(
+            (lo - 0.9).abs() < 1e-9 && (hi - 1.1).abs() < 1e-9,
+            "{lo} {hi}"
+        );
+    }
+}
+
+/// (b) The root model's steady cycle, its muscle length sampled at N points per cycle and
+/// replayed through `waveform = "table"` (periodic cubic spline, C2): the same muscle under
+/// the same length gives the same force and P*, to the spline's interpolation error
+/// (O(h^4) in length, O(h^3) in velocity, h = 1/N; the root's length has a jump in its third
+/// derivative at each excitation edge, where the spline is locally O(h^3) in length).
+#[test]
+fn replayed_root_cycle_gives_the_root_force_and_power() {
+    for n in [4000, 16000, 32000, 64000] {
+        let (rel, df) = replay(n);
+        // P* to 1e-8 at every N (measured: 2e-10 to 3e-10).
+        assert!(rel.abs() < 1e-8, "N = {n}: P* relative difference {rel:e}");
+        // The force: O(h^2) near the excitation's falling edge (5e-7 F0 at N = 4000, 3e-8
+        // at 16000), then a floor near 1e-8 F0 where the samples' own error (rtol 1e-12)
+        // is amplified by N in the spline's derivative. 1e-8 is not reached at any N.
+        if n >= 16000 {
+            assert!(df < 5e-8, "N = {n}: force difference {df:e} F0");
+        }
+    }
+}
+
+/// Replays the root's steady cycle sampled at `n` points: (relative P* difference, largest
+/// force difference over F0 at the samples).
+fn replay(n: u32) -> (f64, f64) {
+    let samples = format!("output.samples_per_cycle={n}");
+    let tight = [
+        "solver.rtol=1e-12",
+        "solver.atol=1e-12",
+        "solver.steady_tol=1e-10",
+    ];
+    let mut root_sets: Vec<String> = tight.iter().map(|s| s.to_string()).collect();
+    root_sets.push(samples.clone());
+    let root = LoadedConfig::from_text("", "test", &root_sets).unwrap();
+    let rm = root.build_model().unwrap();
+    let rr = simulate(&*rm, &root.settings(&*rm)).unwrap();
+    assert!(rr.steady);
+    let ts = &rr.steady_series;
+    let t0 = rr.last().t_start;
+    let lh = ts.column("lh").unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("cycle.csv");
+    let mut csv = String::from("t,lh\n");
+    for (t, l) in ts.t.iter().zip(lh) {
+        csv.push_str(&format!("{:.17e},{:.17e}\n", t - t0, l));
+    }
+    std::fs::write(&path, csv).unwrap();
+
+    let mut sets: Vec<String> = tight.iter().map(|s| s.to_string()).collect();
+    sets.extend([
+        samples,
+        "model.formulation=prescribed_length".into(),
+        "model.prescribed_length.waveform=table".into(),
+        format!("model.prescribed_length.file={:?}", path.to_str().unwrap()),
+    ]);
+    let lc = LoadedConfig::from_text("", "test", &sets).unwrap();
+    let model = lc.build_model().unwrap();
+    let r = simulate(&*model, &lc.settings(&*model)).unwrap();
+    assert!(r.steady);
+    let rel = r.p_star() / rr.p_star() - 1.0;
+    let worst = |name: &str| {
+        let a = ts.column(name).unwrap();
+        let b = r.steady_series.column(name).unwrap();
+        let (mut m, mut at) = (0.0, 0);
+        for (i, (x, y)) in a.iter().zip(b).enumerate() {
+            if (x - y).abs() > m {
+                m = (x - y).abs();
+                at = i;
+            }
+        }
+        (m, at as f64 / n as f64)
+    };
+    let (df, at_f) = worst("F_norm");
+    let (dv, at_v) = worst("vh");
+    let (dl, _) = worst("lh");
+    eprintln!(
+        "replay N = {n}: P* {} vs root {}, relative {rel:e}; max |dF/F0| = {df:e} at phase {at_f}, max |dvh| = {dv:e} at phase {at_v}, max |dlh| = {dl:e}",
+        r.p_star(),
+        rr.p_star()
+    );
+    (rel, df)
+}
+
+/// (c) Sine: the work per cycle against a quadrature of -F v over the cycle computed here,
+/// from the muscle's force function at l(t) = l0 (L + X sin 2 pi (f t + phi)) and the
+/// activation's exact periodic piecewise-exponential solution (Activation::exact).
+#[test]
+fn sine_work_matches_an_independent_quadrature() {
+    let (mean, amp, phase) = (1.02, 0.06, 0.2);
+    let mut sets = TIGHT.to_vec();
+    let given = [
+        format!("model.prescribed_length.mean_length={mean}"),
+        format!("model.prescribed_length.amplitude={amp}"),
+        format!("model.prescribed_length.phase={phase}"),
+        "excitation.duty=0.4".into(),
+        "excitation.frequency=2".into(),
+    ];
+    sets.extend(given.iter().map(|s| s.as_str()));
+    let lc = load(&sets);
+    let model = lc.build_model().unwrap();
+    let r = simulate(&*model, &lc.settings(&*model)).unwrap();
+    assert!(r.steady);
+    // The model's muscle (its force function); the trajectory below is the test's own.
+    let pl = PrescribedLength::new(
+        lc.root_parts().unwrap(),
+        Drive {
+            waveform: Waveform::Sine,
+            mean_length: mean,
+            amplitude: amp,
+            phase,
+            frequency: 2.0,
+        },
+    );
+    let muscle = pl.muscle();
+    let act = muscle.activation;
+    let (f, duty, u_max) = (2.0, 0.4, 1.0);
+    let period = 1.0 / f;
+    let t_off = duty * period;
+    // Periodic a0: a(T) = a0 with a(t_off) from exact(a0, u_max, t_off), then decay at u = 0.
+    let e_on = act.exact(0.0, u_max, t_off);
+    let k_on = act.exact(1.0, u_max, t_off) - e_on; // a(t_off) = e_on + k_on a0
+    let k_off = act.exact(1.0, 0.0, period - t_off); // a(T) = k_off a(t_off)
+    let a0 = k_off * e_on / (1.0 - k_off * k_on);
+    let a_mid = act.exact(a0, u_max, t_off);
+    let l0 = muscle.geometry.l0;
+    let w = 2.0 * PI * f;
+    let integrand = |t: f64| {
+        let a = if t < t_off {
+            act.exact(a0, u_max, t)
+        } else {
+            act.exact(a_mid, 0.0, t - t_off)
+        };
+        let arg = w * t + 2.0 * PI * phase;
+        let l = l0 * (mean + amp * arg.sin());
+        let v = l0 * amp * w * arg.cos();
+        -muscle.force(a, l, v).force * v
+    };
+    // Composite 5-point Gauss-Legendre on each segment.
+    let gl = [
+        (0.0, 128.0 / 225.0),
+        (-0.538_469_310_105_683_1, 0.478_628_670_499_366_5),
+        (0.538_469_310_105_683_1, 0.478_628_670_499_366_5),
+        (-0.906_179_845_938_664, 0.236_926_885_056_189_1),
+        (0.906_179_845_938_664, 0.236_926_885_056_189_1),
+    ];
+    let quad = |a: f64, b: f64, m: usize| {
+        let h = (b - a) / m as f64;
+        (0..m)
+            .map(|i| {
+                let c = a + (i as f64 + 0.5) * h;
+                gl.iter()
+                    .map(|(x, wt)| wt * integrand(c + 0.5 * h * x))
+                    .sum::<f64>()
+                    * 0.5
+                    * h
+            })
+            .sum::<f64>()
+    };
+    let w_quad = quad(0.0, t_off, 40_000) + quad(t_off, period, 60_000);
+    let w_coarse = quad(0.0, t_off, 20_000) + quad(t_off, period, 30_000);
+    let rel = r.work() / w_quad - 1.0;
+    eprintln!(
+        "sine work: model {:e} J, quadrature {w_quad:e} J (halved grid {:e} relative), relative {rel:e}",
+        r.work(),
+        w_coarse / w_quad - 1.0
+    );
+    assert!(w_quad.abs() > 1e-3 * model.work_scale());
+    assert!(rel.abs() < 1e-7, "relative {rel:e}");
+}
+
+/// (d) The analytic Jacobian and d(power)/dy against central differences, off the unit
+/// circle too (where the radial term acts).
+#[test]
+fn jacobian_matches_differences() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("t.csv");
+    let mut csv = String::from("t,lh\n");
+    for j in 0..50 {
+        let t = j as f64 / 50.0;
+        csv.push_str(&format!(
+            "{t},{}\n",
+            1.0 + 0.1 * (2.0 * PI * t).sin() + 0.03 * (4.0 * PI * t).cos()
+        ));
+    }
+    std::fs::write(&path, csv).unwrap();
+    let file = format!("model.prescribed_length.file={:?}", path.to_str().unwrap());
+    for sets in [
+        vec!["model.prescribed_length.amplitude=0.2"],
+        vec![
+            "model.prescribed_length.waveform=sawtooth",
+            "model.prescribed_length.shortening_fraction=0.3",
+        ],
+        vec!["model.prescribed_length.waveform=table", file.as_str()],
+    ] {
+        let model = load(&sets).build_model().unwrap();
+        for (a, q, r) in [(0.4, 0.1, 1.0), (0.9, 0.55, 1.01), (0.2, 0.8, 0.98)] {
+            let y = [a, r * (2.0 * PI * q).cos(), r * (2.0 * PI * q).sin()];
+            common::formulation::check_jacobian(&*model, &y, 0.7, 1e-6);
+        }
+    }
+}
+
+/// (e) Bad tables: exit 2, one line, naming the key.
+#[test]
+fn bad_tables_are_one_line_errors() {
+    for (table, expect) in [
+        ("amplitude = -0.1", "model.prescribed_length.amplitude"),
+        ("amplitude = 0", "model.prescribed_length.amplitude"),
+        ("amplitude = 1.0", "model.prescribed_length.amplitude"),
+        (
+            "mean_length = 0.5\namplitude = 0.6",
+            "model.prescribed_length.amplitude",
+        ),
+        (
+            "waveform = \"sawtooth\"\nshortening_fraction = 1.0",
+            "model.prescribed_length.shortening_fraction",
+        ),
+        (
+            "waveform = \"sawtooth\"\nshortening_fraction = 0",
+            "model.prescribed_length.shortening_fraction",
+        ),
+        (
+            "shortening_fraction = 0.3",
+            "model.prescribed_length.shortening_fraction",
+        ),
+        ("waveform = \"square\"", "model.prescribed_length.waveform"),
+        ("waveform = \"sawtoth\"", "did you mean `sawtooth`"),
+        ("amplitud = 0.1", "did you mean `amplitude`"),
+        ("phase = 1.5", "model.prescribed_length.phase"),
+        ("waveform = \"table\"", "model.prescribed_length.file"),
+        (
+            "waveform = \"table\"\nfile = \"no-such.csv\"",
+            "model.prescribed_length.file",
+        ),
+        (
+            "waveform = \"table\"\nfile = \"x.csv\"\namplitude = 0.1",
+            "model.prescribed_length.amplitude",
+        ),
+        ("file = \"x.csv\"", "model.prescribed_length.file"),
+    ] {
+        common::formulation::check_table_error("prescribed_length", table, expect);
+    }
+}
+
+/// The shipped example is complete and steady.
+#[test]
+fn example_is_steady() {
+    let lc = LoadedConfig::from_file(
+        &common::repo("examples/formulations/prescribed_length.toml"),
+        &[],
+    )
+    .unwrap();
+    let model = lc.build_model().unwrap();
+    assert_eq!(model.name(), "prescribed_length");
+    let r = simulate(&*model, &lc.settings(&*model)).unwrap();
+    assert!(r.steady);
+    assert!(r.p_star() > 0.0);
+}
