@@ -355,3 +355,77 @@ fn example_is_steady() {
     assert!(r.steady);
     assert!(r.p_star() > 0.0);
 }
+
+/// Newton shooting holds the drive's clock at its exact start (its phase is neutral, a
+/// Floquet multiplier 1) and finds the orbit cycling finds; the gradient by the duty and
+/// u_max matches central differences; dP*/df is not available (NaN).
+#[test]
+fn shooting_and_gradient_hold_the_clock() {
+    use workloop::sim::gradient::gradient;
+    use workloop::sim::shooting::{shoot, ShootingOptions};
+    use workloop::sim::Periodic;
+    let base = [
+        "solver.rtol=1e-11",
+        "solver.atol=1e-11",
+        "solver.steady_tol=1e-9",
+        "excitation.u_max=0.8",
+        "model.prescribed_length.amplitude=0.2",
+        "model.prescribed_length.phase=0.1",
+    ];
+    let converged = |extra: Option<String>| {
+        let mut sets: Vec<&str> = base.to_vec();
+        let e = extra.unwrap_or_default();
+        if !e.is_empty() {
+            sets.push(&e);
+        }
+        let lc = load(&sets);
+        let model = lc.build_model().unwrap();
+        let settings = lc.settings(&*model);
+        let sh = shoot(
+            &*model,
+            &settings,
+            &model.initial_state(),
+            &ShootingOptions::new(1e-11),
+        );
+        assert!(sh.converged(), "{:?}", sh.outcome);
+        (model, settings, sh)
+    };
+    let (model, settings, sh) = converged(None);
+    // The clock is where it started.
+    assert_eq!(sh.state[1..], model.initial_state()[1..]);
+    let cyc = simulate(&*model, &settings).unwrap();
+    let rel = sh.p_star / cyc.p_star() - 1.0;
+    eprintln!(
+        "shooting P* {} vs cycling {}: {rel:e}",
+        sh.p_star,
+        cyc.p_star()
+    );
+    assert!(rel.abs() < 1e-8);
+    let mut shooting = settings.clone();
+    shooting.periodic = Periodic::Shooting;
+    let via = simulate(&*model, &shooting).unwrap();
+    assert!((via.p_star() / cyc.p_star() - 1.0).abs() < 1e-8);
+
+    let g = gradient(&*model, &settings, &sh.state, &Default::default()).unwrap();
+    for (k, p) in g.params.iter().enumerate() {
+        if p.name == "frequency" {
+            assert!(g.d_p_star[k].is_nan());
+            continue;
+        }
+        let v = if p.name == "duty" {
+            0.654824520639661
+        } else {
+            0.8
+        };
+        let h = 1e-4;
+        let at = |x: f64| converged(Some(format!("{}={x:e}", p.key))).2.p_star;
+        let fd = (at(v + h) - at(v - h)) / (2.0 * h);
+        eprintln!("dP*/d{}: {} vs differences {fd}", p.name, g.d_p_star[k]);
+        assert!(
+            (g.d_p_star[k] - fd).abs() < 1e-5 * g.p_star.abs() / v,
+            "{}: {} vs {fd}",
+            p.name,
+            g.d_p_star[k]
+        );
+    }
+}

@@ -182,6 +182,13 @@ pub trait Model: Send + Sync {
         Vec::new()
     }
 
+    /// State components that are the clock of a prescribed drive (the phase of a prescribed
+    /// length), exactly periodic and started at their exact values: their phase is neutral
+    /// (a Floquet multiplier 1), so Newton shooting and the gradient hold them at their
+    /// values at cycle start instead of solving for them. Empty by default.
+    fn clock_states(&self) -> &[usize] {
+        &[]
+    }
     /// The parameters the right-hand side can be differentiated by (analytically), a subset
     /// of [`Model::parameters`]. Empty by default.
     fn sensitivity_params(&self) -> &[Param] {

@@ -634,6 +634,9 @@ impl Model for PrescribedLength {
             })
             .collect()
     }
+    fn clock_states(&self) -> &[usize] {
+        &[1, 2]
+    }
     fn d_rhs_d_u(&self, y: &[f64], _u: f64, out: &mut [f64]) {
         out.fill(0.0);
         let act = &self.muscle.activation;

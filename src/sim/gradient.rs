@@ -30,11 +30,24 @@ pub fn gradient<M: Model + ?Sized>(
 ) -> Result<Gradient, Error> {
     let n = model.states().len();
     let pm = period_map(model, settings, y_star, Some(params))?;
-    let a = DMatrix::identity(n, n) - &pm.dy_dy0;
-    let lu = a.lu();
-    let dys = lu
-        .solve(&pm.dy_dtheta)
+    // A drive's clock (Model::clock_states) starts at its exact values whatever the
+    // parameters: dy*/dtheta is solved for on the other components and is 0 on the clock.
+    let clock = model.clock_states();
+    let free: Vec<usize> = (0..n).filter(|i| !clock.contains(i)).collect();
+    let nf = free.len();
+    let np = pm.dy_dtheta.ncols();
+    let a = DMatrix::from_fn(nf, nf, |i, j| {
+        (if i == j { 1.0 } else { 0.0 }) - pm.dy_dy0[(free[i], free[j])]
+    });
+    let b = DMatrix::from_fn(nf, np, |i, k| pm.dy_dtheta[(free[i], k)]);
+    let dys_free = a
+        .lu()
+        .solve(&b)
         .ok_or(Error::Numerical(NumericalError::SingularMonodromy))?;
+    let mut dys = DMatrix::<f64>::zeros(n, np);
+    for (k, &i) in free.iter().enumerate() {
+        dys.set_row(i, &dys_free.row(k));
+    }
     let f = settings.wave.frequency;
     let mass = model.muscle_mass();
     let dw = dys.transpose() * &pm.dw_dy0 + &pm.dw_dtheta;
@@ -45,6 +58,11 @@ pub fn gradient<M: Model + ?Sized>(
         .position(|p| *p == FREQUENCY)
         .expect("the gradient includes f");
     d[i_f] += pm.work / mass;
+    if !clock.is_empty() {
+        // The clock runs at the excitation's frequency, a dependence the period map does
+        // not differentiate: dP*/df is not available for such a model.
+        d[i_f] = f64::NAN;
+    }
     let p_star = f * pm.work / mass;
     for (k, dk) in d
         .iter_mut()

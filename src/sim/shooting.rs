@@ -151,10 +151,15 @@ pub fn shoot<M: Model + ?Sized>(
         };
         res.periods += 1;
         let r: Vec<f64> = pm.y_end.iter().zip(&y).map(|(e, s)| e - s).collect();
+        // A drive's clock (Model::clock_states) is not solved for: its mismatch after a
+        // period is the integrator's error, not Newton's.
+        let clock = model.clock_states();
         let norm = r
             .iter()
             .zip(&scales)
-            .map(|(d, s)| (d / s).abs())
+            .enumerate()
+            .filter(|(i, _)| !clock.contains(i))
+            .map(|(_, (d, s))| (d / s).abs())
             .fold(0.0, f64::max);
         res.residuals.push(norm);
         res.state = y.clone();
@@ -173,13 +178,20 @@ pub fn shoot<M: Model + ?Sized>(
             res.outcome = ShootingOutcome::Converged;
             return res;
         }
-        let a = &pm.dy_dy0 - DMatrix::identity(n, n);
-        let Some(dy) = a.lu().solve(&(-DVector::from_vec(r))) else {
+        // Newton on the components that are not a drive's clock (Model::clock_states):
+        // the clock is held at its exact start values (its phase is neutral).
+        let free: Vec<usize> = (0..n).filter(|i| !clock.contains(i)).collect();
+        let nf = free.len();
+        let a = DMatrix::from_fn(nf, nf, |i, j| {
+            pm.dy_dy0[(free[i], free[j])] - if i == j { 1.0 } else { 0.0 }
+        });
+        let rf = DVector::from_fn(nf, |i, _| -r[free[i]]);
+        let Some(dy) = a.lu().solve(&rf) else {
             res.outcome = ShootingOutcome::Singular;
             return res;
         };
-        for i in 0..n {
-            y[i] += dy[i];
+        for (k, &i) in free.iter().enumerate() {
+            y[i] += dy[k];
         }
     }
     res.outcome = ShootingOutcome::MaxIterations {
