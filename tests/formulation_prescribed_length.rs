@@ -357,8 +357,8 @@ fn example_is_steady() {
 }
 
 /// Newton shooting holds the drive's clock at its exact start (its phase is neutral, a
-/// Floquet multiplier 1) and finds the orbit cycling finds; the gradient by the duty and
-/// u_max matches central differences; dP*/df is not available (NaN).
+/// Floquet multiplier 1) and finds the orbit cycling finds; the gradient by L, X, the duty
+/// and u_max matches central differences; dP*/df is not available (NaN).
 #[test]
 fn shooting_and_gradient_hold_the_clock() {
     use workloop::sim::gradient::gradient;
@@ -407,15 +407,18 @@ fn shooting_and_gradient_hold_the_clock() {
     assert!((via.p_star() / cyc.p_star() - 1.0).abs() < 1e-8);
 
     let g = gradient(&*model, &settings, &sh.state, &Default::default()).unwrap();
+    assert_eq!(g.params.len(), 5);
     for (k, p) in g.params.iter().enumerate() {
         if p.name == "frequency" {
             assert!(g.d_p_star[k].is_nan());
             continue;
         }
-        let v = if p.name == "duty" {
-            0.654824520639661
-        } else {
-            0.8
+        let v = match p.name {
+            "duty" => 0.654824520639661,
+            "u_max" => 0.8,
+            "mean_length" => 1.0,
+            "amplitude" => 0.2,
+            other => panic!("unexpected gradient parameter {other}"),
         };
         let h = 1e-4;
         let at = |x: f64| converged(Some(format!("{}={x:e}", p.key))).2.p_star;

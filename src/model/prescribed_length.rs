@@ -17,8 +17,9 @@
 //! (cos 2 pi (f t + phi), sin 2 pi (f t + phi)); it makes the circle attracting (a radial
 //! error decays by exp(-4 pi) per cycle), so integration errors do not accumulate in the
 //! amplitude. The phase itself is neutral: its error grows only by the solver's per-step
-//! error, and the period map has a Floquet multiplier 1 along it (Newton shooting is
-//! singular there; plain cycling, the default, is what this formulation is for).
+//! error, and the period map has a Floquet multiplier 1 along it, so Newton shooting and
+//! the gradient hold (c, s) at their exact start values ([`Model::clock_states`]) and solve
+//! for a only.
 //!
 //! The muscle length l_m = l0 lh(q) and velocity v_m = l0 f dlh/dq:
 //!
@@ -90,6 +91,10 @@ pub const SHORTENING_FRACTION: Param = Param {
 
 /// The parameters of `[model.prescribed_length]`.
 pub const PARAMS: [Param; 4] = [MEAN_LENGTH, AMPLITUDE, PHASE, SHORTENING_FRACTION];
+
+/// The parameters the P* gradient differentiates by (sine and sawtooth): L and X, which
+/// enter the power only (the state does not depend on them).
+pub const SENSITIVITY_PARAMS: [Param; 2] = [MEAN_LENGTH, AMPLITUDE];
 
 /// Defaults of [`PARAMS`], in order.
 pub const DEFAULTS: [f64; 4] = [1.0, 0.1, 0.0, 0.5];
@@ -636,6 +641,39 @@ impl Model for PrescribedLength {
     }
     fn clock_states(&self) -> &[usize] {
         &[1, 2]
+    }
+    fn sensitivity_params(&self) -> &[Param] {
+        match self.drive.waveform {
+            Waveform::Table(_) => &[],
+            _ => &SENSITIVITY_PARAMS,
+        }
+    }
+    /// The right-hand side does not depend on L or X: the default zeros.
+    fn d_rhs_d_param(&self, _k: usize, _y: &[f64], _u: f64, out: &mut [f64]) {
+        out.fill(0.0);
+    }
+    /// power = -F v_m with lh = L + X w(q), v_m = l0 X f w'(q): dlh/dL = 1; dlh/dX =
+    /// (lh - L)/X, dv_m/dX = v_m/X, dvh/dX = vh/X.
+    fn d_power_d_param(&self, k: usize, y: &[f64], _u: f64) -> f64 {
+        let d = &self.drive;
+        if matches!(d.waveform, Waveform::Table(_)) {
+            return 0.0;
+        }
+        let (l_m, v_m) = self.length_velocity(y[1], y[2]);
+        let f = self.muscle.force(y[0], l_m, v_m);
+        let g = &self.muscle.geometry;
+        let a = y[0];
+        let d_len = g.f0 * (a * f.dfa * f.fv + f.dfp);
+        match k {
+            0 => -d_len * v_m,
+            1 => {
+                let x = d.amplitude;
+                let dlh = (f.lh - d.mean_length) / x;
+                let d_force = d_len * dlh + g.f0 * a * f.fa * f.dfv * f.vh / x;
+                -(d_force * v_m + f.force * v_m / x)
+            }
+            _ => 0.0,
+        }
     }
     fn d_rhs_d_u(&self, y: &[f64], _u: f64, out: &mut [f64]) {
         out.fill(0.0);
