@@ -193,6 +193,7 @@ pub const BUILT_IN: &[&dyn Formulation] = &[
     &super::formulations::activation_shift::ActivationShiftFormulation,
     &super::formulations::fibre_types::FibreTypesFormulation,
     &super::formulations::history::HistoryFormulation,
+    &super::formulations::prescribed_length::PrescribedLengthFormulation,
 ];
 
 static REGISTERED: RwLock<Vec<&'static dyn Formulation>> = RwLock::new(Vec::new());
