@@ -44,6 +44,8 @@ fn main() {
             "series_elastic",
             "activation_shift",
             "fibre_types",
+            "history",
+            "prescribed_length",
         ] {
             cases.push((name, format!("examples/formulations/{name}.toml")));
         }
