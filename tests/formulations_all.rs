@@ -1,0 +1,132 @@
+//! Every shipped formulation through the commands: each example of `examples/formulations/`
+//! is a complete, steady config of the formulation it is named after, listed in the README's
+//! table; the formulation is a sweep axis (a string column) whose runs equal the single
+//! simulations; `table3` and `optimize` run on a formulation's config.
+
+mod common;
+
+use workloop::config::formulation::names;
+use workloop::config::LoadedConfig;
+use workloop::sim::simulate;
+
+fn examples() -> Vec<(String, std::path::PathBuf)> {
+    let dir = common::repo("examples/formulations");
+    let mut v: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .map(|p| (p.file_stem().unwrap().to_string_lossy().into_owned(), p))
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn every_formulation_has_a_steady_example_and_a_readme_row() {
+    let readme = std::fs::read_to_string(common::repo("README.md")).unwrap();
+    let shipped: Vec<String> = examples().into_iter().map(|(n, _)| n).collect();
+    for name in names() {
+        if name == "root" {
+            continue;
+        }
+        assert!(shipped.iter().any(|s| s == name), "no example for {name}");
+        assert!(
+            readme.contains(&format!("| `{name}` |")),
+            "{name} is not in the README's table"
+        );
+    }
+    for (name, path) in examples() {
+        let lc = LoadedConfig::from_file(&path, &[]).unwrap();
+        let model = lc.build_model().unwrap();
+        assert_eq!(model.name(), name, "{}", path.display());
+        let r = simulate(&*model, &lc.settings(&*model)).unwrap();
+        assert!(r.steady, "{name} is not steady");
+        assert!(
+            r.p_star().is_finite() && r.p_star() > 0.0,
+            "{name}: {}",
+            r.p_star()
+        );
+    }
+}
+
+#[test]
+fn the_formulation_is_a_sweep_axis() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = dir.path().join("spec.toml");
+    let base = common::example();
+    std::fs::write(
+        &spec,
+        format!(
+            "base = {:?}\n[[axis]]\nkey = \"model.formulation\"\nvalues = [\"root\", \"activation_shift\", \"fibre_types\"]\n",
+            base.to_str().unwrap()
+        ),
+    )
+    .unwrap();
+    let out = dir.path().join("s.h5");
+    let o = common::run(
+        dir.path(),
+        &["sweep", spec.to_str().unwrap(), "-o", out.to_str().unwrap()],
+    );
+    assert!(o.status.success(), "{}", common::text(&o.stderr));
+    let f = hdf5::File::open(&out).unwrap();
+    let p: Vec<f64> = f.dataset("runs/p_star").unwrap().read_raw().unwrap();
+    for (i, name) in ["root", "activation_shift", "fibre_types"]
+        .iter()
+        .enumerate()
+    {
+        let lc =
+            LoadedConfig::from_file(&base, &[format!("model.formulation=\"{name}\"")]).unwrap();
+        let model = lc.build_model().unwrap();
+        let r = simulate(&*model, &lc.settings(&*model)).unwrap();
+        assert_eq!(p[i], r.p_star(), "{name}");
+    }
+    assert_ne!(p[0], p[1], "the axis changes the model");
+}
+
+#[test]
+fn table3_and_optimize_run_a_formulation() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = common::repo("examples/formulations/activation_shift.toml");
+    let o = common::run(
+        dir.path(),
+        &["table3", cfg.to_str().unwrap(), "--json", "-o", "t3"],
+    );
+    assert!(o.status.success(), "{}", common::text(&o.stderr));
+    let rows: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let rows = rows.as_array().unwrap();
+    assert_eq!(rows.len(), 16);
+    // Row 11 (f = 1, eps0 = 10, u_max = 1, lambda = 1) is the example itself.
+    let lc = LoadedConfig::from_file(&cfg, &[]).unwrap();
+    let model = lc.build_model().unwrap();
+    let r = simulate(&*model, &lc.settings(&*model)).unwrap();
+    let row = rows
+        .iter()
+        .find(|r| {
+            r["f"] == 1.0 && r["strain_rate_max"] == 10.0 && r["u_max"] == 1.0 && r["lambda"] == 1.0
+        })
+        .unwrap();
+    assert!((row["p_star"].as_f64().unwrap() / r.p_star() - 1.0).abs() < 1e-12);
+    // optimize: a short search writes a config of the same formulation.
+    let cfg = common::repo("examples/formulations/fibre_types.toml");
+    let o = common::run(
+        dir.path(),
+        &[
+            "optimize",
+            cfg.to_str().unwrap(),
+            "--max-evals",
+            "20",
+            "--quiet",
+            "-o",
+            "opt",
+        ],
+    );
+    // 20 evaluations confirm no optimum (exit 5); anything else is a failure.
+    assert!(
+        o.status.success() || o.status.code() == Some(5),
+        "{}",
+        common::text(&o.stderr)
+    );
+    let written = std::fs::read_to_string(dir.path().join("opt/optimized.toml")).unwrap();
+    let lc = LoadedConfig::from_text(&written, "optimized.toml", &[]).unwrap();
+    assert_eq!(lc.build_model().unwrap().name(), "fibre_types");
+}
