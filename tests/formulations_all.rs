@@ -130,3 +130,52 @@ fn table3_and_optimize_run_a_formulation() {
     let lc = LoadedConfig::from_text(&written, "optimized.toml", &[]).unwrap();
     assert_eq!(lc.build_model().unwrap().name(), "fibre_types");
 }
+
+/// Every parameter of every formulation at hostile values (NaN, infinities, the extremes of
+/// f64, zero, negative): never a panic; a refusal is exit 2 with one line that names the key
+/// and writes the value readably (no 300-digit numbers); an accepted value runs or fails as
+/// a solver or steadiness error, one line.
+#[test]
+fn hostile_values_of_every_formulation_parameter() {
+    let dir = tempfile::tempdir().unwrap();
+    for name in names() {
+        let f = workloop::config::formulation::find(name).unwrap();
+        for p in f.params() {
+            for v in ["nan", "inf", "-inf", "1e308", "-1e308", "1e-308", "0", "-1"] {
+                let form = format!("model.formulation=\"{name}\"");
+                let set = format!("{}={v}", p.key);
+                let o = common::run(
+                    dir.path(),
+                    &[
+                        "simulate",
+                        "/dev/null",
+                        "--set",
+                        &form,
+                        "--set",
+                        &set,
+                        "--set",
+                        "solver.max_cycles=3",
+                        "--set",
+                        "solver.max_steps=20000",
+                        "--allow-unsteady",
+                    ],
+                );
+                let err = common::text(&o.stderr);
+                let code = o.status.code();
+                assert!(matches!(code, Some(0..=3)), "{set}: exit {code:?}: {err}");
+                if code != Some(0) {
+                    assert_eq!(err.trim_end().lines().count(), 1, "{set}: {err}");
+                }
+                if code == Some(2) {
+                    // The key, or (for a conflict between two keys) its name in the message.
+                    let short = p.key.rsplit('.').next().unwrap();
+                    assert!(err.contains(p.key) || err.contains(short), "{set}: {err}");
+                    assert!(
+                        !err.contains("0000000000000000"),
+                        "{set}: unreadable number: {err}"
+                    );
+                }
+            }
+        }
+    }
+}

@@ -107,7 +107,12 @@ pub fn read_params(
             if !p.domain.contains(v) {
                 return Err(TableError::at(
                     short(p),
-                    format!("{v}: {} ({})", p.domain.describe(), p.long_name),
+                    format!(
+                        "{}: {} ({})",
+                        super::num(v),
+                        p.domain.describe(),
+                        p.long_name
+                    ),
                 ));
             }
             Ok(v)

@@ -591,11 +591,7 @@ fn apply_override(table: &mut toml::Table, spec: &str) -> Result<(), Error> {
 
 /// A number as a user would write it: 1e-9 rather than 0.000000001.
 fn num(v: f64) -> String {
-    if v != 0.0 && v.is_finite() && (v.abs() < 1e-3 || v.abs() >= 1e6) {
-        format!("{v:e}")
-    } else {
-        format!("{v}")
-    }
+    crate::model::param::fmt_value(v)
 }
 
 /// Where the value of `key` came from: the last `--set` that gave it (or a part of it, or a
@@ -1088,7 +1084,7 @@ impl LoadedConfig {
                 Some("muscle.tau_act"),
                 format!(
                     "muscle.tau_act is required for muscle.strain_rate_max = {} (Table 1 gives it only for 5 and 10 1/s)",
-                    m.strain_rate_max
+                    num(m.strain_rate_max)
                 ),
             )),
         }

@@ -201,7 +201,7 @@ impl MuscleMass {
         distribution: Distribution,
     ) -> Result<Self, ChainError> {
         if !(segments.fract() == 0.0 && segments >= 1.0 && segments <= MAX_SEGMENTS as f64) {
-            return Err(ChainError::Segments(format!("{segments}")));
+            return Err(ChainError::Segments(super::param::fmt_value(segments)));
         }
         let n = segments as usize;
         if inertial_fraction == 0.0 && n > 1 {

@@ -51,6 +51,22 @@ impl Domain {
     }
 }
 
+/// A value as messages write it: plain for ordinary magnitudes, in exponent form below 1e-3
+/// and from 1e6 (so 1e308 is not 309 digits).
+///
+/// ```
+/// use workloop::model::param::fmt_value;
+/// assert_eq!(fmt_value(0.25), "0.25");
+/// assert_eq!(fmt_value(1e308), "1e308");
+/// ```
+pub fn fmt_value(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && (v.abs() < 1e-3 || v.abs() >= 1e6) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
 /// One scalar parameter.
 ///
 /// ```

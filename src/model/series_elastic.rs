@@ -348,7 +348,9 @@ impl SeriesElastic {
         let (p, q) = (af * self.fv_bounds.0, af * self.fv_bounds.1);
         let (mut lo, mut hi) = ((r - p.max(q)) / beta, (r - p.min(q)) / beta);
         // The rigid tendon's answer as the first guess.
-        let mut w = vh_mtu.clamp(lo, hi);
+        // max/min, not clamp: a non-finite bracket (a state the integrator tried far off)
+        // must give a non-finite rhs for CVODE to reject, not a panic.
+        let mut w = vh_mtu.max(lo).min(hi);
         let fv_curve = curves.force_velocity();
         let (mut fv, mut dfv) = fv_curve.eval(w);
         for _ in 0..200 {

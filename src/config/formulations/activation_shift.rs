@@ -47,7 +47,7 @@ impl Formulation for ActivationShiftFormulation {
                     "gamma",
                     format!(
                         "{}: must be in [0, {MAX_GAMMA}] (l_opt at a = 0 at most twice l0)",
-                        v[0]
+                        crate::config::num(v[0])
                     ),
                 )
             })

@@ -27,7 +27,10 @@ fn values(table: &toml::Table) -> Result<([f64; 3], Recruitment), TableError> {
     if !(lo..=hi).contains(&v[2]) {
         return Err(TableError::at(
             "fast_tau_act",
-            format!("{}: must be in [{lo:e}, {hi:e}] s, as muscle.tau_act", v[2]),
+            format!(
+                "{}: must be in [{lo:e}, {hi:e}] s, as muscle.tau_act",
+                crate::config::num(v[2])
+            ),
         ));
     }
     let r = read_choice(table, RECRUITMENT, &Recruitment::NAMES, "simultaneous")?;

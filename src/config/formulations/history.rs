@@ -35,7 +35,10 @@ fn values(table: &toml::Table) -> Result<Vec<f64>, TableError> {
         if v[i] > MAX_COEFFICIENT {
             return Err(TableError::at(
                 key,
-                format!("{}: must be in [0, {MAX_COEFFICIENT}]", v[i]),
+                format!(
+                    "{}: must be in [0, {MAX_COEFFICIENT}]",
+                    crate::config::num(v[i])
+                ),
             ));
         }
     }
@@ -43,7 +46,7 @@ fn values(table: &toml::Table) -> Result<Vec<f64>, TableError> {
     if !(lo..=hi).contains(&v[2]) {
         return Err(TableError::at(
             "tau_h",
-            format!("{}: must be in [{lo:e}, {hi}] s", v[2]),
+            format!("{}: must be in [{lo:e}, {hi}] s", crate::config::num(v[2])),
         ));
     }
     Ok(v)

@@ -151,7 +151,9 @@ fn drive(table: &toml::Table, config: &LoadedConfig) -> Result<Drive, TableError
                 return Err(TableError::at(
                     "amplitude",
                     format!(
-                        "{amplitude}: must be below mean_length = {mean_length} (else the length goes <= 0)"
+                        "{}: must be below mean_length = {} (else the length goes <= 0)",
+                        crate::config::num(amplitude),
+                        crate::config::num(mean_length)
                     ),
                 ));
             }

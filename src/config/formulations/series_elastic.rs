@@ -19,14 +19,25 @@ use crate::model::{Model, Param};
 /// The formulation.
 pub struct SeriesElasticFormulation;
 
+/// The allowed ranges of slack_ratio, k_t and damping, in the order of PARAMS.
+const BOUNDS: [(f64, f64); 3] = [(1e-3, 1e3), (1e-1, 1e6), (1e-6, 1e3)];
+
 fn values(table: &toml::Table) -> Result<Vec<f64>, TableError> {
     let v = read_params(table, &PARAMS, &DEFAULTS, &[])?;
-    // The domains say > 0; infinity passes them but makes no tendon.
-    for (p, x) in PARAMS.iter().zip(&v) {
-        if !x.is_finite() {
+    // The domains say > 0; these bounds keep the tendon's exponential and the fibre
+    // velocity's bracket finite (kT (lt - 1) < 709 over any reachable stretch; the stiff
+    // limit is measured to kT = 1e5) and the slack length comparable with l0.
+    for ((p, x), (lo, hi)) in PARAMS.iter().zip(&v).zip(BOUNDS) {
+        if !(lo..=hi).contains(x) {
             return Err(TableError::at(
                 p.name,
-                format!("{x}: must be finite and > 0 ({})", p.long_name),
+                format!(
+                    "{}: must be in [{}, {}] ({})",
+                    crate::config::num(*x),
+                    crate::config::num(lo),
+                    crate::config::num(hi),
+                    p.long_name
+                ),
             ));
         }
     }
