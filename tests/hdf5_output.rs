@@ -730,18 +730,21 @@ fn empty_dimensions_are_valid() {
 }
 
 /// Two separate `workloop simulate -o` processes of the same config (the whole run kept, so
-/// every cycle is in the file) write the same bytes: nothing time-dependent is stored, and the
-/// simulation itself is deterministic.
+/// every cycle is in the file) write the same bytes: nothing time-dependent is stored but the
+/// root `history` line (time and command line), whose time SOURCE_DATE_EPOCH fixes, and the
+/// simulation itself is deterministic. Same command line: the same output name, in two
+/// directories.
 #[test]
 fn two_simulations_write_the_same_bytes() {
-    let dir = tempfile::tempdir().unwrap();
+    let dirs = [tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap()];
     let ex = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/root.toml");
-    let simulate = |name: &str| {
+    let simulate = |dir: &Path| {
         let out = Command::new(env!("CARGO_BIN_EXE_workloop"))
-            .current_dir(dir.path())
+            .current_dir(dir)
             .arg("simulate")
             .arg(&ex)
-            .args(["--set", "output.whole_run=true", "-o", name])
+            .args(["--set", "output.whole_run=true", "-o", "run.h5"])
+            .env("SOURCE_DATE_EPOCH", "1700000000")
             .output()
             .unwrap();
         assert!(
@@ -749,9 +752,9 @@ fn two_simulations_write_the_same_bytes() {
             "{}",
             String::from_utf8_lossy(&out.stderr)
         );
-        fs::read(dir.path().join(name)).unwrap()
+        fs::read(dir.join("run.h5")).unwrap()
     };
-    let (a, b) = (simulate("a.h5"), simulate("b.h5"));
+    let (a, b) = (simulate(dirs[0].path()), simulate(dirs[1].path()));
     assert!(a.len() > 10_000, "{} bytes", a.len());
     assert!(
         a == b,

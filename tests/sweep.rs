@@ -204,10 +204,22 @@ fn a_failing_run_is_recorded_and_the_sweep_goes_on() {
     h5diff(&f, &d.path().join("b.h5"));
 }
 
+/// h5diff of `a` and `b` but for the root `history` attribute (the time and command line of
+/// the writing process, which differ by design): both have one, and copies without it are
+/// compared.
 fn h5diff(a: &Path, b: &Path) {
+    let dir = tempfile::tempdir().unwrap();
+    let (ca, cb) = (dir.path().join("a.h5"), dir.path().join("b.h5"));
+    std::fs::copy(a, &ca).unwrap();
+    std::fs::copy(b, &cb).unwrap();
+    py(&format!(
+        "import h5py\nfor p in ({:?}, {:?}):\n    with h5py.File(p, 'r+') as f:\n        assert f.attrs['history'].startswith('20')\n        del f.attrs['history']\n",
+        ca.display().to_string(),
+        cb.display().to_string()
+    ));
     let out = Command::new("h5diff")
-        .arg(a)
-        .arg(b)
+        .arg(&ca)
+        .arg(&cb)
         .output()
         .expect("h5diff");
     assert!(

@@ -129,11 +129,25 @@ fn slurm_array_job_of_the_paper_grid_merges_to_the_single_sweep() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let diff = Command::new("h5diff")
-        .arg(&single)
-        .arg(&merged)
-        .output()
+    // The root `history` lines (time and command line of each writer) differ by design:
+    // compared are copies without them.
+    let (ca, cb) = (
+        single.with_extension("nohist.h5"),
+        merged.with_extension("nohist.h5"),
+    );
+    std::fs::copy(&single, &ca).unwrap();
+    std::fs::copy(&merged, &cb).unwrap();
+    let strip = Command::new("/usr/bin/python3")
+        .args([
+            "-c",
+            "import h5py, sys\nfor p in sys.argv[1:]:\n    with h5py.File(p, 'r+') as f:\n        del f.attrs['history']\n",
+        ])
+        .arg(&ca)
+        .arg(&cb)
+        .status()
         .unwrap();
+    assert!(strip.success(), "removing history from the copies");
+    let diff = Command::new("h5diff").arg(&ca).arg(&cb).output().unwrap();
     assert!(
         diff.status.success(),
         "merged file differs from the single-process sweep: {}{}",

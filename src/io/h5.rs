@@ -110,7 +110,74 @@ pub(crate) fn provenance_attrs(file: &Group, title: &str) -> H5Result<()> {
         &format!("workloop {}", env!("CARGO_PKG_VERSION")),
     )?;
     str_attr(file, "sundials_version", crate::SUNDIALS_VERSION)?;
-    str_attr(file, "model", MODEL_REFERENCE)
+    str_attr(file, "model", MODEL_REFERENCE)?;
+    str_attr(file, "history", history())
+}
+
+/// The CF `history` line of this process: "<ISO-8601 UTC time> workloop <version>: <command
+/// line>". The time is the first call's (one line per program run, so every file one process
+/// writes carries the same line), or `SOURCE_DATE_EPOCH` (seconds since 1970) when that is
+/// set, for reproducible files.
+pub fn history() -> &'static str {
+    static LINE: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    LINE.get_or_init(|| {
+        let secs = std::env::var("SOURCE_DATE_EPOCH")
+            .ok()
+            .and_then(|s| s.trim().parse::<i64>().ok())
+            .unwrap_or_else(|| {
+                std::time::SystemTime::now()
+                    .duration_since(std::time::UNIX_EPOCH)
+                    .map_or(0, |d| d.as_secs() as i64)
+            });
+        let args: Vec<String> = std::env::args_os()
+            .map(|a| shell_word(&a.to_string_lossy()))
+            .collect();
+        format!(
+            "{} workloop {}: {}",
+            iso_utc(secs),
+            env!("CARGO_PKG_VERSION"),
+            args.join(" ")
+        )
+    })
+}
+
+/// `s` as one shell word: as is when it is plain, else single-quoted.
+fn shell_word(s: &str) -> String {
+    let plain = !s.is_empty()
+        && s.chars()
+            .all(|c| c.is_ascii_alphanumeric() || "-_./=:,+@%".contains(c));
+    if plain {
+        s.to_string()
+    } else {
+        format!("'{}'", s.replace('\'', "'\\''"))
+    }
+}
+
+/// Seconds since 1970-01-01T00:00:00Z as "YYYY-MM-DDTHH:MM:SSZ" (proleptic Gregorian).
+pub fn iso_utc(secs: i64) -> String {
+    let (days, rem) = (secs.div_euclid(86_400), secs.rem_euclid(86_400));
+    // Howard Hinnant's civil_from_days.
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let day = doy - (153 * mp + 2) / 5 + 1;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 };
+    let year = yoe + era * 400 + i64::from(month <= 2);
+    format!(
+        "{year:04}-{month:02}-{day:02}T{:02}:{:02}:{:02}Z",
+        rem / 3600,
+        rem % 3600 / 60,
+        rem % 60
+    )
+}
+
+/// Declares `value` as the CF `_FillValue` of `ds` (the placeholder of a missing value), as
+/// an attribute of the dataset's own type `T` (CF requires it; xarray masks it to NaN).
+pub(crate) fn fill_value<T: H5Type>(ds: &Dataset, value: T) -> H5Result<()> {
+    num_attr(ds, "_FillValue", value)
 }
 
 /// `what` failed: prefixes the error with the object it was about.

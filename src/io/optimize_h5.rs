@@ -1,17 +1,20 @@
 //! The history of `workloop optimize` as HDF5:
 //!
 //! ```text
-//! /                  attributes: title, software, sundials_version, model, seed (i64),
+//! /                  attributes: Conventions, title, software, sundials_version, model,
+//!                      history, seed (i64),
 //!                      p_star (best, W kg-1), and one
 //!                      attribute per optimised key with its best value
 //! /evaluations       evaluation(evaluation) i64 scale; generation (i64), p_star (W kg-1,
-//!                      -inf for a failed or unsteady run), and one variable per key
+//!                      -inf for a failed or unsteady run, declared: _FillValue = -inf), and one variable per key
 //!                      (oscillator.c1 -> c1, ...)
 //! /history           generation(generation) i64 scale; simulations (i64, so far),
-//!                      best_p_star (W kg-1)
+//!                      best_p_star (W kg-1, -inf while no run has succeeded; _FillValue = -inf)
 //! ```
 
-use super::h5::{create_file, dimension, group, num_attr, provenance_attrs, str_attr, variable};
+use super::h5::{
+    create_file, dimension, fill_value, group, num_attr, provenance_attrs, str_attr, variable,
+};
 use crate::error::Error;
 use crate::fit::oscillator::Optimum;
 use crate::model::Param;
@@ -45,7 +48,9 @@ pub fn write_optimization(
             .collect();
         variable(&g, &dim, "generation", &gen, "1", "CMA-ES generation")?;
         let p: Vec<f64> = opt.evaluations.iter().map(|e| e.p_star).collect();
-        variable(
+        // A failed or unsteady run's P* stays -inf (what the optimiser ranked it as),
+        // declared as the missing value.
+        let ds = variable(
             &g,
             &dim,
             "p_star",
@@ -53,6 +58,7 @@ pub fn write_optimization(
             "W kg-1",
             "mass-specific power P* (-inf: failed or not steady)",
         )?;
+        fill_value(&ds, f64::NEG_INFINITY)?;
         for (i, p) in params.iter().enumerate() {
             let v: Vec<f64> = opt.evaluations.iter().map(|e| e.values[i]).collect();
             variable(&g, &dim, p.name, &v, p.units, p.long_name)?;
@@ -63,7 +69,8 @@ pub fn write_optimization(
         let sims: Vec<i64> = opt.history.iter().map(|x| x.0 as i64).collect();
         variable(&h, &dim, "simulations", &sims, "1", "simulations so far")?;
         let best: Vec<f64> = opt.history.iter().map(|x| x.1).collect();
-        variable(&h, &dim, "best_p_star", &best, "W kg-1", "best P* so far")?;
+        let ds = variable(&h, &dim, "best_p_star", &best, "W kg-1", "best P* so far")?;
+        fill_value(&ds, f64::NEG_INFINITY)?;
         Ok(())
     })
 }

@@ -3,7 +3,7 @@
 //!
 //! ```text
 //! /                 attributes:
-//!                     title, software, sundials_version, model   str
+//!                     Conventions, title, software, sundials_version, model, history   str
 //!                     format         str   "workloop-reference 1"
 //!                     initial_state  str   the initial state of the run at the output times
 //!                     converged      u8    1 if every ladder converged, else 0 (then see warnings)
@@ -14,7 +14,8 @@
 //! /ladder           rung(rung) i64 (dimension scale); rtol(rung), p_star(rung) W kg-1,
 //!                   work(rung) J, periods(rung) i64 (periods simulated to find the cycle),
 //!                   shooting(rung) u8 (1: Newton shooting, 0: fell back to cycling)
-//! /cycle_start      state(state) i64 (dimension scale), value(state), error(state),
+//! /cycle_start      state(state) i64 (dimension scale), state_name(state) str (the names,
+//!                   a CF auxiliary coordinate of the others), value(state), error(state),
 //!                   digits(state) i64; attribute names (str, space separated, e.g. "a x xdot")
 //! /series           the run from the initial state at the user's times, from dense output:
 //!                   time(time) s (dimension scale); <s>(time) for every state s (a, x, xdot)
@@ -24,14 +25,15 @@
 //! ```
 
 use super::h5::{
-    array_attr, create_file, dimension, flag, group, num_attr, provenance_attrs, read_error,
-    read_f64_column, str_attr, variable,
+    array_attr, attach, context, create_file, dimension, flag, group, num_attr, provenance_attrs,
+    read_error, read_f64_column, str_attr, variable,
 };
 use crate::config::LoadedConfig;
 use crate::error::Error;
 use crate::model::Model;
 use crate::reference::compare::StateSeries;
 use crate::reference::ladder::Reference;
+use hdf5::types::VarLenUnicode;
 use hdf5::File;
 use std::path::Path;
 
@@ -139,7 +141,22 @@ fn write_all(
     str_attr(&g, "names", &names.join(" "))?;
     let idx: Vec<i64> = (0..states.len() as i64).collect();
     let dim = dimension(&g, "state", &idx, "1", "state component index")?;
-    variable(
+    // The names as a string variable along `state` (a CF auxiliary coordinate of the values:
+    // `swap_dims(state="state_name").sel(state_name="x")` in xarray).
+    let labels: Vec<VarLenUnicode> = names
+        .iter()
+        .map(|n| context(n.parse::<VarLenUnicode>(), || format!("state name {n:?}")))
+        .collect::<hdf5::Result<_>>()?;
+    let ds = context(
+        g.new_dataset_builder()
+            .no_chunk()
+            .with_data(&labels)
+            .create("state_name"),
+        || "creating dataset /cycle_start/state_name".to_string(),
+    )?;
+    str_attr(&ds, "long_name", "name of the state component")?;
+    attach(&ds, &dim, 0)?;
+    let v_value = variable(
         &g,
         &dim,
         "value",
@@ -147,7 +164,7 @@ fn write_all(
         "",
         "state at the start of the steady cycle (units of each state)",
     )?;
-    variable(
+    let v_error = variable(
         &g,
         &dim,
         "error",
@@ -155,7 +172,7 @@ fn write_all(
         "",
         "estimated error",
     )?;
-    variable(
+    let v_digits = variable(
         &g,
         &dim,
         "digits",
@@ -166,6 +183,9 @@ fn write_all(
         "1",
         "correct digits relative to max(|value|, scale)",
     )?;
+    for ds in [&v_value, &v_error, &v_digits] {
+        str_attr(ds, "coordinates", "state_name")?;
+    }
 
     let g = group(file, "series")?;
     str_attr(&g, "names", &names.join(" "))?;

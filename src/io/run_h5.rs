@@ -3,16 +3,20 @@
 //! Every table is stored as one 1-D dataset per column, labelled by an HDF5 dimension scale
 //! (so xarray, h5netcdf and netCDF-C read named dimensions, never `phony_dim_N`), and every
 //! variable has CF `units` and `long_name` attributes. String attributes are variable-length
-//! UTF-8 (h5py reads them as `str`). Nothing time-dependent is stored: no timestamps, no
-//! wall time, object modification times switched off, so the same run gives the same bytes.
+//! UTF-8 (h5py reads them as `str`). Nothing time-dependent is stored but the root `history`
+//! line (the time and command line of the writing process, the time fixed by
+//! `SOURCE_DATE_EPOCH` when set): no wall time, object modification times switched off, so
+//! the same run with the same command line and `SOURCE_DATE_EPOCH` gives the same bytes.
 //!
 //! Layout (`(n)` is a dimension of length n; `i64`, `i8`, `u8` are integer types, all other
 //! numbers are `f64`):
 //!
 //! ```text
 //! /                         attributes:
+//!                             Conventions       str   "CF-1.11"
 //!                             title             str
 //!                             software          str   "workloop <version>"
+//!                             history           str   "<UTC time> workloop <version>: <command line>"
 //!                             sundials_version  str   SUNDIALS the solver was built against
 //!                             model             str   "Ross, Nigam & Wakeling 2018, PLoS Comput Biol 14(4): e1006123"
 //!                             steady            u8    1 if the steady-state criterion was met, else 0

@@ -5,7 +5,7 @@
 //! so xarray opens `/runs` with the dimension `run`. Layout:
 //!
 //! ```text
-//! /             attributes: title, software, sundials_version, model (str);
+//! /             attributes: Conventions, title, software, sundials_version, model, history (str);
 //!                 spec_hash (str)      identity of the sweep (spec + base config texts)
 //!                 runs (i64)           runs in the whole sweep
 //!                 shard_index, shard_count (i64)   0 and 1 for a whole sweep or a merge
@@ -22,11 +22,11 @@
 //!                 error(run)      str  why the run failed or is not steady ("" when ok)
 //!                 steady(run)     u8   1 when status is ok
 //!                 p_star, work, residual, p_star_change, lh_min, lh_max, vh_min, vh_max (f64;
-//!                                 NaN when failed or pending)
+//!                                 NaN when failed or pending, declared: _FillValue = NaN)
 //!                 cycles, steady_cycle, steps, rhs_evals, rhs_evals_jac, jac_evals,
 //!                 lin_setups, err_test_fails, nonlin_iters, nonlin_conv_fails, root_evals,
 //!                 quad_rhs_evals, reinits, edge_restarts, root_restarts (i64; -1 when not
-//!                                 available)
+//!                                 available, declared: _FillValue = -1)
 //! /grid         (with --grid, whole sweeps only) the same result variables reshaped to the
 //!               grid: one dimension per axis, in the spec's order. A single-key axis is a
 //!               dimension named like its key (or its `name`) whose values are the key's
@@ -36,11 +36,12 @@
 //!               /steady_cycle of `workloop simulate` (time dimension, u, observables, cycle).
 //! ```
 //!
-//! Nothing time-dependent is stored (no wall times, no timestamps), so the same rows give the
-//! same file: a resumed or merged sweep equals an uninterrupted one run for run.
+//! Nothing time-dependent is stored (no wall times) except the root `history` line (the time
+//! and command line of the process that wrote the file), so the same rows give the same file
+//! but for `history`: a resumed or merged sweep equals an uninterrupted one run for run.
 
 use super::h5::{
-    attach, cf_attrs, context, create_file, dimension, group, mark_scale, num_attr,
+    attach, cf_attrs, context, create_file, dimension, fill_value, group, mark_scale, num_attr,
     provenance_attrs, read_f64_column, str_attr, variable, H5Result,
 };
 use super::run_h5::write_series;
@@ -230,10 +231,9 @@ fn nd_variable<T: H5Type>(
     data: Vec<T>,
     units: &str,
     long_name: &str,
-) -> H5Result<()> {
+) -> H5Result<Dataset> {
     if dims.len() == 1 {
-        variable(g, dims[0], name, &data, units, long_name)?;
-        return Ok(());
+        return variable(g, dims[0], name, &data, units, long_name);
     }
     let shape: Vec<usize> = dims.iter().map(|d| d.size()).collect();
     let arr = context(ArrayD::from_shape_vec(IxDyn(&shape), data), || {
@@ -250,8 +250,12 @@ fn nd_variable<T: H5Type>(
     for (k, d) in dims.iter().enumerate() {
         attach(&ds, d, k as u32)?;
     }
-    Ok(())
+    Ok(ds)
 }
+
+/// The placeholder of an integer column where the value is not available (pending, failed),
+/// declared as its `_FillValue`.
+const INT_FILL: i64 = -1;
 
 /// The result columns along `dims` (rows in run order).
 fn columns(
@@ -298,14 +302,14 @@ fn columns(
             .iter()
             .map(|r| r.as_ref().map_or(f64::NAN, |r| r.floats[c]))
             .collect();
-        nd_variable(g, dims, name, v, units, long)?;
+        fill_value(&nd_variable(g, dims, name, v, units, long)?, f64::NAN)?;
     }
     for (c, (name, long)) in INT_COLUMNS.iter().enumerate() {
         let v: Vec<i64> = rows
             .iter()
-            .map(|r| r.as_ref().map_or(-1, |r| r.ints[c]))
+            .map(|r| r.as_ref().map_or(INT_FILL, |r| r.ints[c]))
             .collect();
-        nd_variable(g, dims, name, v, "1", long)?;
+        fill_value(&nd_variable(g, dims, name, v, "1", long)?, INT_FILL)?;
     }
     Ok(())
 }

@@ -1,7 +1,7 @@
 //! The 16 runs of `workloop table3` in one HDF5 file:
 //!
 //! ```text
-//! /                  attributes: title, software, sundials_version, model
+//! /                  attributes: Conventions, title, software, sundials_version, model, history
 //! /table3            run(run) i64 scale; f (Hz), strain_rate_max (s-1), u_max, lambda,
 //!                      p_star (W kg-1), paper_p_star (W kg-1), steady (u8), cycles (i64)
 //! /runs/run_NN       run NN (0..15, in the order of /table3) with the whole layout of a

@@ -1,0 +1,309 @@
+//! Issue 12, the files as analysis tools open them: declared missing values (`_FillValue`) in
+//! sweep and optimize files, the root `history` and `Conventions` attributes of every writer,
+//! and the reference file's state names as a string coordinate (with `compare` reading new
+//! and old-style reference files).
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+mod common;
+use common::{example, repo, run, text};
+
+fn py(script: &str) -> String {
+    let out = Command::new("/usr/bin/python3")
+        .args(["-c", script])
+        .output()
+        .expect("python3");
+    assert!(
+        out.status.success(),
+        "python failed: {}\n{script}",
+        text(&out.stderr)
+    );
+    text(&out.stdout)
+}
+
+fn ok(dir: &Path, args: &[&str]) {
+    let o = run(dir, args);
+    assert_eq!(o.status.code(), Some(0), "{args:?}: {}", text(&o.stderr));
+}
+
+/// Four runs: ok, not steady, and two solver failures (as in tests/sweep.rs).
+fn failing_spec(dir: &Path) -> PathBuf {
+    let p = dir.join("s.toml");
+    std::fs::write(
+        &p,
+        format!(
+            "base = {:?}\nset = [\"solver.rtol=1e-8\", \"solver.steady_tol=1e-6\"]\n\
+             [[axis]]\nkey = \"solver.max_steps\"\nvalues = [100000, 3]\n\
+             [[axis]]\nkey = \"solver.max_cycles\"\nvalues = [500, 2]\n",
+            example().display().to_string()
+        ),
+    )
+    .unwrap();
+    p
+}
+
+/// Every result column of /runs declares a `_FillValue` of the dataset's own type; xarray
+/// masks the failed runs, so `steps.mean()` is the mean of the two runs that have counters
+/// (ok and not steady), not one dragged down by the placeholders. The same for a merged file.
+#[test]
+fn failed_sweep_runs_are_declared_missing() {
+    let d = tempfile::tempdir().unwrap();
+    let s = failing_spec(d.path());
+    let sp = s.to_str().unwrap();
+    ok(
+        d.path(),
+        &["sweep", sp, "-o", "out.h5", "--allow-failures", "-q"],
+    );
+    for i in ["0", "1"] {
+        let name = format!("shard{i}.h5");
+        ok(
+            d.path(),
+            &[
+                "sweep",
+                sp,
+                "-o",
+                &name,
+                "--shard-index",
+                i,
+                "--shard-count",
+                "2",
+                "--allow-failures",
+                "-q",
+            ],
+        );
+    }
+    ok(
+        d.path(),
+        &["merge", "-o", "merged.h5", "shard0.h5", "shard1.h5"],
+    );
+    for f in ["out.h5", "merged.h5"] {
+        let got = py(&format!(
+            r#"
+import h5py, numpy as np, xarray as xr
+path = {path:?}
+with h5py.File(path, "r") as f:
+    g = f["runs"]
+    status = [s.decode() if isinstance(s, bytes) else s for s in g["status"][()]]
+    good = [i for i, s in enumerate(status) if s != "failed"]
+    cols = [n for n in g if n not in ("run", "status", "error", "steady")
+            and not n.startswith("solver.")]
+    for n in cols:
+        ds = g[n]
+        fv = ds.attrs["_FillValue"]
+        assert fv.dtype == ds.dtype, (n, fv.dtype, ds.dtype)
+        assert (np.isnan(fv) if ds.dtype.kind == "f" else fv == -1), (n, fv)
+    for n in ("status", "error", "steady", "run"):
+        assert "_FillValue" not in g[n].attrs, n
+    raw = g["steps"][()]
+    expected = raw[good].mean()
+    naive = raw.mean()
+    p_raw = g["p_star"][()]
+ds = xr.open_dataset(path, group="runs", engine="h5netcdf")
+assert int(np.isnan(ds.steps.values).sum()) == 2, ds.steps.values
+assert float(ds.steps.mean()) == expected, (float(ds.steps.mean()), expected)
+assert float(ds.p_star.mean()) == p_raw[good].mean()
+print(status, len(cols), float(ds.steps.mean()), expected, naive)
+"#,
+            path = d.path().join(f).display().to_string()
+        ));
+        eprintln!("{f}: {got}");
+        assert!(
+            got.starts_with("['ok', 'not_steady', 'failed', 'failed'] 23 "),
+            "{got}"
+        );
+    }
+}
+
+/// `workloop optimize` declares its -inf placeholder (a failed or unsteady run's P*) as the
+/// `_FillValue` of `p_star` and `best_p_star`, and writes `history` and `Conventions`.
+fn check_optimize(dir: &Path) {
+    let start = repo("examples/optimize-start.toml");
+    let o = run(
+        dir,
+        &[
+            "optimize",
+            start.to_str().unwrap(),
+            "--max-evals",
+            "8",
+            "--seed",
+            "1",
+            "-o",
+            "opt",
+            "--quiet",
+        ],
+    );
+    // Cut short: exit 5 (not confirmed) after writing its files.
+    assert!(
+        matches!(o.status.code(), Some(0 | 5)),
+        "{}",
+        text(&o.stderr)
+    );
+    let got = py(&format!(
+        r#"
+import h5py, numpy as np
+with h5py.File({path:?}, "r") as f:
+    for n in ("evaluations/p_star", "history/best_p_star"):
+        fv = f[n].attrs["_FillValue"]
+        assert fv.dtype == f[n].dtype and fv == -np.inf, (n, fv)
+print("ok")
+"#,
+        path = dir.join("opt/optimize.h5").display().to_string()
+    ));
+    assert_eq!(got.trim(), "ok");
+}
+
+/// Every writer's file has a root `history` line (UTC time, program and version, command
+/// line) and `Conventions = "CF-1.11"`, as xarray reads them; SOURCE_DATE_EPOCH fixes the time.
+#[test]
+fn every_writer_has_history_and_conventions() {
+    let d = tempfile::tempdir().unwrap();
+    let dir = d.path();
+    let ex = example();
+    let ex = ex.to_str().unwrap();
+    ok(dir, &["simulate", ex, "-o", "run.h5"]);
+    ok(
+        dir,
+        &[
+            "reference",
+            ex,
+            "-o",
+            "ref.h5",
+            "--times",
+            "0,0.5,1",
+            "--rtols",
+            "1e-6,1e-7,1e-8",
+        ],
+    );
+    let s = failing_spec(dir);
+    ok(
+        dir,
+        &[
+            "sweep",
+            s.to_str().unwrap(),
+            "-o",
+            "sweep.h5",
+            "--allow-failures",
+            "-q",
+        ],
+    );
+    ok(dir, &["table3", "-o", "t3"]);
+    check_optimize(dir);
+    let version = env!("CARGO_PKG_VERSION");
+    for (f, cmd) in [
+        ("run.h5", "simulate"),
+        ("ref.h5", "reference"),
+        ("sweep.h5", "sweep"),
+        ("t3/table3.h5", "table3"),
+        ("opt/optimize.h5", "optimize"),
+    ] {
+        let got = py(&format!(
+            r#"
+import xarray as xr
+a = xr.open_dataset({path:?}, engine="h5netcdf").attrs
+print(a["Conventions"])
+print(a["history"])
+"#,
+            path = dir.join(f).display().to_string()
+        ));
+        let lines: Vec<&str> = got.lines().collect();
+        assert_eq!(lines[0], "CF-1.11", "{f}");
+        let h = lines[1];
+        // "YYYY-MM-DDTHH:MM:SSZ workloop <version>: <argv0> <command> ..."
+        let (time, rest) = h.split_once(' ').unwrap();
+        assert_eq!(time.len(), 20, "{f}: {h}");
+        assert!(time.ends_with('Z') && &time[10..11] == "T", "{f}: {h}");
+        let prefix = format!("workloop {version}: ");
+        assert!(rest.starts_with(&prefix), "{f}: {h}");
+        let argv: Vec<&str> = rest[prefix.len()..].split(' ').collect();
+        assert!(argv[0].ends_with("workloop"), "{f}: {h}");
+        assert_eq!(argv[1], cmd, "{f}: {h}");
+    }
+
+    // SOURCE_DATE_EPOCH: the time is the given one.
+    let o = Command::new(common::BIN)
+        .current_dir(dir)
+        .args(["simulate", ex, "-o", "fixed.h5"])
+        .env("SOURCE_DATE_EPOCH", "1700000000")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let got = py(&format!(
+        "import h5py\nprint(h5py.File({:?}, 'r').attrs['history'])",
+        dir.join("fixed.h5").display().to_string()
+    ));
+    assert!(got.starts_with("2023-11-14T22:13:20Z workloop "), "{got}");
+    assert!(
+        got.trim_end()
+            .ends_with(&format!("simulate {ex} -o fixed.h5")),
+        "{got}"
+    );
+}
+
+/// /cycle_start of a reference file carries the state names as the string variable
+/// `state_name` along `state` (an auxiliary coordinate), so xarray selects a state by name;
+/// `compare` reads the new file and an old-style one (without `state_name`) alike.
+#[test]
+fn reference_states_are_named_and_compare_reads_old_files() {
+    let d = tempfile::tempdir().unwrap();
+    let dir = d.path();
+    ok(
+        dir,
+        &[
+            "reference",
+            example().to_str().unwrap(),
+            "-o",
+            "ref.h5",
+            "--times",
+            "0,0.25,0.5,1",
+            "--rtols",
+            "1e-6,1e-7,1e-8",
+        ],
+    );
+    let path = dir.join("ref.h5").display().to_string();
+    let old = dir.join("old.h5").display().to_string();
+    let got = py(&format!(
+        r#"
+import shutil, h5py, numpy as np, xarray as xr
+ds = xr.open_dataset({path:?}, group="cycle_start", engine="h5netcdf")
+assert list(ds.state_name.values) == ["a", "x", "xdot"], ds.state_name.values
+assert "state_name" in ds.coords
+assert list(ds.state.values) == [0, 1, 2]
+by_name = ds.swap_dims(state="state_name")
+x = float(by_name.value.sel(state_name="x"))
+assert x == float(ds.value[1])
+assert float(ds.set_xindex("state_name").value.sel(state_name="xdot")) == float(ds.value[2])
+# An old-style file: no state_name, no coordinates attribute.
+shutil.copy({path:?}, {old:?})
+with h5py.File({old:?}, "r+") as f:
+    g = f["cycle_start"]
+    del g["state_name"]
+    for n in ("value", "error", "digits"):
+        del g[n].attrs["coordinates"]
+print(x)
+"#
+    ));
+    eprintln!("x at the cycle start: {got}");
+    for other in ["ref.h5", "old.h5"] {
+        let o = run(dir, &["compare", "ref.h5", other, "--json"]);
+        assert_eq!(o.status.code(), Some(0), "{other}: {}", text(&o.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        let names: Vec<&str> = v
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|c| c["name"].as_str().unwrap())
+            .collect();
+        assert_eq!(names, ["a", "x", "xdot"], "{other}");
+        for c in v.as_array().unwrap() {
+            assert_eq!(c["max_abs"].as_f64().unwrap(), 0.0, "{other}");
+        }
+        let o = run(dir, &["compare", other, "ref.h5", "--json"]);
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "{other} as the reference: {}",
+            text(&o.stderr)
+        );
+    }
+}
