@@ -407,9 +407,10 @@ fn h5py_reads_the_exact_values_and_attributes() {
     assert_eq!(types["p_star"], "float64");
     assert_eq!(types["work"], "float64");
     assert_eq!(types["Conventions"], "str");
+    assert_eq!(types["history"], "str");
     assert_eq!(
         types.as_object().unwrap().len(),
-        11,
+        12,
         "unexpected root attributes: {types}"
     );
     let solver_types = &rep["solver_attr_types"];

@@ -114,8 +114,8 @@ pub(crate) fn provenance_attrs(file: &Group, title: &str) -> H5Result<()> {
     str_attr(file, "history", history())
 }
 
-/// The CF `history` line of this process: "<ISO-8601 UTC time> workloop <version>: <command
-/// line>". The time is the first call's (one line per program run, so every file one process
+/// The CF `history` line of this process: `<ISO-8601 UTC time> workloop <version>: <command
+/// line>`. The time is the first call's (one line per program run, so every file one process
 /// writes carries the same line), or `SOURCE_DATE_EPOCH` (seconds since 1970) when that is
 /// set, for reproducible files.
 pub fn history() -> &'static str {

@@ -62,7 +62,7 @@
 //!                             work(cycle)           f64  J
 //!                             p_star(cycle)         f64  W kg-1
 //!                             residual(cycle)       f64  1
-//!                             p_star_change(cycle)  f64  1 (NaN for the first cycle)
+//!                             p_star_change(cycle)  f64  1 (NaN for the first cycle; _FillValue NaN)
 //!                             crossings(cycle)      i64  1
 //!                             n_turns(cycle)        i64  1
 //!                             lh_min, lh_max(cycle) f64  1
@@ -87,8 +87,8 @@ use std::path::Path;
 use hdf5::Group;
 
 use super::h5::{
-    array_attr, create_file, dimension, flag, group, index_vec, num_attr, provenance_attrs, scalar,
-    str_attr, variable, H5Result,
+    array_attr, create_file, dimension, fill_value, flag, group, index_vec, num_attr,
+    provenance_attrs, scalar, str_attr, variable, H5Result,
 };
 use crate::config::LoadedConfig;
 use crate::error::Error;
@@ -407,12 +407,16 @@ fn write_cycles(file: &Group, model: &dyn Model, result: &RunResult) -> H5Result
         "1",
         "largest scaled state change over the cycle",
     )?;
-    v(
+    // NaN for the first cycle (no previous one): declared as the missing value.
+    let ds = variable(
+        &g,
+        &cycle,
         "p_star_change",
         &col(&|c| c.p_star_change),
         "1",
         "relative change of P* from the previous cycle (NaN for the first)",
     )?;
+    fill_value(&ds, f64::NAN)?;
     variable(
         &g,
         &cycle,
