@@ -3,16 +3,20 @@
 //! Every table is stored as one 1-D dataset per column, labelled by an HDF5 dimension scale
 //! (so xarray, h5netcdf and netCDF-C read named dimensions, never `phony_dim_N`), and every
 //! variable has CF `units` and `long_name` attributes. String attributes are variable-length
-//! UTF-8 (h5py reads them as `str`). Nothing time-dependent is stored: no timestamps, no
-//! wall time, object modification times switched off, so the same run gives the same bytes.
+//! UTF-8 (h5py reads them as `str`). Nothing time-dependent is stored but the root `history`
+//! line (the time and command line of the writing process, the time fixed by
+//! `SOURCE_DATE_EPOCH` when set): no wall time, object modification times switched off, so
+//! the same run with the same command line and `SOURCE_DATE_EPOCH` gives the same bytes.
 //!
 //! Layout (`(n)` is a dimension of length n; `i64`, `i8`, `u8` are integer types, all other
 //! numbers are `f64`):
 //!
 //! ```text
 //! /                         attributes:
+//!                             Conventions       str   "CF-1.11"
 //!                             title             str
 //!                             software          str   "workloop <version>"
+//!                             history           str   "<UTC time> workloop <version>: <command line>"
 //!                             sundials_version  str   SUNDIALS the solver was built against
 //!                             model             str   "Ross, Nigam & Wakeling 2018, PLoS Comput Biol 14(4): e1006123"
 //!                             steady            u8    1 if the steady-state criterion was met, else 0
@@ -58,7 +62,7 @@
 //!                             work(cycle)           f64  J
 //!                             p_star(cycle)         f64  W kg-1
 //!                             residual(cycle)       f64  1
-//!                             p_star_change(cycle)  f64  1 (NaN for the first cycle)
+//!                             p_star_change(cycle)  f64  1 (NaN for the first cycle; _FillValue NaN)
 //!                             crossings(cycle)      i64  1
 //!                             n_turns(cycle)        i64  1
 //!                             lh_min, lh_max(cycle) f64  1
@@ -83,8 +87,8 @@ use std::path::Path;
 use hdf5::Group;
 
 use super::h5::{
-    array_attr, create_file, dimension, flag, group, index_vec, num_attr, provenance_attrs, scalar,
-    str_attr, variable, H5Result,
+    array_attr, create_file, dimension, fill_value, flag, group, index_vec, num_attr,
+    provenance_attrs, scalar, str_attr, variable, H5Result,
 };
 use crate::config::LoadedConfig;
 use crate::error::Error;
@@ -403,12 +407,16 @@ fn write_cycles(file: &Group, model: &dyn Model, result: &RunResult) -> H5Result
         "1",
         "largest scaled state change over the cycle",
     )?;
-    v(
+    // NaN for the first cycle (no previous one): declared as the missing value.
+    let ds = variable(
+        &g,
+        &cycle,
         "p_star_change",
         &col(&|c| c.p_star_change),
         "1",
         "relative change of P* from the previous cycle (NaN for the first)",
     )?;
+    fill_value(&ds, f64::NAN)?;
     variable(
         &g,
         &cycle,
