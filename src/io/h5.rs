@@ -121,20 +121,17 @@ pub(crate) fn provenance_attrs(file: &Group, title: &str) -> H5Result<()> {
 pub fn history() -> &'static str {
     static LINE: std::sync::OnceLock<String> = std::sync::OnceLock::new();
     LINE.get_or_init(|| {
-        let secs = std::env::var("SOURCE_DATE_EPOCH")
+        let when = std::env::var("SOURCE_DATE_EPOCH")
             .ok()
-            .and_then(|s| s.trim().parse::<i64>().ok())
-            .unwrap_or_else(|| {
-                std::time::SystemTime::now()
-                    .duration_since(std::time::UNIX_EPOCH)
-                    .map_or(0, |d| d.as_secs() as i64)
-            });
+            .and_then(|s| s.trim().parse::<u64>().ok())
+            .map(|secs| std::time::UNIX_EPOCH + std::time::Duration::from_secs(secs))
+            .unwrap_or_else(std::time::SystemTime::now);
         let args: Vec<String> = std::env::args_os()
             .map(|a| shell_word(&a.to_string_lossy()))
             .collect();
         format!(
             "{} workloop {}: {}",
-            iso_utc(secs),
+            humantime::format_rfc3339_seconds(when),
             env!("CARGO_PKG_VERSION"),
             args.join(" ")
         )
@@ -151,27 +148,6 @@ fn shell_word(s: &str) -> String {
     } else {
         format!("'{}'", s.replace('\'', "'\\''"))
     }
-}
-
-/// Seconds since 1970-01-01T00:00:00Z as "YYYY-MM-DDTHH:MM:SSZ" (proleptic Gregorian).
-pub fn iso_utc(secs: i64) -> String {
-    let (days, rem) = (secs.div_euclid(86_400), secs.rem_euclid(86_400));
-    // Howard Hinnant's civil_from_days.
-    let z = days + 719_468;
-    let era = z.div_euclid(146_097);
-    let doe = z.rem_euclid(146_097);
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let day = doy - (153 * mp + 2) / 5 + 1;
-    let month = if mp < 10 { mp + 3 } else { mp - 9 };
-    let year = yoe + era * 400 + i64::from(month <= 2);
-    format!(
-        "{year:04}-{month:02}-{day:02}T{:02}:{:02}:{:02}Z",
-        rem / 3600,
-        rem % 3600 / 60,
-        rem % 60
-    )
 }
 
 /// Declares `value` as the CF `_FillValue` of `ds` (the placeholder of a missing value), as
