@@ -303,6 +303,11 @@ impl MuscleMass {
         &self.node_mass
     }
 
+    /// How the mass is put on the nodes.
+    pub fn distribution(&self) -> Distribution {
+        self.distribution
+    }
+
     /// The bandwidths (upper, lower) of the Jacobian.
     pub const BANDWIDTHS: (usize, usize) = (3, 4);
 
@@ -613,13 +618,5 @@ impl Model for MuscleMass {
             out[b - 2] = d_l * zd;
             out[b - 1] = d_v * zd;
         }
-    }
-}
-
-/// The distribution in force, for outputs.
-impl MuscleMass {
-    /// How the mass is put on the nodes.
-    pub fn distribution(&self) -> Distribution {
-        self.distribution
     }
 }
