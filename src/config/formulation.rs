@@ -58,6 +58,17 @@ pub trait Formulation: Send + Sync + 'static {
     }
 }
 
+/// The root model's muscle and oscillator from `config`'s sections, for a formulation built
+/// on them ([`LoadedConfig::root_parts`]), its error as a table error.
+pub fn root_of(
+    config: &LoadedConfig,
+) -> Result<crate::model::system::MuscleOscillator, TableError> {
+    config.root_parts().map_err(|e| TableError {
+        key: None,
+        message: e.render(),
+    })
+}
+
 /// Reads a formulation's table of scalar parameters: every key must be one of `params` (or
 /// of `other_keys`, which the formulation reads itself), each value a number (integer or
 /// float) in its parameter's domain. Returns the values in the order of `params`, the

@@ -8,7 +8,7 @@
 //! gamma = 0.15    # l_opt = l0 (1 + gamma (1 - a)); 0 to 1 (default 0.15, Lloyd & Besier 2003)
 //! ```
 
-use crate::config::formulation::{read_params, Formulation, TableError};
+use crate::config::formulation::{read_params, root_of, Formulation, TableError};
 use crate::config::LoadedConfig;
 use crate::model::activation_shift::{ActivationShift, DEFAULT_GAMMA, MAX_GAMMA, NAME, PARAMS};
 use crate::model::{Model, Param};
@@ -36,10 +36,7 @@ impl Formulation for ActivationShiftFormulation {
         config: &LoadedConfig,
     ) -> Result<Box<dyn Model>, TableError> {
         let v = values(table)?;
-        let root = config.root_parts().map_err(|e| TableError {
-            key: None,
-            message: e.render(),
-        })?;
+        let root = root_of(config)?;
         ActivationShift::new(root, v[0])
             .map(|m| Box::new(m) as Box<dyn Model>)
             .ok_or_else(|| {

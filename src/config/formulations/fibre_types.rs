@@ -11,7 +11,7 @@
 //! recruitment = "simultaneous"  # or "orderly" (slow fibres first)
 //! ```
 
-use crate::config::formulation::{read_choice, read_params, Formulation, TableError};
+use crate::config::formulation::{read_choice, read_params, root_of, Formulation, TableError};
 use crate::config::{LoadedConfig, LIMITS};
 use crate::model::fibre_types::{FibreTypes, Recruitment, DEFAULTS, NAME, PARAMS};
 use crate::model::{Model, Param};
@@ -56,10 +56,7 @@ impl Formulation for FibreTypesFormulation {
         config: &LoadedConfig,
     ) -> Result<Box<dyn Model>, TableError> {
         let (v, r) = values(table)?;
-        let root = config.root_parts().map_err(|e| TableError {
-            key: None,
-            message: e.render(),
-        })?;
+        let root = root_of(config)?;
         Ok(Box::new(FibreTypes::new(root, v, r)))
     }
     fn get(&self, table: &toml::Table, p: &Param) -> Option<f64> {

@@ -11,7 +11,7 @@
 //! tau_h = 0.1    # decay time constant at a = 0 (s), in [1e-4, 100]
 //! ```
 
-use crate::config::formulation::{read_params, Formulation, TableError};
+use crate::config::formulation::{read_params, root_of, Formulation, TableError};
 use crate::config::LoadedConfig;
 use crate::model::history::{History, DEFAULT_K_FD, DEFAULT_K_FE, DEFAULT_TAU_H, NAME, PARAMS};
 use crate::model::{Model, Param};
@@ -68,10 +68,7 @@ impl Formulation for HistoryFormulation {
         config: &LoadedConfig,
     ) -> Result<Box<dyn Model>, TableError> {
         let v = values(table)?;
-        let root = config.root_parts().map_err(|e| TableError {
-            key: None,
-            message: e.render(),
-        })?;
+        let root = root_of(config)?;
         History::new(root, v[0], v[1], v[2])
             .map(|m| Box::new(m) as Box<dyn Model>)
             .ok_or_else(|| TableError::at("k_fe", "the coefficients must be finite"))

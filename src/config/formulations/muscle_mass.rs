@@ -11,7 +11,7 @@
 //! distribution = "lumped"    # or "moving_end" (N = 1 only)
 //! ```
 
-use crate::config::formulation::{read_choice, read_params, Formulation, TableError};
+use crate::config::formulation::{read_choice, read_params, root_of, Formulation, TableError};
 use crate::config::LoadedConfig;
 use crate::model::muscle_mass::{ChainError, Distribution, MuscleMass, NAME, PARAMS};
 use crate::model::{Model, Param};
@@ -44,10 +44,7 @@ impl Formulation for MuscleMassFormulation {
         config: &LoadedConfig,
     ) -> Result<Box<dyn Model>, TableError> {
         let (v, d) = values(table)?;
-        let root = config.root_parts().map_err(|e| TableError {
-            key: None,
-            message: e.render(),
-        })?;
+        let root = root_of(config)?;
         MuscleMass::new(root, v[0], v[1], d)
             .map(|m| Box::new(m) as Box<dyn Model>)
             .map_err(|e| {

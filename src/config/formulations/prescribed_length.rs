@@ -20,7 +20,7 @@
 //! A relative path is taken from the config file's directory. `phase` shifts it: lh(t) =
 //! spline(t + phase / f).
 
-use crate::config::formulation::{read_choice, read_params, Formulation, TableError};
+use crate::config::formulation::{read_choice, read_params, root_of, Formulation, TableError};
 use crate::config::LoadedConfig;
 use crate::model::prescribed_length::{
     Drive, PeriodicSpline, PrescribedLength, Waveform, DEFAULTS, NAME, PARAMS,
@@ -189,10 +189,7 @@ impl Formulation for PrescribedLengthFormulation {
         config: &LoadedConfig,
     ) -> Result<Box<dyn Model>, TableError> {
         let d = drive(table, config)?;
-        let root = config.root_parts().map_err(|e| TableError {
-            key: None,
-            message: e.render(),
-        })?;
+        let root = root_of(config)?;
         Ok(Box::new(PrescribedLength::new(root, d)))
     }
     fn get(&self, table: &toml::Table, p: &Param) -> Option<f64> {

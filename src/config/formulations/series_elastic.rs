@@ -11,7 +11,7 @@
 //! damping = 0.1       # beta_T, the tendon damper in F0 per l0 eps0, > 0 (default 0.1)
 //! ```
 
-use crate::config::formulation::{read_params, Formulation, TableError};
+use crate::config::formulation::{read_params, root_of, Formulation, TableError};
 use crate::config::LoadedConfig;
 use crate::model::series_elastic::{SeriesElastic, TendonError, DEFAULTS, NAME, PARAMS};
 use crate::model::{Model, Param};
@@ -60,10 +60,7 @@ impl Formulation for SeriesElasticFormulation {
         config: &LoadedConfig,
     ) -> Result<Box<dyn Model>, TableError> {
         let v = values(table)?;
-        let root = config.root_parts().map_err(|e| TableError {
-            key: None,
-            message: e.render(),
-        })?;
+        let root = root_of(config)?;
         SeriesElastic::new(root, v[0], v[1], v[2])
             .map(|m| Box::new(m) as Box<dyn Model>)
             .map_err(|e| match e {
