@@ -339,6 +339,21 @@ impl MuscleCurves {
         &self.passive_force_length
     }
 
+    /// The distinct lengths lh where the active or the passive curve breaks (the active
+    /// curve's first), each with the name of the first curve that breaks there: one root
+    /// function per length, however many curves break at it.
+    pub fn length_breakpoints(&self) -> Vec<(f64, &str)> {
+        let mut out: Vec<(f64, &str)> = Vec::new();
+        for curve in [&self.active_force_length, &self.passive_force_length] {
+            for b in curve.breakpoints() {
+                if !out.iter().any(|(c, _)| *c == b) {
+                    out.push((b, curve.name()));
+                }
+            }
+        }
+        out
+    }
+
     /// The curve of the given kind.
     pub fn get(&self, kind: CurveKind) -> &CompositeCurve {
         match kind {

@@ -173,14 +173,7 @@ impl FibreTypes {
             rs[2],
         ];
         let c = &root.muscle.curves;
-        let mut lh_breaks = Vec::new();
-        for curve in [c.active_force_length(), c.passive_force_length()] {
-            for b in curve.breakpoints() {
-                if !lh_breaks.contains(&b) {
-                    lh_breaks.push(b);
-                }
-            }
-        }
+        let lh_breaks: Vec<f64> = c.length_breakpoints().iter().map(|(b, _)| *b).collect();
         let mut vh_breaks = c.force_velocity().breakpoints();
         let vhf_breaks: Vec<f64> = vh_breaks.iter().copied().filter(|b| *b != 0.0).collect();
         let mut roots: Vec<RootSpec> = lh_breaks

@@ -195,6 +195,35 @@ impl Muscle {
         }
     }
 
+    /// Its three curves as outputs describe them (name, what x and y are).
+    pub fn curve_infos(&self) -> Vec<super::CurveInfo<'_>> {
+        use super::curves::CurveKind;
+        CurveKind::ALL
+            .into_iter()
+            .map(|kind| {
+                let (x_long_name, y_long_name) = match kind {
+                    CurveKind::ForceVelocity => {
+                        ("normalised muscle velocity vh", "force-velocity factor FV")
+                    }
+                    CurveKind::ActiveForceLength => (
+                        "normalised muscle length lh",
+                        "active force-length factor FA",
+                    ),
+                    CurveKind::PassiveForceLength => (
+                        "normalised muscle length lh",
+                        "passive force-length factor FP",
+                    ),
+                };
+                super::CurveInfo {
+                    name: kind.name(),
+                    x_long_name,
+                    y_long_name,
+                    curve: self.curves.get(kind),
+                }
+            })
+            .collect()
+    }
+
     /// Force at activation a, length l_m (m) and velocity v_m (m/s, shortening < 0).
     #[inline]
     pub fn force(&self, a: f64, l_m: f64, v_m: f64) -> ForceParts {

@@ -236,15 +236,8 @@ impl MuscleMass {
                 states.push(sv);
             }
         }
-        let mut lh_breaks = Vec::new();
         let c = &root.muscle.curves;
-        for curve in [c.active_force_length(), c.passive_force_length()] {
-            for b in curve.breakpoints() {
-                if !lh_breaks.contains(&b) {
-                    lh_breaks.push(b);
-                }
-            }
-        }
+        let lh_breaks: Vec<f64> = c.length_breakpoints().iter().map(|(b, _)| *b).collect();
         let vh_breaks: Vec<f64> = c.force_velocity().breakpoints();
         // One segment: the root model's root functions (its kinks and its turns). More: only
         // the whole muscle's turns. The segments' kinks are stepped through under error
@@ -517,11 +510,8 @@ impl Model for MuscleMass {
     }
 
     fn work_loop(&self) -> WorkLoopAxes {
-        WorkLoopAxes {
-            length: 8,
-            velocity: 9,
-            force: 10,
-        }
+        // lh, vh, F_norm at the root model's indices.
+        self.root.work_loop()
     }
 
     fn name(&self) -> &'static str {

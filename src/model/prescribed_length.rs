@@ -375,22 +375,15 @@ impl PrescribedLength {
     /// The muscle of `root` (its oscillator is not used) under `drive`.
     pub fn new(root: MuscleOscillator, drive: Drive) -> Self {
         let muscle = root.muscle;
-        let mut roots = Vec::new();
-        let mut lh_breaks = Vec::new();
-        for curve in [
-            muscle.curves.active_force_length(),
-            muscle.curves.passive_force_length(),
-        ] {
-            for c in curve.breakpoints() {
-                if !lh_breaks.contains(&c) {
-                    lh_breaks.push(c);
-                    roots.push(RootSpec {
-                        name: format!("lh = {c} ({})", curve.name()),
-                        turn: false,
-                    });
-                }
-            }
-        }
+        let lengths = muscle.curves.length_breakpoints();
+        let lh_breaks: Vec<f64> = lengths.iter().map(|(c, _)| *c).collect();
+        let mut roots: Vec<RootSpec> = lengths
+            .iter()
+            .map(|(c, curve)| RootSpec {
+                name: format!("lh = {c} ({curve})"),
+                turn: false,
+            })
+            .collect();
         let mut vh_breaks = Vec::new();
         if !matches!(drive.waveform, Waveform::Sawtooth { .. }) {
             for c in muscle.curves.force_velocity().breakpoints() {
@@ -612,32 +605,7 @@ impl Model for PrescribedLength {
         out
     }
     fn curves(&self) -> Vec<CurveInfo<'_>> {
-        // The root model's curves: the same muscle.
-        use super::curves::CurveKind;
-        CurveKind::ALL
-            .into_iter()
-            .map(|kind| {
-                let (x_long_name, y_long_name) = match kind {
-                    CurveKind::ForceVelocity => {
-                        ("normalised muscle velocity vh", "force-velocity factor FV")
-                    }
-                    CurveKind::ActiveForceLength => (
-                        "normalised muscle length lh",
-                        "active force-length factor FA",
-                    ),
-                    CurveKind::PassiveForceLength => (
-                        "normalised muscle length lh",
-                        "passive force-length factor FP",
-                    ),
-                };
-                CurveInfo {
-                    name: kind.name(),
-                    x_long_name,
-                    y_long_name,
-                    curve: self.muscle.curves.get(kind),
-                }
-            })
-            .collect()
+        self.muscle.curve_infos()
     }
     fn clock_states(&self) -> &[usize] {
         &[1, 2]

@@ -265,19 +265,15 @@ impl SeriesElastic {
             sv("x", "m", "oscillator position", g.l0),
             sv("xdot", "m s-1", "oscillator velocity", g.v_scale),
         ];
-        let mut roots = Vec::new();
-        let mut lh_breaks = Vec::new();
-        for curve in [c.active_force_length(), c.passive_force_length()] {
-            for b in curve.breakpoints() {
-                if !lh_breaks.contains(&b) {
-                    lh_breaks.push(b);
-                    roots.push(RootSpec {
-                        name: format!("lh = {b} ({}, fibre)", curve.name()),
-                        turn: false,
-                    });
-                }
-            }
-        }
+        let lengths = c.length_breakpoints();
+        let lh_breaks: Vec<f64> = lengths.iter().map(|(b, _)| *b).collect();
+        let mut roots: Vec<RootSpec> = lengths
+            .iter()
+            .map(|(b, curve)| RootSpec {
+                name: format!("lh = {b} ({curve}, fibre)"),
+                turn: false,
+            })
+            .collect();
         let vh_breaks = c.force_velocity().breakpoints();
         for b in &vh_breaks {
             roots.push(RootSpec {

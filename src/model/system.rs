@@ -8,7 +8,6 @@
 //! dW/dt    = F_m xdot
 //! ```
 
-use super::curves::CurveKind;
 use super::muscle::{Muscle, MUSCLE_PARAMS};
 use super::oscillator::{Oscillator, OSCILLATOR_PARAMS};
 use super::param::Param;
@@ -170,23 +169,15 @@ impl MuscleOscillator {
                 scale: g.v_scale,
             },
         ];
-        let mut roots = Vec::new();
-        let mut lh_breaks = Vec::new();
-        for curve in [
-            muscle.curves.active_force_length(),
-            muscle.curves.passive_force_length(),
-        ] {
-            for c in curve.breakpoints() {
-                // One root function per distinct length, however many curves break there.
-                if !lh_breaks.contains(&c) {
-                    lh_breaks.push(c);
-                    roots.push(RootSpec {
-                        name: format!("lh = {c} ({})", curve.name()),
-                        turn: false,
-                    });
-                }
-            }
-        }
+        let lengths = muscle.curves.length_breakpoints();
+        let lh_breaks: Vec<f64> = lengths.iter().map(|(c, _)| *c).collect();
+        let mut roots: Vec<RootSpec> = lengths
+            .iter()
+            .map(|(c, curve)| RootSpec {
+                name: format!("lh = {c} ({curve})"),
+                turn: false,
+            })
+            .collect();
         let mut vh_breaks = Vec::new();
         for c in muscle.curves.force_velocity().breakpoints() {
             vh_breaks.push(c);
@@ -379,30 +370,7 @@ impl Model for MuscleOscillator {
     }
 
     fn curves(&self) -> Vec<CurveInfo<'_>> {
-        CurveKind::ALL
-            .into_iter()
-            .map(|kind| {
-                let (x_long_name, y_long_name) = match kind {
-                    CurveKind::ForceVelocity => {
-                        ("normalised muscle velocity vh", "force-velocity factor FV")
-                    }
-                    CurveKind::ActiveForceLength => (
-                        "normalised muscle length lh",
-                        "active force-length factor FA",
-                    ),
-                    CurveKind::PassiveForceLength => (
-                        "normalised muscle length lh",
-                        "passive force-length factor FP",
-                    ),
-                };
-                CurveInfo {
-                    name: kind.name(),
-                    x_long_name,
-                    y_long_name,
-                    curve: self.muscle.curves.get(kind),
-                }
-            })
-            .collect()
+        self.muscle.curve_infos()
     }
 
     fn sensitivity_params(&self) -> &[Param] {
