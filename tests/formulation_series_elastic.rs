@@ -6,13 +6,11 @@
 
 mod common;
 
-use nalgebra::DMatrix;
 use std::io::Write;
 use std::process::{Command, Stdio};
 use workloop::config::LoadedConfig;
 use workloop::model::series_elastic::{POWER_CE, POWER_DAMPER, POWER_PE, POWER_TENDON};
 use workloop::model::{Model, Param, Quantity, RootSpec, StateVar, WorkLoopAxes};
-use workloop::sim::gradient::gradient;
 use workloop::sim::shooting::{shoot, ShootingOptions};
 use workloop::sim::{simulate, RunResult};
 
@@ -295,31 +293,9 @@ fn jacobian_matches_central_differences() {
         (vec![0.2, 0.93 * l0, y0[2] + 0.02 * l0, 0.5 * l0], 0.0),
         (vec![0.05, 1.2 * l0, y0[2] - 0.25 * l0, 0.3 * l0], 0.0),
     ] {
-        let mut jac = DMatrix::<f64>::zeros(n, n);
-        model.jacobian(&y, u, &mut jac.as_view_mut());
-        let mut fd = DMatrix::<f64>::zeros(n, n);
-        for j in 0..n {
-            let h = 1e-6 * model.states()[j].scale;
-            let (mut yp, mut ym) = (y.clone(), y.clone());
-            yp[j] += h;
-            ym[j] -= h;
-            let (mut fp, mut fm) = (vec![0.0; n], vec![0.0; n]);
-            model.rhs(&yp, u, &mut fp);
-            model.rhs(&ym, u, &mut fm);
-            for i in 0..n {
-                fd[(i, j)] = (fp[i] - fm[i]) / (2.0 * h);
-            }
-        }
-        // Row by row: the rows have different units.
-        for i in 0..n {
-            let scale = fd.row(i).amax().max(1e-30);
-            let err = (jac.row(i) - fd.row(i)).amax();
-            assert!(
-                err < 1e-6 * scale,
-                "{y:?} row {i}: |J - FD| = {err:e} of {scale:e}"
-            );
-        }
-        // d(power)/dy too.
+        // Row by row (the rows have different units), and d(power)/dy by the helper's rule.
+        common::formulation::check_jacobian(&*model, &y, u, 1e-6);
+        // d(power)/dy, also to 1e-6 of max(|FD|, 1e-3 F0 l0).
         let mut dp = vec![0.0; n];
         model.d_power_dy(&y, u, &mut dp);
         for j in 0..n {
@@ -338,64 +314,26 @@ fn jacobian_matches_central_differences() {
 }
 
 /// dP*/d(c1, c2, c3, f_d) from the sensitivities against central differences of P* from
-/// Newton-converged orbits.
+/// Newton-converged orbits (shooting to 1e-11).
 #[test]
 fn gradient_matches_central_differences() {
-    let base = [
-        "scaling.lambda=50",
-        "oscillator.c3=0.2",
-        "solver.rtol=1e-10",
-        "solver.atol=1e-10",
-    ];
-    let converged = |extra: &[String]| {
-        let mut sets: Vec<&str> = base.to_vec();
-        sets.extend(extra.iter().map(|s| s.as_str()));
-        let lc = load(&sets);
-        let model = lc.build_model().unwrap();
-        let settings = lc.settings(&*model);
-        let r = simulate(&*model, &settings).unwrap();
-        let sh = shoot(
-            &*model,
-            &settings,
-            &r.last().state_start,
-            &ShootingOptions::new(1e-11),
-        );
-        assert!(sh.converged());
-        (lc, model, settings, sh.state)
-    };
-    let (lc, model, settings, y_star) = converged(&[]);
-    let g = gradient(&*model, &settings, &y_star, &lc.param_sens(&*model)).unwrap();
-    let mut checked = 0;
-    for (k, p) in g.params.iter().enumerate() {
-        if !["c1", "c2", "c3", "f_d"].contains(&p.name) {
-            continue;
-        }
-        let v = lc.get(p).unwrap();
-        let h = 1e-4 * v.abs().max(0.1);
-        let at = |x: f64| {
-            let (_, model, settings, y) = converged(&[format!("{}={x:e}", p.key)]);
-            gradient(&*model, &settings, &y, &Default::default())
-                .unwrap()
-                .p_star
-        };
-        let fd = (at(v + h) - at(v - h)) / (2.0 * h);
-        let scale = g.p_star / v.abs().max(0.1);
-        eprintln!("dP*/d{}: {} vs {fd}", p.name, g.d_p_star[k]);
-        assert!(
-            (g.d_p_star[k] - fd).abs() < 1e-4 * scale,
-            "{}: {} vs {fd}",
-            p.name,
-            g.d_p_star[k]
-        );
-        checked += 1;
-    }
-    assert_eq!(checked, 4);
+    common::formulation::check_gradient_with(
+        &[
+            "model.formulation=series_elastic",
+            "scaling.lambda=50",
+            "oscillator.c3=0.2",
+            "solver.rtol=1e-10",
+            "solver.atol=1e-10",
+        ],
+        1e-11,
+        1e-4,
+        1e-4,
+    );
 }
 
 /// Each bad value of the table: exit 2, one line naming the key and what is allowed.
 #[test]
 fn bad_tables_are_one_line_errors() {
-    let dir = tempfile::tempdir().unwrap();
     let cases: [(&str, &str); 8] = [
         ("slack_ratio = 0", "model.series_elastic.slack_ratio"),
         ("slack_ratio = -1", "model.series_elastic.slack_ratio"),
@@ -407,17 +345,7 @@ fn bad_tables_are_one_line_errors() {
         ("kt = 35", "did you mean `k_t`"),
     ];
     for (table, expect) in cases {
-        let path = dir.path().join("c.toml");
-        std::fs::write(
-            &path,
-            format!("[model]\nformulation = \"series_elastic\"\n[model.series_elastic]\n{table}\n"),
-        )
-        .unwrap();
-        let out = common::run(dir.path(), &["simulate", path.to_str().unwrap()]);
-        let err = common::text(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "{table}: {err}");
-        assert_eq!(err.trim_end().lines().count(), 1, "{table}: {err}");
-        assert!(err.contains(expect), "{table}: {err}");
+        let err = common::formulation::check_table_error("series_elastic", table, expect);
         assert!(
             err.contains("> 0") || err.contains("expected one of"),
             "{table}: {err}"

@@ -79,8 +79,9 @@ pub mod formulation {
     use workloop::sim::simulate;
 
     /// The dense Jacobian at (y, u) against central differences of the right-hand side (step
-    /// 1e-6 of each state's scale): the largest difference must be below `tol` times the
-    /// largest entry. Returns the dense Jacobian.
+    /// 1e-6 of each state's scale), row by row (the rows have different units): each row's
+    /// largest difference must be below `tol` times that row's largest entry. Returns the
+    /// dense Jacobian.
     pub fn check_jacobian(model: &dyn Model, y: &[f64], u: f64, tol: f64) -> DMatrix<f64> {
         let n = model.states().len();
         let mut dense = DMatrix::<f64>::zeros(n, n);
@@ -98,9 +99,14 @@ pub mod formulation {
                 fd[(i, j)] = (fp[i] - fm[i]) / (2.0 * h);
             }
         }
-        let scale = fd.amax();
-        let worst = (&dense - &fd).amax();
-        assert!(worst < tol * scale, "max |J - FD| = {worst:e} of {scale:e}");
+        for i in 0..n {
+            let scale = fd.row(i).amax().max(1e-30);
+            let worst = (dense.row(i) - fd.row(i)).amax();
+            assert!(
+                worst < tol * scale,
+                "{y:?} row {i}: |J - FD| = {worst:e} of {scale:e}"
+            );
+        }
         // d(power)/dy too: the gradient's work term.
         let mut dp = vec![0.0; n];
         model.d_power_dy(y, u, &mut dp);
@@ -176,8 +182,8 @@ pub mod formulation {
     }
 
     /// Writes `[model] formulation = NAME` with `table` as `[model.NAME]` and runs
-    /// `simulate`: exit 2 and one line on stderr that contains `expect`.
-    pub fn check_table_error(name: &str, table: &str, expect: &str) {
+    /// `simulate`: exit 2 and one line on stderr that contains `expect`. Returns that line.
+    pub fn check_table_error(name: &str, table: &str, expect: &str) -> String {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("c.toml");
         std::fs::write(
@@ -191,5 +197,6 @@ pub mod formulation {
         assert_eq!(err.trim_end().lines().count(), 1, "{table}: {err}");
         assert!(err.contains(expect), "{table}: {err}");
         assert!(out.stdout.is_empty(), "{table}: output on stdout");
+        err
     }
 }
