@@ -485,7 +485,7 @@ print(json.dumps({
   "work_units": c["work"].attrs["units"],
   "work_dims": dims(c["work"]),
   "cycle_class": c["cycle"].attrs["CLASS"].decode(),
-  "n": int(s["time"].shape[0]),
+  "n": int(s["t"].shape[0]),
   "length_units": s["length"].attrs["units"],
   "length_max": float(s["length"][()].max()),
   "force_dims": dims(s["force"]),
@@ -506,7 +506,7 @@ print(json.dumps({
     assert_eq!(h["input_units"], "time=s length=mm force=mN");
     assert_eq!(h["work_units"], "J");
     assert_eq!(h["work_dims"], serde_json::json!(["/cycles/cycle"]));
-    assert_eq!(h["force_dims"], serde_json::json!(["/series/time"]));
+    assert_eq!(h["force_dims"], serde_json::json!(["/series/t"]));
     assert_eq!(h["cycle_class"], "DIMENSION_SCALE");
     assert_eq!(h["n"], 1001);
     assert_eq!(h["length_units"], "m");

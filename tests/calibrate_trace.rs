@@ -199,7 +199,7 @@ fn the_cli_fits_a_trace_and_writes_it() {
         .arg("-c")
         .arg(
             "import h5py,sys\ng=h5py.File(sys.argv[1],'r')['traces/trace_0']\n\
-             print(g['time'].shape[0] == g['model'].shape[0] == g['measured'].shape[0], \
+             print(g['t'].shape[0] == g['model'].shape[0] == g['measured'].shape[0], \
              g['model'].attrs['units'].decode() if isinstance(g['model'].attrs['units'], bytes) else g['model'].attrs['units'], \
              round(float(g.attrs['r_squared']), 9))",
         )

@@ -4,12 +4,10 @@
 //! only the root group). Needs the checker's venv that `scripts/install-deps` makes
 //! (`$WORKLOOP_CF_VENV`, default `~/.cache/workloop/cf-checker`).
 //!
+//! No group has an error. Time is the coordinate `t` (elapsed s): a dimension named `time`
+//! is taken by the checker for a calendar axis (§5.1), which needs units "s since <epoch>"
+//! (§4.4), and an invented epoch would make xarray decode elapsed seconds as dates.
 //! What remains, asserted exactly so that anything new fails:
-//! - one error per group with a `time` dimension, §5.1: the checker takes a dimension named
-//!   `time` for a calendar time axis and wants `standard_name = "time"`, which in turn needs
-//!   units "<unit> since <epoch>" (§4.4); our `time` is elapsed simulation time in s (CF
-//!   needs "since" only for a time coordinate, which a variable in "s" is not, and a
-//!   reference date would make xarray decode it to dates);
 //! - warnings (§2.3) for the dotted config-key names of a sweep's varied keys
 //!   (`excitation.u_max`) and optimize's parameters (`oscillator.c1`, also as global
 //!   attributes), which are kept because they are what `--set` takes.
@@ -81,7 +79,7 @@ fn check(file: &Path) -> Vec<(String, Vec<String>, Vec<String>)> {
         .collect()
 }
 
-/// The groups of `file` with a `time` dimension (h5py, independent of the checker).
+/// The groups of `file` with a time dimension `t` (h5py, independent of the checker).
 fn time_groups(file: &Path) -> BTreeSet<String> {
     let o = Command::new("/usr/bin/python3")
         .arg("-c")
@@ -89,7 +87,7 @@ fn time_groups(file: &Path) -> BTreeSet<String> {
             "import h5py, sys\n\
              out = []\n\
              def visit(name, obj):\n\
-             \x20   if isinstance(obj, h5py.Dataset) and name.split('/')[-1] == 'time' and obj.attrs.get('CLASS') == b'DIMENSION_SCALE':\n\
+             \x20   if isinstance(obj, h5py.Dataset) and name.split('/')[-1] == 't' and obj.attrs.get('CLASS') == b'DIMENSION_SCALE':\n\
              \x20       out.append('/' + name.rsplit('/', 1)[0] if '/' in name else '/')\n\
              h5py.File(sys.argv[1], 'r').visititems(visit)\n\
              print('\\n'.join(out))",
@@ -105,13 +103,10 @@ fn time_groups(file: &Path) -> BTreeSet<String> {
         .collect()
 }
 
-const TIME_ERROR: &str = "§5.1 Independent Latitude, Longitude, Vertical, and Time Axes: Coordinate variable 'time' should have standard_name='time', found: 'None'";
-
-/// Every group of every output kind: no error but the `time` heuristic's (once in each group
-/// with a `time` dimension, nowhere else), no warning but §2.3 on dotted config keys, and at
-/// least the groups each layout has.
+/// Every group of every output kind: no error, no warning but §2.3 on dotted config keys, at
+/// least the groups each layout has, and the time series among them.
 #[test]
-fn every_output_kind_passes_cf_1_11_but_for_the_stated_exceptions() {
+fn every_output_kind_passes_cf_1_11_but_for_the_stated_warnings() {
     // Fails at once, naming the fix, when the checker is not installed.
     venv_python();
     let d = tempfile::tempdir().unwrap();
@@ -175,31 +170,31 @@ fn every_output_kind_passes_cf_1_11_but_for_the_stated_exceptions() {
             "cal",
         ],
     );
-    for (f, min_groups) in [
-        ("cal/calibrate.h5", 4),
-        ("run.h5", 8),
-        ("sweep.h5", 18),
-        ("ref.h5", 3),
-        ("t3/table3.h5", 145),
-        ("opt/optimize.h5", 2),
+    // (file, groups at least, how many groups lie along a time dimension `t`)
+    for (f, min_groups, time_series) in [
+        ("cal/calibrate.h5", 4, 1),
+        ("run.h5", 8, 1),
+        ("sweep.h5", 18, 0),
+        ("ref.h5", 3, 1),
+        ("t3/table3.h5", 145, 32),
+        ("opt/optimize.h5", 2, 0),
     ] {
         let path = dir.join(f);
         let report = check(&path);
-        let with_time = time_groups(&path);
         assert!(report.len() >= min_groups, "{f}: {} groups", report.len());
-        let mut seen_time = BTreeSet::new();
+        let with_time = time_groups(&path);
+        assert_eq!(
+            with_time.len(),
+            time_series,
+            "{f}: the groups with a time dimension: {with_time:?}"
+        );
+        let checked: BTreeSet<&String> = report.iter().map(|(g, _, _)| g).collect();
+        assert!(
+            with_time.iter().all(|g| checked.contains(g)),
+            "{f}: a time series group was not checked"
+        );
         for (g, errors, warnings) in &report {
-            let distinct: BTreeSet<&String> = errors.iter().collect();
-            if with_time.contains(g) {
-                assert_eq!(
-                    distinct.into_iter().collect::<Vec<_>>(),
-                    [TIME_ERROR],
-                    "{f}: {g}"
-                );
-                seen_time.insert(g.clone());
-            } else {
-                assert!(errors.is_empty(), "{f}: {g}: {errors:?}");
-            }
+            assert!(errors.is_empty(), "{f}: {g}: {errors:?}");
             for w in warnings {
                 // "§2.3 Naming Conventions: <variable|dimension|global attribute> NAME should
                 // begin with a letter ...": NAME is a dotted config key.
@@ -214,12 +209,8 @@ fn every_output_kind_passes_cf_1_11_but_for_the_stated_exceptions() {
                 assert!(dotted, "{f}: {g}: warning {w}");
             }
         }
-        assert_eq!(
-            seen_time, with_time,
-            "{f}: the groups with a time dimension"
-        );
         eprintln!(
-            "{f}: {} groups, {} with the time heuristic's error",
+            "{f}: {} groups, {} along t, no error",
             report.len(),
             with_time.len()
         );
@@ -243,5 +234,25 @@ fn every_output_kind_passes_cf_1_11_but_for_the_stated_exceptions() {
         cycles.1.iter().any(|e| e.contains("furlongs per bogus")),
         "{:?}",
         cycles.1
+    );
+
+    // Nor blind to time: `t` with standard_name "time" becomes a calendar axis, whose units
+    // "s" lack the "since <epoch>" it then needs (§4.4).
+    std::fs::copy(dir.join("run.h5"), &bad).unwrap();
+    let o = Command::new("/usr/bin/python3")
+        .args([
+            "-c",
+            "import h5py, sys\nh5py.File(sys.argv[1], 'r+')['steady_cycle/t'].attrs['standard_name'] = 'time'",
+        ])
+        .arg(&bad)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let report = check(&bad);
+    let steady = report.iter().find(|(g, ..)| g == "/steady_cycle").unwrap();
+    assert!(
+        steady.1.iter().any(|e| e.starts_with("§4.4")),
+        "{:?}",
+        steady.1
     );
 }

@@ -373,9 +373,9 @@ with h5py.File("sweep.h5", "r") as f:
     for i, n in enumerate(names):
         grp = f["series"][n]
         assert grp["run"][()] == i
-        assert np.array_equal(series.time.values[i], grp["time"][()])
+        assert np.array_equal(series.t.values[i], grp["t"][()])
 fr = series["excitation.frequency"]
-phase = series.time * fr - series.cycle
+phase = series.t * fr - series.cycle
 err_phase = float(abs(phase - series.phase).max())
 assert err_phase < 1e-9, err_phase
 w = (series.power.mean("phase") / fr).values
@@ -391,7 +391,7 @@ assert g["muscle.strain_rate_max"].dims == ("f_eps0",) and "muscle.strain_rate_m
 flat = g.F_norm.values.reshape(16, 200)
 for i in range(16):
     assert np.array_equal(flat[i], series.F_norm.sel(run=i).values), i
-assert np.array_equal(g.time.values.reshape(16, 200), series.time.values)
+assert np.array_equal(g.t.values.reshape(16, 200), series.t.values)
 print(err_phase, err_w)
 "#,
         dir = d.path().display().to_string()

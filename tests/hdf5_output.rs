@@ -143,8 +143,8 @@ with h5py.File(path, "r") as f:
     out["F_m_shape"] = list(ds.shape)
     out["F_m_hex"] = ds[()].astype("<f8").tobytes().hex()
     out["F_m_units"] = ds.attrs["units"]
-    out["time_units"] = f["steady_cycle/time"].attrs["units"]
-    out["time_hex"] = f["steady_cycle/time"][()].astype("<f8").tobytes().hex()
+    out["time_units"] = f["steady_cycle/t"].attrs["units"]
+    out["time_hex"] = f["steady_cycle/t"][()].astype("<f8").tobytes().hex()
     out["groups"] = sorted(k for k in f.keys())
     bad = []
     def visit(name, obj):
@@ -306,7 +306,7 @@ fn h5dump_shows_the_layout() {
             "h5dump shows no group {g}:\n{text}"
         );
     }
-    for d in ["F_m", "time", "p_star", "kind", "point"] {
+    for d in ["F_m", "t", "p_star", "kind", "point"] {
         assert!(
             text.contains(&format!("DATASET \"{d}\"")),
             "h5dump shows no dataset {d}"
@@ -325,9 +325,9 @@ fn h5dump_shows_the_layout() {
             "h5dump shows no attribute {a}"
         );
     }
-    // The header dump has no attribute values: ask for the one that makes `time` a dimension.
+    // The header dump has no attribute values: ask for the one that makes `t` a dimension.
     let out = reader("h5dump")
-        .args(["-a", "/steady_cycle/time/CLASS"])
+        .args(["-a", "/steady_cycle/t/CLASS"])
         .arg(&path)
         .output()
         .unwrap();
@@ -564,27 +564,27 @@ fn xarray_opens_every_group_with_named_dimensions() {
     let steady = dims_of(&rep, "steady_cycle");
     assert_eq!(
         steady.keys().cloned().collect::<BTreeSet<_>>(),
-        set(&["time"])
+        set(&["t"])
     );
-    assert_eq!(steady["time"], r.result.steady_series.len() as u64);
+    assert_eq!(steady["t"], r.result.steady_series.len() as u64);
     let f_m = &rep["groups"]["steady_cycle"]["vars"]["F_m"];
     assert_eq!(f_m["units"], "N");
-    assert_eq!(f_m["dims"], serde_json::json!(["time"]));
+    assert_eq!(f_m["dims"], serde_json::json!(["t"]));
     assert_eq!(f_m["dtype"], "float64");
     let vars = rep["groups"]["steady_cycle"]["vars"].as_object().unwrap();
     for q in &r.result.steady_series.quantities {
         assert_eq!(vars[q.name]["units"], q.units, "{}", q.name);
         assert_eq!(vars[q.name]["long_name"], q.long_name, "{}", q.name);
     }
-    assert!(vars.contains_key("u") && vars.contains_key("cycle") && vars.contains_key("time"));
+    assert!(vars.contains_key("u") && vars.contains_key("cycle") && vars.contains_key("t"));
 
     let whole = dims_of(&rep, "whole_run");
     assert_eq!(
         whole.keys().cloned().collect::<BTreeSet<_>>(),
-        set(&["time"])
+        set(&["t"])
     );
     assert_eq!(
-        whole["time"],
+        whole["t"],
         r.result.whole_run.as_ref().unwrap().len() as u64
     );
 
@@ -674,7 +674,7 @@ fn netcdf_c_reads_every_group() {
         }
         assert_eq!(
             dims_of(&rep, "steady_cycle"),
-            BTreeMap::from([("time".into(), 40)]),
+            BTreeMap::from([("t".into(), 40)]),
             "{name}"
         );
         let n_turns: usize = result.cycles.iter().map(|c| c.turns.len()).sum();
@@ -935,6 +935,6 @@ fn the_readme_xarray_snippet_runs_as_written() {
             ("matplotlib", "python3-matplotlib"),
         ],
     );
-    assert_eq!(rep["coords"], serde_json::json!(["lh", "time", "vh"]));
+    assert_eq!(rep["coords"], serde_json::json!(["lh", "t", "vh"]));
     assert_eq!(rep["conventions"], "CF-1.11");
 }

@@ -367,7 +367,7 @@ const INDEPENDENT_ERRORS: &str = r#"
 import sys, json, h5py, numpy as np
 ref = h5py.File(sys.argv[1], "r")["series"]
 names = ref.attrs["names"].split()
-t_ref = ref["time"][...]
+t_ref = ref["t"][...]
 f = h5py.File(sys.argv[2], "r")
 if "whole_run" in f:
     g = f["whole_run"]
@@ -376,7 +376,7 @@ if "whole_run" in f:
 else:
     g = f["series"]
     cols = {n: g[n][...] for n in names}
-t_o = g["time"][...]
+t_o = g["t"][...]
 idx = np.array([int(np.argmin(np.abs(t_o - t))) for t in t_ref])
 assert np.max(np.abs(t_o[idx] - t_ref)) < 1e-9
 out = []

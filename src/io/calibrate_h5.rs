@@ -10,7 +10,7 @@
 //! /parameters        parameter(parameter) i64 scale; key (str), value, start, searched
 //!                      (the global search's best), lo, hi, std_error (NaN: not available)
 //! /traces/trace_<k>  (a trace target's fit) attributes condition, file, r_squared,
-//!                      rms_error (N); time(time) s scale; measured, model (N)
+//!                      rms_error (N); t(t) s scale; measured, model (N)
 //! /identifiability   component(component) i64 scale: singular_value(component) of the
 //!                      log-scaled weighted Jacobian, largest first; direction(component,
 //!                      parameter): the right singular vectors as rows; unidentifiable
@@ -19,7 +19,7 @@
 
 use super::h5::{
     attach, context, create_file, dimension, group, index_vec, num_attr, provenance_attrs,
-    str_attr, str_variable, variable,
+    str_attr, str_variable, variable, TIME,
 };
 use crate::error::Error;
 use crate::fit::calibrate::{Calibration, Targets};
@@ -204,7 +204,7 @@ pub fn write_calibration(
             str_attr(&g, "file", &tr.file)?;
             num_attr(&g, "r_squared", tf.r_squared)?;
             num_attr(&g, "rms_error", tf.rms_error)?;
-            let tdim = dimension(&g, "time", &tr.t, "s", "time of the recording")?;
+            let tdim = dimension(&g, TIME, &tr.t, "s", "time of the recording")?;
             variable(&g, &tdim, "measured", &tr.force, "N", "measured force")?;
             variable(
                 &g,

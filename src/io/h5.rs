@@ -17,6 +17,20 @@ pub type H5Result<T> = hdf5::Result<T>;
 /// The paper the model comes from, as stored in the root attribute `model`.
 pub const MODEL_REFERENCE: &str = "Ross, Nigam & Wakeling 2018, PLoS Comput Biol 14(4): e1006123";
 
+/// The name of every time coordinate and variable (elapsed time in s, the paper's t). Not
+/// `time`: CF checkers take a dimension named `time` for a calendar axis, which needs units
+/// "s since <epoch>", and an invented epoch would make xarray decode elapsed seconds as dates.
+pub const TIME: &str = "t";
+
+/// The names a time column may have in a file workloop reads: [`TIME`], and `time`, which
+/// earlier workloop files and many other tools use.
+pub const TIME_NAMES: [&str; 2] = [TIME, "time"];
+
+/// The name of group `g`'s time column, the first of [`TIME_NAMES`] it holds.
+pub fn time_name(g: &Group) -> Option<&'static str> {
+    TIME_NAMES.into_iter().find(|n| g.link_exists(n))
+}
+
 /// The HDF5 library's version, "major.minor.release".
 pub fn library_version() -> String {
     let (major, minor, release) = hdf5::library_version();

@@ -24,7 +24,7 @@
 //!                   a CF auxiliary coordinate of the others), value(state), error(state),
 //!                   digits(state) i64; attribute names (str, space separated, e.g. "a x xdot")
 //! /series           the run from the initial state at the user's times, from dense output:
-//!                   time(time) s (dimension scale); <s>(time) for every state s (a, x, xdot)
+//!                   t(t) s (dimension scale); <s>(t) for every state s (a, x, xdot)
 //!                   with units, long_name, and attributes error (f64, the bound over all
 //!                   times), digits (i64, relative to the largest |value|), converged (u8);
 //!                   attribute names (str) on the group: the state names in order
@@ -32,7 +32,7 @@
 
 use super::h5::{
     array_attr, create_file, dimension, flag, group, num_attr, provenance_attrs, read_error,
-    read_f64_column, str_attr, str_variable, variable,
+    read_f64_column, str_attr, str_variable, time_name, variable, TIME,
 };
 use crate::config::LoadedConfig;
 use crate::error::Error;
@@ -157,7 +157,7 @@ fn write_all(
 
     let g = group(file, "series")?;
     str_attr(&g, "names", &names.join(" "))?;
-    let dim = dimension(&g, "time", &r.times, "s", "time from the initial state")?;
+    let dim = dimension(&g, TIME, &r.times, "s", "time from the initial state")?;
     let tight = r
         .rk8_rungs
         .last()
@@ -212,7 +212,7 @@ pub fn read_reference(path: &Path) -> Result<StateSeries, Error> {
         .map(|s| s.as_str().to_string())
         .map_err(&e)?;
     let t: Vec<f64> = g
-        .dataset("time")
+        .dataset(time_name(&g).unwrap_or(TIME))
         .and_then(|d| read_f64_column(&d, None))
         .map_err(&e)?;
     let n = t.len();
@@ -243,12 +243,11 @@ pub fn read_other_h5(path: &Path, wanted: &[String]) -> Result<StateSeries, Erro
     super::guard::check(path, super::guard::Kind::Other, wanted)?;
     let e = |err: hdf5::Error| read_error(path, "", err);
     let file = hdf5::File::open(path).map_err(e)?;
-    let has_time = |g: &hdf5::Group| ["t", "time"].into_iter().find(|n| g.link_exists(n));
     let mut chosen = None;
     for name in ["series", "whole_run", "steady_cycle"] {
         if file.link_exists(name) {
             if let Ok(g) = file.group(name) {
-                if has_time(&g).is_some() {
+                if time_name(&g).is_some() {
                     chosen = Some((g, name));
                     break;
                 }
@@ -259,7 +258,7 @@ pub fn read_other_h5(path: &Path, wanted: &[String]) -> Result<StateSeries, Erro
         Some(c) => c,
         None => (file.group("/").map_err(e)?, "/"),
     };
-    let tname = has_time(&root).ok_or_else(|| {
+    let tname = time_name(&root).ok_or_else(|| {
         Error::input(
             path,
             "no time series to compare: no dataset `t` or `time` at the root or in /series \

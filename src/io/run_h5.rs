@@ -54,12 +54,12 @@
 //!                             nonlin_conv_fails, root_evals, quad_rhs_evals, reinits,
 //!                             edge_restarts, root_restarts
 //! /steady_cycle             the last cycle's samples (the steady cycle when steady):
-//!                             time(time)  f64   s (dimension scale)
-//!                             u(time)     f64   excitation, 1
-//!                             <q>(time)   f64   every model observable q, with its units and
+//!                             t(t)        f64   s (dimension scale)
+//!                             u(t)        f64   excitation, 1
+//!                             <q>(t)      f64   every model observable q, with its units and
 //!                                               long_name (a, l_m, v_m, F_m, FA, FV, FP, power,
 //!                                               lh, vh, F_norm for the paper's model)
-//!                             cycle(time) i64   cycle index n of each sample
+//!                             cycle(t)    i64   cycle index n of each sample
 //! /whole_run                the whole run from rest, as /steady_cycle (only with output.whole_run)
 //! /cycles                   one entry per simulated cycle:
 //!                             cycle(cycle)          i64  cycle index n (dimension scale)
@@ -93,7 +93,7 @@ use hdf5::Group;
 
 use super::h5::{
     array_attr, create_file, dimension, fill_value, flag, group, index_vec, num_attr,
-    provenance_attrs, scalar, str_attr, variable, H5Result,
+    provenance_attrs, scalar, str_attr, variable, H5Result, TIME,
 };
 use crate::config::LoadedConfig;
 use crate::error::Error;
@@ -331,7 +331,7 @@ fn write_solver(
     Ok(())
 }
 
-/// The time series `series` as group `name`, on a `time` dimension. The observables named in
+/// The time series `series` as group `name`, on a `t` dimension. The observables named in
 /// `coordinates` (the work loop's length and velocity) are CF auxiliary coordinates of every
 /// other variable (attribute `coordinates`), so that xarray and netCDF tools index and plot
 /// by them (`cyc.F_norm.plot(x="lh")`).
@@ -347,10 +347,10 @@ pub(crate) fn write_series(
 /// The dimension a time series is stored along.
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
 pub(crate) enum SeriesAxis {
-    /// `time(time)` in s is the dimension (a run's `/steady_cycle`, `/whole_run`).
+    /// `t(t)` in s is the dimension (a run's `/steady_cycle`, `/whole_run`).
     Time,
     /// One cycle of N samples along `phase(phase)` = j/N (the phase within the cycle, the
-    /// same for every run with the same `output.samples_per_cycle`), with `time(phase)` an
+    /// same for every run with the same `output.samples_per_cycle`), with `t(phase)` an
     /// auxiliary coordinate: runs of a sweep stack along `phase`.
     Phase,
 }
@@ -380,7 +380,7 @@ pub(crate) fn write_series_along(
     str_attr(&g, "observables", &names.join(" "))?;
     let mut coordinates = coordinates.to_vec();
     let dim = match axis {
-        SeriesAxis::Time => dimension(&g, "time", &series.t, "s", "time")?,
+        SeriesAxis::Time => dimension(&g, TIME, &series.t, "s", "time")?,
         SeriesAxis::Phase => {
             // The samples of one cycle are at t = (n + j/N) T, j = 0..N-1.
             let phase: Vec<f64> = (0..n).map(|j| j as f64 / n as f64).collect();
@@ -394,12 +394,12 @@ pub(crate) fn write_series_along(
             variable(
                 &g,
                 &p,
-                "time",
+                TIME,
                 &series.t,
                 "s",
                 "time since the start of the run",
             )?;
-            coordinates.insert(0, "time");
+            coordinates.insert(0, TIME);
             p
         }
     };

@@ -25,7 +25,7 @@ pub fn parse_csv(bytes: &[u8], path: &Path) -> Result<StateSeries, Error> {
         .next()
         .ok_or_else(|| input_err(path, "no header line (t,a,x,xdot)".into()))?;
     let names = header.fields;
-    let tcol = ["t", "time"]
+    let tcol = super::h5::TIME_NAMES
         .into_iter()
         .find_map(|n| names.iter().position(|h| h == n))
         .ok_or_else(|| {

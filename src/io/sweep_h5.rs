@@ -39,7 +39,7 @@
 //! /series/run_<i>   (with --save-series) the steady (last) cycle of run i, laid out as
 //!               /steady_cycle of `workloop simulate` but along the dimension
 //!               phase(phase) = j/N (the phase within the cycle, t = (n + j/N) T), with
-//!               time(phase) (s since the start of the run) an auxiliary coordinate; u,
+//!               t(phase) (s since the start of the run) an auxiliary coordinate; u,
 //!               observables, cycle along phase; and scalar variables run (i64) and <KEY>
 //!               (the run's value of each varied key, typed as in /runs), auxiliary
 //!               coordinates of every variable, so the groups stack along `run`.
@@ -51,7 +51,8 @@
 
 use super::h5::{
     attach, cf_attrs, context, create_file, dimension, fill_value, group, mark_scale, num_attr,
-    provenance_attrs, read_f64_column, scalar, scalar_dataset, str_attr, variable, H5Result,
+    provenance_attrs, read_f64_column, scalar, scalar_dataset, str_attr, time_name, variable,
+    H5Result, TIME,
 };
 use super::run_h5::{write_series_along, SeriesAxis};
 use crate::error::Error;
@@ -313,7 +314,7 @@ fn grid_series(
             })
             .collect()
     };
-    let coords = format!("{} {} time", work_loop.0.name, work_loop.1.name);
+    let coords = format!("{} {} {TIME}", work_loop.0.name, work_loop.1.name);
     let with = |ds: Dataset, coordinates: bool| -> H5Result<()> {
         fill_value(&ds, f64::NAN)?;
         if coordinates {
@@ -325,7 +326,7 @@ fn grid_series(
         nd_variable(
             g,
             &all,
-            "time",
+            TIME,
             floats(&|s| &s.t),
             "s",
             "time since the start of the run",
@@ -725,7 +726,7 @@ fn read_rows(file: &File, save_series: bool, (start, stop): (u64, u64)) -> H5Res
 }
 
 fn read_series(g: &Group) -> H5Result<Series> {
-    let t: Vec<f64> = g.dataset("time")?.read_raw()?;
+    let t: Vec<f64> = g.dataset(time_name(g).unwrap_or(TIME))?.read_raw()?;
     let same = |name: &str| -> H5Result<Dataset> {
         let ds = g.dataset(name)?;
         if ds.shape() != [t.len()] {

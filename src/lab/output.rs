@@ -12,11 +12,11 @@
 //!                         input_units (the file's units: "time=s length=mm force=mN")
 //!                       attribute l0 (f64, m) when --l0 was given
 //! /series               the recording, in SI units:
-//!                         time(time)    f64  s (dimension scale)
-//!                         length(time)  f64  m
-//!                         force(time)   f64  N
-//!                         stim(time)    f64  1 (only with a stimulus column)
-//!                         cycle(time)   i64  cycle of the sample (-1 outside every cycle;
+//!                         t(t)          f64  s (dimension scale)
+//!                         length(t)     f64  m
+//!                         force(t)      f64  N
+//!                         stim(t)       f64  1 (only with a stimulus column)
+//!                         cycle(t)      i64  cycle of the sample (-1 outside every cycle;
 //!                                            a boundary sample belongs to the later cycle)
 //! /cycles               one entry per cycle:
 //!                         cycle(cycle)             i64  index from 0 (dimension scale)
@@ -34,7 +34,7 @@
 use super::analysis::Analysis;
 use super::read::Recording;
 use crate::error::Error;
-use crate::io::h5::{create_file, dimension, group, num_attr, str_attr, variable, H5Result};
+use crate::io::h5::{create_file, dimension, group, num_attr, str_attr, variable, H5Result, TIME};
 use crate::io::plot::{Figure, Mark, Panel, Series};
 use std::path::Path;
 
@@ -79,7 +79,7 @@ fn write_all(file: &hdf5::File, rec: &Recording, a: &Analysis) -> H5Result<()> {
     }
 
     let s = group(file, "series")?;
-    let time = dimension(&s, "time", &rec.t, "s", "time")?;
+    let time = dimension(&s, TIME, &rec.t, "s", "time")?;
     variable(&s, &time, "length", &rec.length, "m", length_name(rec))?;
     variable(&s, &time, "force", &rec.force, "N", "force")?;
     if let Some(stim) = &rec.stim {
