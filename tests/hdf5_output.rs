@@ -562,10 +562,7 @@ fn xarray_opens_every_group_with_named_dimensions() {
     check_xarray_everywhere(&rep);
 
     let steady = dims_of(&rep, "steady_cycle");
-    assert_eq!(
-        steady.keys().cloned().collect::<BTreeSet<_>>(),
-        set(&["t"])
-    );
+    assert_eq!(steady.keys().cloned().collect::<BTreeSet<_>>(), set(&["t"]));
     assert_eq!(steady["t"], r.result.steady_series.len() as u64);
     let f_m = &rep["groups"]["steady_cycle"]["vars"]["F_m"];
     assert_eq!(f_m["units"], "N");
@@ -579,10 +576,7 @@ fn xarray_opens_every_group_with_named_dimensions() {
     assert!(vars.contains_key("u") && vars.contains_key("cycle") && vars.contains_key("t"));
 
     let whole = dims_of(&rep, "whole_run");
-    assert_eq!(
-        whole.keys().cloned().collect::<BTreeSet<_>>(),
-        set(&["t"])
-    );
+    assert_eq!(whole.keys().cloned().collect::<BTreeSet<_>>(), set(&["t"]));
     assert_eq!(
         whole["t"],
         r.result.whole_run.as_ref().unwrap().len() as u64

@@ -475,6 +475,25 @@ fn compare_reads_simulate_and_reference_files() {
     assert_same_errors(&reported, &want);
     assert!(want[0]["max_abs"].as_f64().unwrap() > 1e-3, "{want}");
 
+    // (c) Files that name the time `time` (workloop's before it became `t`, and other tools'):
+    // the same comparisons, both as the reference and as OTHER.
+    for f in ["ref.h5", "ref2.h5"] {
+        let old = format!("old-{f}");
+        std::fs::copy(dir.path().join(f), dir.path().join(&old)).unwrap();
+        let o = std::process::Command::new("/usr/bin/python3")
+            .args([
+                "-c",
+                "import h5py, sys\nh5py.File(sys.argv[1], 'r+')['series'].move('t', 'time')",
+            ])
+            .arg(dir.path().join(&old))
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", text(&o.stderr));
+    }
+    let o = ok(&["compare", "old-ref.h5", "old-ref2.h5", "--json"]);
+    let old: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_same_errors(&old, &want);
+
     // Refused in one line, exit 2: a simulate file with only its steady cycle (t from 4 s),
     // and a sweep file, which holds no time series at its root, in /series, /whole_run or
     // /steady_cycle.
