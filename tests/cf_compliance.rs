@@ -217,42 +217,39 @@ fn every_output_kind_passes_cf_1_11_but_for_the_stated_warnings() {
     }
 
     // The check is not blind: a unit udunits does not know is an error.
+    let errors = errors_after(
+        dir,
+        "['cycles/work'].attrs['units'] = 'furlongs per bogus'",
+        "/cycles",
+    );
+    assert!(
+        errors.iter().any(|e| e.contains("furlongs per bogus")),
+        "{errors:?}"
+    );
+    // Nor blind to time: `t` with standard_name "time" becomes a calendar axis, whose units
+    // "s" lack the "since <epoch>" it then needs (§4.4).
+    let errors = errors_after(
+        dir,
+        "['steady_cycle/t'].attrs['standard_name'] = 'time'",
+        "/steady_cycle",
+    );
+    assert!(errors.iter().any(|e| e.starts_with("§4.4")), "{errors:?}");
+}
+
+/// The checker's errors on `group` of a copy of `dir`/run.h5 changed by the h5py statement
+/// `File(...)<change>`.
+fn errors_after(dir: &Path, change: &str, group: &str) -> Vec<String> {
     let bad = dir.join("bad.h5");
     std::fs::copy(dir.join("run.h5"), &bad).unwrap();
     let o = Command::new("/usr/bin/python3")
-        .args([
-            "-c",
-            "import h5py, sys\nh5py.File(sys.argv[1], 'r+')['cycles/work'].attrs['units'] = 'furlongs per bogus'",
-        ])
+        .arg("-c")
+        .arg(format!(
+            "import h5py, sys\nh5py.File(sys.argv[1], 'r+'){change}"
+        ))
         .arg(&bad)
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", text(&o.stderr));
     let report = check(&bad);
-    let cycles = report.iter().find(|(g, ..)| g == "/cycles").unwrap();
-    assert!(
-        cycles.1.iter().any(|e| e.contains("furlongs per bogus")),
-        "{:?}",
-        cycles.1
-    );
-
-    // Nor blind to time: `t` with standard_name "time" becomes a calendar axis, whose units
-    // "s" lack the "since <epoch>" it then needs (§4.4).
-    std::fs::copy(dir.join("run.h5"), &bad).unwrap();
-    let o = Command::new("/usr/bin/python3")
-        .args([
-            "-c",
-            "import h5py, sys\nh5py.File(sys.argv[1], 'r+')['steady_cycle/t'].attrs['standard_name'] = 'time'",
-        ])
-        .arg(&bad)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", text(&o.stderr));
-    let report = check(&bad);
-    let steady = report.iter().find(|(g, ..)| g == "/steady_cycle").unwrap();
-    assert!(
-        steady.1.iter().any(|e| e.starts_with("§4.4")),
-        "{:?}",
-        steady.1
-    );
+    report.into_iter().find(|(g, ..)| g == group).unwrap().1
 }
