@@ -46,8 +46,8 @@ ax1.set_ylabel(r"$P^*$ (W kg$^{-1}$)")
 ax1.legend(fontsize=6, frameon=False)
 ax1.set_title("A", loc="left", fontweight="bold")
 pick = next(i for i, r in enumerate(first)
-            if r["f"] == 1.0 and r["strain_rate_max"] == 10.0 and r["u_max"] == 1.0
-            and r["lambda"] == 1.0)
+            if r["excitation.frequency"] == 1.0 and r["muscle.strain_rate_max"] == 10.0
+            and r["excitation.u_max"] == 1.0 and r["scaling.lambda"] == 1.0)
 for n in names:
     with h5py.File(out / n / "table3.h5", "r") as f:
         g = f[f"runs/run_{pick:02d}/steady_cycle"]

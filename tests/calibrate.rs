@@ -203,7 +203,7 @@ fn table3_of_the_shipped_calibration_is_the_readme_column() {
         .as_array()
         .unwrap()
         .iter()
-        .filter(|r| r["lambda"] == 1.0)
+        .filter(|r| r["scaling.lambda"] == 1.0)
         .collect();
     let mut s = 0.0;
     for (r, want) in one.iter().zip(readme) {

@@ -102,7 +102,10 @@ fn table3_and_optimize_run_a_formulation() {
     let row = rows
         .iter()
         .find(|r| {
-            r["f"] == 1.0 && r["strain_rate_max"] == 10.0 && r["u_max"] == 1.0 && r["lambda"] == 1.0
+            r["excitation.frequency"] == 1.0
+                && r["muscle.strain_rate_max"] == 10.0
+                && r["excitation.u_max"] == 1.0
+                && r["scaling.lambda"] == 1.0
         })
         .unwrap();
     assert!((row["p_star"].as_f64().unwrap() / r.p_star() - 1.0).abs() < 1e-12);

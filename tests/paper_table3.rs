@@ -306,18 +306,65 @@ fn table3_command_writes_json_hdf5_and_figures() {
     let rows = rows.as_array().unwrap();
     assert_eq!(rows.len(), 16);
     for r in rows {
-        for key in [
-            "f",
-            "strain_rate_max",
-            "u_max",
-            "lambda",
-            "p_star",
-            "steady",
-        ] {
-            assert!(r.get(key).is_some(), "row lacks {key}: {r}");
-        }
+        // The varied parameters by their config keys (as `--set`, /table3 and a sweep name
+        // them), not the short names.
+        let mut keys: Vec<&str> = r.as_object().unwrap().keys().map(String::as_str).collect();
+        keys.sort_unstable();
+        assert_eq!(
+            keys,
+            [
+                "cycles",
+                "excitation.frequency",
+                "excitation.u_max",
+                "muscle.strain_rate_max",
+                "p_star",
+                "paper_p_star",
+                "scaling.lambda",
+                "steady",
+            ],
+            "{r}"
+        );
         assert_eq!(r["steady"], true);
     }
+    // The grid, in the table's order (f, eps0, u_max), lambda fastest; the same values as
+    // /table3 holds.
+    let grid: Vec<[f64; 4]> = rows
+        .iter()
+        .map(|r| {
+            [
+                "excitation.frequency",
+                "muscle.strain_rate_max",
+                "excitation.u_max",
+                "scaling.lambda",
+            ]
+            .map(|k| r[k].as_f64().unwrap())
+        })
+        .collect();
+    assert_eq!(grid[0], [0.5, 5.0, 0.1, 1.0]);
+    assert_eq!(grid[15], [2.0, 10.0, 1.0, 10.0]);
+    let f = hdf5::File::open(dir.path().join("t3/table3.h5")).unwrap();
+    let t = f.group("table3").unwrap();
+    for (j, k) in [
+        "excitation.frequency",
+        "muscle.strain_rate_max",
+        "excitation.u_max",
+        "scaling.lambda",
+    ]
+    .iter()
+    .enumerate()
+    {
+        let col: Vec<f64> = t.dataset(k).unwrap().read_raw().unwrap();
+        let json: Vec<f64> = grid.iter().map(|g| g[j]).collect();
+        assert_eq!(col, json, "{k}");
+    }
+    let p: Vec<f64> = t.dataset("p_star").unwrap().read_raw().unwrap();
+    let json: Vec<f64> = rows.iter().map(|r| r["p_star"].as_f64().unwrap()).collect();
+    // serde_json's parser may be 1 ulp off the printed shortest form.
+    for (a, b) in p.iter().zip(&json) {
+        assert!((a - b).abs() <= 4.0 * f64::EPSILON * a.abs(), "{a} {b}");
+    }
+    drop(t);
+    drop(f);
     let mut files: Vec<String> = std::fs::read_dir(dir.path().join("t3"))
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())

@@ -3,7 +3,9 @@
 
 use crate::io::atomic::AtomicOutput;
 use crate::io::plot::{self, Figure, Mark, Panel, Series};
+use crate::model::muscle::{LAMBDA, STRAIN_RATE_MAX};
 use crate::paper::{self, Row};
+use crate::sim::excitation::{FREQUENCY, U_MAX};
 use crate::Error;
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -234,11 +236,13 @@ pub fn run(a: Args) -> Result<(), Error> {
             .iter()
             .enumerate()
             .map(|(i, r)| {
+                // The varied parameters named by their config keys, as in /table3 and a
+                // sweep.
                 let mut v = json!({
-                    "f": r.frequency,
-                    "strain_rate_max": r.strain_rate_max,
-                    "u_max": r.u_max,
-                    "lambda": r.lambda,
+                    FREQUENCY.key: r.frequency,
+                    STRAIN_RATE_MAX.key: r.strain_rate_max,
+                    U_MAX.key: r.u_max,
+                    LAMBDA.key: r.lambda,
                     "p_star": r.result.p_star(),
                     "paper_p_star": r.paper_p_star,
                     "steady": r.result.steady,
