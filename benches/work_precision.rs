@@ -133,7 +133,8 @@ fn main() {
         }
     };
     let panel = |letter: &str, x_label: &str, x: &dyn Fn(&Point) -> f64| Panel {
-        title: format!("{letter}  error of P* (labels: log₁₀ rtol)"),
+        letter: letter.into(),
+        title: "error of P* (labels: log₁₀ rtol)".into(),
         x_label: x_label.into(),
         y_label: "relative error of P*".into(),
         series: vec![series("bdf", 0, x), series("adams", 1, x)],

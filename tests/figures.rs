@@ -5,8 +5,11 @@
 //! units in the SVG text, Fig 3's panel letters down the columns and its cycle marks (one per
 //! simulated cycle in each panel, counted against table3.h5), Fig 4's direction arrows (3 per
 //! loop) and stimulation marks (one on, one off per loop, and the legend's two). Each figure's
-//! PDF: `%PDF`, one page of the SVG's size in points, DejaVu Sans embedded, and its Unicode
-//! labels as text (pdfinfo, pdffonts and pdftotext from poppler-utils).
+//! PDF: `%PDF`, one page of the SVG's size in points, DejaVu Sans and DejaVu Sans Bold (the
+//! panel letters, bold in the SVG) embedded, its Unicode labels as text, and every word of it
+//! inside its own panel, so that no tick label is clipped (pdfinfo, pdffonts and pdftotext
+//! from poppler-utils). The legends of `curves` and `fit` cover no data, and a log axis over
+//! few decades has minor ticks.
 
 use std::collections::BTreeSet;
 use std::path::Path;
@@ -17,8 +20,8 @@ use common::{example, run, text};
 /// A pHYs chunk: x and y pixels per unit, the unit (1: metre).
 type Phys = (u32, u32, u8);
 
-/// One SVG text: its content, font size in points and fill colour.
-type SvgText = (String, f64, String);
+/// One SVG text: its content, font size in points, fill colour and whether it is bold.
+type SvgText = (String, f64, String, bool);
 
 /// The PNG's (width, height) from IHDR and its pHYs chunk.
 fn png_header(path: &Path) -> ((u32, u32), Option<Phys>) {
@@ -68,7 +71,8 @@ fn svg_texts(svg: &str) -> ((f64, f64), Vec<SvgText>) {
         let tag = &part[..part.find('>').unwrap()];
         let size: f64 = attr(tag, "font-size").parse().unwrap();
         let body = part[part.find('>').unwrap() + 1..part.find("</text>").unwrap()].trim();
-        out.push((body.to_string(), size / per_pt, attr(tag, "fill")));
+        let bold = tag.contains("font-weight=\"bold\"");
+        out.push((body.to_string(), size / per_pt, attr(tag, "fill"), bold));
     }
     ((w, h), out)
 }
@@ -129,12 +133,15 @@ fn check_pdf(path: &Path, size: (f64, f64), labels: &[&str]) {
         path.display()
     );
     let fonts = poppler("pdffonts", &[], path, &[]);
-    let line = fonts
-        .lines()
-        .find(|l| l.contains("DejaVuSans"))
-        .unwrap_or_else(|| panic!("{}: no DejaVu Sans in {fonts}", path.display()));
-    // "emb sub uni": embedded, subset, with a Unicode map.
-    assert!(line.contains("yes yes yes"), "{line}");
+    // The regular face (every text) and the bold one (the panel letters), each "emb sub
+    // uni": embedded, subset, with a Unicode map.
+    for face in ["DejaVuSans ", "DejaVuSans-Bold "] {
+        let line = fonts
+            .lines()
+            .find(|l| l.contains(&format!("+{face}")))
+            .unwrap_or_else(|| panic!("{}: no {face:?} in {fonts}", path.display()));
+        assert!(line.contains("yes yes yes"), "{line}");
+    }
     let words = |s: &str| s.split_whitespace().collect::<String>();
     let body = words(&poppler(
         "pdftotext",
@@ -150,11 +157,93 @@ fn check_pdf(path: &Path, size: (f64, f64), labels: &[&str]) {
         );
     }
     eprintln!(
-        "{}: {} x {} pt, DejaVu Sans embedded",
+        "{}: {} x {} pt, DejaVu Sans and DejaVu Sans Bold embedded",
         path.display(),
         size.0,
         size.1
     );
+}
+
+/// Every word of the PDF (`pdftotext -bbox`: its glyphs' box in points) lies inside the
+/// panel of the `cols` x `rows` grid its centre is in: no tick label, title or axis label is
+/// clipped at the page's edge or runs into the next panel. Returns how many words.
+fn check_words_inside(path: &Path, cols: usize, rows: usize) -> usize {
+    let html = poppler("pdftotext", &["-bbox", "-enc", "UTF-8"], path, &["-"]);
+    let num = |tag: &str, name: &str| -> f64 {
+        let k = format!("{name}=\"");
+        let i = tag.find(&k).unwrap_or_else(|| panic!("{name} in {tag}")) + k.len();
+        tag[i..i + tag[i..].find('"').unwrap()].parse().unwrap()
+    };
+    let page = &html[html.find("<page ").unwrap()..];
+    let page = &page[..page.find('>').unwrap()];
+    let (w, h) = (num(page, "width"), num(page, "height"));
+    let (pw, ph) = (w / cols as f64, h / rows as f64);
+    let mut n = 0;
+    for part in html.split("<word ").skip(1) {
+        let tag = &part[..part.find('>').unwrap()];
+        let word = &part[part.find('>').unwrap() + 1..part.find("</word>").unwrap()];
+        let (x0, y0, x1, y1) = (
+            num(tag, "xMin"),
+            num(tag, "yMin"),
+            num(tag, "xMax"),
+            num(tag, "yMax"),
+        );
+        let c = (((x0 + x1) / 2.0 / pw).floor() as usize).min(cols - 1);
+        let r = (((y0 + y1) / 2.0 / ph).floor() as usize).min(rows - 1);
+        let tol = 0.01;
+        assert!(
+            x0 >= c as f64 * pw - tol
+                && x1 <= (c + 1) as f64 * pw + tol
+                && y0 >= r as f64 * ph - tol
+                && y1 <= (r + 1) as f64 * ph + tol,
+            "{}: {word:?} at x {x0:.1} ... {x1:.1}, y {y0:.1} ... {y1:.1} pt runs out of its panel ({c}, {r}) of {pw:.1} x {ph:.1} pt",
+            path.display()
+        );
+        n += 1;
+    }
+    eprintln!("{}: {n} words, each inside its panel", path.display());
+    n
+}
+
+/// The SVG's legend boxes (white, 85% opaque) as (x0, y0, x1, y1) in user units.
+fn legend_boxes(svg: &str) -> Vec<(f64, f64, f64, f64)> {
+    let num = |tag: &str, name: &str| -> f64 {
+        let k = format!(" {name}=\"");
+        let i = tag.find(&k).unwrap_or_else(|| panic!("{name} in {tag}")) + k.len();
+        tag[i..i + tag[i..].find('"').unwrap()].parse().unwrap()
+    };
+    svg.split("<rect ")
+        .skip(1)
+        .map(|p| format!(" {}", &p[..p.find('>').unwrap()]))
+        .filter(|t| t.contains("opacity=\"0.85\" fill=\"#FFFFFF\""))
+        .map(|t| {
+            let (x, y) = (num(&t, "x"), num(&t, "y"));
+            (x, y, x + num(&t, "width"), y + num(&t, "height"))
+        })
+        .collect()
+}
+
+/// The centres of the crosses (two crossing lines each) drawn in `colour`.
+fn crosses(svg: &str, colour: &str) -> Vec<(f64, f64)> {
+    let num = |tag: &str, name: &str| -> f64 {
+        let k = format!(" {name}=\"");
+        let i = tag.find(&k).unwrap_or_else(|| panic!("{name} in {tag}")) + k.len();
+        tag[i..i + tag[i..].find('"').unwrap()].parse().unwrap()
+    };
+    let lines: Vec<(f64, f64)> = svg
+        .split("<line ")
+        .skip(1)
+        .map(|p| &p[..p.find('>').unwrap()])
+        .filter(|t| t.contains(&format!("stroke=\"{colour}\"")))
+        .map(|t| {
+            (
+                (num(t, "x1") + num(t, "x2")) / 2.0,
+                (num(t, "y1") + num(t, "y2")) / 2.0,
+            )
+        })
+        .collect();
+    // A cross is two lines with the same centre, one after the other.
+    lines.chunks(2).map(|c| c[0]).collect()
 }
 
 #[test]
@@ -176,6 +265,7 @@ fn table3_figures_are_print_ready() {
         &[
             "A  λ = 1",
             "J  λ = 10",
+            "B  λ = 1",
             "force Fₘ (mN)",
             "power Fₘẋ (µW)",
             "velocity vₘ (mm s⁻¹)",
@@ -183,14 +273,17 @@ fn table3_figures_are_print_ready() {
     );
     let smallest = texts.iter().map(|t| t.1).fold(f64::INFINITY, f64::min);
     assert!(smallest >= 8.0, "smallest text {smallest} pt");
-    // Panel letters down the columns: row by row the titles are A F, B G, ..., E J.
-    let titles: Vec<&str> = texts
-        .iter()
-        .map(|t| t.0.as_str())
-        .filter(|t| t.contains("  λ = "))
+    // Panel letters down the columns, in bold (and nothing else bold): row by row they are
+    // A F, B G, ..., E J, each before its panel's title.
+    let bold: Vec<&str> = texts.iter().filter(|t| t.3).map(|t| t.0.as_str()).collect();
+    assert_eq!(bold, ["A", "F", "B", "G", "C", "H", "D", "I", "E", "J"]);
+    let headings: Vec<String> = texts
+        .windows(2)
+        .filter(|w| w[0].3)
+        .map(|w| format!("{}  {}", w[0].0, w[1].0))
         .collect();
     assert_eq!(
-        titles,
+        headings,
         [
             "A  λ = 1",
             "F  λ = 10",
@@ -204,6 +297,7 @@ fn table3_figures_are_print_ready() {
             "J  λ = 10"
         ]
     );
+    check_words_inside(&dir.join("fig3.pdf"), 2, 5);
     for label in [
         "force Fₘ (mN)",
         "length lₘ (mm)",
@@ -260,6 +354,13 @@ fn table3_figures_are_print_ready() {
         ],
     );
     assert!(texts4.iter().all(|t| t.1 >= 8.0));
+    let bold: Vec<&str> = texts4
+        .iter()
+        .filter(|t| t.3)
+        .map(|t| t.0.as_str())
+        .collect();
+    assert_eq!(bold, ["A", "B", "C", "D"]);
+    check_words_inside(&dir.join("fig4.pdf"), 2, 2);
     assert_eq!(
         svg4.matches("<polygon").count(),
         16 * 3,
@@ -273,7 +374,7 @@ fn table3_figures_are_print_ready() {
     for label in [
         "length lₘ/l₀",
         "force Fₘ/F₀",
-        "A  uₘₐₓ = 0.1, λ = 1",
+        "uₘₐₓ = 0.1, λ = 1",
         "f = 2 Hz, ε̇₀ = 10 s⁻¹",
         "stimulation on",
         "stimulation off",
@@ -302,6 +403,8 @@ fn curves_figure_is_print_ready() {
     for label in ["velocity vₘ/(l₀ε̇₀)", "length lₘ/l₀", "force F/F₀"] {
         assert!(texts.iter().any(|t| t.0 == label), "no label {label:?}");
     }
+    let bold: Vec<&str> = texts.iter().filter(|t| t.3).map(|t| t.0.as_str()).collect();
+    assert_eq!(bold, ["A", "B", "C"]);
 }
 
 /// Issue 12: the shipped data on the curves plot. With the default curves, run from a
@@ -326,6 +429,31 @@ fn curves_figure_shows_the_fitted_data() {
         size,
         &["data: Tomalka 2017", "data: Stephenson 1982"],
     );
+    // Panel C's last x tick (1.8) was clipped at the page's right edge.
+    check_words_inside(&d.path().join("curves.pdf"), 3, 1);
+    // Each legend covers no data: the only dots inside a legend box are its own marks (one
+    // in each of B and C).
+    let boxes = legend_boxes(&svg);
+    assert_eq!(boxes.len(), 3);
+    let dots: Vec<(f64, f64)> = svg
+        .split("<circle ")
+        .skip(1)
+        .map(|p| {
+            let t = format!(" {}", &p[..p.find('>').unwrap()]);
+            let v = |n: &str| -> f64 {
+                let k = format!(" {n}=\"");
+                let i = t.find(&k).unwrap() + k.len();
+                t[i..i + t[i..].find('"').unwrap()].parse().unwrap()
+            };
+            (v("cx"), v("cy"))
+        })
+        .collect();
+    let inside = |p: &(f64, f64)| {
+        boxes
+            .iter()
+            .any(|b| p.0 >= b.0 && p.0 <= b.2 && p.1 >= b.1 && p.1 <= b.3)
+    };
+    assert_eq!(dots.iter().filter(|p| inside(p)).count(), 2);
 
     let o = run(
         d.path(),
@@ -368,4 +496,134 @@ fn an_existing_pdf_is_refused_before_any_work() {
         .collect();
     assert_eq!(entries, ["fig4.pdf"]);
     assert_eq!(std::fs::read(dir.join("fig4.pdf")).unwrap(), b"old");
+}
+
+/// Issue 12: the `fit` figure's legend covers no data. For each shipped force-length data
+/// set, the legend box holds exactly its own two crosses (the data's grey one and the control
+/// points' red one): no data point and no control point lies under it. And no text of the
+/// figure runs out of the page.
+#[test]
+fn fit_figure_legend_covers_no_data() {
+    let d = tempfile::tempdir().unwrap();
+    for (curve, file, n) in [
+        (
+            "active-force-length",
+            "active_force_length_tomalka_2017.csv",
+            24,
+        ),
+        (
+            "passive-force-length",
+            "passive_force_length_stephenson_williams_1982.csv",
+            27,
+        ),
+    ] {
+        let data = common::repo(&format!("data/{file}"));
+        let o = run(
+            d.path(),
+            &["fit", "--curve", curve, data.to_str().unwrap(), "-o", curve],
+        );
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+        let svg = std::fs::read_to_string(d.path().join(format!("{curve}.svg"))).unwrap();
+        let boxes = legend_boxes(&svg);
+        assert_eq!(boxes.len(), 1, "{curve}");
+        let b = boxes[0];
+        let inside = |p: &(f64, f64)| p.0 >= b.0 && p.0 <= b.2 && p.1 >= b.1 && p.1 <= b.3;
+        // Palette 4 (data) and 1 (control points).
+        let grey = crosses(&svg, "#969696");
+        let red = crosses(&svg, "#C81E1E");
+        assert_eq!(grey.len(), n + 1, "{curve}: the data and the legend's mark");
+        assert!(
+            red.len() >= 3,
+            "{curve}: control points and the legend's mark"
+        );
+        assert_eq!(
+            grey.iter().filter(|p| inside(p)).count(),
+            1,
+            "{curve}: {b:?}"
+        );
+        assert_eq!(
+            red.iter().filter(|p| inside(p)).count(),
+            1,
+            "{curve}: {b:?}"
+        );
+        check_words_inside(&d.path().join(format!("{curve}.pdf")), 1, 1);
+    }
+}
+
+/// Issue 12: a log axis that spans few decades has minor ticks at 2 ... 9 times each decade,
+/// those at 2 and 5 labelled (as plain numbers, the decades as 10ⁿ); one that spans many has
+/// its decades only. The work-precision figure's axes: x from 3 to 40 (padded to 1.5 ...
+/// 80), y from 1e-10 to 1e-4 (padded to 5e-11 ... 2e-4).
+#[test]
+fn log_axes_have_minor_ticks_where_they_span_few_decades() {
+    use workloop::io::plot::{save, Figure, Mark, Panel, Series};
+    let d = tempfile::tempdir().unwrap();
+    let points: Vec<(f64, f64)> = (0..7)
+        .map(|i| {
+            let t = f64::from(i) / 6.0;
+            (3.0 * (40.0f64 / 3.0).powf(t), 1e-4 * 1e-6f64.powf(t))
+        })
+        .collect();
+    let panel = Panel {
+        letter: "A".into(),
+        title: "log-log".into(),
+        x_label: "time per simulation (ms)".into(),
+        y_label: "relative error".into(),
+        series: vec![Series {
+            label: "BDF".into(),
+            points,
+            mark: Mark::LinePoints,
+            ..Default::default()
+        }],
+        log_x: true,
+        log_y: true,
+        ..Default::default()
+    };
+    let stem = d.path().join("log");
+    save(
+        &Figure {
+            panels: vec![panel],
+            cols: 1,
+            panel_size: (255, 200),
+        },
+        &stem,
+        false,
+    )
+    .unwrap();
+    let svg = std::fs::read_to_string(stem.with_extension("svg")).unwrap();
+    let (_, texts) = svg_texts(&svg);
+    let labels: BTreeSet<&str> = texts.iter().map(|t| t.0.as_str()).collect();
+    for l in ["2", "5", "10¹", "20", "50"] {
+        assert!(labels.contains(l), "no x tick label {l:?} in {labels:?}");
+    }
+    for l in ["3", "4", "9", "30", "80"] {
+        assert!(!labels.contains(l), "minor tick {l:?} labelled: {labels:?}");
+    }
+    // The y axis' seven decades, without minor ticks.
+    for e in ["10⁻¹⁰", "10⁻⁸", "10⁻⁶", "10⁻⁴"] {
+        assert!(labels.contains(e), "no y tick label {e:?} in {labels:?}");
+    }
+    // Grid lines at every tick: vertical ones at 2 ... 9, 10, 20 ... 80 (16); horizontal
+    // ones at the decades 1e-10 ... 1e-4 only (7).
+    let grid: Vec<&str> = svg
+        .split("<line ")
+        .skip(1)
+        .map(|p| &p[..p.find('>').unwrap()])
+        .filter(|t| t.contains("stroke=\"#EBEBEB\""))
+        .collect();
+    let attr = |t: &str, n: &str| -> String {
+        let k = format!(" {n}=\"");
+        let i = t.find(&k).unwrap() + k.len();
+        t[i..i + t[i..].find('"').unwrap()].to_string()
+    };
+    let vertical = grid
+        .iter()
+        .filter(|t| attr(t, "x1") == attr(t, "x2"))
+        .count();
+    let horizontal = grid
+        .iter()
+        .filter(|t| attr(t, "y1") == attr(t, "y2"))
+        .count();
+    assert_eq!((vertical, horizontal), (16, 7), "{grid:?}");
+    check_words_inside(&stem.with_extension("pdf"), 1, 1);
 }

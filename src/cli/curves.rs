@@ -60,10 +60,10 @@ pub fn run(a: Args) -> Result<(), Error> {
         );
         let (lo, hi) = c.domain();
         let margin = 0.15 * (hi - lo);
-        let title = match kind {
-            CurveKind::ForceVelocity => "A  force-velocity",
-            CurveKind::ActiveForceLength => "B  active force-length",
-            CurveKind::PassiveForceLength => "C  passive force-length",
+        let (letter, title) = match kind {
+            CurveKind::ForceVelocity => ("A", "force-velocity"),
+            CurveKind::ActiveForceLength => ("B", "active force-length"),
+            CurveKind::PassiveForceLength => ("C", "passive force-length"),
         };
         // The data a default curve was fitted to (only then: other curves were not).
         let default = c.points() == defaults.muscle.curves.get(kind).points();
@@ -90,6 +90,7 @@ pub fn run(a: Args) -> Result<(), Error> {
         let mut series: Vec<Series> = plot::curve_series(c, "curve", range, 400).into();
         series.extend(data);
         panels.push(Panel {
+            letter: letter.into(),
             title: title.into(),
             x_label: plot::curve_x_label(kind).into(),
             y_label: "force F/F₀".into(),

@@ -104,7 +104,8 @@ fn fig3(rows: &[Row]) -> Figure {
                 .collect();
             panels.push(Panel {
                 // Down the columns: A-E at lambda = 1, F-J at lambda = 10.
-                title: format!("{}  λ = {lambda}", letters[ci * quantities.len() + qi]),
+                letter: letters[ci * quantities.len() + qi].into(),
+                title: format!("λ = {lambda}"),
                 x_label: "time".into(),
                 x_unit: "s".into(),
                 y_label: (*what).into(),
@@ -187,7 +188,8 @@ fn fig4(rows: &[Row]) -> Figure {
             ..Default::default()
         });
         panels.push(Panel {
-            title: format!("{letter}  uₘₐₓ = {u_max}, λ = {lambda}"),
+            letter: (*letter).into(),
+            title: format!("uₘₐₓ = {u_max}, λ = {lambda}"),
             x_label: "length lₘ/l₀".into(),
             y_label: "force Fₘ/F₀".into(),
             series,

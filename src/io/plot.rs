@@ -1,5 +1,5 @@
-//! Figures as PNG, SVG and PDF, drawn with plotters and the DejaVu Sans font shipped in
-//! `assets/fonts` (no system font libraries needed). Each file is rendered in memory and
+//! Figures as PNG, SVG and PDF, drawn with plotters and the DejaVu Sans and DejaVu Sans
+//! Bold fonts shipped in `assets/fonts` (no system font libraries needed). Each file is rendered in memory and
 //! written under a temporary name, then renamed, like every other output.
 //!
 //! A figure has a print size (its panels' size in points): the PNG is [`DPI`] dots per inch
@@ -12,7 +12,10 @@ use crate::error::Error;
 use crate::io::atomic::AtomicOutput;
 use crate::model::bezier::CompositeCurve;
 use crate::model::curves::CurveKind;
+use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint};
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::{register_font, FontStyle};
 use std::path::{Path, PathBuf};
 use std::sync::Once;
@@ -21,12 +24,14 @@ static FONT: Once = Once::new();
 
 /// The shipped DejaVu Sans, for plotters and for the PDF.
 const FONT_BYTES: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+/// The shipped DejaVu Sans Bold (the panel letters), for plotters and for the PDF.
+const BOLD_BYTES: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans-Bold.ttf");
 
 fn register() {
     FONT.call_once(|| {
-        let bytes: &'static [u8] = FONT_BYTES;
-        // Only fails on a malformed font, which the shipped one is not.
-        let _ = register_font("sans-serif", FontStyle::Normal, bytes);
+        // Only fails on a malformed font, which the shipped ones are not.
+        let _ = register_font("sans-serif", FontStyle::Normal, FONT_BYTES);
+        let _ = register_font("sans-serif", FontStyle::Bold, BOLD_BYTES);
     });
 }
 
@@ -106,7 +111,10 @@ pub fn curve_x_label(kind: CurveKind) -> &'static str {
 /// One plot: axes with their labels and the series drawn on them.
 #[derive(Clone, Debug, Default)]
 pub struct Panel {
-    /// Title above the plot (a panel letter first, as in the paper's figures).
+    /// The panel letter (A, B, ...; empty: none), in bold before the title, as journals
+    /// print them.
+    pub letter: String,
+    /// Title above the plot, after the letter.
     pub title: String,
     /// x axis label, without its unit.
     pub x_label: String,
@@ -127,7 +135,8 @@ pub struct Panel {
     /// the start of each cycle and its number).
     pub v_marks: Vec<(f64, String)>,
     /// Room above the data for the legend, as a fraction of the data's y span (linear y
-    /// only; 0: none).
+    /// only; 0: none). The legend goes in a corner where it covers no data, or, when every
+    /// corner has some, above the data in room made for it.
     pub legend_room: f64,
 }
 
@@ -283,14 +292,15 @@ fn tick(v: f64) -> String {
     }
 }
 
-/// A log axis' tick: 10ⁿ with a superscript exponent at the decades; between them 2 and 5
-/// times a decade as plain numbers where they are short (0.02 ... 50000), else nothing.
-fn log_tick(v: f64) -> String {
+/// A log axis' tick label: 10ⁿ with a superscript exponent at the decades; 2 and 5 times a
+/// decade as plain numbers where `minor_labels` and they are short (0.02 ... 50000); else
+/// nothing (an unlabelled minor tick).
+fn log_tick(v: f64, minor_labels: bool) -> String {
     let e = v.log10().round();
     if (v.log10() - e).abs() > 1e-6 {
         let m = v / 10f64.powf(v.log10().floor());
         let short = (0.01..1e5).contains(&v);
-        if short && ((m - 2.0).abs() < 1e-6 || (m - 5.0).abs() < 1e-6) {
+        if minor_labels && short && ((m - 2.0).abs() < 1e-6 || (m - 5.0).abs() < 1e-6) {
             return tick(v);
         }
         return String::new();
@@ -307,38 +317,168 @@ fn log_tick(v: f64) -> String {
     out
 }
 
-/// The corner of the panel with the fewest data points, for the legend.
-fn emptiest_corner(
-    panel: &Panel,
-    ((x0, x1), (y0, y1)): ((f64, f64), (f64, f64)),
-) -> SeriesLabelPosition {
-    let frac = |v: f64, lo: f64, hi: f64, log: bool| {
-        if log {
-            (v.ln() - lo.ln()) / (hi.ln() - lo.ln())
-        } else {
-            (v - lo) / (hi - lo)
+/// A log axis with at least this many points per decade at print size (a few decades) has
+/// minor ticks at 2 ... 9 times each decade.
+const MINOR_TICKS_PT_PER_DECADE: f64 = 25.0;
+
+/// An axis' ticks over `lo..hi`: `n` or so for a linear one (plotters' choice); for a log
+/// one its decades (every k-th where they are crowded) and, where a decade has room
+/// ([`MINOR_TICKS_PT_PER_DECADE`]), minor ticks at 2 ... 9 times it, those at 2 and 5
+/// labelled when labels `min_gap_pt` apart fit. Returns the ticks and whether 2 and 5 are
+/// labelled.
+fn axis_ticks(
+    (lo, hi): (f64, f64),
+    log: bool,
+    n: usize,
+    len_pt: f64,
+    min_gap_pt: f64,
+) -> (Vec<f64>, bool) {
+    if !log {
+        return (RangedCoordf64::from(lo..hi).key_points(n), false);
+    }
+    let decades = (hi / lo).log10().max(1e-9);
+    let per_decade = len_pt / decades;
+    let (d0, d1) = (lo.log10().floor() as i32, hi.log10().ceil() as i32);
+    let inside = |v: f64| v >= lo * (1.0 - 1e-12) && v <= hi * (1.0 + 1e-12);
+    let minor = per_decade >= MINOR_TICKS_PT_PER_DECADE;
+    // 5 to 10 is 0.3 of a decade: the closest two labelled ticks.
+    let minor_labels = minor && 0.3 * per_decade >= min_gap_pt;
+    let step = (min_gap_pt / per_decade).ceil().max(1.0) as i32;
+    let mut out = Vec::new();
+    for d in d0..=d1 {
+        let base = 10f64.powi(d);
+        if d.rem_euclid(step) == 0 && inside(base) {
+            out.push(base);
         }
-    };
-    let count = |left: bool, top: bool| {
-        let pts = panel.series.iter().flat_map(|s| s.points.iter());
-        pts.filter(|&&(x, y)| {
-            let fx = frac(x, x0, x1, panel.log_x);
-            let fy = frac(y, y0, y1, panel.log_y);
-            (if left { fx < 0.45 } else { fx > 0.55 }) && (if top { fy > 0.55 } else { fy < 0.45 })
+        if minor {
+            out.extend((2..=9).map(|m| f64::from(m) * base).filter(|&v| inside(v)));
+        }
+    }
+    (out, minor_labels)
+}
+
+/// A tick's label on a linear or log axis.
+fn tick_label(v: f64, log: bool, minor_labels: bool) -> String {
+    if log {
+        log_tick(v, minor_labels)
+    } else {
+        tick(v)
+    }
+}
+
+/// `v`'s place along `lo..hi`, 0 to 1.
+fn frac(v: f64, (lo, hi): (f64, f64), log: bool) -> f64 {
+    if log {
+        (v.ln() - lo.ln()) / (hi.ln() - lo.ln())
+    } else {
+        (v - lo) / (hi - lo)
+    }
+}
+
+/// Where in the plotting area (`pw` x `ph` backend units, y down) a panel's data are: every
+/// marker, and every line sampled at least every `step` units, so that a box can be tested
+/// for covering any of it.
+fn data_pixels(
+    panel: &Panel,
+    (xr, yr): ((f64, f64), (f64, f64)),
+    (pw, ph): (f64, f64),
+    step: f64,
+) -> Vec<(f64, f64)> {
+    let mut out = Vec::new();
+    for s in &panel.series {
+        let pts: Vec<(f64, f64)> = s
+            .points
+            .iter()
+            .filter(|p| p.0.is_finite() && p.1.is_finite())
+            .filter(|p| (!panel.log_x || p.0 > 0.0) && (!panel.log_y || p.1 > 0.0))
+            .map(|p| {
+                (
+                    frac(p.0, xr, panel.log_x) * pw,
+                    (1.0 - frac(p.1, yr, panel.log_y)) * ph,
+                )
+            })
+            .collect();
+        out.extend(pts.iter().copied());
+        if matches!(s.mark, Mark::Line | Mark::LinePoints) {
+            for w in pts.windows(2) {
+                let (a, b) = (w[0], w[1]);
+                let n = ((b.0 - a.0).hypot(b.1 - a.1) / step).ceil().min(1e4) as usize;
+                for i in 1..n {
+                    let t = i as f64 / n as f64;
+                    out.push((a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1)));
+                }
+            }
+        }
+    }
+    out
+}
+
+/// The top-left corners of a `w` x `h` legend box in the four corners of a `pw` x `ph`
+/// plotting area, `inset` from its edges (`top` from its top): upper left, upper right,
+/// lower left, lower right.
+fn legend_corners(
+    (pw, ph): (f64, f64),
+    (w, h): (f64, f64),
+    inset: f64,
+    top: f64,
+) -> [(f64, f64); 4] {
+    [
+        (inset, top),
+        (pw - inset - w, top),
+        (inset, ph - inset - h),
+        (pw - inset - w, ph - inset - h),
+    ]
+}
+
+/// How many of `data` a `w` x `h` box at `at` covers, each point `pad` around.
+fn covered(data: &[(f64, f64)], at: (f64, f64), (w, h): (f64, f64), pad: f64) -> usize {
+    data.iter()
+        .filter(|p| {
+            p.0 >= at.0 - pad && p.0 <= at.0 + w + pad && p.1 >= at.1 - pad && p.1 <= at.1 + h + pad
         })
         .count()
-    };
-    let corners = [
-        (count(true, true), SeriesLabelPosition::UpperLeft),
-        (count(false, true), SeriesLabelPosition::UpperRight),
-        (count(true, false), SeriesLabelPosition::LowerLeft),
-        (count(false, false), SeriesLabelPosition::LowerRight),
-    ];
+}
+
+/// Of `corners`, the first that covers the fewest of `data`, and how many it covers.
+fn emptiest(
+    data: &[(f64, f64)],
+    corners: &[(f64, f64)],
+    wh: (f64, f64),
+    pad: f64,
+) -> ((f64, f64), usize) {
     corners
-        .into_iter()
-        .min_by_key(|c| c.0)
-        .map(|c| c.1)
-        .unwrap_or(SeriesLabelPosition::UpperLeft)
+        .iter()
+        .map(|&at| (at, covered(data, at, wh, pad)))
+        .min_by_key(|c| c.1)
+        .unwrap_or(((0.0, 0.0), 0))
+}
+
+/// An axis (linear or log) with its ticks chosen here ([`axis_ticks`]): they are its mesh
+/// lines and labelled ticks, and it has no light lines.
+struct Ticked<R> {
+    inner: R,
+    ticks: Vec<f64>,
+}
+
+impl<R: Ranged<ValueType = f64>> Ranged for Ticked<R> {
+    type FormatOption = DefaultFormatting;
+    type ValueType = f64;
+    fn map(&self, v: &f64, limit: (i32, i32)) -> i32 {
+        self.inner.map(v, limit)
+    }
+    fn key_points<H: KeyPointHint>(&self, hint: H) -> Vec<f64> {
+        if hint.weight().allow_light_points() {
+            Vec::new()
+        } else {
+            self.ticks.clone()
+        }
+    }
+    fn range(&self) -> std::ops::Range<f64> {
+        self.inner.range()
+    }
+    fn axis_pixel_range(&self, limit: (i32, i32)) -> std::ops::Range<i32> {
+        self.inner.axis_pixel_range(limit)
+    }
 }
 
 /// Sizes in backend units: `k` units per point.
@@ -359,6 +499,65 @@ impl Scale {
     }
 }
 
+/// Draws the panel's heading (its letter in bold, then its title, centred together) at the
+/// top of `area` and returns the area below it.
+fn heading<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    panel: &Panel,
+    k: Scale,
+) -> Result<DrawingArea<DB, plotters::coord::Shift>, String> {
+    let regular = TextStyle::from(("sans-serif", k.font(LABEL_PT)).into_font());
+    let bold = TextStyle::from(("sans-serif", k.font(LABEL_PT), FontStyle::Bold).into_font());
+    let size = |t: &str, st: &TextStyle| -> Result<(u32, u32), String> {
+        if t.is_empty() {
+            return Ok((0, 0));
+        }
+        area.estimate_text_size(t, st).map_err(|e| e.to_string())
+    };
+    let (_, text_h) = size("Ag", &regular)?;
+    let pad = k.px(2.0);
+    let (wl, _) = size(&panel.letter, &bold)?;
+    let (wt, _) = size(&panel.title, &regular)?;
+    let gap = if wl > 0 && wt > 0 {
+        k.px(LABEL_PT * 0.6)
+    } else {
+        0
+    };
+    let (aw, _) = area.dim_in_pixel();
+    let x = (i64::from(aw) - i64::from(wl + gap + wt)).max(0) / 2;
+    let (x, y) = (x as i32, pad as i32);
+    let top_left = Pos::new(HPos::Left, VPos::Top);
+    if wl > 0 {
+        area.draw_text(&panel.letter, &bold.pos(top_left), (x, y))
+            .map_err(|e| e.to_string())?;
+    }
+    if wt > 0 {
+        area.draw_text(
+            &panel.title,
+            &regular.pos(top_left),
+            (x + (wl + gap) as i32, y),
+        )
+        .map_err(|e| e.to_string())?;
+    }
+    Ok(area.split_vertically(2 * pad + text_h).1)
+}
+
+/// The widest and the tallest of `labels` in `style`, in backend units.
+fn text_extent<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    labels: &[String],
+    style: &TextStyle,
+) -> Result<(u32, u32), String> {
+    let mut out = (0, 0);
+    for l in labels.iter().filter(|l| !l.is_empty()) {
+        let (w, h) = area
+            .estimate_text_size(l, style)
+            .map_err(|e| e.to_string())?;
+        out = (out.0.max(w), out.1.max(h));
+    }
+    Ok(out)
+}
+
 fn draw<DB: DrawingBackend>(
     root: DrawingArea<DB, plotters::coord::Shift>,
     fig: &Figure,
@@ -372,46 +571,159 @@ where
     let areas = root.split_evenly((rows, fig.cols));
     let tick_font = ("sans-serif", k.font(TICK_PT));
     let label_font = ("sans-serif", k.font(LABEL_PT));
+    let tick_style = TextStyle::from(tick_font.into_font());
+    let label_style = TextStyle::from(label_font.into_font());
     let line = k.px(1.0);
+    // Tick marks, outward; plotters puts the labels twice that from the axis.
+    let tick_len = k.px(2.0);
+    let margin = k.px(4.0);
     for (panel, area) in fig.panels.iter().zip(areas) {
         let (panel, x_desc, y_desc) = scaled(panel);
         let panel = &panel;
-        let ((x0, x1), (y0, y1)) = bounds(panel);
-        let corner = emptiest_corner(panel, ((x0, x1), (y0, y1)));
-        let mut builder = ChartBuilder::on(&area);
+        let body_area = heading(&area, panel, k)?;
+        let ((x0, x1), (y0, mut y1)) = bounds(panel);
+        let (aw, ah) = body_area.dim_in_pixel();
+        let (aw, ah) = (f64::from(aw), f64::from(ah));
+        let n_x = (fig.panel_size.0 / 40).clamp(3, 10) as usize;
+        let n_y = (fig.panel_size.1 / 22).clamp(3, 10) as usize;
+        let to_pt = |u: f64| u / k.0;
+        // The layout from the labels' sizes: the x axis' label area holds its tick labels
+        // and its description; the y axis' the widest tick label and the (rotated)
+        // description; the right margin the half of the last x tick label past the axis'
+        // end. So no label is clipped or runs into the next panel.
+        let (_, desc_h) = text_extent(&body_area, &[x_desc.clone(), y_desc.clone()], &label_style)?;
+        let (xt, x_minor_labels) =
+            axis_ticks((x0, x1), panel.log_x, n_x, to_pt(aw) * 0.75, TICK_PT * 2.8);
+        let x_labels: Vec<String> = xt
+            .iter()
+            .map(|&v| tick_label(v, panel.log_x, x_minor_labels))
+            .collect();
+        let (_, x_label_h) = text_extent(&body_area, &x_labels, &tick_style)?;
+        let x_area = 2 * tick_len + x_label_h + k.px(3.0) + desc_h + k.px(1.0);
+        let plot_h = (ah - f64::from(x_area + 2 * margin)).max(1.0);
+        let y_ticks = |y1: f64| {
+            let (yt, minor_labels) =
+                axis_ticks((y0, y1), panel.log_y, n_y, to_pt(plot_h), TICK_PT * 1.5);
+            let labels: Vec<String> = yt
+                .iter()
+                .map(|&v| tick_label(v, panel.log_y, minor_labels))
+                .collect();
+            (yt, minor_labels, labels)
+        };
+        let (_, _, y_labels) = y_ticks(y1);
+        let y_area_for = |labels: &[String]| -> Result<u32, String> {
+            let (w, _) = text_extent(&body_area, labels, &tick_style)?;
+            Ok(desc_h + k.px(3.0) + w + 2 * tick_len + k.px(1.0))
+        };
+        let y_area = y_area_for(&y_labels)?;
+        let right_for = |y_area: u32| -> Result<u32, String> {
+            let pw = aw - f64::from(y_area + 2 * margin);
+            let mut over = 0f64;
+            for (v, l) in xt.iter().zip(&x_labels) {
+                if l.is_empty() {
+                    continue;
+                }
+                let (w, _) = body_area
+                    .estimate_text_size(l, &tick_style)
+                    .map_err(|e| e.to_string())?;
+                let past = frac(*v, (x0, x1), panel.log_x) * pw + f64::from(w) / 2.0 - pw;
+                over = over.max(past);
+            }
+            Ok(margin.max((over + f64::from(k.px(1.5))).ceil() as u32))
+        };
+        let right = right_for(y_area)?;
+
+        // The legend: its size as plotters lays it out (lines 1.25 font heights apart, the
+        // mark's area before the text, a margin all round).
+        let legend_labels: Vec<String> = panel
+            .series
+            .iter()
+            .filter(|s| !s.label.is_empty())
+            .map(|s| s.label.clone())
+            .collect();
+        let legend_mark = k.px(14.0);
+        let legend_margin = k.px(3.0);
+        let mut legend_at = None;
+        if !legend_labels.is_empty() {
+            let (tw, _) = text_extent(&body_area, &legend_labels, &tick_style)?;
+            let line_h = tick_style.font.get_size() * 1.25;
+            let box_wh = (
+                f64::from(tw + legend_mark + 2 * legend_margin),
+                legend_labels.len() as f64 * line_h + f64::from(2 * legend_margin),
+            );
+            let inset = f64::from(k.px(3.0));
+            // Below the cycle numbers at the top, if any.
+            let top = inset
+                + if panel.v_marks.is_empty() {
+                    0.0
+                } else {
+                    f64::from(x_label_h) * 1.1
+                };
+            let pad = f64::from(k.px(2.5));
+            let pw = aw - f64::from(y_area + margin + right);
+            let data = data_pixels(
+                panel,
+                ((x0, x1), (y0, y1)),
+                (pw, plot_h),
+                f64::from(k.px(1.0)),
+            );
+            let corners = legend_corners((pw, plot_h), box_wh, inset, top);
+            let (mut at, covering) = emptiest(&data, &corners, box_wh, pad);
+            let need = top + box_wh.1 + pad;
+            if covering > 0 && need < 0.6 * plot_h {
+                // Every corner has data: room above them, and the emptier upper corner.
+                let ymax = panel
+                    .series
+                    .iter()
+                    .flat_map(|s| s.points.iter())
+                    .filter(|p| p.0.is_finite() && p.1.is_finite() && (!panel.log_y || p.1 > 0.0))
+                    .map(|p| p.1)
+                    .fold(f64::NEG_INFINITY, f64::max);
+                if ymax.is_finite() {
+                    // The data's top `need` below the plot's top, and a marker's size more.
+                    let q = (need + pad) / plot_h;
+                    y1 = if panel.log_y {
+                        ((ymax.ln() - q * y0.ln()) / (1.0 - q)).exp().max(y1)
+                    } else {
+                        ((ymax - q * y0) / (1.0 - q)).max(y1)
+                    };
+                    let data = data_pixels(
+                        panel,
+                        ((x0, x1), (y0, y1)),
+                        (pw, plot_h),
+                        f64::from(k.px(1.0)),
+                    );
+                    let corners = legend_corners((pw, plot_h), box_wh, inset, top);
+                    at = emptiest(&data, &corners[..2], box_wh, pad).0;
+                }
+            }
+            legend_at = Some(at);
+        }
+        let (yt, y_minor_labels, y_labels) = y_ticks(y1);
+        let y_area = y_area_for(&y_labels)?.max(y_area);
+        let right = right_for(y_area)?.max(right);
+
+        let mut builder = ChartBuilder::on(&body_area);
         builder
-            .caption(&panel.title, label_font)
-            .margin(k.px(4.0))
-            .x_label_area_size(k.px(25.0))
-            .y_label_area_size(k.px(38.0));
+            .margin(margin)
+            .margin_right(right)
+            .x_label_area_size(x_area)
+            .y_label_area_size(y_area);
         macro_rules! body {
             ($chart:expr) => {{
                 let mut chart = $chart;
                 chart
                     .configure_mesh()
-                    .x_labels((fig.panel_size.0 / 40).clamp(3, 10) as usize)
-                    .y_labels((fig.panel_size.1 / 22).clamp(3, 10) as usize)
                     .x_desc(x_desc.as_str())
                     .y_desc(y_desc.as_str())
                     .label_style(tick_font)
                     .axis_desc_style(label_font)
+                    .set_all_tick_mark_size(tick_len)
                     .axis_style(BLACK.stroke_width(k.px(0.5)))
                     .bold_line_style(RGBColor(235, 235, 235).stroke_width(k.px(0.4)))
                     .light_line_style(WHITE)
-                    .x_label_formatter(&|v: &f64| {
-                        if panel.log_x {
-                            log_tick(*v)
-                        } else {
-                            tick(*v)
-                        }
-                    })
-                    .y_label_formatter(&|v: &f64| {
-                        if panel.log_y {
-                            log_tick(*v)
-                        } else {
-                            tick(*v)
-                        }
-                    })
+                    .x_label_formatter(&|v: &f64| tick_label(*v, panel.log_x, x_minor_labels))
+                    .y_label_formatter(&|v: &f64| tick_label(*v, panel.log_y, y_minor_labels))
                     .draw()
                     .map_err(|e| e.to_string())?;
                 // Vertical marks (cycle starts), with their labels just inside the top.
@@ -535,13 +847,16 @@ where
                             .map_err(|e| e.to_string())?;
                     }
                 }
-                if labelled {
+                if let (true, Some(legend_at)) = (labelled, legend_at) {
                     chart
                         .configure_series_labels()
-                        .position(corner.clone())
+                        .position(SeriesLabelPosition::Coordinate(
+                            legend_at.0.round() as i32,
+                            legend_at.1.round() as i32,
+                        ))
                         .label_font(tick_font)
-                        .legend_area_size(k.px(14.0))
-                        .margin(k.px(3.0))
+                        .legend_area_size(legend_mark)
+                        .margin(legend_margin)
                         .background_style(WHITE.mix(0.85))
                         .border_style(BLACK.stroke_width(k.px(0.4)))
                         .draw()
@@ -549,18 +864,28 @@ where
                 }
             }};
         }
+        // The ticks chosen above, on both kinds of axis.
+        let lin = |r: (f64, f64), t: &[f64]| Ticked {
+            inner: RangedCoordf64::from(r.0..r.1),
+            ticks: t.to_vec(),
+        };
+        let log = |r: (f64, f64), t: &[f64]| Ticked {
+            inner: LogCoord::from((r.0..r.1).log_scale()),
+            ticks: t.to_vec(),
+        };
+        let (xr, yr) = ((x0, x1), (y0, y1));
         match (panel.log_x, panel.log_y) {
             (false, false) => body!(builder
-                .build_cartesian_2d(x0..x1, y0..y1)
+                .build_cartesian_2d(lin(xr, &xt), lin(yr, &yt))
                 .map_err(|e| e.to_string())?),
             (false, true) => body!(builder
-                .build_cartesian_2d(x0..x1, (y0..y1).log_scale())
+                .build_cartesian_2d(lin(xr, &xt), log(yr, &yt))
                 .map_err(|e| e.to_string())?),
             (true, false) => body!(builder
-                .build_cartesian_2d((x0..x1).log_scale(), y0..y1)
+                .build_cartesian_2d(log(xr, &xt), lin(yr, &yt))
                 .map_err(|e| e.to_string())?),
             (true, true) => body!(builder
-                .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+                .build_cartesian_2d(log(xr, &xt), log(yr, &yt))
                 .map_err(|e| e.to_string())?),
         }
     }
@@ -598,7 +923,8 @@ impl FigureOutput {
 }
 
 /// The SVG `text` (its size in points) as a one-page PDF of that size, DejaVu Sans
-/// embedded for every text (the SVG's "sans-serif").
+/// embedded for every text (the SVG's "sans-serif"), DejaVu Sans Bold for the bold ones
+/// (the panel letters).
 fn svg_to_pdf(text: &str) -> Result<Vec<u8>, String> {
     let mut opt = usvg::Options {
         font_family: "DejaVu Sans".into(),
@@ -606,6 +932,7 @@ fn svg_to_pdf(text: &str) -> Result<Vec<u8>, String> {
     };
     let db = opt.fontdb_mut();
     db.load_font_data(FONT_BYTES.to_vec());
+    db.load_font_data(BOLD_BYTES.to_vec());
     db.set_sans_serif_family("DejaVu Sans");
     let tree = usvg::Tree::from_str(text, &opt).map_err(|e| e.to_string())?;
     // usvg reads a size in points as CSS pixels (96 per inch): 96 dpi gives the page in points.
