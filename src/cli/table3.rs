@@ -3,7 +3,9 @@
 
 use crate::io::atomic::AtomicOutput;
 use crate::io::plot::{self, Figure, Mark, Panel, Series};
+use crate::model::muscle::{LAMBDA, STRAIN_RATE_MAX};
 use crate::paper::{self, Row};
+use crate::sim::excitation::{FREQUENCY, U_MAX};
 use crate::Error;
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -102,7 +104,8 @@ fn fig3(rows: &[Row]) -> Figure {
                 .collect();
             panels.push(Panel {
                 // Down the columns: A-E at lambda = 1, F-J at lambda = 10.
-                title: format!("{}  λ = {lambda}", letters[ci * quantities.len() + qi]),
+                letter: letters[ci * quantities.len() + qi].into(),
+                title: format!("λ = {lambda}"),
                 x_label: "time".into(),
                 x_unit: "s".into(),
                 y_label: (*what).into(),
@@ -185,7 +188,8 @@ fn fig4(rows: &[Row]) -> Figure {
             ..Default::default()
         });
         panels.push(Panel {
-            title: format!("{letter}  uₘₐₓ = {u_max}, λ = {lambda}"),
+            letter: (*letter).into(),
+            title: format!("uₘₐₓ = {u_max}, λ = {lambda}"),
             x_label: "length lₘ/l₀".into(),
             y_label: "force Fₘ/F₀".into(),
             series,
@@ -234,11 +238,13 @@ pub fn run(a: Args) -> Result<(), Error> {
             .iter()
             .enumerate()
             .map(|(i, r)| {
+                // The varied parameters named by their config keys, as in /table3 and a
+                // sweep.
                 let mut v = json!({
-                    "f": r.frequency,
-                    "strain_rate_max": r.strain_rate_max,
-                    "u_max": r.u_max,
-                    "lambda": r.lambda,
+                    FREQUENCY.key: r.frequency,
+                    STRAIN_RATE_MAX.key: r.strain_rate_max,
+                    U_MAX.key: r.u_max,
+                    LAMBDA.key: r.lambda,
                     "p_star": r.result.p_star(),
                     "paper_p_star": r.paper_p_star,
                     "steady": r.result.steady,
