@@ -99,6 +99,50 @@ fn check_png(path: &Path, width_pt: f64) {
         f64::from(h) / 300.0 * 25.4,
         colours.len()
     );
+    check_png_is_the_pdf(path);
+}
+
+/// The PNG shows what the PDF beside it shows: poppler's 300 dpi rendering of the PDF and
+/// the PNG differ strongly (by more than half the range, averaged over the channels) in
+/// fewer than 1% of the pixels. Measured on Fig 4: 0.4% (anti-aliasing at edges); a PNG drawn
+/// by another renderer than the PDF's source (plotters' bitmap backend, as before) differed in
+/// 2.7%, with its combining dot of ε̇₀ on the subscript.
+fn check_png_is_the_pdf(png: &Path) {
+    let pdf = png.with_extension("pdf");
+    let dir = tempfile::tempdir().unwrap();
+    let prefix = dir.path().join("page");
+    poppler(
+        "pdftoppm",
+        &["-r", "300", "-png", "-singlefile"],
+        &pdf,
+        &[prefix.to_str().unwrap()],
+    );
+    let a = image::open(png).unwrap().to_rgb8();
+    let b = image::open(prefix.with_extension("png")).unwrap().to_rgb8();
+    // poppler rounds a fractional page size in pixels up, the PNG to the nearest.
+    let (w, h) = (a.width().min(b.width()), a.height().min(b.height()));
+    assert!(
+        a.width().abs_diff(b.width()) <= 1 && a.height().abs_diff(b.height()) <= 1,
+        "{}: {:?} against the PDF's {:?}",
+        png.display(),
+        a.dimensions(),
+        b.dimensions()
+    );
+    let mut differ = 0u32;
+    for y in 0..h {
+        for x in 0..w {
+            let (p, q) = (a.get_pixel(x, y).0, b.get_pixel(x, y).0);
+            let d: u32 = (0..3).map(|i| u32::from(p[i].abs_diff(q[i]))).sum();
+            differ += u32::from(d > 3 * 127);
+        }
+    }
+    let frac = f64::from(differ) / f64::from(w * h);
+    eprintln!(
+        "{}: {:.2}% of pixels differ from the PDF's",
+        png.display(),
+        100.0 * frac
+    );
+    assert!(frac < 0.01, "{}: {frac}", png.display());
 }
 
 /// Runs a poppler tool on `path` (then `after`) and returns its stdout.

@@ -1,10 +1,11 @@
-//! Figures as PNG, SVG and PDF, drawn with plotters and the DejaVu Sans and DejaVu Sans
-//! Bold fonts shipped in `assets/fonts` (no system font libraries needed). Each file is rendered in memory and
-//! written under a temporary name, then renamed, like every other output.
+//! Figures as PNG, SVG and PDF, drawn with plotters as SVG, with the DejaVu Sans and DejaVu
+//! Sans Bold fonts shipped in `assets/fonts` (no system font libraries needed). The PDF
+//! (svg2pdf) and the PNG (resvg) are both made from that SVG, so the three show the same
+//! shaped text. Each file is rendered in memory and written under a temporary name, then
+//! renamed, like every other output.
 //!
 //! A figure has a print size (its panels' size in points): the PNG is [`DPI`] dots per inch
-//! at that size (stated in its pHYs chunk), drawn at twice that and scaled down so that lines
-//! and text are anti-aliased; the SVG states the size in points. Text is [`TICK_PT`] points
+//! at that size (stated in its pHYs chunk), anti-aliased; the SVG states the size in points. Text is [`TICK_PT`] points
 //! or more at print size. Labels are Unicode (λ, ε̇₀, Fₘ/F₀, ẋ); an axis with an SI unit has
 //! its ticks in the prefixed unit that keeps them between 1 and 1000 (mW, mm s⁻¹).
 
@@ -158,8 +159,6 @@ pub const DPI: f64 = 300.0;
 pub const TICK_PT: f64 = 8.0;
 /// Axis labels and titles, in points.
 pub const LABEL_PT: f64 = 9.0;
-/// The PNG is drawn this many times larger and scaled down: anti-aliased lines and text.
-const SUPERSAMPLE: u32 = 2;
 /// SVG user units per point (so that lines can be thinner than a point).
 const SVG_UNITS_PER_PT: f64 = 4.0;
 
@@ -491,8 +490,7 @@ impl Scale {
         (pt * self.0).round().max(1.0) as u32
     }
     /// A font of `pt` points: plotters' size is the font's ascent-to-descent height, about
-    /// 1.24 em in its SVG backend (1.16 em for DejaVu Sans in the bitmap one), so an em of
-    /// `pt` points or a little more in both.
+    /// 1.24 em in its SVG backend, so an em of `pt` points or a little more.
     fn font(self, pt: f64) -> f64 {
         // Rounded up: plotters truncates the size to whole units.
         (pt * self.0 * 1.24).ceil()
@@ -922,10 +920,10 @@ impl FigureOutput {
     }
 }
 
-/// The SVG `text` (its size in points) as a one-page PDF of that size, DejaVu Sans
-/// embedded for every text (the SVG's "sans-serif"), DejaVu Sans Bold for the bold ones
-/// (the panel letters).
-fn svg_to_pdf(text: &str) -> Result<Vec<u8>, String> {
+/// The SVG `text` (its size in points) parsed once, with DejaVu Sans for every text (the
+/// SVG's "sans-serif") and DejaVu Sans Bold for the bold ones (the panel letters): the PDF
+/// and the PNG are both made from it, so they show the same shaped text.
+fn svg_tree(text: &str) -> Result<usvg::Tree, String> {
     let mut opt = usvg::Options {
         font_family: "DejaVu Sans".into(),
         ..Default::default()
@@ -934,14 +932,44 @@ fn svg_to_pdf(text: &str) -> Result<Vec<u8>, String> {
     db.load_font_data(FONT_BYTES.to_vec());
     db.load_font_data(BOLD_BYTES.to_vec());
     db.set_sans_serif_family("DejaVu Sans");
-    let tree = usvg::Tree::from_str(text, &opt).map_err(|e| e.to_string())?;
+    usvg::Tree::from_str(text, &opt).map_err(|e| e.to_string())
+}
+
+/// `tree` as a one-page PDF of its size in points, the fonts embedded.
+fn tree_to_pdf(tree: &usvg::Tree) -> Result<Vec<u8>, String> {
     // usvg reads a size in points as CSS pixels (96 per inch): 96 dpi gives the page in points.
     svg2pdf::to_pdf(
-        &tree,
+        tree,
         svg2pdf::ConversionOptions::default(),
         svg2pdf::PageOptions { dpi: 96.0 },
     )
     .map_err(|e| e.to_string())
+}
+
+/// `tree` rasterised (anti-aliased, by resvg) at `dpi` on a white ground, as RGB.
+fn tree_to_rgb(tree: &usvg::Tree, dpi: f64) -> Result<image::RgbImage, String> {
+    // The tree's size is in CSS pixels, 96 per inch.
+    let scale = (dpi / 96.0) as f32;
+    let size = tree.size();
+    let (w, h) = (
+        (size.width() * scale).round() as u32,
+        (size.height() * scale).round() as u32,
+    );
+    let mut pixmap = resvg::tiny_skia::Pixmap::new(w, h)
+        .ok_or_else(|| format!("cannot make a {w} x {h} bitmap"))?;
+    pixmap.fill(resvg::tiny_skia::Color::WHITE);
+    resvg::render(
+        tree,
+        resvg::tiny_skia::Transform::from_scale(scale, scale),
+        &mut pixmap.as_mut(),
+    );
+    // Opaque on white, so the premultiplied channels are the colours.
+    let rgb: Vec<u8> = pixmap
+        .data()
+        .chunks_exact(4)
+        .flat_map(|p| [p[0], p[1], p[2]])
+        .collect();
+    image::RgbImage::from_raw(w, h, rgb).ok_or_else(|| "bitmap of the wrong size".to_string())
 }
 
 fn write_figure(
@@ -962,30 +990,6 @@ fn write_figure(
     let pdf = out_pdf.path().to_path_buf();
     let fail = |path: &Path, m: String| Error::output_write(path, "cannot draw the figure", m);
 
-    // PNG: DPI at print size, drawn SUPERSAMPLE times larger and scaled down.
-    let px_per_pt = DPI / 72.0;
-    let size = (
-        (pt.0 * px_per_pt).round() as u32,
-        (pt.1 * px_per_pt).round() as u32,
-    );
-    let big = (size.0 * SUPERSAMPLE, size.1 * SUPERSAMPLE);
-    let mut buf = vec![0u8; (big.0 as usize) * (big.1 as usize) * 3];
-    draw(
-        BitMapBackend::with_buffer(&mut buf, big).into_drawing_area(),
-        fig,
-        Scale(px_per_pt * f64::from(SUPERSAMPLE)),
-    )
-    .map_err(|m| fail(&png, m))?;
-    let image = image::RgbImage::from_raw(big.0, big.1, buf)
-        .ok_or_else(|| fail(&png, "bitmap of the wrong size".into()))?;
-    let small = image::imageops::resize(
-        &image,
-        size.0,
-        size.1,
-        image::imageops::FilterType::Triangle,
-    );
-    write_png(out_png.tmp_path(), &small, DPI).map_err(|e| fail(&png, e))?;
-
     // SVG: SVG_UNITS_PER_PT user units per point, its size stated in points.
     let units = (
         (pt.0 * SVG_UNITS_PER_PT).round() as u32,
@@ -1003,8 +1007,11 @@ fn write_figure(
         &format!("<svg width=\"{}pt\" height=\"{}pt\"", pt.0, pt.1),
         1,
     );
-    // PDF: the SVG converted, vector throughout.
-    let bytes = svg_to_pdf(&text).map_err(|m| fail(&pdf, m))?;
+    // PDF (vector throughout) and PNG (DPI at print size), both from the SVG.
+    let tree = svg_tree(&text).map_err(|m| fail(&svg, m))?;
+    let bytes = tree_to_pdf(&tree).map_err(|m| fail(&pdf, m))?;
+    let image = tree_to_rgb(&tree, DPI).map_err(|m| fail(&png, m))?;
+    write_png(out_png.tmp_path(), &image, DPI).map_err(|e| fail(&png, e))?;
     std::fs::write(out_svg.tmp_path(), text).map_err(|e| fail(&svg, e.to_string()))?;
     std::fs::write(out_pdf.tmp_path(), bytes).map_err(|e| fail(&pdf, e.to_string()))?;
 
