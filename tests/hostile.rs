@@ -500,3 +500,111 @@ fn a_file_that_declares_huge_datasets_is_refused_before_allocating() {
     assert!(one_line(&o.stderr).contains("8-byte floats were expected"));
     assert!(entries(dir.path()).is_empty());
 }
+
+/// Runs the binary in `dir` under a file-size limit of `blocks` (of 512 bytes, POSIX sh's
+/// `ulimit -f`): a write past it raises SIGXFSZ, whose default action kills the process.
+fn run_under_file_size_limit(dir: &Path, blocks: u32, args: &[&str]) -> std::process::Output {
+    Command::new("sh")
+        .current_dir(dir)
+        .arg("-c")
+        .arg(format!("ulimit -f {blocks} && exec \"$0\" \"$@\""))
+        .arg(BIN)
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn no_temporaries(dir: &Path) {
+    let left: Vec<String> = entries(dir)
+        .into_iter()
+        .filter(|f| f.contains(".tmp-"))
+        .collect();
+    assert!(left.is_empty(), "temporaries left: {left:?}");
+}
+
+#[test]
+fn a_file_size_limit_fails_the_write_not_the_process() {
+    // The report: `ulimit -f` killed the process with SIGXFSZ (status 153 from a shell) and
+    // left `.run.h5.tmp-PID` behind.
+    let dir = tempfile::tempdir().unwrap();
+    let o = run_under_file_size_limit(
+        dir.path(),
+        8,
+        &["simulate", example().to_str().unwrap(), "-o", "run.h5"],
+    );
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "{:?} {}",
+        o.status,
+        text(&o.stderr)
+    );
+    let e = one_line(&o.stderr);
+    assert!(e.starts_with("workloop: run.h5: "), "names the output: {e}");
+    assert!(e.contains("File too large"), "{e}");
+    assert!(entries(dir.path()).is_empty(), "{:?}", entries(dir.path()));
+
+    // A sweep: its partial file is written at the start, past the limit. The journal (one
+    // header line) stays, and a resume without the limit finishes the sweep from it.
+    let sweep = dir.path().join("sweep");
+    std::fs::create_dir(&sweep).unwrap();
+    std::fs::write(
+        sweep.join("base.toml"),
+        "[solver]\nrtol = 1e-6\natol = 1e-6\nsteady_tol = 1e-4\n",
+    )
+    .unwrap();
+    std::fs::write(
+        sweep.join("s.toml"),
+        "base = \"base.toml\"\n[[axis]]\nkey = \"excitation.u_max\"\nvalues = [0.5, 1.0]\n",
+    )
+    .unwrap();
+    let o = run_under_file_size_limit(&sweep, 8, &["sweep", "s.toml", "-o", "s.h5", "--quiet"]);
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "{:?} {}",
+        o.status,
+        text(&o.stderr)
+    );
+    let e = one_line(&o.stderr);
+    assert!(e.starts_with("workloop: s.h5: "), "names the output: {e}");
+    no_temporaries(&sweep);
+    assert_eq!(entries(&sweep), ["base.toml", "s.h5.journal", "s.toml"]);
+    let o = run(
+        &sweep,
+        &["sweep", "s.toml", "-o", "s.h5", "--quiet", "--resume"],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert_eq!(entries(&sweep), ["base.toml", "s.h5", "s.toml"]);
+}
+
+#[test]
+fn a_full_disk_under_the_journal_is_a_write_failure_naming_the_output() {
+    // /dev/full fails every write with ENOSPC, as a full disk does. The journal is opened by
+    // its path, so a link to /dev/full in its place makes the journal's first write fail.
+    // (Outputs themselves are only ever regular files; their write failures are covered by
+    // the file-size limit above.)
+    assert!(Path::new("/dev/full").exists(), "needs /dev/full");
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("base.toml"),
+        "[solver]\nrtol = 1e-6\natol = 1e-6\nsteady_tol = 1e-4\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.path().join("s.toml"),
+        "base = \"base.toml\"\n[[axis]]\nkey = \"excitation.u_max\"\nvalues = [0.5, 1.0]\n",
+    )
+    .unwrap();
+    std::os::unix::fs::symlink("/dev/full", dir.path().join("s.h5.journal")).unwrap();
+    let o = run(dir.path(), &["sweep", "s.toml", "-o", "s.h5", "--quiet"]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o.stderr));
+    let e = one_line(&o.stderr);
+    assert!(e.starts_with("workloop: s.h5: "), "names the output: {e}");
+    assert!(
+        e.contains("s.h5.journal") && e.contains("No space left on device"),
+        "{e}"
+    );
+    no_temporaries(dir.path());
+    assert!(!dir.path().join("s.h5").exists(), "no output");
+}

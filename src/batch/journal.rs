@@ -46,19 +46,29 @@ pub fn journal_path(output: &Path) -> PathBuf {
     PathBuf::from(p)
 }
 
-/// Creating, reading or writing the journal failed (a write failure is the machine's, not
-/// bad input).
+/// The output a journal belongs to (`OUT.h5.journal` -> `OUT.h5`): a failure to create or
+/// write the journal is reported against the output the user named, like every output error.
+fn output_of(journal: &Path) -> PathBuf {
+    use std::os::unix::ffi::OsStrExt;
+    match journal.as_os_str().as_bytes().strip_suffix(b".journal") {
+        Some(stem) if !stem.is_empty() => PathBuf::from(std::ffi::OsStr::from_bytes(stem)),
+        _ => journal.to_path_buf(),
+    }
+}
+
+/// Creating or opening the journal failed (before any work: not the machine's fault).
 fn err(path: &Path, what: &str, e: std::io::Error) -> Error {
     Error::Output {
-        path: path.to_path_buf(),
+        path: output_of(path),
         stage: crate::error::OutputStage::Claim,
-        message: what.to_string(),
+        message: format!("{what} {}", path.display()),
         source: Some(Box::new(e)),
     }
 }
 
+/// Writing the journal failed (disk full, file-size limit: the machine's, not bad input).
 fn write_err(path: &Path, what: &str, e: std::io::Error) -> Error {
-    Error::output_write(path, what, e)
+    Error::output_write(output_of(path), format!("{what} {}", path.display()), e)
 }
 
 fn read_err(path: &Path, message: String) -> Error {
@@ -77,12 +87,12 @@ impl Journal {
             .create(true)
             .truncate(true)
             .open(path)
-            .map_err(|e| err(path, "cannot create the journal", e))?;
+            .map_err(|e| err(path, "cannot create its journal", e))?;
         let mut line = serde_json::to_string(header).expect("header serialises");
         line.push('\n');
         file.write_all(line.as_bytes())
             .and_then(|()| file.sync_all())
-            .map_err(|e| write_err(path, "cannot write the journal", e))?;
+            .map_err(|e| write_err(path, "cannot write its journal", e))?;
         if let Some(dir) = path.parent() {
             let dir = if dir.as_os_str().is_empty() {
                 Path::new(".")
@@ -155,9 +165,9 @@ impl Journal {
         let file = OpenOptions::new()
             .write(true)
             .open(path)
-            .map_err(|e| err(path, "cannot open the journal for appending", e))?;
+            .map_err(|e| err(path, "cannot open for appending its journal", e))?;
         file.set_len(good_len)
-            .map_err(|e| write_err(path, "cannot truncate the journal", e))?;
+            .map_err(|e| write_err(path, "cannot truncate its journal", e))?;
         let mut j = Journal {
             file,
             path: path.to_path_buf(),
@@ -166,7 +176,7 @@ impl Journal {
         use std::io::Seek;
         j.file
             .seek(std::io::SeekFrom::End(0))
-            .map_err(|e| write_err(path, "cannot seek in the journal", e))?;
+            .map_err(|e| write_err(path, "cannot seek in its journal", e))?;
         Ok((j, header, rows))
     }
 
@@ -176,7 +186,7 @@ impl Journal {
         line.push('\n');
         self.file
             .write_all(line.as_bytes())
-            .map_err(|e| write_err(&self.path, "cannot append to the journal", e))?;
+            .map_err(|e| write_err(&self.path, "cannot append to its journal", e))?;
         if self.last_sync.elapsed() >= Duration::from_secs(1) {
             self.sync()?;
         }
@@ -187,7 +197,7 @@ impl Journal {
     pub fn sync(&mut self) -> Result<(), Error> {
         self.file
             .sync_data()
-            .map_err(|e| write_err(&self.path, "cannot flush the journal", e))?;
+            .map_err(|e| write_err(&self.path, "cannot flush its journal", e))?;
         self.last_sync = Instant::now();
         Ok(())
     }

@@ -153,6 +153,19 @@ pub(crate) mod signals {
         });
     }
 
+    /// Blocks SIGXFSZ in this thread and every thread it starts later (call it first, before
+    /// any thread exists). Its default action kills the process when a write would pass the
+    /// file-size limit (`ulimit -f`), leaving the temporary files behind; blocked, the write
+    /// fails with EFBIG instead and the output's error goes the normal way (one line naming
+    /// the output, exit 1, temporaries removed). Child processes start with the default
+    /// mask again (`std::process::Command` resets it).
+    pub fn block_file_size_signal() {
+        use nix::sys::signal::{pthread_sigmask, SigSet, SigmaskHow, Signal};
+        let mut set = SigSet::empty();
+        set.add(Signal::SIGXFSZ);
+        let _ = pthread_sigmask(SigmaskHow::SIG_BLOCK, Some(&set), None);
+    }
+
     /// The stop flag of a command that stops gracefully on the first signal.
     pub fn graceful() -> Arc<AtomicBool> {
         GRACEFUL.store(true, Ordering::SeqCst);
@@ -163,6 +176,7 @@ pub(crate) mod signals {
 /// The command line of this process (`std::env::args_os`). As the binary's own process, it
 /// reads untrusted HDF5 files in a child first ([`crate::io::guard`]).
 pub fn main() -> ExitCode {
+    signals::block_file_size_signal();
     let args: Vec<OsString> = std::env::args_os().collect();
     if args.get(1).is_some_and(|a| a == "__probe-h5") {
         return probe(&args[2..]);
