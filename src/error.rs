@@ -165,6 +165,15 @@ pub enum Error {
         #[source]
         source: Option<BoxError>,
     },
+    /// A file or directory another workloop process is using: it holds the lock (a sweep's
+    /// journal, a shard directory). Nothing was done.
+    #[error("{}: {message}", path.display())]
+    Busy {
+        /// The output or shard directory.
+        path: PathBuf,
+        /// Who holds it and what to do.
+        message: String,
+    },
     /// Stopped by a signal (SIGINT, SIGTERM) before the work was done.
     #[error("interrupted: {what}")]
     Interrupted {
@@ -242,14 +251,15 @@ impl Error {
 
     /// Process exit status. The README's exit-status table is this function:
     /// - 1: the computation or the writing failed (solver, numerical method, output);
-    /// - 2: bad input (config, command line, input file, an output path refused up front);
+    /// - 2: bad input (config, command line, input file, an output path refused up front), or
+    ///   a file or directory another workloop process holds (busy);
     /// - 3: not steady within `solver.max_cycles`, or runs of a batch failed;
     /// - 4: the tolerance ladder did not converge (values not certified);
     /// - 5: an optimum was not confirmed;
     /// - 130: interrupted.
     pub fn exit_code(&self) -> u8 {
         match self {
-            Error::Config { .. } | Error::Input { .. } => 2,
+            Error::Config { .. } | Error::Input { .. } | Error::Busy { .. } => 2,
             Error::Output { stage, .. } => match stage {
                 OutputStage::Claim => 2,
                 OutputStage::Write => 1,

@@ -608,3 +608,99 @@ fn a_full_disk_under_the_journal_is_a_write_failure_naming_the_output() {
     no_temporaries(dir.path());
     assert!(!dir.path().join("s.h5").exists(), "no output");
 }
+
+#[test]
+fn merge_and_missing_refuse_a_shard_directory_a_shard_is_still_being_written_into() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("base.toml"),
+        "[solver]\nrtol = 1e-6\natol = 1e-6\nsteady_tol = 1e-4\nmax_cycles = 5000\n",
+    )
+    .unwrap();
+    // Run 0 (shard 0 of 2) simulates many cycles, long enough to be caught running; run 1 is
+    // quick.
+    std::fs::write(
+        dir.path().join("s.toml"),
+        "base = \"base.toml\"\n[[axis]]\nkey = \"solver.min_cycles\"\nvalues = [3000, 0]\n",
+    )
+    .unwrap();
+    let shard = |i: &str| {
+        let mut c = Command::new(BIN);
+        c.current_dir(dir.path()).args([
+            "sweep",
+            "s.toml",
+            "-o",
+            &format!("shards/shard-{i}.h5"),
+            "--shard-count",
+            "2",
+            "--shard-index",
+            i,
+            "--quiet",
+            "--threads",
+            "1",
+        ]);
+        c
+    };
+    std::fs::create_dir(dir.path().join("shards")).unwrap();
+    let o = shard("1").output().unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let merge = || {
+        run(
+            dir.path(),
+            &[
+                "merge",
+                "-o",
+                "m.h5",
+                "shards/shard-0.h5",
+                "shards/shard-1.h5",
+                "--quiet",
+            ],
+        )
+    };
+    let missing = || run(dir.path(), &["missing", "s.toml", "shards"]);
+
+    let mut writer = shard("0").stderr(Stdio::piped()).spawn().unwrap();
+    // The directory lock is taken before the journal is created.
+    let t0 = std::time::Instant::now();
+    while !dir.path().join("shards/shard-0.h5.journal").exists() {
+        assert!(t0.elapsed().as_secs() < 60, "shard 0 never started");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let o = merge();
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+    let e = one_line(&o.stderr);
+    assert!(
+        e.starts_with("workloop: shards: ") && e.contains("still writing shards"),
+        "{e}"
+    );
+    let o = missing();
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+    let e = one_line(&o.stderr);
+    assert!(e.starts_with("workloop: shards: "), "{e}");
+    assert!(
+        writer.try_wait().unwrap().is_none(),
+        "the shard was still running while merge and missing refused"
+    );
+    assert!(!dir.path().join("m.h5").exists());
+    no_temporaries(dir.path());
+
+    let w = writer.wait_with_output().unwrap();
+    assert_eq!(w.status.code(), Some(0), "{}", text(&w.stderr));
+    let o = merge();
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let o = missing();
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert!(text(&o.stderr).contains("all 2 shards are done"));
+
+    // And the other way round: while a reader holds the directory, a shard is refused.
+    let lock = std::fs::File::open(dir.path().join("shards/.workloop-shards.lock")).unwrap();
+    lock.try_lock().unwrap();
+    let o = shard("1").arg("--force").output().unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+    let e = one_line(&o.stderr);
+    assert!(
+        e.starts_with("workloop: shards/shard-1.h5: ") && e.contains("being read"),
+        "{e}"
+    );
+    drop(lock);
+}

@@ -39,6 +39,8 @@ pub fn merge(inputs: &[PathBuf], output: &Path, force: bool, grid: bool) -> Resu
     if inputs.is_empty() {
         return Err(refuse("no shard files given".into()));
     }
+    // No shard may be still being written while it is read.
+    let _locks = super::dirlock::lock_dirs_for_reading(inputs)?;
     let out = AtomicOutput::prepare(output, force)?;
     let mut first: Option<(PathBuf, crate::io::sweep_h5::SweepFile)> = None;
     let mut owner: Vec<Option<usize>> = Vec::new();
@@ -131,6 +133,8 @@ pub fn missing(
 ) -> Result<(u64, Vec<u64>, Vec<String>), Error> {
     let entries = std::fs::read_dir(dir)
         .map_err(|e| Error::input_from(dir, "cannot list the shard directory", e))?;
+    // No shard may be still being written while the directory is read.
+    let _lock = super::dirlock::lock_for_reading(dir)?;
     let mut found: Vec<(u64, u64)> = Vec::new();
     let mut skipped = Vec::new();
     let mut paths: Vec<PathBuf> = entries

@@ -1,8 +1,10 @@
 //! Batch runs of a sweep: the parallel runner with its append-only journal and checkpoints
-//! ([`run`], [`journal`]), and the merge of shard files ([`merge`]). It sits above the
+//! ([`run`], [`journal`]), the merge of shard files ([`merge`]) and the lock of a shard
+//! directory ([`dirlock`]). It sits above the
 //! writers (it checkpoints through [`crate::io::sweep_h5`]); the sweep's own data, the spec,
 //! its shards and its rows, are in [`crate::sweep`].
 
+pub mod dirlock;
 pub mod journal;
 pub mod merge;
 pub mod run;

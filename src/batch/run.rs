@@ -189,10 +189,10 @@ fn lock_journal(out: &Path, jpath: &Path) -> Result<JournalLock, Error> {
             path: jpath.to_path_buf(),
         }),
         // Not ours: the file stays (the other process writes it).
-        Err(std::fs::TryLockError::WouldBlock) => Err(bad_output(
-            out,
-            "is being written by another workloop process (it holds the journal's lock); wait for it to finish, or stop it and pass --resume".into(),
-        )),
+        Err(std::fs::TryLockError::WouldBlock) => Err(Error::Busy {
+            path: out.to_path_buf(),
+            message: "is being written by another workloop process (it holds the journal's lock); wait for it to finish, or stop it and pass --resume".into(),
+        }),
         Err(std::fs::TryLockError::Error(e)) => Err(bad_output(
             out,
             format!("cannot lock its journal {}: {e}", jpath.display()),

@@ -139,6 +139,12 @@ pub fn run(a: Args) -> Result<(), Error> {
         checkpoint: seconds("--checkpoint-interval", a.checkpoint_interval)?,
         stop,
     };
+    // A shard shares its directory with the other shards: a shared lock there keeps `merge`
+    // and `missing` from reading the directory while this shard is written.
+    let _dir_lock = match a.shard_count {
+        Some(_) => Some(crate::batch::dirlock::lock_for_writing(&a.output)?),
+        None => None,
+    };
     let summary = run_sweep(&sweep, &a.output, &opts)?;
     if a.json {
         outln!(
