@@ -8,12 +8,17 @@
 //! here, which fails the same way.
 //!
 //! Only the binary's own process probes (see [`enable`]): a library user reading files
-//! in-process (the tests calling [`crate::cli::run`]) reads directly.
+//! in-process (the tests calling [`crate::cli::run`]) reads directly. A library user that
+//! wants the binary's protection (the fuzz targets `sweep_h5_guarded` and
+//! `reference_h5_guarded`) names a `workloop` binary to probe with, [`enable_with`]; the
+//! binary itself always probes with its own executable (nothing in its environment changes
+//! that).
 
 use crate::error::Error;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
 /// How long a child may read one file (s): a damaged file can make libhdf5 loop forever.
@@ -21,9 +26,21 @@ pub const PROBE_SECONDS: u64 = 60;
 
 static ENABLED: AtomicBool = AtomicBool::new(false);
 
+/// The probe executable and time limit given by [`enable_with`] (else this process's own
+/// executable and [`PROBE_SECONDS`]).
+static PROBE: OnceLock<(PathBuf, Duration)> = OnceLock::new();
+
 /// Turns probing on for this process (the `workloop` binary does, at start).
 pub fn enable() {
     ENABLED.store(true, Ordering::SeqCst);
+}
+
+/// Turns probing on for a process that is not the `workloop` binary: `exe` is the binary to
+/// probe with (`exe __probe-h5 KIND FILE`), and a probe still reading after `limit` is a hang.
+/// The first call decides; later calls only turn probing on.
+pub fn enable_with(exe: PathBuf, limit: Duration) {
+    let _ = PROBE.set((exe, limit));
+    enable();
 }
 
 /// Turns probing off (inside the probing child itself).
@@ -66,8 +83,12 @@ pub fn check(path: &Path, kind: Kind, extra: &[String]) -> Result<(), Error> {
     if !ENABLED.load(Ordering::SeqCst) {
         return Ok(());
     }
-    let Ok(exe) = std::env::current_exe() else {
-        return Ok(()); // nothing to probe with: read directly
+    let (exe, limit) = match PROBE.get() {
+        Some((exe, limit)) => (exe.clone(), *limit),
+        None => match std::env::current_exe() {
+            Ok(exe) => (exe, Duration::from_secs(PROBE_SECONDS)),
+            Err(_) => return Ok(()), // nothing to probe with: read directly
+        },
     };
     let mut child = match Command::new(exe)
         .arg("__probe-h5")
@@ -97,13 +118,14 @@ pub fn check(path: &Path, kind: Kind, extra: &[String]) -> Result<(), Error> {
                 }
                 return Ok(());
             }
-            Ok(None) if started.elapsed() > Duration::from_secs(PROBE_SECONDS) => {
+            Ok(None) if started.elapsed() > limit => {
                 let _ = child.kill();
                 let _ = child.wait();
                 return Err(Error::input(
                     path,
                     format!(
-                        "HDF5: the file is damaged: reading it did not finish in {PROBE_SECONDS} s (the HDF5 library loops on it); nothing was read"
+                        "HDF5: the file is damaged: reading it did not finish in {} s (the HDF5 library loops on it); nothing was read",
+                        limit.as_secs_f64()
                     ),
                 ));
             }
