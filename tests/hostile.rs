@@ -500,3 +500,207 @@ fn a_file_that_declares_huge_datasets_is_refused_before_allocating() {
     assert!(one_line(&o.stderr).contains("8-byte floats were expected"));
     assert!(entries(dir.path()).is_empty());
 }
+
+/// Runs the binary in `dir` under a file-size limit of `blocks` (of 512 bytes, POSIX sh's
+/// `ulimit -f`): a write past it raises SIGXFSZ, whose default action kills the process.
+fn run_under_file_size_limit(dir: &Path, blocks: u32, args: &[&str]) -> std::process::Output {
+    Command::new("sh")
+        .current_dir(dir)
+        .arg("-c")
+        .arg(format!("ulimit -f {blocks} && exec \"$0\" \"$@\""))
+        .arg(BIN)
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn no_temporaries(dir: &Path) {
+    let left: Vec<String> = entries(dir)
+        .into_iter()
+        .filter(|f| f.contains(".tmp-"))
+        .collect();
+    assert!(left.is_empty(), "temporaries left: {left:?}");
+}
+
+#[test]
+fn a_file_size_limit_fails_the_write_not_the_process() {
+    // The report: `ulimit -f` killed the process with SIGXFSZ (status 153 from a shell) and
+    // left `.run.h5.tmp-PID` behind.
+    let dir = tempfile::tempdir().unwrap();
+    let o = run_under_file_size_limit(
+        dir.path(),
+        8,
+        &["simulate", example().to_str().unwrap(), "-o", "run.h5"],
+    );
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "{:?} {}",
+        o.status,
+        text(&o.stderr)
+    );
+    let e = one_line(&o.stderr);
+    assert!(e.starts_with("workloop: run.h5: "), "names the output: {e}");
+    assert!(e.contains("File too large"), "{e}");
+    assert!(entries(dir.path()).is_empty(), "{:?}", entries(dir.path()));
+
+    // A sweep: its partial file is written at the start, past the limit. The journal (one
+    // header line) stays, and a resume without the limit finishes the sweep from it.
+    let sweep = dir.path().join("sweep");
+    std::fs::create_dir(&sweep).unwrap();
+    std::fs::write(
+        sweep.join("base.toml"),
+        "[solver]\nrtol = 1e-6\natol = 1e-6\nsteady_tol = 1e-4\n",
+    )
+    .unwrap();
+    std::fs::write(
+        sweep.join("s.toml"),
+        "base = \"base.toml\"\n[[axis]]\nkey = \"excitation.u_max\"\nvalues = [0.5, 1.0]\n",
+    )
+    .unwrap();
+    let o = run_under_file_size_limit(&sweep, 8, &["sweep", "s.toml", "-o", "s.h5", "--quiet"]);
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "{:?} {}",
+        o.status,
+        text(&o.stderr)
+    );
+    let e = one_line(&o.stderr);
+    assert!(e.starts_with("workloop: s.h5: "), "names the output: {e}");
+    no_temporaries(&sweep);
+    assert_eq!(entries(&sweep), ["base.toml", "s.h5.journal", "s.toml"]);
+    let o = run(
+        &sweep,
+        &["sweep", "s.toml", "-o", "s.h5", "--quiet", "--resume"],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert_eq!(entries(&sweep), ["base.toml", "s.h5", "s.toml"]);
+}
+
+#[test]
+fn a_full_disk_under_the_journal_is_a_write_failure_naming_the_output() {
+    // /dev/full fails every write with ENOSPC, as a full disk does. The journal is opened by
+    // its path, so a link to /dev/full in its place makes the journal's first write fail.
+    // (Outputs themselves are only ever regular files; their write failures are covered by
+    // the file-size limit above.)
+    assert!(Path::new("/dev/full").exists(), "needs /dev/full");
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("base.toml"),
+        "[solver]\nrtol = 1e-6\natol = 1e-6\nsteady_tol = 1e-4\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.path().join("s.toml"),
+        "base = \"base.toml\"\n[[axis]]\nkey = \"excitation.u_max\"\nvalues = [0.5, 1.0]\n",
+    )
+    .unwrap();
+    std::os::unix::fs::symlink("/dev/full", dir.path().join("s.h5.journal")).unwrap();
+    let o = run(dir.path(), &["sweep", "s.toml", "-o", "s.h5", "--quiet"]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o.stderr));
+    let e = one_line(&o.stderr);
+    assert!(e.starts_with("workloop: s.h5: "), "names the output: {e}");
+    assert!(
+        e.contains("s.h5.journal") && e.contains("No space left on device"),
+        "{e}"
+    );
+    no_temporaries(dir.path());
+    assert!(!dir.path().join("s.h5").exists(), "no output");
+}
+
+#[test]
+fn merge_and_missing_refuse_a_shard_directory_a_shard_is_still_being_written_into() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("base.toml"),
+        "[solver]\nrtol = 1e-6\natol = 1e-6\nsteady_tol = 1e-4\nmax_cycles = 5000\n",
+    )
+    .unwrap();
+    // Run 0 (shard 0 of 2) simulates many cycles, long enough to be caught running; run 1 is
+    // quick.
+    std::fs::write(
+        dir.path().join("s.toml"),
+        "base = \"base.toml\"\n[[axis]]\nkey = \"solver.min_cycles\"\nvalues = [3000, 0]\n",
+    )
+    .unwrap();
+    let shard = |i: &str| {
+        let mut c = Command::new(BIN);
+        c.current_dir(dir.path()).args([
+            "sweep",
+            "s.toml",
+            "-o",
+            &format!("shards/shard-{i}.h5"),
+            "--shard-count",
+            "2",
+            "--shard-index",
+            i,
+            "--quiet",
+            "--threads",
+            "1",
+        ]);
+        c
+    };
+    std::fs::create_dir(dir.path().join("shards")).unwrap();
+    let o = shard("1").output().unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let merge = || {
+        run(
+            dir.path(),
+            &[
+                "merge",
+                "-o",
+                "m.h5",
+                "shards/shard-0.h5",
+                "shards/shard-1.h5",
+                "--quiet",
+            ],
+        )
+    };
+    let missing = || run(dir.path(), &["missing", "s.toml", "shards"]);
+
+    let mut writer = shard("0").stderr(Stdio::piped()).spawn().unwrap();
+    // The directory lock is taken before the journal is created.
+    let t0 = std::time::Instant::now();
+    while !dir.path().join("shards/shard-0.h5.journal").exists() {
+        assert!(t0.elapsed().as_secs() < 60, "shard 0 never started");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let o = merge();
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+    let e = one_line(&o.stderr);
+    assert!(
+        e.starts_with("workloop: shards: ") && e.contains("still writing shards"),
+        "{e}"
+    );
+    let o = missing();
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+    let e = one_line(&o.stderr);
+    assert!(e.starts_with("workloop: shards: "), "{e}");
+    assert!(
+        writer.try_wait().unwrap().is_none(),
+        "the shard was still running while merge and missing refused"
+    );
+    assert!(!dir.path().join("m.h5").exists());
+    no_temporaries(dir.path());
+
+    let w = writer.wait_with_output().unwrap();
+    assert_eq!(w.status.code(), Some(0), "{}", text(&w.stderr));
+    let o = merge();
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let o = missing();
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert!(text(&o.stderr).contains("all 2 shards are done"));
+
+    // And the other way round: while a reader holds the directory, a shard is refused.
+    let lock = std::fs::File::open(dir.path().join("shards/.workloop-shards.lock")).unwrap();
+    lock.try_lock().unwrap();
+    let o = shard("1").arg("--force").output().unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+    let e = one_line(&o.stderr);
+    assert!(
+        e.starts_with("workloop: shards/shard-1.h5: ") && e.contains("being read"),
+        "{e}"
+    );
+    drop(lock);
+}
