@@ -499,6 +499,20 @@ fn a_file_that_declares_huge_datasets_is_refused_before_allocating() {
     assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
     assert!(one_line(&o.stderr).contains("8-byte floats were expected"));
     assert!(entries(dir.path()).is_empty());
+    // The guarded fuzz target's finding: an integer column whose type declares 4.3 GB
+    // elements (merge took 4.2 GB of memory and 8 s in the probe and again in the reader,
+    // then failed in H5Dread). Every column the sweep reader reads is checked the same way.
+    let s = common::repo("tests/data/oversized_int_sweep.h5");
+    let o = run(dir.path(), &["merge", s.to_str().unwrap(), "-o", "out.h5"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+    let line = one_line(&o.stderr);
+    assert!(
+        line.contains(
+            "/runs/nonlin_iters has 4294443016-byte elements; 8-byte integers were expected"
+        ),
+        "{line}"
+    );
+    assert!(entries(dir.path()).is_empty());
 }
 
 /// Runs the binary in `dir` under a file-size limit of `blocks` (of 512 bytes, POSIX sh's

@@ -41,10 +41,10 @@ pub fn library_version() -> String {
 /// size before anything is allocated): 1e8 f64, 800 MB.
 pub const MAX_COLUMN: usize = 100_000_000;
 
-/// Reads dataset `ds` as a 1-D f64 column, after checking what the file declares: one
-/// dimension, at most [`MAX_COLUMN`] values (exactly `len` when given), 8-byte elements.
+/// Reads dataset `ds` as a 1-D column of `T`, after checking what the file declares: one
+/// dimension, at most [`MAX_COLUMN`] values (exactly `len` when given), elements of `T`'s size.
 /// A file that declares more is refused before anything is allocated.
-pub fn read_f64_column(ds: &Dataset, len: Option<usize>) -> H5Result<Vec<f64>> {
+pub fn read_column<T: H5Type>(ds: &Dataset, len: Option<usize>) -> H5Result<Vec<T>> {
     let shape = ds.shape();
     let n = match shape.as_slice() {
         [n] => *n,
@@ -65,14 +65,30 @@ pub fn read_f64_column(ds: &Dataset, len: Option<usize>) -> H5Result<Vec<f64>> {
             }
         )));
     }
+    // The element size the file declares, before HDF5 converts (and allocates for) it: a
+    // damaged type can declare gigabytes per element.
+    let want = T::type_descriptor();
     let size = ds.dtype()?.size();
-    if size != 8 {
+    if size != want.size() {
+        use hdf5::types::TypeDescriptor as D;
+        let kind = match want {
+            D::Float(_) => "floats",
+            D::Integer(_) | D::Unsigned(_) => "integers",
+            D::VarLenUnicode | D::VarLenAscii => "string references",
+            _ => "elements",
+        };
         return Err(hdf5::Error::from(format!(
-            "{} has {size}-byte elements; 8-byte floats were expected",
-            ds.name()
+            "{} has {size}-byte elements; {}-byte {kind} were expected",
+            ds.name(),
+            want.size()
         )));
     }
     ds.read_raw()
+}
+
+/// [`read_column`] of f64.
+pub fn read_f64_column(ds: &Dataset, len: Option<usize>) -> H5Result<Vec<f64>> {
+    read_column(ds, len)
 }
 
 /// "HDF5" or "HDF5: what".

@@ -51,8 +51,8 @@
 
 use super::h5::{
     attach, cf_attrs, context, create_file, dimension, fill_value, group, mark_scale, num_attr,
-    provenance_attrs, read_f64_column, scalar, scalar_dataset, str_attr, time_name, variable,
-    H5Result, TIME,
+    provenance_attrs, read_column, read_f64_column, scalar, scalar_dataset, str_attr, time_name,
+    variable, H5Result, TIME,
 };
 use super::run_h5::{write_series_along, SeriesAxis};
 use crate::error::Error;
@@ -656,7 +656,7 @@ fn read_rows(file: &File, save_series: bool, (start, stop): (u64, u64)) -> H5Res
         }
         Ok(ds)
     };
-    let run: Vec<i64> = column("run")?.read_raw()?;
+    let run: Vec<i64> = read_column(&column("run")?, Some(n))?;
     if run
         .iter()
         .enumerate()
@@ -666,8 +666,8 @@ fn read_rows(file: &File, save_series: bool, (start, stop): (u64, u64)) -> H5Res
             "runs/run is not the block [{start}, {stop}) in order"
         )));
     }
-    let status: Vec<VarLenUnicode> = column("status")?.read_raw()?;
-    let error: Vec<VarLenUnicode> = column("error")?.read_raw()?;
+    let status: Vec<VarLenUnicode> = read_column(&column("status")?, Some(n))?;
+    let error: Vec<VarLenUnicode> = read_column(&column("error")?, Some(n))?;
     // The names of the work loop's observables, as the writer stored them.
     let axes = read_attr_str(&g, "work_loop")?;
     let (length, velocity) = axes.split_once(' ').ok_or_else(|| {
@@ -679,7 +679,7 @@ fn read_rows(file: &File, save_series: bool, (start, stop): (u64, u64)) -> H5Res
         .collect::<H5Result<_>>()?;
     let ints: Vec<Vec<i64>> = INT_COLUMNS
         .iter()
-        .map(|(n, _)| column(n)?.read_raw::<i64>())
+        .map(|(name, _)| read_column::<i64>(&column(name)?, Some(n)))
         .collect::<H5Result<_>>()?;
     let series_group = if save_series {
         Some(file.group("series")?)
@@ -726,7 +726,7 @@ fn read_rows(file: &File, save_series: bool, (start, stop): (u64, u64)) -> H5Res
 }
 
 fn read_series(g: &Group) -> H5Result<Series> {
-    let t: Vec<f64> = g.dataset(time_name(g).unwrap_or(TIME))?.read_raw()?;
+    let t: Vec<f64> = read_column(&g.dataset(time_name(g).unwrap_or(TIME))?, None)?;
     let same = |name: &str| -> H5Result<Dataset> {
         let ds = g.dataset(name)?;
         if ds.shape() != [t.len()] {
@@ -739,14 +739,15 @@ fn read_series(g: &Group) -> H5Result<Series> {
         }
         Ok(ds)
     };
-    let u: Vec<f64> = same("u")?.read_raw()?;
-    let cycle: Vec<i64> = same("cycle")?.read_raw()?;
+    let n = Some(t.len());
+    let u: Vec<f64> = read_column(&same("u")?, n)?;
+    let cycle: Vec<i64> = read_column(&same("cycle")?, n)?;
     // The observables, in the model's order as the writer recorded it (a group's member
     // order is alphabetical).
     let names = read_attr_str(g, "observables")?;
     let columns = names
         .split_whitespace()
-        .map(|q| same(q)?.read_raw::<f64>())
+        .map(|q| read_column::<f64>(&same(q)?, n))
         .collect::<H5Result<_>>()?;
     Ok(Series {
         t,
