@@ -19,7 +19,7 @@ pub const MODEL_REFERENCE: &str = "Ross, Nigam & Wakeling 2018, PLoS Comput Biol
 
 /// The name of every time coordinate and variable (elapsed time in s, the paper's t). Not
 /// `time`: CF checkers take a dimension named `time` for a calendar axis, which needs units
-/// "s since <epoch>", and an invented epoch would make xarray decode elapsed seconds as dates.
+/// `s since <epoch>`, and an invented epoch would make xarray decode elapsed seconds as dates.
 pub const TIME: &str = "t";
 
 /// The names a time column may have in a file workloop reads: [`TIME`], and `time`, which
