@@ -5,8 +5,8 @@
 //! renamed, like every other output.
 //!
 //! A figure has a print size (its panels' size in points): the PNG is [`DPI`] dots per inch
-//! at that size (stated in its pHYs chunk), anti-aliased; the SVG states the size in points. Text is [`TICK_PT`] points
-//! or more at print size. Labels are Unicode (λ, ε̇₀, Fₘ/F₀, ẋ); an axis with an SI unit has
+//! at that size (stated in its pHYs chunk), anti-aliased; the SVG states the size in
+//! points. Text is [`TICK_PT`] points or more at print size. Labels are Unicode (λ, ε̇₀, Fₘ/F₀, ẋ); an axis with an SI unit has
 //! its ticks in the prefixed unit that keeps them between 1 and 1000 (mW, mm s⁻¹).
 
 use crate::error::Error;
