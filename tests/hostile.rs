@@ -108,18 +108,27 @@ fn compare_refuses_nan_and_series_of_the_wrong_length() {
     }
 }
 
-/// A two-run sweep into `dir/s.h5`.
-fn sweep_file(dir: &Path) {
+/// The axis of the two-run sweep [`write_spec`] writes by default.
+const TWO_RUNS: &str = "key = \"excitation.u_max\"\nvalues = [0.5, 1.0]\n";
+
+/// A quick sweep spec `dir/s.toml` with one `axis` over `dir/base.toml`, a loose solver
+/// (plus the `[solver]` lines `solver_extra`).
+fn write_spec(dir: &Path, solver_extra: &str, axis: &str) {
     std::fs::write(
         dir.join("base.toml"),
-        "[solver]\nrtol = 1e-6\natol = 1e-6\nsteady_tol = 1e-4\n",
+        format!("[solver]\nrtol = 1e-6\natol = 1e-6\nsteady_tol = 1e-4\n{solver_extra}"),
     )
     .unwrap();
     std::fs::write(
         dir.join("s.toml"),
-        "base = \"base.toml\"\n[[axis]]\nkey = \"excitation.u_max\"\nvalues = [0.5, 1.0]\n",
+        format!("base = \"base.toml\"\n[[axis]]\n{axis}"),
     )
     .unwrap();
+}
+
+/// A two-run sweep into `dir/s.h5`.
+fn sweep_file(dir: &Path) {
+    write_spec(dir, "", TWO_RUNS);
     let o = run(dir, &["sweep", "s.toml", "-o", "s.h5", "--quiet"]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
 }
@@ -562,16 +571,7 @@ fn a_file_size_limit_fails_the_write_not_the_process() {
     // header line) stays, and a resume without the limit finishes the sweep from it.
     let sweep = dir.path().join("sweep");
     std::fs::create_dir(&sweep).unwrap();
-    std::fs::write(
-        sweep.join("base.toml"),
-        "[solver]\nrtol = 1e-6\natol = 1e-6\nsteady_tol = 1e-4\n",
-    )
-    .unwrap();
-    std::fs::write(
-        sweep.join("s.toml"),
-        "base = \"base.toml\"\n[[axis]]\nkey = \"excitation.u_max\"\nvalues = [0.5, 1.0]\n",
-    )
-    .unwrap();
+    write_spec(&sweep, "", TWO_RUNS);
     let o = run_under_file_size_limit(&sweep, 8, &["sweep", "s.toml", "-o", "s.h5", "--quiet"]);
     assert_eq!(
         o.status.code(),
@@ -600,16 +600,7 @@ fn a_full_disk_under_the_journal_is_a_write_failure_naming_the_output() {
     // the file-size limit above.)
     assert!(Path::new("/dev/full").exists(), "needs /dev/full");
     let dir = tempfile::tempdir().unwrap();
-    std::fs::write(
-        dir.path().join("base.toml"),
-        "[solver]\nrtol = 1e-6\natol = 1e-6\nsteady_tol = 1e-4\n",
-    )
-    .unwrap();
-    std::fs::write(
-        dir.path().join("s.toml"),
-        "base = \"base.toml\"\n[[axis]]\nkey = \"excitation.u_max\"\nvalues = [0.5, 1.0]\n",
-    )
-    .unwrap();
+    write_spec(dir.path(), "", TWO_RUNS);
     std::os::unix::fs::symlink("/dev/full", dir.path().join("s.h5.journal")).unwrap();
     let o = run(dir.path(), &["sweep", "s.toml", "-o", "s.h5", "--quiet"]);
     assert_eq!(o.status.code(), Some(1), "{}", text(&o.stderr));
@@ -626,18 +617,13 @@ fn a_full_disk_under_the_journal_is_a_write_failure_naming_the_output() {
 #[test]
 fn merge_and_missing_refuse_a_shard_directory_a_shard_is_still_being_written_into() {
     let dir = tempfile::tempdir().unwrap();
-    std::fs::write(
-        dir.path().join("base.toml"),
-        "[solver]\nrtol = 1e-6\natol = 1e-6\nsteady_tol = 1e-4\nmax_cycles = 5000\n",
-    )
-    .unwrap();
     // Run 0 (shard 0 of 2) simulates many cycles, long enough to be caught running; run 1 is
     // quick.
-    std::fs::write(
-        dir.path().join("s.toml"),
-        "base = \"base.toml\"\n[[axis]]\nkey = \"solver.min_cycles\"\nvalues = [3000, 0]\n",
-    )
-    .unwrap();
+    write_spec(
+        dir.path(),
+        "max_cycles = 5000\n",
+        "key = \"solver.min_cycles\"\nvalues = [3000, 0]\n",
+    );
     let shard = |i: &str| {
         let mut c = Command::new(BIN);
         c.current_dir(dir.path()).args([
