@@ -16,34 +16,17 @@
 
 #![no_main]
 
+#[path = "common/mod.rs"]
+mod common;
+
 use libfuzzer_sys::fuzz_target;
-use std::path::PathBuf;
-use std::sync::OnceLock;
-use std::time::Duration;
 use workloop::io::reference_h5::read_reference;
 
-fn path() -> &'static PathBuf {
-    static PATH: OnceLock<PathBuf> = OnceLock::new();
-    PATH.get_or_init(|| {
-        let exe = std::env::var_os("WORKLOOP_PROBE_EXE")
-            .map(PathBuf::from)
-            .unwrap_or_else(|| {
-                PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../target/release/workloop")
-            });
-        assert!(exe.is_file(), "no workloop binary to probe with at {}", exe.display());
-        workloop::io::guard::enable_with(exe, Duration::from_secs(5));
-        std::env::temp_dir().join(format!(
-            "workloop-fuzz-reference_h5_guarded-{}.h5",
-            std::process::id()
-        ))
-    })
-}
-
 fuzz_target!(|data: &[u8]| {
-    let path = path();
-    std::fs::write(path, data).expect("write the input to the temp file");
-    if let Ok(series) = read_reference(path) {
-        let _ = series.check(path);
-    }
-    let _ = std::fs::remove_file(path);
+    common::guard_as_the_binary();
+    common::with_input_file("reference_h5_guarded", data, |path| {
+        if let Ok(series) = read_reference(path) {
+            let _ = series.check(path);
+        }
+    });
 });

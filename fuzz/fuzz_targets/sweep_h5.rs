@@ -18,21 +18,14 @@
 
 #![no_main]
 
+#[path = "common/mod.rs"]
+mod common;
+
 use libfuzzer_sys::fuzz_target;
-use std::path::PathBuf;
-use std::sync::OnceLock;
 use workloop::io::sweep_h5::read_sweep;
 
-fn path() -> &'static PathBuf {
-    static PATH: OnceLock<PathBuf> = OnceLock::new();
-    PATH.get_or_init(|| {
-        std::env::temp_dir().join(format!("workloop-fuzz-sweep_h5-{}.h5", std::process::id()))
-    })
-}
-
 fuzz_target!(|data: &[u8]| {
-    let path = path();
-    std::fs::write(path, data).expect("write the input to the temp file");
-    let _ = read_sweep(path, true);
-    let _ = std::fs::remove_file(path);
+    common::with_input_file("sweep_h5", data, |path| {
+        let _ = read_sweep(path, true);
+    });
 });
