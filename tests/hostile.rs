@@ -545,6 +545,23 @@ fn no_temporaries(dir: &Path) {
     assert!(left.is_empty(), "temporaries left: {left:?}");
 }
 
+/// `o` failed writing `out`: exit 1 and one line on stderr naming it. Returns the line.
+fn failed_writing(o: &std::process::Output, out: &str) -> String {
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "{:?} {}",
+        o.status,
+        text(&o.stderr)
+    );
+    let e = one_line(&o.stderr);
+    assert!(
+        e.starts_with(&format!("workloop: {out}: ")),
+        "names the output: {e}"
+    );
+    e
+}
+
 #[test]
 fn a_file_size_limit_fails_the_write_not_the_process() {
     // The report: `ulimit -f` killed the process with SIGXFSZ (status 153 from a shell) and
@@ -555,15 +572,7 @@ fn a_file_size_limit_fails_the_write_not_the_process() {
         8,
         &["simulate", example().to_str().unwrap(), "-o", "run.h5"],
     );
-    assert_eq!(
-        o.status.code(),
-        Some(1),
-        "{:?} {}",
-        o.status,
-        text(&o.stderr)
-    );
-    let e = one_line(&o.stderr);
-    assert!(e.starts_with("workloop: run.h5: "), "names the output: {e}");
+    let e = failed_writing(&o, "run.h5");
     assert!(e.contains("File too large"), "{e}");
     assert!(entries(dir.path()).is_empty(), "{:?}", entries(dir.path()));
 
@@ -573,15 +582,7 @@ fn a_file_size_limit_fails_the_write_not_the_process() {
     std::fs::create_dir(&sweep).unwrap();
     write_spec(&sweep, "", TWO_RUNS);
     let o = run_under_file_size_limit(&sweep, 8, &["sweep", "s.toml", "-o", "s.h5", "--quiet"]);
-    assert_eq!(
-        o.status.code(),
-        Some(1),
-        "{:?} {}",
-        o.status,
-        text(&o.stderr)
-    );
-    let e = one_line(&o.stderr);
-    assert!(e.starts_with("workloop: s.h5: "), "names the output: {e}");
+    failed_writing(&o, "s.h5");
     no_temporaries(&sweep);
     assert_eq!(entries(&sweep), ["base.toml", "s.h5.journal", "s.toml"]);
     let o = run(
@@ -603,9 +604,7 @@ fn a_full_disk_under_the_journal_is_a_write_failure_naming_the_output() {
     write_spec(dir.path(), "", TWO_RUNS);
     std::os::unix::fs::symlink("/dev/full", dir.path().join("s.h5.journal")).unwrap();
     let o = run(dir.path(), &["sweep", "s.toml", "-o", "s.h5", "--quiet"]);
-    assert_eq!(o.status.code(), Some(1), "{}", text(&o.stderr));
-    let e = one_line(&o.stderr);
-    assert!(e.starts_with("workloop: s.h5: "), "names the output: {e}");
+    let e = failed_writing(&o, "s.h5");
     assert!(
         e.contains("s.h5.journal") && e.contains("No space left on device"),
         "{e}"
