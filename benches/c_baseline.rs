@@ -58,7 +58,12 @@ struct Case {
 }
 
 fn load(name: &'static str, overrides: &[&str]) -> Case {
-    let overrides: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    // The C program is plain cycling from rest: the Rust side runs the same strategy.
+    let overrides: Vec<String> = overrides
+        .iter()
+        .map(|s| s.to_string())
+        .chain(["solver.periodic=cycling".to_string()])
+        .collect();
     let loaded = LoadedConfig::from_file(&manifest().join("examples/root.toml"), &overrides)
         .expect("example config");
     let model = loaded.build_root().expect("model");

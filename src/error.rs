@@ -79,6 +79,18 @@ pub enum NumericalError {
         /// Why Newton stopped (the outcome, rendered: this module imports no domain type).
         reason: String,
     },
+    /// The integrator restarted at located roots more often within one smooth segment than
+    /// it may take steps there: a watched function chatters at zero, and every restart
+    /// would reset the step limit.
+    #[error("{restarts} restarts at located roots within one smooth segment, the last at t = {t:e} s: more than solver.max_steps = {max_steps} (a root function chatters at zero)")]
+    RootChatter {
+        /// Restarts in the segment.
+        restarts: u64,
+        /// Time of the last one (s).
+        t: f64,
+        /// The bound (solver.max_steps, or CVODE's default 500 for 0).
+        max_steps: i64,
+    },
     /// I - M is singular: a Floquet multiplier equals 1, so the orbit's derivatives do not
     /// exist.
     #[error("I - M is singular: the periodic orbit has a multiplier 1")]
@@ -274,6 +286,7 @@ impl Error {
                 NumericalError::NoPeriodicOrbit { .. }
                 | NumericalError::SingularMonodromy
                 | NumericalError::ErkFailed { .. }
+                | NumericalError::RootChatter { .. }
                 | NumericalError::NoUsableEvaluation { .. } => 1,
             },
             Error::Interrupted { .. } => 130,

@@ -60,6 +60,17 @@ pub struct SolverOptions {
 }
 
 impl SolverOptions {
+    /// The most restarts at located roots one smooth segment may take: the step limit
+    /// (`max_steps`; CVODE's default 500 for 0; none below 0), since every restart resets
+    /// the step count.
+    pub fn max_root_restarts(&self) -> Option<u64> {
+        match self.max_steps {
+            0 => Some(500),
+            n if n > 0 => Some(n as u64),
+            _ => None,
+        }
+    }
+
     /// BDF + Newton, scalar `atol` for every state (and quadrature, error control off),
     /// `max_steps` 100 000, everything else SUNDIALS' default.
     pub fn new(n_states: usize, n_quadratures: usize, rtol: f64, atol: f64) -> Self {

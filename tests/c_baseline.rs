@@ -43,7 +43,12 @@ fn c_baseline_gives_the_same_p_star_bit_for_bit() {
     let dir = tempfile::tempdir().unwrap();
     let exe = compile(dir.path());
     for (name, sets) in CASES {
-        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        // The C program is plain cycling from rest: the Rust side runs the same strategy.
+        let sets: Vec<String> = sets
+            .iter()
+            .map(|s| s.to_string())
+            .chain(["solver.periodic=cycling".to_string()])
+            .collect();
         let lc = LoadedConfig::from_file(&example(), &sets).unwrap();
         let out = Command::new(&exe).args(c_args(&lc)).output().unwrap();
         assert!(

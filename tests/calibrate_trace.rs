@@ -25,8 +25,14 @@ fn base() -> String {
 
 /// The steady cycle at TRUTH as the lab's CSV (time from the on-edge, length, force), with
 /// force noise `noise(i)` in N.
-fn recorded_loop(noise: &dyn Fn(usize) -> f64) -> String {
-    let sets: Vec<String> = TRUTH.iter().map(|(k, v)| format!("{k}={v:?}")).collect();
+/// The steady cycle's samples under `periodic` (the steady-state strategy; a fit recovers
+/// the parameters to 1e-10 only with the strategy its own simulations use).
+fn recorded_loop(noise: &dyn Fn(usize) -> f64, periodic: &str) -> String {
+    let sets: Vec<String> = TRUTH
+        .iter()
+        .map(|(k, v)| format!("{k}={v:?}"))
+        .chain([format!("solver.periodic={periodic:?}")])
+        .collect();
     let lc = LoadedConfig::from_file(Path::new(&base()), &sets).unwrap();
     let model = lc.build_model().unwrap();
     let r = workloop::sim::simulate(&*model, &lc.settings(&*model)).unwrap();
@@ -63,7 +69,7 @@ fn targets(dir: &Path, csv: &str) -> Targets {
 #[test]
 fn recovers_muscle_parameters_from_a_loop_it_made() {
     let dir = tempfile::tempdir().unwrap();
-    let t = targets(dir.path(), &recorded_loop(&|_| 0.0));
+    let t = targets(dir.path(), &recorded_loop(&|_| 0.0, "accelerated"));
     // From the example's values (sigma0 225 kPa, tau_act 0.025 s, eps0 10 1/s).
     let c = calibrate(&t, 1, 60, 40, &|_, _| {}).unwrap();
     for ((k, v), got) in TRUTH.iter().zip(&c.theta) {
@@ -85,8 +91,12 @@ fn recovers_muscle_parameters_from_a_loop_it_made() {
 
 /// The shipped example's loop: the steady cycle at TRUTH with noise of 1% of the peak force
 /// (uniform, from a fixed linear congruential sequence, so sigma is amplitude / sqrt(3)).
+/// The shipped example loop was made by plain cycling; its steady cycle differs from the
+/// accelerated default's within steady_tol, more than the 1e-9 the file is held to.
+const EXAMPLE_STRATEGY: &str = "cycling";
+
 fn example_loop() -> (String, f64) {
-    let clean = recorded_loop(&|_| 0.0);
+    let clean = recorded_loop(&|_| 0.0, EXAMPLE_STRATEGY);
     let peak = clean
         .lines()
         .skip(1)
@@ -103,7 +113,10 @@ fn example_loop() -> (String, f64) {
     let header = "# workloop calibrate example (examples/lab/fit-loop.toml): the prescribed-length loop of\n\
                   # examples/formulations/prescribed_length.toml at sigma0 = 200 kPa, tau_act = 0.03 s,\n\
                   # eps0 = 8 1/s, force noise 1% of the peak; written by tests/calibrate_trace.rs\n";
-    (format!("{header}{}", recorded_loop(&noise)), 0.01 * peak)
+    (
+        format!("{header}{}", recorded_loop(&noise, EXAMPLE_STRATEGY)),
+        0.01 * peak,
+    )
 }
 
 /// `examples/lab/model-loop.csv` is what [`example_loop`] makes (numbers to 1e-9: the
@@ -172,7 +185,7 @@ fn recovers_them_within_their_standard_errors_with_noise() {
 #[test]
 fn the_cli_fits_a_trace_and_writes_it() {
     let dir = tempfile::tempdir().unwrap();
-    let t = targets(dir.path(), &recorded_loop(&|_| 0.0));
+    let t = targets(dir.path(), &recorded_loop(&|_| 0.0, "accelerated"));
     std::fs::write(dir.path().join("t.toml"), &t.text).unwrap();
     let out = run(
         dir.path(),

@@ -468,10 +468,17 @@ fn check_example_summary(v: &serde_json::Value) {
     };
     let p_star = num(&["p_star"]);
     eprintln!("example: P* = {p_star}");
-    close("P*", p_star, 68.2814666649, 5e-11);
-    close("work", num(&["work"]), 4.5476661459e-5, 5e-16);
+    close("P*", p_star, 68.2814668003, 5e-11);
+    close("work", num(&["work"]), 4.5476661549e-5, 5e-16);
     assert_eq!(v["steady"], serde_json::Value::Bool(true));
-    assert_eq!((num(&["cycles"]), num(&["steady_cycle"])), (5.0, 4.0));
+    assert_eq!((num(&["cycles"]), num(&["steady_cycle"])), (3.0, 2.0));
+    // The default strategy: 3 loose cycles, then the 3 recorded ones.
+    let acc = &v["acceleration"];
+    assert_eq!(
+        (acc["loose_cycles"].as_u64(), acc["tight_cycles"].as_u64()),
+        (Some(3), Some(3))
+    );
+    assert!(acc["fallback"].is_null(), "{acc}");
     close("lh min", v["lh_range"][0].as_f64().unwrap(), 0.679314, 5e-7);
     close("lh max", v["lh_range"][1].as_f64().unwrap(), 1.508761, 5e-7);
     close(
@@ -484,8 +491,8 @@ fn check_example_summary(v: &serde_json::Value) {
     let turns = v["turns"].as_array().unwrap();
     assert_eq!(turns.len(), 2, "{turns:?}");
     for (turn, (kind, t, lh)) in turns.iter().zip([
-        ("shortening_start", 4.036575228, 1.508761),
-        ("lengthening_start", 4.683638974, 0.679314),
+        ("shortening_start", 2.036575228, 1.508761),
+        ("lengthening_start", 2.683638974, 0.679314),
     ]) {
         assert_eq!(turn["kind"], kind);
         close("turn t", turn["t"].as_f64().unwrap(), t, 5e-10);
@@ -493,9 +500,9 @@ fn check_example_summary(v: &serde_json::Value) {
     }
     let stats = &v["solver"]["stats"];
     for (name, want) in [
-        ("steps", 4362.0),
-        ("rhs_evals", 5368.0),
-        ("jac_evals", 102.0),
+        ("steps", 2660.0),
+        ("rhs_evals", 3295.0),
+        ("jac_evals", 63.0),
     ] {
         let got = stats[name].as_f64().unwrap();
         assert!(
@@ -504,10 +511,10 @@ fn check_example_summary(v: &serde_json::Value) {
         );
     }
     assert_eq!(stats["rhs_evals_jac"], 0);
-    assert_eq!(v["solver"]["edge_restarts"], 9);
-    assert_eq!(v["solver"]["root_restarts"], 29);
+    assert_eq!(v["solver"]["edge_restarts"], 5);
+    assert_eq!(v["solver"]["root_restarts"], 18);
     // Against the certified reference, 68.28146753 +- 6.6e-8 W/kg (tests/reference_cli.rs
-    // holds it): the default run is 1.27e-8 below it (the README's "1.3e-8 below").
+    // holds it): the default run is 1.07e-8 below it (the README's "1.1e-8 below").
     let below = (68.28146753 - p_star) / 68.28146753;
     assert!(
         below > 0.0 && below <= 3.9e-8,

@@ -41,16 +41,21 @@ const TIGHT: [&str; 4] = [
 ];
 
 /// N = 1 with no inertia is the root model: the same state, the same formulas, the same
-/// numbers, to the last bit.
+/// numbers, to the last bit. Both by plain cycling: the accelerated default's iterates
+/// depend on the state vector's layout (its Anderson step is a least-squares solve), which
+/// is not the model.
 #[test]
 fn one_massless_segment_is_the_root_model_exactly() {
     let (p, r, _) = p_star(&[
         "model.muscle_mass.segments=1",
         "model.muscle_mass.inertial_fraction=0",
+        "solver.periodic=cycling",
     ]);
     let root = LoadedConfig::defaults();
     let rm = root.build_root().unwrap();
-    let rr = simulate(&rm, &root.settings(&rm)).unwrap();
+    let mut rs = root.settings(&rm);
+    rs.periodic = workloop::sim::Periodic::Cycling;
+    let rr = simulate(&rm, &rs).unwrap();
     assert_eq!(p, rr.p_star());
     assert_eq!(r.last().state_start, rr.last().state_start);
     assert_eq!(r.stats.steps, rr.stats.steps);

@@ -142,7 +142,9 @@ impl Model for PowerOf<'_> {
 /// of the four against W: 2.3e-9.
 #[test]
 fn tendon_does_no_net_work_over_the_steady_cycle() {
-    let (r, model, lc) = run(&TIGHT);
+    // Newton at 1e-12 starts from plain cycling's last cycle, as when these figures were
+    // measured (1e-12 is near the noise floor of rtol 1e-10: another start may stall there).
+    let (r, model, lc) = run(&[TIGHT[0], TIGHT[1], TIGHT[2], "solver.periodic=cycling"]);
     let mut settings = lc.settings(&*model);
     let sh = shoot(
         &*model,
@@ -191,7 +193,8 @@ fn tendon_does_no_net_work_over_the_steady_cycle() {
 /// python3-scipy.
 #[test]
 fn scipy_peer_agrees() {
-    let (r, model, lc) = run(&TIGHT);
+    // A trajectory from rest, cycle for cycle: plain cycling (accelerated cycles jump).
+    let (r, model, lc) = run(&[TIGHT[0], TIGHT[1], TIGHT[2], "solver.periodic=cycling"]);
     let settings = lc.settings(&*model);
     let get = |name: &str| {
         model

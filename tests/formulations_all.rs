@@ -95,8 +95,9 @@ fn table3_and_optimize_run_a_formulation() {
     let rows: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let rows = rows.as_array().unwrap();
     assert_eq!(rows.len(), 16);
-    // Row 11 (f = 1, eps0 = 10, u_max = 1, lambda = 1) is the example itself.
-    let lc = LoadedConfig::from_file(&cfg, &[]).unwrap();
+    // Row 11 (f = 1, eps0 = 10, u_max = 1, lambda = 1) is the example itself, by plain
+    // cycling: table3 keeps each row's whole run from rest (Fig 4), which is plain cycling.
+    let lc = LoadedConfig::from_file(&cfg, &["solver.periodic=cycling".to_string()]).unwrap();
     let model = lc.build_model().unwrap();
     let r = simulate(&*model, &lc.settings(&*model)).unwrap();
     let row = rows

@@ -62,6 +62,10 @@ pub fn c_args(lc: &LoadedConfig, reps: usize) -> Vec<String> {
         s.kink_restart && v.quad_err_con && v.max_order.is_none() && v.max_step.is_none(),
         "the C baseline implements the default solver options only"
     );
+    assert!(
+        v.periodic == workloop::sim::Periodic::Cycling,
+        "the C baseline is plain cycling from rest: pass solver.periodic = \"cycling\""
+    );
     [
         ("l0", m.l0),
         ("sigma0", m.sigma0),

@@ -70,6 +70,13 @@ pub fn run(a: Args) -> Result<(), Error> {
             sh.outcome
         );
     }
+    if let Some(why) = result
+        .acceleration
+        .as_ref()
+        .and_then(|a| a.fallback.as_ref())
+    {
+        eprintln!("workloop: {why}; the cycle was found by plain cycling");
+    }
     if a.json {
         let mut v = report::json_summary(&*model, &result);
         if let Some(sh) = &result.shooting {

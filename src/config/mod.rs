@@ -364,7 +364,7 @@ impl Default for SolverSection {
             max_steps: 100_000,
             quad_err_con: true,
             kink_restart: true,
-            periodic: crate::sim::Periodic::Cycling,
+            periodic: crate::sim::Periodic::Accelerated,
             max_order: None,
             max_step: None,
         }

@@ -48,6 +48,9 @@ pub fn json_summary(model: &dyn Model, result: &RunResult) -> serde_json::Value 
     });
     v[format!("{length}_range")] = json!([last.length_range.0, last.length_range.1]);
     v[format!("{velocity}_range")] = json!([last.velocity_range.0, last.velocity_range.1]);
+    if let Some(a) = &result.acceleration {
+        v["acceleration"] = json!(a);
+    }
     v
 }
 
@@ -97,5 +100,29 @@ pub fn human_summary(model: &dyn Model, result: &RunResult) -> String {
         "restarts  {} at excitation edges, {} at located roots; {:.3} s wall time\n",
         result.edge_restarts, result.root_restarts, result.wall_time_s
     );
+    if let Some(a) = &result.acceleration {
+        match &a.fallback {
+            Some(why) => out += &format!("steady    {why}; the cycle was found by plain cycling\n"),
+            None => {
+                let loose = match a.loose_rtol {
+                    Some(r) => format!(
+                        "{} cycles at rtol {r:e} ({} steps, {}), then ",
+                        a.loose_cycles,
+                        a.loose_stats.steps,
+                        if a.loose_steady {
+                            "steady"
+                        } else {
+                            "not steady"
+                        }
+                    ),
+                    None => String::new(),
+                };
+                out += &format!(
+                    "steady    Anderson-accelerated cycling: {loose}{} cycles at the requested tolerances\n",
+                    a.tight_cycles
+                );
+            }
+        }
+    }
     out
 }

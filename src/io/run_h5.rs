@@ -266,6 +266,18 @@ fn write_solver(
     num_attr(&g, "max_steps", s.max_steps)?;
     num_attr(&g, "quad_err_con", flag(s.quad_err_con))?;
     num_attr(&g, "kink_restart", flag(settings.kink_restart))?;
+    str_attr(&g, "periodic", &serde_name(&settings.periodic)?)?;
+    if let Some(a) = &result.acceleration {
+        // The loose phase of an accelerated run: its counters are not in the table below
+        // (that one counts the recorded cycles).
+        num_attr(&g, "loose_rtol", a.loose_rtol.unwrap_or(f64::NAN))?;
+        num_attr(&g, "loose_cycles", i64::from(a.loose_cycles))?;
+        num_attr(&g, "loose_steady", flag(a.loose_steady))?;
+        num_attr(&g, "loose_steps", a.loose_stats.steps)?;
+        num_attr(&g, "tight_cycles", i64::from(a.tight_cycles))?;
+        num_attr(&g, "anderson_restarts", i64::from(a.anderson_restarts))?;
+        str_attr(&g, "fallback", a.fallback.as_deref().unwrap_or(""))?;
+    }
 
     // Destructured so that a new counter cannot be forgotten here.
     let SolverStats {

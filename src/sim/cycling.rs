@@ -6,6 +6,7 @@
 //! locates the curve breakpoints and the turns (v_m = 0); the integrator is restarted at each
 //! located crossing as well, so that no multistep formula is carried across a kink.
 
+use super::anderson::Anderson;
 use super::results::{CycleRecord, RunResult, TimeSeries, Turn, TurnKind};
 use super::settings::Settings;
 use crate::error::Error;
@@ -120,6 +121,7 @@ impl<M: Model + ?Sized> Run<'_, M> {
         self.cv.set_stop_time(t_end)?;
         // A tout beyond the stop time: with tout == tstop, SUNDIALS 6.4.1 misreports the stop.
         let tout = t_end + self.settings.wave.period();
+        let mut restarts_here = 0u64;
         loop {
             let out = self.cv.step(tout)?;
             while next < sample_times.len() && sample_times[next] <= out.t {
@@ -160,6 +162,8 @@ impl<M: Model + ?Sized> Run<'_, M> {
                     // kink loses accuracy, and a restart also spares CVODE's "root found at
                     // and very near t" failure when a watched function lingers at zero.
                     let q = self.cv.quadrature()?.to_vec();
+                    restarts_here += 1;
+                    check_root_restarts(&self.settings.solver, restarts_here, out.t)?;
                     self.cv.reinit(out.t, &y, &q)?;
                     self.cv.set_stop_time(t_end)?;
                     self.root_restarts += 1;
@@ -170,6 +174,24 @@ impl<M: Model + ?Sized> Run<'_, M> {
     }
 }
 
+/// [`crate::error::NumericalError::RootChatter`] once a segment's restarts at located roots
+/// exceed [`crate::solver::SolverOptions::max_root_restarts`].
+pub(crate) fn check_root_restarts(
+    solver: &crate::solver::SolverOptions,
+    restarts: u64,
+    t: f64,
+) -> Result<(), Error> {
+    match solver.max_root_restarts() {
+        Some(max) if restarts > max => Err(crate::error::NumericalError::RootChatter {
+            restarts,
+            t,
+            max_steps: solver.max_steps,
+        }
+        .into()),
+        _ => Ok(()),
+    }
+}
+
 /// Plain cycling from `y0` at t = 0 (the start of an on-phase), described by `description`.
 pub fn simulate_from<M: Model + ?Sized>(
     model: &M,
@@ -177,6 +199,18 @@ pub fn simulate_from<M: Model + ?Sized>(
     y0: &[f64],
     description: String,
 ) -> Result<RunResult, Error> {
+    cycle_from(model, settings, y0, description, None).map(|(run, _)| run)
+}
+
+/// Cycling from `y0` as [`simulate_from`], each next cycle starting where `accel` puts it
+/// (plain cycling without one): the run, and the start the next cycle would have.
+pub(crate) fn cycle_from<M: Model + ?Sized>(
+    model: &M,
+    settings: &Settings,
+    y0: &[f64],
+    description: String,
+    mut accel: Option<&mut Anderson>,
+) -> Result<(RunResult, Vec<f64>), Error> {
     let started = Instant::now();
     let wave = settings.wave;
     let scales: Vec<f64> = model.states().iter().map(|s| s.scale).collect();
@@ -265,10 +299,25 @@ pub fn simulate_from<M: Model + ?Sized>(
         // P* changes relative to itself, with a floor where P* is rounding: 100 eps of its
         // natural unit f F0 l0 / m_m (else a P* of zero, u_max = 0, never becomes steady).
         let p_floor = 100.0 * f64::EPSILON * f * model.work_scale() / mass;
-        let is_steady = n > 0
-            && residual < settings.steady_tol
-            && (p_star - cycles.last().unwrap().p_star).abs()
-                <= (settings.steady_tol * p_star.abs()).max(p_floor);
+        let is_steady = n > 0 && residual < settings.steady_tol && {
+            let prev = cycles.last().unwrap();
+            let mut change = (p_star - prev.p_star).abs();
+            if accel.is_some() {
+                // Accelerated iterates jump: the change from the previous iterate measures
+                // that iterate's distance, not this one's. With the residual falling by r,
+                // this cycle's P* is about change r / (1 - r) from the orbit's (Aitken's
+                // estimate; the raw change while r >= 1/2).
+                let r = if residual == 0.0 {
+                    0.0
+                } else if prev.residual > 0.0 {
+                    residual / prev.residual
+                } else {
+                    1.0
+                };
+                change *= (r / (1.0 - r)).clamp(0.0, 1.0);
+            }
+            change <= (settings.steady_tol * p_star.abs()).max(p_floor)
+        };
         cycles.push(CycleRecord {
             index: n,
             t_start: t_on,
@@ -286,7 +335,10 @@ pub fn simulate_from<M: Model + ?Sized>(
         if let Some(w) = whole.as_mut() {
             w.append(&log.series);
         }
-        state = end;
+        state = match accel.as_deref_mut() {
+            Some(a) => a.next(&state, &end),
+            None => end,
+        };
         if is_steady && steady_cycle.is_none() {
             steady_cycle = Some(n);
         }
@@ -295,7 +347,7 @@ pub fn simulate_from<M: Model + ?Sized>(
         }
     }
 
-    Ok(RunResult {
+    let run = RunResult {
         cycles,
         steady: steady_cycle.is_some(),
         steady_cycle,
@@ -309,5 +361,7 @@ pub fn simulate_from<M: Model + ?Sized>(
         shooting: None,
         wall_time_s: started.elapsed().as_secs_f64(),
         axes: run.axes,
-    })
+        acceleration: None,
+    };
+    Ok((run, state))
 }

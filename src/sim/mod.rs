@@ -10,6 +10,7 @@
 //! - [`gradient`]: dP*/dtheta at the periodic orbit;
 //! - [`results`]: what a run produces.
 
+pub mod anderson;
 pub mod cycling;
 pub mod excitation;
 pub mod gradient;
@@ -20,6 +21,6 @@ pub mod shooting;
 pub mod steady;
 
 pub use cycling::simulate_from;
-pub use results::{CycleRecord, RunResult, TimeSeries, Turn, TurnKind};
+pub use results::{Acceleration, CycleRecord, RunResult, TimeSeries, Turn, TurnKind};
 pub use settings::{Periodic, Settings};
-pub use steady::simulate;
+pub use steady::{simulate, simulate_accelerated, AccelOptions};

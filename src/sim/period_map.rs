@@ -185,7 +185,7 @@ pub struct PeriodMap {
 fn segment<M: Model + ?Sized>(
     cv: &mut Cvode<Augmented<'_, M>>,
     t_end: f64,
-    period: f64,
+    settings: &Settings,
     times: &[f64],
     out: &mut Vec<Vec<f64>>,
     root_restarts: &mut u64,
@@ -198,6 +198,8 @@ fn segment<M: Model + ?Sized>(
         next += 1;
     }
     cv.set_stop_time(t_end)?;
+    let period = settings.wave.period();
+    let mut restarts_here = 0u64;
     loop {
         let o = cv.step(t_end + period)?;
         while next < times.len() && times[next] <= o.t {
@@ -209,6 +211,8 @@ fn segment<M: Model + ?Sized>(
             StepKind::Step => {}
             StepKind::StopTime => break,
             StepKind::Root => {
+                restarts_here += 1;
+                super::cycling::check_root_restarts(&settings.solver, restarts_here, o.t)?;
                 let y = cv.y().to_vec();
                 if cv.n_sens() > 0 {
                     let s = cv.sens()?;
@@ -326,7 +330,7 @@ pub fn period_map_with<M: Model + ?Sized>(
     let mut cv = new_solver(model, settings, &z0, params, true, sens_err_con)?;
     let mut restarts = 0u64;
     let mut none = Vec::new();
-    segment(&mut cv, t_off, period, &[], &mut none, &mut restarts)?;
+    segment(&mut cv, t_off, settings, &[], &mut none, &mut restarts)?;
     // The falling edge.
     let z_mid = cv.y().to_vec();
     let mut s = cv.sens()?;
@@ -351,7 +355,7 @@ pub fn period_map_with<M: Model + ?Sized>(
         sys.jac_key = None;
     }
     cv.reinit_sens(t_off, &z_mid, &[], &s)?;
-    segment(&mut cv, t_end, period, &[], &mut none, &mut restarts)?;
+    segment(&mut cv, t_end, settings, &[], &mut none, &mut restarts)?;
     let z_end = cv.y().to_vec();
     let mut s = cv.sens()?;
     if params.is_some() {
@@ -418,7 +422,7 @@ pub fn trajectory<M: Model + ?Sized>(
         segment(
             &mut cv,
             t_off,
-            period,
+            settings,
             &times[lo..mid],
             &mut out,
             &mut restarts,
@@ -431,7 +435,7 @@ pub fn trajectory<M: Model + ?Sized>(
         segment(
             &mut cv,
             t_next,
-            period,
+            settings,
             &times[mid..hi],
             &mut out,
             &mut restarts,

@@ -158,6 +158,30 @@ pub struct RunResult {
     pub shooting: Option<super::shooting::ShootingResult>,
     /// The model's work-loop observables (indices into the series' quantities).
     pub axes: crate::model::WorkLoopAxes,
+    /// With `solver.periodic = "accelerated"`: how the steady cycle was reached.
+    pub acceleration: Option<Acceleration>,
+}
+
+/// How an accelerated run (`solver.periodic = "accelerated"`) reached its steady cycle.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Acceleration {
+    /// The loose tolerance of the first phase (rtol; atol scaled by the same factor), or
+    /// None when the requested tolerance is already that loose (no first phase).
+    pub loose_rtol: Option<f64>,
+    /// Cycles of the loose phase.
+    pub loose_cycles: u32,
+    /// Whether the loose phase became steady (at 100 loose_rtol); if not, the tight phase
+    /// started from where it stopped.
+    pub loose_steady: bool,
+    /// The loose phase's integrator counters.
+    pub loose_stats: crate::solver::SolverStats,
+    /// Cycles of the tight phase (the ones recorded in `cycles`).
+    pub tight_cycles: u32,
+    /// Times the accelerator dropped its history because a residual grew.
+    pub anderson_restarts: u32,
+    /// Why the run fell back to plain cycling from the initial state, if it did (the
+    /// records are then plain cycling's).
+    pub fallback: Option<String>,
 }
 
 impl RunResult {

@@ -35,6 +35,10 @@ pub enum Periodic {
     /// Cycle after cycle from the initial state until the steady-state criterion holds.
     #[default]
     Cycling,
+    /// Cycling with Anderson acceleration of the state at cycle start, first at a loose
+    /// tolerance until steady there, then at the requested one; plain cycling from the
+    /// initial state (announced) when it fails.
+    Accelerated,
     /// Newton shooting on the one-period map (monodromy matrix from forward sensitivities),
     /// then two cycles from the fixed point for the records; plain cycling when Newton fails.
     Shooting,

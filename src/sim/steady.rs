@@ -2,7 +2,9 @@
 //! Newton shooting on the period map ([`super::shooting`]) with cycling as the announced
 //! fallback.
 
-use super::cycling::simulate_from;
+use super::anderson::Anderson;
+use super::cycling::{cycle_from, simulate_from};
+use super::results::Acceleration;
 use super::results::RunResult;
 use super::settings::{Periodic, Settings};
 use super::shooting::{shoot, ShootingOptions};
@@ -40,8 +42,14 @@ use std::time::Instant;
 /// ```
 pub fn simulate<M: Model + ?Sized>(model: &M, settings: &Settings) -> Result<RunResult, Error> {
     let y0 = model.initial_state();
-    if settings.periodic == Periodic::Cycling {
-        return simulate_from(model, settings, &y0, model.initial_state_description());
+    match settings.periodic {
+        Periodic::Cycling => {
+            return simulate_from(model, settings, &y0, model.initial_state_description())
+        }
+        Periodic::Accelerated => {
+            return simulate_accelerated(model, settings, &AccelOptions::default())
+        }
+        Periodic::Shooting => {}
     }
     let started = Instant::now();
     let opts = ShootingOptions::new(settings.steady_tol);
@@ -62,4 +70,133 @@ pub fn simulate<M: Model + ?Sized>(model: &M, settings: &Settings) -> Result<Run
     result.shooting = Some(sh);
     result.wall_time_s = started.elapsed().as_secs_f64();
     Ok(result)
+}
+
+/// The choices of the accelerated strategy ([`Periodic::Accelerated`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AccelOptions {
+    /// The loose phase's rtol (atol scaled by loose_rtol / rtol); no loose phase when the
+    /// requested rtol is at least this.
+    pub loose_rtol: f64,
+    /// Pairs the Anderson accelerator keeps; 0 is plain cycling in both phases.
+    pub memory: usize,
+}
+
+impl Default for AccelOptions {
+    /// The default, chosen by the steady-state benchmark (`benches/steady.rs`).
+    fn default() -> Self {
+        AccelOptions {
+            loose_rtol: 1e-5,
+            memory: 2,
+        }
+    }
+}
+
+/// [`Periodic::Accelerated`] with explicit choices: Anderson-accelerated cycling from the
+/// initial state at the loose tolerance until steady there (at 100 loose rtol, the noise
+/// floor of its steady test), then at the requested tolerances from the accelerated
+/// estimate of the loose orbit, the accelerator's history carried over (its secant model of
+/// the cycle map holds for both tolerances). The tight phase's cycles are the records and
+/// meet the same steady test as plain cycling. When the tight phase fails or is not steady
+/// within `max_cycles`, the run is plain cycling from the initial state, and
+/// `acceleration.fallback` says why (the CLI prints it).
+pub fn simulate_accelerated<M: Model + ?Sized>(
+    model: &M,
+    settings: &Settings,
+    opts: &AccelOptions,
+) -> Result<RunResult, Error> {
+    let started = Instant::now();
+    let y0 = model.initial_state();
+    if settings.whole_run {
+        // The whole run is the physical transient from rest, which acceleration skips.
+        return simulate_from(model, settings, &y0, model.initial_state_description());
+    }
+    let scales: Vec<f64> = model.states().iter().map(|s| s.scale).collect();
+    let mut accel = Anderson::new(&scales, opts.memory, model.clock_states(), &y0);
+    let rtol = settings.solver.rtol;
+    let mut report = Acceleration {
+        loose_rtol: None,
+        loose_cycles: 0,
+        loose_steady: false,
+        loose_stats: Default::default(),
+        tight_cycles: 0,
+        anderson_restarts: 0,
+        fallback: None,
+    };
+    let mut start = y0.clone();
+    let mut desc = model.initial_state_description();
+    let mut failed = None;
+    if opts.loose_rtol > rtol {
+        let factor = opts.loose_rtol / rtol;
+        let mut loose = settings.clone();
+        loose.solver.rtol = opts.loose_rtol;
+        loose.solver.quad_rtol = settings.solver.quad_rtol * factor;
+        loose.solver.atol.iter_mut().for_each(|a| *a *= factor);
+        loose.solver.quad_atol.iter_mut().for_each(|a| *a *= factor);
+        loose.steady_tol = settings.steady_tol.max(100.0 * opts.loose_rtol);
+        loose.min_cycles = 0;
+        loose.samples_per_cycle = 0;
+        report.loose_rtol = Some(opts.loose_rtol);
+        match cycle_from(model, &loose, &y0, String::new(), Some(&mut accel)) {
+            Ok((run, next)) => {
+                report.loose_cycles = run.cycles.len() as u32;
+                report.loose_steady = run.steady;
+                report.loose_stats = run.stats;
+                start = next;
+                desc = format!(
+                    "the Anderson-accelerated estimate of the periodic orbit's state at cycle start at rtol {:e} ({} cycles from {})",
+                    opts.loose_rtol,
+                    report.loose_cycles,
+                    model.initial_state_description()
+                );
+            }
+            Err(e) if is_panic(&e) => return Err(e),
+            Err(e) => failed = Some((format!("the loose phase failed: {e}"), e)),
+        }
+    }
+    let tight = match failed {
+        Some(_) => None,
+        None => Some(cycle_from(model, settings, &start, desc, Some(&mut accel))),
+    };
+    report.anderson_restarts = accel.restarts();
+    let mut result = match tight {
+        Some(Ok((run, _))) if run.steady => {
+            report.tight_cycles = run.cycles.len() as u32;
+            run
+        }
+        other => {
+            let (why, first) = match (other, failed) {
+                (_, Some((why, e))) => (why, Some(e)),
+                (Some(Err(e)), None) if is_panic(&e) => return Err(e),
+                (Some(Err(e)), None) => (format!("the accelerated cycles failed: {e}"), Some(e)),
+                (Some(Ok((run, _))), None) => (
+                    format!(
+                        "the accelerated cycles were not steady in {} cycles",
+                        run.cycles.len()
+                    ),
+                    None,
+                ),
+                (None, None) => unreachable!("no tight phase only after a failed loose one"),
+            };
+            report.fallback = Some(why);
+            let mut plain = settings.clone();
+            plain.periodic = Periodic::Cycling;
+            match simulate_from(model, &plain, &y0, model.initial_state_description()) {
+                Ok(run) => run,
+                // Where the run first failed says more than the repetition from rest.
+                Err(e) => return Err(first.unwrap_or(e)),
+            }
+        }
+    };
+    result.acceleration = Some(report);
+    result.wall_time_s = started.elapsed().as_secs_f64();
+    Ok(result)
+}
+
+/// A panic in a callback is a bug, not a numerical failure: nothing is retried after one.
+fn is_panic(e: &Error) -> bool {
+    matches!(
+        e,
+        Error::Solver(crate::ffi::error::CvodeError::CallbackPanic { .. })
+    )
 }
