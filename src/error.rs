@@ -112,6 +112,16 @@ pub enum NumericalError {
         /// unsteady.
         first: Option<String>,
     },
+    /// The continuation of the steady cycle failed at a parameter value.
+    #[error("continuation in {key} failed at {key} = {value}: {reason}")]
+    ContinuationFailed {
+        /// The parameter's config key.
+        key: String,
+        /// Where (the last converged value, or the value tried).
+        value: f64,
+        /// Why.
+        reason: String,
+    },
     /// Runs of a sweep failed.
     #[error("{failed} of {total} runs failed (pass --allow-failures to accept)")]
     RunsFailed {
@@ -274,6 +284,7 @@ impl Error {
                 NumericalError::NoPeriodicOrbit { .. }
                 | NumericalError::SingularMonodromy
                 | NumericalError::ErkFailed { .. }
+                | NumericalError::ContinuationFailed { .. }
                 | NumericalError::NoUsableEvaluation { .. } => 1,
             },
             Error::Interrupted { .. } => 130,

@@ -21,6 +21,7 @@ macro_rules! out {
 mod analyze;
 mod calibrate;
 mod compare;
+mod continuation;
 mod curves;
 mod extras;
 mod fit;
@@ -74,6 +75,8 @@ enum Command {
     Calibrate(calibrate::Args),
     /// The paper's Table 3 (16 runs) beside the paper's values, one HDF5 file, Figs 3 and 4.
     Table3(table3::Args),
+    /// Follow the steady cycle as one parameter moves (pseudo-arclength continuation): folds, extrema, bifurcations.
+    Continue(continuation::Args),
     /// Print the effective configuration (every default filled in, overrides applied) as TOML.
     Config(extras::ConfigArgs),
     /// Print a shell completion script (bash, zsh, fish, elvish, powershell).
@@ -258,6 +261,7 @@ where
         Command::Optimize(a) => optimize::run(a),
         Command::Calibrate(a) => calibrate::run(a),
         Command::Table3(a) => table3::run(a),
+        Command::Continue(a) => continuation::run(a),
         Command::Config(a) => extras::config(a),
         Command::Completions(a) => extras::completions(a),
         Command::Man(a) => extras::man(a),

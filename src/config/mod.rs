@@ -22,6 +22,7 @@ use crate::solver::SolverOptions;
 use crate::solver::{Method, Nonlinear};
 use serde::{Deserialize, Serialize};
 
+pub mod family;
 pub mod formulation;
 pub mod formulations;
 

@@ -5,7 +5,7 @@
 //! - [`run_h5`]: one run (`simulate -o`); [`reference_h5`]: reference files, and reading
 //!   other integrators' HDF5 output; [`series_in`]: time series read for `compare`;
 //!   [`sweep_h5`]: sweep tables and shards;
-//!   [`optimize_h5`], [`calibrate_h5`], [`table3_h5`]: the optimiser's, the calibration's
+//!   [`optimize_h5`], [`calibrate_h5`], [`table3_h5`], [`continuation_h5`]: the optimiser's, the calibration's, the branch's
 //!   and Table 3's files;
 //! - [`csv_in`]: every CSV file read, on the `csv` crate (delimiter detection, columns by
 //!   name or index);
@@ -15,6 +15,7 @@
 
 pub mod atomic;
 pub mod calibrate_h5;
+pub mod continuation_h5;
 pub mod csv_in;
 pub mod guard;
 pub mod h5;

@@ -50,6 +50,8 @@ pub enum Mark {
     Dots,
     /// Open circles (an event, e.g. stimulation off).
     Rings,
+    /// A dashed line through the points (an unstable part of a branch).
+    Dashed,
 }
 
 /// One data series of a panel.
@@ -398,7 +400,7 @@ fn data_pixels(
             })
             .collect();
         out.extend(pts.iter().copied());
-        if matches!(s.mark, Mark::Line | Mark::LinePoints) {
+        if matches!(s.mark, Mark::Line | Mark::LinePoints | Mark::Dashed) {
             for w in pts.windows(2) {
                 let (a, b) = (w[0], w[1]);
                 let n = ((b.0 - a.0).hypot(b.1 - a.1) / step).ceil().min(1e4) as usize;
@@ -763,6 +765,24 @@ where
                                 let w = k.px(12.0) as i32;
                                 a.label(s.label.as_str()).legend(move |(x, y)| {
                                     PathElement::new(vec![(x, y), (x + w, y)], style)
+                                });
+                                labelled = true;
+                            }
+                        }
+                        Mark::Dashed => {
+                            let (dash, gap) = (k.px(3.0) as i32, k.px(2.0) as i32);
+                            let a = chart
+                                .draw_series(DashedLineSeries::new(pts.clone(), dash, gap, style))
+                                .map_err(|e| e.to_string())?;
+                            if legend_ok {
+                                let w = k.px(12.0) as i32;
+                                a.label(s.label.as_str()).legend(move |(x, y)| {
+                                    plotters::element::DashedPathElement::new(
+                                        vec![(x, y), (x + w, y)],
+                                        dash,
+                                        gap,
+                                        style,
+                                    )
                                 });
                                 labelled = true;
                             }

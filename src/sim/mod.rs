@@ -8,8 +8,10 @@
 //! - [`period_map`]: one period with forward sensitivities, and the run at given times;
 //! - [`shooting`]: Newton on the period map, Floquet multipliers;
 //! - [`gradient`]: dP*/dtheta at the periodic orbit;
+//! - [`continuation`]: the steady cycle followed in one parameter, with its special points;
 //! - [`results`]: what a run produces.
 
+pub mod continuation;
 pub mod cycling;
 pub mod excitation;
 pub mod gradient;
