@@ -1,0 +1,626 @@
+//! `workloop continue` and `sim::continuation`, against independent computations:
+//! 1. every point of a short continuation in f on the shipped example against a cold
+//!    `simulate` (cycling from rest) at that f;
+//! 2. the extremum of P* in f against a golden-section search over cold simulates;
+//! 3. the folds of a forced Duffing oscillator's periodic orbits (a formulation defined only
+//!    in this file) against AUTO-07p's (`tests/peers/duffing_auto.*`; AUTO is required: the
+//!    test fails without it);
+//! 4. the command line: the HDF5 file and figure, and bad input.
+
+mod common;
+
+use nalgebra::DMatrixViewMut;
+use serde::Deserialize;
+use std::f64::consts::PI;
+use std::path::Path;
+use std::process::ExitCode;
+use workloop::config::family::ConfigFamily;
+use workloop::config::formulation::{register, Formulation, TableError};
+use workloop::config::LoadedConfig;
+use workloop::model::{Domain, Model, Param, Quantity, RootSpec, StateVar, WorkLoopAxes};
+use workloop::sim::continuation::{continuation, Branch, ContinuationOptions, PointKind};
+use workloop::sim::excitation::FREQUENCY;
+
+/// The shipped example at tight tolerances (steady_tol >= 100 rtol is required).
+const TIGHT: [&str; 3] = [
+    "solver.rtol=1e-12",
+    "solver.atol=1e-12",
+    "solver.steady_tol=1e-10",
+];
+
+fn tight_example() -> LoadedConfig {
+    let sets: Vec<String> = TIGHT.iter().map(|s| s.to_string()).collect();
+    LoadedConfig::from_file(&common::example(), &sets).unwrap()
+}
+
+/// P* of a cold simulate (cycling from rest, the default strategy) at f.
+fn cold_p_star(lc: &LoadedConfig, f: f64) -> f64 {
+    let c = lc.with_values(&[(FREQUENCY, f)]).unwrap();
+    let model = c.build_model().unwrap();
+    let run = workloop::sim::simulate(&*model, &c.settings(&*model)).unwrap();
+    assert!(run.steady, "cold simulate at f = {f} not steady");
+    run.p_star()
+}
+
+fn short_f_branch(lc: &LoadedConfig) -> Branch {
+    let fam = ConfigFamily {
+        config: lc,
+        param: FREQUENCY,
+    };
+    let b = continuation(&fam, 1.0, &ContinuationOptions::new(1.1)).unwrap();
+    assert!(b.reached, "{}", b.stop_reason);
+    b
+}
+
+#[test]
+fn branch_points_agree_with_cold_simulate() {
+    let lc = tight_example();
+    let t = std::time::Instant::now();
+    let b = short_f_branch(&lc);
+    let secs = t.elapsed().as_secs_f64();
+    assert!(b.points.len() >= 6, "{} points", b.points.len());
+    let mut worst = 0.0f64;
+    for q in &b.points {
+        let cold = cold_p_star(&lc, q.p);
+        let rel = (q.p_star / cold - 1.0).abs();
+        worst = worst.max(rel);
+        assert!(
+            rel < 1e-8,
+            "f = {}: branch {} cold {cold} ({rel:e})",
+            q.p,
+            q.p_star
+        );
+        assert!(q.stable, "f = {}: {:?}", q.p, q.multipliers);
+    }
+    eprintln!(
+        "{} points f in [1, 1.1] in {secs:.2} s: worst relative P* difference to cold simulate {worst:.2e}",
+        b.points.len()
+    );
+}
+
+/// Golden-section search for the maximum of `g` on [a, b], to a bracket of `tol`.
+fn golden_max(g: &dyn Fn(f64) -> f64, mut a: f64, mut b: f64, tol: f64) -> (f64, f64) {
+    let r = (5f64.sqrt() - 1.0) / 2.0;
+    let (mut c, mut d) = (b - r * (b - a), a + r * (b - a));
+    let (mut gc, mut gd) = (g(c), g(d));
+    while b - a > tol {
+        if gc > gd {
+            b = d;
+            d = c;
+            gd = gc;
+            c = b - r * (b - a);
+            gc = g(c);
+        } else {
+            a = c;
+            c = d;
+            gc = gd;
+            d = a + r * (b - a);
+            gd = g(d);
+        }
+    }
+    let x = 0.5 * (a + b);
+    (x, g(x))
+}
+
+#[test]
+fn extremum_in_f_agrees_with_golden_section_over_cold_simulates() {
+    let lc = tight_example();
+    let b = short_f_branch(&lc);
+    let ext: Vec<_> = b
+        .special
+        .iter()
+        .filter(|s| s.kind == PointKind::Extremum)
+        .collect();
+    assert_eq!(ext.len(), 1, "{:?}", b.special);
+    let e = ext[0];
+    assert!(e.refined && e.p_uncertainty < 1e-8, "{e:?}");
+    let pt = &b.points[e.point];
+    assert_eq!(pt.kind, PointKind::Extremum);
+    assert!(pt.dp_star_dp.abs() < 1e-6, "dP*/df = {}", pt.dp_star_dp);
+    // `optimize` varies the oscillator and D, not f alone: a golden-section search over cold
+    // simulates (cycling from rest) instead. P* is flat at the maximum (d2P*/df2 ~ -200 W/kg
+    // per Hz^2) and known to ~1e-10 relative, so f* is resolved to about 1e-5 Hz.
+    let (f_gs, p_gs) = golden_max(&|f| cold_p_star(&lc, f), 1.08, 1.11, 2e-6);
+    let df = (e.p - f_gs).abs();
+    let dp = (e.p_star / p_gs - 1.0).abs();
+    eprintln!(
+        "extremum: continuation f = {:.10} P* = {:.12}; golden section f = {f_gs:.10} P* = {p_gs:.12}; |df| = {df:.1e} Hz, P* relative {dp:.1e}",
+        e.p, e.p_star
+    );
+    assert!(df < 3e-5, "f* {} vs {f_gs}", e.p);
+    assert!(dp < 1e-9, "P* {} vs {p_gs}", e.p_star);
+}
+
+// ---------------------------------------------------------------------------------------------
+// The forced Duffing oscillator as a formulation of its own (registered at run time):
+// x'' + delta x' + alpha x + beta x^3 = F cos(w t), w = 2 pi f (the excitation's frequency),
+// the forcing's phase a clock (c, s) = (cos w t, sin w t) integrated with the state
+// (Model::clock_states). Mass 1 kg, so P* = f W with W the forcing's work per cycle.
+
+const NAME: &str = "duffing";
+
+const fn param(name: &'static str, key: &'static str, long_name: &'static str) -> Param {
+    Param {
+        name,
+        symbol: name,
+        key,
+        units: "1",
+        long_name,
+        domain: Domain::Positive,
+    }
+}
+
+const PARAMS: [Param; 4] = [
+    param("delta", "model.duffing.delta", "damping delta"),
+    param("alpha", "model.duffing.alpha", "linear stiffness alpha"),
+    param("beta", "model.duffing.beta", "cubic stiffness beta"),
+    param("force", "model.duffing.force", "forcing amplitude F"),
+];
+
+#[derive(Clone, Copy, Debug, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+struct Table {
+    delta: f64,
+    alpha: f64,
+    beta: f64,
+    force: f64,
+}
+
+impl Default for Table {
+    fn default() -> Self {
+        Table {
+            delta: 0.2,
+            alpha: 1.0,
+            beta: 1.0,
+            force: 0.3,
+        }
+    }
+}
+
+impl Table {
+    fn values(&self) -> [f64; 4] {
+        [self.delta, self.alpha, self.beta, self.force]
+    }
+}
+
+const fn q(name: &'static str, units: &'static str, long_name: &'static str) -> Quantity {
+    Quantity {
+        name,
+        units,
+        long_name,
+    }
+}
+
+const OBSERVABLES: [Quantity; 4] = [
+    q("xn", "1", "displacement x"),
+    q("vn", "1", "velocity x'"),
+    q("fn", "1", "forcing cos(w t)"),
+    q("power", "W", "power of the forcing"),
+];
+
+struct Duffing {
+    t: Table,
+    w: f64,
+    states: [StateVar; 4],
+    roots: Vec<RootSpec>,
+}
+
+impl Duffing {
+    fn new(t: Table, f: f64) -> Self {
+        let sv = |name, long_name| StateVar {
+            quantity: q(name, "1", long_name),
+            scale: 1.0,
+        };
+        Duffing {
+            t,
+            w: 2.0 * PI * f,
+            states: [
+                sv("x", "displacement"),
+                sv("v", "velocity"),
+                sv("c", "clock cos(w t)"),
+                sv("s", "clock sin(w t)"),
+            ],
+            roots: vec![RootSpec {
+                name: "v = 0 (turn)".into(),
+                turn: true,
+            }],
+        }
+    }
+}
+
+impl Model for Duffing {
+    fn states(&self) -> &[StateVar] {
+        &self.states
+    }
+    fn initial_state(&self) -> Vec<f64> {
+        vec![0.0, 0.0, 1.0, 0.0]
+    }
+    fn initial_state_description(&self) -> String {
+        "x = 0, v = 0, clock (1, 0) at t = 0".into()
+    }
+    fn rhs(&self, y: &[f64], _u: f64, ydot: &mut [f64]) {
+        let t = &self.t;
+        ydot[0] = y[1];
+        ydot[1] = -t.delta * y[1] - t.alpha * y[0] - t.beta * y[0].powi(3) + t.force * y[2];
+        ydot[2] = -self.w * y[3];
+        ydot[3] = self.w * y[2];
+    }
+    fn jacobian(&self, y: &[f64], _u: f64, jac: &mut DMatrixViewMut<'_, f64>) {
+        let t = &self.t;
+        jac[(0, 1)] = 1.0;
+        jac[(1, 0)] = -t.alpha - 3.0 * t.beta * y[0] * y[0];
+        jac[(1, 1)] = -t.delta;
+        jac[(1, 2)] = t.force;
+        jac[(2, 3)] = -self.w;
+        jac[(3, 2)] = self.w;
+    }
+    fn power(&self, y: &[f64], _u: f64) -> f64 {
+        self.t.force * y[2] * y[1]
+    }
+    fn d_power_dy(&self, y: &[f64], _u: f64, out: &mut [f64]) {
+        out.fill(0.0);
+        out[1] = self.t.force * y[2];
+        out[2] = self.t.force * y[1];
+    }
+    fn work_scale(&self) -> f64 {
+        self.t.force
+    }
+    fn muscle_mass(&self) -> f64 {
+        1.0
+    }
+    fn roots(&self) -> &[RootSpec] {
+        &self.roots
+    }
+    fn eval_roots(&self, y: &[f64], g: &mut [f64]) {
+        g[0] = y[1];
+    }
+    fn observables(&self) -> &[Quantity] {
+        &OBSERVABLES
+    }
+    fn observe(&self, y: &[f64], u: f64, out: &mut [f64]) {
+        out[0] = y[0];
+        out[1] = y[1];
+        out[2] = y[2];
+        out[3] = self.power(y, u);
+    }
+    fn work_loop(&self) -> WorkLoopAxes {
+        WorkLoopAxes {
+            length: 0,
+            velocity: 1,
+            force: 2,
+        }
+    }
+    fn name(&self) -> &'static str {
+        NAME
+    }
+    fn parameters(&self) -> Vec<(Param, f64)> {
+        PARAMS.into_iter().zip(self.t.values()).collect()
+    }
+    fn derived(&self) -> Vec<(Quantity, f64)> {
+        vec![(q("omega", "rad s-1", "forcing angular frequency w"), self.w)]
+    }
+    fn clock_states(&self) -> &[usize] {
+        &[2, 3]
+    }
+}
+
+struct DuffingFormulation;
+
+fn parse(table: &toml::Table) -> Result<Table, TableError> {
+    let t: Table = toml::Value::Table(table.clone())
+        .try_into()
+        .map_err(|e: toml::de::Error| TableError {
+            key: None,
+            message: e.message().to_string(),
+        })?;
+    for (p, v) in PARAMS.iter().zip(t.values()) {
+        if !p.domain.contains(v) {
+            return Err(TableError::at(
+                p.name,
+                format!("{v}: {}", p.domain.describe()),
+            ));
+        }
+    }
+    Ok(t)
+}
+
+impl Formulation for DuffingFormulation {
+    fn name(&self) -> &'static str {
+        NAME
+    }
+    fn summary(&self) -> &'static str {
+        "the forced Duffing oscillator (test only)"
+    }
+    fn params(&self) -> &'static [Param] {
+        &PARAMS
+    }
+    fn build(
+        &self,
+        table: &toml::Table,
+        config: &LoadedConfig,
+    ) -> Result<Box<dyn Model>, TableError> {
+        let f = config.get(&FREQUENCY).expect("the excitation's frequency");
+        Ok(Box::new(Duffing::new(parse(table)?, f)))
+    }
+    fn get(&self, table: &toml::Table, p: &Param) -> Option<f64> {
+        let t = parse(table).ok()?;
+        PARAMS.iter().position(|q| q == p).map(|i| t.values()[i])
+    }
+}
+
+static DUFFING: DuffingFormulation = DuffingFormulation;
+
+const W_LO: f64 = 1.07;
+const W_HI: f64 = 1.6;
+
+fn duffing_config() -> LoadedConfig {
+    let _ = register(&DUFFING);
+    let text = format!(
+        "[model]\nformulation = \"duffing\"\n[excitation]\nfrequency = {}\n[solver]\nrtol = 1e-12\natol = 1e-12\nsteady_tol = 1e-10\n",
+        W_LO / (2.0 * PI)
+    );
+    LoadedConfig::from_text(&text, "duffing.toml", &[]).unwrap()
+}
+
+/// AUTO-07p's folds (w) of the Duffing orbits for the default table, from W_LO to W_HI.
+fn auto_folds() -> Vec<f64> {
+    let dir = tempfile::tempdir().unwrap();
+    let t = Table::default();
+    let d = |v: f64| format!("{v:.17e}").replace('e', "D");
+    let src = std::fs::read_to_string(common::repo("tests/peers/duffing_auto.f90"))
+        .unwrap()
+        .replace("W0\n", &format!("{}\n", d(W_LO)))
+        .replace("DELTA\n", &format!("{}\n", d(t.delta)))
+        .replace("ALPHA\n", &format!("{}\n", d(t.alpha)))
+        .replace("BETA\n", &format!("{}\n", d(t.beta)));
+    std::fs::write(dir.path().join("duffing.f90"), src).unwrap();
+    let out = std::process::Command::new("/usr/bin/python3")
+        .current_dir(dir.path())
+        .arg(common::repo("tests/peers/duffing_auto.py"))
+        .args([format!("{}", t.force), format!("{W_LO}"), format!("{W_HI}")])
+        .output()
+        .expect("run python3");
+    let stdout = common::text(&out.stdout);
+    assert!(
+        out.status.success() && Path::new("/usr/lib/auto-07p/python/auto").is_dir(),
+        "AUTO-07p did not run (scripts/install-deps installs the Debian package auto-07p): {}\n{stdout}",
+        common::text(&out.stderr)
+    );
+    stdout
+        .lines()
+        .filter_map(|l| l.strip_prefix("LP "))
+        .map(|l| l.split_whitespace().next().unwrap().parse().unwrap())
+        .collect()
+}
+
+#[test]
+fn duffing_folds_agree_with_auto_07p() {
+    let lc = duffing_config();
+    let fam = ConfigFamily {
+        config: &lc,
+        param: FREQUENCY,
+    };
+    let t = std::time::Instant::now();
+    let b = continuation(
+        &fam,
+        W_LO / (2.0 * PI),
+        &ContinuationOptions::new(W_HI / (2.0 * PI)),
+    )
+    .unwrap();
+    let secs = t.elapsed().as_secs_f64();
+    assert!(b.reached, "{}", b.stop_reason);
+    // f moves the clock, which the period map's f-sensitivity does not hold.
+    assert!(
+        matches!(
+            b.derivative,
+            workloop::sim::continuation::Derivative::FiniteDifference { .. }
+        ),
+        "{:?}",
+        b.derivative
+    );
+    let ours: Vec<_> = b
+        .special
+        .iter()
+        .filter(|s| s.kind == PointKind::Fold)
+        .collect();
+    let theirs = auto_folds();
+    assert_eq!(theirs.len(), 2, "AUTO's folds: {theirs:?}");
+    assert_eq!(ours.len(), 2, "{:?}", b.special);
+    // Between the folds the orbit is a saddle (a multiplier > 1): the hysteresis loop.
+    let (lo, hi) = (
+        ours[0].point.min(ours[1].point),
+        ours[0].point.max(ours[1].point),
+    );
+    assert!(b.points[..lo].iter().all(|q| q.stable));
+    assert!(b.points[lo + 1..hi].iter().all(|q| !q.stable));
+    assert!(b.points[hi + 1..].iter().all(|q| q.stable));
+    for (o, w) in ours.iter().zip(&theirs) {
+        let f_auto = w / (2.0 * PI);
+        let d = (o.p - f_auto).abs();
+        eprintln!(
+            "fold: workloop f = {:.12} Hz (+- {:.1e}), AUTO-07p f = {f_auto:.12} Hz (w = {w}), |difference| {d:.1e}",
+            o.p, o.p_uncertainty
+        );
+        assert!(o.refined, "{o:?}");
+        assert!(d < 1e-6, "fold at {} vs AUTO's {f_auto}", o.p);
+    }
+    eprintln!(
+        "{} points, {} period maps, {secs:.1} s",
+        b.points.len(),
+        b.period_maps
+    );
+
+    // The command line on the registered formulation (in-process): the same branch into the
+    // HDF5 file, and the figure with its unstable (dashed) part between the folds.
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("duffing.toml");
+    std::fs::write(&cfg, &lc.source_text).unwrap();
+    let out = dir.path().join("duffing.h5");
+    let to = format!("{}", W_HI / (2.0 * PI));
+    let code = cli(&[
+        "continue",
+        cfg.to_str().unwrap(),
+        "--param",
+        "excitation.frequency",
+        "--to",
+        &to,
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, ExitCode::SUCCESS);
+    let svg = std::fs::read_to_string(dir.path().join("duffing.svg")).unwrap();
+    assert!(svg.contains("unstable") && svg.contains("fold"), "legend");
+    let script = format!(
+        "import h5py\nf = h5py.File({:?}, 'r')\nb = f['branch']\nprint(len(b['point']), int((b['stable'][:] == 0).sum()), f['special_points/kind'][:].tolist(), f.attrs['derivative'])",
+        out.to_str().unwrap()
+    );
+    let py = std::process::Command::new("/usr/bin/python3")
+        .args(["-c", &script])
+        .output()
+        .unwrap();
+    assert!(py.status.success(), "{}", common::text(&py.stderr));
+    let line = common::text(&py.stdout);
+    let unstable = b.points.iter().filter(|q| !q.stable).count();
+    let kinds: Vec<String> = b
+        .special
+        .iter()
+        .map(|s| (s.kind as i8).to_string())
+        .collect();
+    assert!(
+        line.starts_with(&format!(
+            "{} {unstable} [{}]",
+            b.points.len(),
+            kinds.join(", ")
+        )),
+        "{line}"
+    );
+    assert!(line.contains("finite difference"), "{line}");
+}
+
+// ---------------------------------------------------------------------------------------------
+// The command line.
+
+fn cli(args: &[&str]) -> ExitCode {
+    let mut v = vec!["workloop"];
+    v.extend_from_slice(args);
+    workloop::cli::run(v)
+}
+
+#[test]
+fn command_writes_the_branch_and_the_figure() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("branch.h5");
+    let o = common::run(
+        dir.path(),
+        &[
+            "continue",
+            common::example().to_str().unwrap(),
+            "--param",
+            "excitation.duty",
+            "--to",
+            "0.7",
+            "-o",
+            out.to_str().unwrap(),
+            "--json",
+        ],
+    );
+    assert!(o.status.success(), "{}", common::text(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["parameter"], "excitation.duty");
+    assert_eq!(v["reached"], true);
+    assert_eq!(v["derivative"]["kind"], "sensitivity");
+    // The shipped D is the optimiser's: an extremum of P* right at the start.
+    let sp = v["special"].as_array().unwrap();
+    assert!(
+        sp.iter().any(|s| s["kind"] == "extremum"
+            && (s["p"].as_f64().unwrap() - 0.654824520639661).abs() < 1e-5),
+        "{sp:?}"
+    );
+    for ext in ["png", "svg", "pdf"] {
+        assert!(dir.path().join(format!("branch.{ext}")).is_file(), "{ext}");
+    }
+    // Read back by h5py: the columns are the JSON's points.
+    let script = format!(
+        "import h5py, json\nf = h5py.File({:?}, 'r')\nb = f['branch']\nprint(json.dumps({{'p': list(b['excitation.duty'][:]), 'p_star': list(b['p_star'][:]), 'units': b['p_star'].attrs['units'], 'kind': f['special_points/kind'].attrs['flag_meanings'], 'n_special': len(f['special_points/special'])}}))",
+        out.to_str().unwrap()
+    );
+    let py = std::process::Command::new("/usr/bin/python3")
+        .args(["-c", &script])
+        .output()
+        .unwrap();
+    assert!(py.status.success(), "{}", common::text(&py.stderr));
+    let h: serde_json::Value = serde_json::from_slice(&py.stdout).unwrap();
+    let pts = v["points"].as_array().unwrap();
+    assert_eq!(h["p"].as_array().unwrap().len(), pts.len());
+    for (i, p) in pts.iter().enumerate() {
+        assert_eq!(h["p_star"][i].as_f64(), p["p_star"].as_f64());
+        assert_eq!(h["p"][i].as_f64(), p["p"].as_f64());
+    }
+    assert_eq!(h["units"], "W kg-1");
+    assert_eq!(h["n_special"].as_u64(), Some(sp.len() as u64));
+    assert!(h["kind"].as_str().unwrap().contains("fold"));
+}
+
+#[test]
+fn bad_input_is_one_line_and_exit_2_with_no_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("b.h5");
+    let ex = common::example();
+    let ex = ex.to_str().unwrap();
+    let o = out.to_str().unwrap();
+    let cases: [(&[&str], &str); 6] = [
+        (
+            &["--param", "excitation.frequence", "--to", "2"],
+            "allowed: muscle.l0",
+        ),
+        (
+            &["--param", "excitation.frequency", "--to", "1"],
+            "is the start value",
+        ),
+        (
+            &["--param", "excitation.frequency", "--to", "nan"],
+            "finite",
+        ),
+        (
+            &["--param", "excitation.frequency", "--to", "inf"],
+            "finite",
+        ),
+        (
+            &["--param", "excitation.duty", "--to", "1.5"],
+            "must be in (0, 1)",
+        ),
+        (
+            &[
+                "--param",
+                "excitation.duty",
+                "--to",
+                "0.7",
+                "--max-step",
+                "0",
+            ],
+            "--max-step",
+        ),
+    ];
+    for (args, expect) in cases {
+        let mut all = vec!["continue", ex];
+        all.extend_from_slice(args);
+        all.extend_from_slice(&["-o", o]);
+        let r = common::run(dir.path(), &all);
+        let err = common::text(&r.stderr);
+        assert_eq!(r.status.code(), Some(2), "{args:?}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
+        assert!(err.contains(expect), "{args:?}: {err}");
+        assert!(err.contains("--"), "{args:?}: {err}");
+        assert!(r.stdout.is_empty(), "{args:?}");
+        assert_eq!(
+            std::fs::read_dir(dir.path()).unwrap().count(),
+            0,
+            "{args:?}"
+        );
+    }
+    // In-process too: the same exit status.
+    assert_eq!(
+        cli(&["continue", ex, "--param", "nope", "--to", "2"]),
+        ExitCode::from(2)
+    );
+}
