@@ -2,6 +2,7 @@
 //! 1. every point of a short continuation in f on the shipped example against a cold
 //!    `simulate` (cycling from rest) at that f;
 //! 2. the extremum of P* in f against a golden-section search over cold simulates;
+//!    a grazing in u_max against cold simulates' own root crossings;
 //! 3. the folds of a forced Duffing oscillator's periodic orbits (a formulation defined only
 //!    in this file) against AUTO-07p's (`tests/peers/duffing_auto.*`; AUTO is required: the
 //!    test fails without it);
@@ -19,7 +20,7 @@ use workloop::config::formulation::{register, Formulation, TableError};
 use workloop::config::LoadedConfig;
 use workloop::model::{Domain, Model, Param, Quantity, RootSpec, StateVar, WorkLoopAxes};
 use workloop::sim::continuation::{continuation, Branch, ContinuationOptions, PointKind};
-use workloop::sim::excitation::FREQUENCY;
+use workloop::sim::excitation::{FREQUENCY, U_MAX};
 
 /// The shipped example at tight tolerances (steady_tol >= 100 rtol is required).
 const TIGHT: [&str; 3] = [
@@ -129,6 +130,53 @@ fn extremum_in_f_agrees_with_golden_section_over_cold_simulates() {
     );
     assert!(df < 3e-5, "f* {} vs {f_gs}", e.p);
     assert!(dp < 1e-9, "P* {} vs {p_gs}", e.p_star);
+}
+
+/// The cycle's located crossings (curve breakpoints and turns) in the last cycle of a cold
+/// simulate (cycling from rest: its own root finding), and the cycle's lh minimum.
+fn cold_crossings(lc: &LoadedConfig, u: f64) -> (usize, f64) {
+    let c = lc.with_values(&[(U_MAX, u)]).unwrap();
+    let model = c.build_model().unwrap();
+    let run = workloop::sim::simulate(&*model, &c.settings(&*model)).unwrap();
+    assert!(run.steady);
+    let last = run.last();
+    (
+        last.crossings as usize + last.turns.len(),
+        last.length_range.0,
+    )
+}
+
+#[test]
+fn grazing_in_u_max_agrees_with_cold_simulates() {
+    // As u_max falls the loop's shortest length lh_min rises through the active
+    // force-length curve's joint at lh = 1: two breakpoint crossings per cycle disappear.
+    let sets = vec!["excitation.u_max=0.53".to_string()];
+    let lc = LoadedConfig::from_file(&common::example(), &sets).unwrap();
+    let fam = ConfigFamily {
+        config: &lc,
+        param: U_MAX,
+    };
+    let b = continuation(&fam, 0.53, &ContinuationOptions::new(0.51)).unwrap();
+    assert!(b.reached, "{}", b.stop_reason);
+    let g: Vec<_> = b
+        .special
+        .iter()
+        .filter(|s| s.kind == PointKind::Grazing)
+        .collect();
+    assert_eq!(g.len(), 1, "{:?}", b.special);
+    let g = g[0];
+    assert!(g.refined && g.p_uncertainty < 1e-8, "{g:?}");
+    let d = 2.0 * g.p_uncertainty.max(1e-9);
+    let (above, _) = cold_crossings(&lc, g.p + d);
+    let (below, _) = cold_crossings(&lc, g.p - d);
+    let (_, lh_min) = cold_crossings(&lc, g.p);
+    eprintln!(
+        "grazing at u_max = {:.12} (+- {:.1e}): cold simulates count {above} crossings at +{d:.1e}, {below} at -{d:.1e}; lh_min there {lh_min:.12}",
+        g.p, g.p_uncertainty
+    );
+    assert_eq!((above, below), (6, 4));
+    // lh_min moves by about 1.4 per unit of u_max here.
+    assert!((lh_min - 1.0).abs() < 1e-7, "lh_min = {lh_min}");
 }
 
 // ---------------------------------------------------------------------------------------------

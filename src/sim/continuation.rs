@@ -614,7 +614,8 @@ impl<F: Family + ?Sized> Engine<'_, F> {
                 lo = q;
                 s_lo = s;
                 f_lo = fq;
-                if side == -1 {
+                // Illinois: halve the stale end's value (not for a count, compared exactly).
+                if side == -1 && !integer {
                     f_hi *= 0.5;
                 }
                 side = -1;
@@ -625,7 +626,7 @@ impl<F: Family + ?Sized> Engine<'_, F> {
                 hi = q;
                 s_hi = s;
                 f_hi = fq;
-                if side == 1 {
+                if side == 1 && !integer {
                     f_lo *= 0.5;
                 }
                 side = 1;
@@ -670,9 +671,7 @@ pub fn continuation<F: Family + ?Sized>(
     let grad = gradient_params(model);
     // A drive's clock runs at f, a dependence the period map's f-sensitivity does not hold.
     let derivative = match grad.iter().position(|p| *p == param) {
-        Some(index) if !(param == FREQUENCY && !clock.is_empty()) => {
-            Derivative::Sensitivity { index }
-        }
+        Some(index) if param != FREQUENCY || clock.is_empty() => Derivative::Sensitivity { index },
         _ => Derivative::FiniteDifference {
             rel_step: opts.fd_rel_step,
         },
