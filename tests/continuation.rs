@@ -183,9 +183,9 @@ fn grazing_in_u_max_agrees_with_cold_simulates() {
 // The forced Duffing oscillator as a formulation of its own (registered at run time):
 // x'' + delta x' + alpha x + beta x^3 = F cos(w t), w = 2 pi f (the excitation's frequency),
 // the forcing's phase a clock (c, s) = (cos w t, sin w t) integrated with the state
-// (Model::clock_states). Mass 1 kg, so P* = f W with W the forcing's work per cycle.
-
-const NAME: &str = "duffing";
+// (Model::clock_states). Mass 1 kg, so P* = f W with W the forcing's work per cycle. A
+// second formulation, `duffing_double_well`, is x'' + delta x' - alpha x + beta x^3 = F cos(w t)
+// (the twin-well oscillator), started at the bottom of the well x = sqrt(alpha / beta).
 
 const fn param(name: &'static str, key: &'static str, long_name: &'static str) -> Param {
     Param {
@@ -203,6 +203,24 @@ const PARAMS: [Param; 4] = [
     param("alpha", "model.duffing.alpha", "linear stiffness alpha"),
     param("beta", "model.duffing.beta", "cubic stiffness beta"),
     param("force", "model.duffing.force", "forcing amplitude F"),
+];
+const PARAMS_WELL: [Param; 4] = [
+    param("delta", "model.duffing_double_well.delta", "damping delta"),
+    param(
+        "alpha",
+        "model.duffing_double_well.alpha",
+        "negative linear stiffness alpha",
+    ),
+    param(
+        "beta",
+        "model.duffing_double_well.beta",
+        "cubic stiffness beta",
+    ),
+    param(
+        "force",
+        "model.duffing_double_well.force",
+        "forcing amplitude F",
+    ),
 ];
 
 #[derive(Clone, Copy, Debug, Deserialize)]
@@ -248,19 +266,24 @@ const OBSERVABLES: [Quantity; 4] = [
 
 struct Duffing {
     t: Table,
+    form: &'static DuffingFormulation,
+    /// The linear stiffness: alpha, or -alpha for the double well.
+    k1: f64,
     w: f64,
     states: [StateVar; 4],
     roots: Vec<RootSpec>,
 }
 
 impl Duffing {
-    fn new(t: Table, f: f64) -> Self {
+    fn new(t: Table, f: f64, form: &'static DuffingFormulation) -> Self {
         let sv = |name, long_name| StateVar {
             quantity: q(name, "1", long_name),
             scale: 1.0,
         };
         Duffing {
             t,
+            form,
+            k1: if form.well { -t.alpha } else { t.alpha },
             w: 2.0 * PI * f,
             states: [
                 sv("x", "displacement"),
@@ -281,22 +304,27 @@ impl Model for Duffing {
         &self.states
     }
     fn initial_state(&self) -> Vec<f64> {
-        vec![0.0, 0.0, 1.0, 0.0]
+        let x0 = if self.form.well {
+            (self.t.alpha / self.t.beta).sqrt()
+        } else {
+            0.0
+        };
+        vec![x0, 0.0, 1.0, 0.0]
     }
     fn initial_state_description(&self) -> String {
-        "x = 0, v = 0, clock (1, 0) at t = 0".into()
+        "x at rest (0, or the well's bottom), v = 0, clock (1, 0) at t = 0".into()
     }
     fn rhs(&self, y: &[f64], _u: f64, ydot: &mut [f64]) {
         let t = &self.t;
         ydot[0] = y[1];
-        ydot[1] = -t.delta * y[1] - t.alpha * y[0] - t.beta * y[0].powi(3) + t.force * y[2];
+        ydot[1] = -t.delta * y[1] - self.k1 * y[0] - t.beta * y[0].powi(3) + t.force * y[2];
         ydot[2] = -self.w * y[3];
         ydot[3] = self.w * y[2];
     }
     fn jacobian(&self, y: &[f64], _u: f64, jac: &mut DMatrixViewMut<'_, f64>) {
         let t = &self.t;
         jac[(0, 1)] = 1.0;
-        jac[(1, 0)] = -t.alpha - 3.0 * t.beta * y[0] * y[0];
+        jac[(1, 0)] = -self.k1 - 3.0 * t.beta * y[0] * y[0];
         jac[(1, 1)] = -t.delta;
         jac[(1, 2)] = t.force;
         jac[(2, 3)] = -self.w;
@@ -339,10 +367,10 @@ impl Model for Duffing {
         }
     }
     fn name(&self) -> &'static str {
-        NAME
+        self.form.name
     }
     fn parameters(&self) -> Vec<(Param, f64)> {
-        PARAMS.into_iter().zip(self.t.values()).collect()
+        self.form.params.into_iter().zip(self.t.values()).collect()
     }
     fn derived(&self) -> Vec<(Quantity, f64)> {
         vec![(q("omega", "rad s-1", "forcing angular frequency w"), self.w)]
@@ -352,16 +380,20 @@ impl Model for Duffing {
     }
 }
 
-struct DuffingFormulation;
+struct DuffingFormulation {
+    name: &'static str,
+    params: [Param; 4],
+    well: bool,
+}
 
-fn parse(table: &toml::Table) -> Result<Table, TableError> {
+fn parse(table: &toml::Table, params: &[Param; 4]) -> Result<Table, TableError> {
     let t: Table = toml::Value::Table(table.clone())
         .try_into()
         .map_err(|e: toml::de::Error| TableError {
             key: None,
             message: e.message().to_string(),
         })?;
-    for (p, v) in PARAMS.iter().zip(t.values()) {
+    for (p, v) in params.iter().zip(t.values()) {
         if !p.domain.contains(v) {
             return Err(TableError::at(
                 p.name,
@@ -374,13 +406,17 @@ fn parse(table: &toml::Table) -> Result<Table, TableError> {
 
 impl Formulation for DuffingFormulation {
     fn name(&self) -> &'static str {
-        NAME
+        self.name
     }
     fn summary(&self) -> &'static str {
         "the forced Duffing oscillator (test only)"
     }
     fn params(&self) -> &'static [Param] {
-        &PARAMS
+        if self.well {
+            &PARAMS_WELL
+        } else {
+            &PARAMS
+        }
     }
     fn build(
         &self,
@@ -388,15 +424,28 @@ impl Formulation for DuffingFormulation {
         config: &LoadedConfig,
     ) -> Result<Box<dyn Model>, TableError> {
         let f = config.get(&FREQUENCY).expect("the excitation's frequency");
-        Ok(Box::new(Duffing::new(parse(table)?, f)))
+        let form: &'static DuffingFormulation = if self.well { &DOUBLE_WELL } else { &DUFFING };
+        Ok(Box::new(Duffing::new(parse(table, &self.params)?, f, form)))
     }
     fn get(&self, table: &toml::Table, p: &Param) -> Option<f64> {
-        let t = parse(table).ok()?;
-        PARAMS.iter().position(|q| q == p).map(|i| t.values()[i])
+        let t = parse(table, &self.params).ok()?;
+        self.params
+            .iter()
+            .position(|q| q == p)
+            .map(|i| t.values()[i])
     }
 }
 
-static DUFFING: DuffingFormulation = DuffingFormulation;
+static DUFFING: DuffingFormulation = DuffingFormulation {
+    name: "duffing",
+    params: PARAMS,
+    well: false,
+};
+static DOUBLE_WELL: DuffingFormulation = DuffingFormulation {
+    name: "duffing_double_well",
+    params: PARAMS_WELL,
+    well: true,
+};
 
 const W_LO: f64 = 1.07;
 const W_HI: f64 = 1.6;
@@ -410,22 +459,21 @@ fn duffing_config() -> LoadedConfig {
     LoadedConfig::from_text(&text, "duffing.toml", &[]).unwrap()
 }
 
-/// AUTO-07p's folds (w) of the Duffing orbits for the default table, from W_LO to W_HI.
-fn auto_folds() -> Vec<f64> {
+/// Runs `tests/peers/duffing_auto.py` with `args` on the equations with the given start
+/// values (w, delta, alpha in AUTO's sign convention, beta, the rest position x0): the special
+/// points it prints, (kind, parameter value), in the order found.
+fn run_auto(values: [f64; 5], args: &[String]) -> Vec<(String, f64)> {
     let dir = tempfile::tempdir().unwrap();
-    let t = Table::default();
     let d = |v: f64| format!("{v:.17e}").replace('e', "D");
-    let src = std::fs::read_to_string(common::repo("tests/peers/duffing_auto.f90"))
-        .unwrap()
-        .replace("W0\n", &format!("{}\n", d(W_LO)))
-        .replace("DELTA\n", &format!("{}\n", d(t.delta)))
-        .replace("ALPHA\n", &format!("{}\n", d(t.alpha)))
-        .replace("BETA\n", &format!("{}\n", d(t.beta)));
+    let mut src = std::fs::read_to_string(common::repo("tests/peers/duffing_auto.f90")).unwrap();
+    for (name, v) in ["W0", "DELTA", "ALPHA", "BETA", "X0"].iter().zip(values) {
+        src = src.replace(&format!("{name}\n"), &format!("{}\n", d(v)));
+    }
     std::fs::write(dir.path().join("duffing.f90"), src).unwrap();
     let out = std::process::Command::new("/usr/bin/python3")
         .current_dir(dir.path())
         .arg(common::repo("tests/peers/duffing_auto.py"))
-        .args([format!("{}", t.force), format!("{W_LO}"), format!("{W_HI}")])
+        .args(args)
         .output()
         .expect("run python3");
     let stdout = common::text(&out.stdout);
@@ -436,8 +484,27 @@ fn auto_folds() -> Vec<f64> {
     );
     stdout
         .lines()
-        .filter_map(|l| l.strip_prefix("LP "))
-        .map(|l| l.split_whitespace().next().unwrap().parse().unwrap())
+        .filter(|l| l.starts_with("LP ") || l.starts_with("PD "))
+        .map(|l| {
+            let mut w = l.split_whitespace();
+            let kind = w.next().unwrap().to_string();
+            (kind, w.next().unwrap().parse().unwrap())
+        })
+        .collect()
+}
+
+/// AUTO-07p's folds (w) of the Duffing orbits for the default table, from W_LO to W_HI.
+fn auto_folds() -> Vec<f64> {
+    let t = Table::default();
+    let args = [
+        "frequency".to_string(),
+        format!("{}", t.force),
+        format!("{W_LO}"),
+        format!("{W_HI}"),
+    ];
+    run_auto([W_LO, t.delta, t.alpha, t.beta, 0.0], &args)
+        .into_iter()
+        .map(|(_, w)| w)
         .collect()
 }
 
@@ -670,5 +737,60 @@ fn bad_input_is_one_line_and_exit_2_with_no_output() {
     assert_eq!(
         cli(&["continue", ex, "--param", "nope", "--to", "2"]),
         ExitCode::from(2)
+    );
+}
+
+#[test]
+fn double_well_folds_and_period_doubling_agree_with_auto_07p() {
+    // The twin-well oscillator x'' + 0.25 x' - x + x^3 = F cos t, its in-well orbit continued
+    // in F (a parameter without sensitivities: finite differences): the resonance bends
+    // back (two folds), and the large orbit then period-doubles (a multiplier through -1).
+    let _ = register(&DOUBLE_WELL);
+    let text = format!(
+        "[model]\nformulation = \"duffing_double_well\"\n[model.duffing_double_well]\ndelta = 0.25\nalpha = 1.0\nbeta = 1.0\nforce = 0.1\n[excitation]\nfrequency = {}\n[solver]\nrtol = 1e-12\natol = 1e-12\nsteady_tol = 1e-10\n",
+        1.0 / (2.0 * PI)
+    );
+    let lc = LoadedConfig::from_text(&text, "double_well.toml", &[]).unwrap();
+    let fam = ConfigFamily {
+        config: &lc,
+        param: PARAMS_WELL[3],
+    };
+    let t = std::time::Instant::now();
+    let b = continuation(&fam, 0.1, &ContinuationOptions::new(0.3)).unwrap();
+    let secs = t.elapsed().as_secs_f64();
+    assert!(b.reached, "{}", b.stop_reason);
+    let ours: Vec<_> = b
+        .special
+        .iter()
+        .filter(|s| matches!(s.kind, PointKind::Fold | PointKind::PeriodDoubling))
+        .collect();
+    let theirs = run_auto(
+        [1.0, 0.25, -1.0, 1.0, 1.0],
+        &["force".to_string(), "0.3".to_string()],
+    );
+    assert_eq!(theirs.len(), 3, "AUTO: {theirs:?}");
+    assert_eq!(ours.len(), 3, "{:?}", b.special);
+    for (o, (kind, f)) in ours.iter().zip(&theirs) {
+        let name = if kind == "LP" {
+            "fold"
+        } else {
+            "period_doubling"
+        };
+        let d = (o.p - f).abs();
+        eprintln!(
+            "{name}: workloop F = {:.12} (+- {:.1e}), AUTO-07p F = {f}, |difference| {d:.1e}",
+            o.p, o.p_uncertainty
+        );
+        assert_eq!(o.kind.name(), name);
+        assert!(o.refined, "{o:?}");
+        assert!(d < 1e-6, "{name} at {} vs AUTO's {f}", o.p);
+    }
+    // Past the period doubling a real multiplier is below -1.
+    let last = b.points.last().unwrap();
+    assert!(!last.stable && last.multipliers.iter().any(|m| m.1 == 0.0 && m.0 < -1.0));
+    eprintln!(
+        "{} points, {} period maps, {secs:.1} s",
+        b.points.len(),
+        b.period_maps
     );
 }

@@ -2,7 +2,8 @@
 !   x'' + delta x' + alpha x + beta x^3 = F cos(w t),
 ! made autonomous with the attracting clock (c, s) -> (cos w t, sin w t) (AUTO's standard
 ! trick for periodic forcing). PAR(1) = w, PAR(2) = F, PAR(3) = delta, PAR(4) = alpha,
-! PAR(5) = beta, PAR(11) = the period. The start (STPNT) is the exact orbit at F = 0.
+! PAR(5) = beta, PAR(11) = the period. The start (STPNT) is the exact orbit at F = 0, at rest
+! at x = X0. W0, DELTA, ALPHA, BETA and X0 are put in by the test.
 SUBROUTINE FUNC(NDIM,U,ICP,PAR,IJAC,F,DFDU,DFDP)
   IMPLICIT NONE
   INTEGER, INTENT(IN) :: NDIM, ICP(*), IJAC
@@ -32,7 +33,7 @@ SUBROUTINE STPNT(NDIM,U,PAR,T)
   PAR(4) = ALPHA
   PAR(5) = BETA
   PAR(11) = 2.0D0*PI/PAR(1)
-  U(1) = 0.0D0
+  U(1) = X0
   U(2) = 0.0D0
   U(3) = COS(2.0D0*PI*T)
   U(4) = SIN(2.0D0*PI*T)
