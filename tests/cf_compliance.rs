@@ -141,6 +141,19 @@ fn every_output_kind_passes_cf_1_11_but_for_the_stated_warnings() {
         ],
     );
     ok(dir, &["table3", "-o", "t3"]);
+    ok(
+        dir,
+        &[
+            "continue",
+            ex,
+            "--param",
+            "excitation.frequency",
+            "--to",
+            "1.05",
+            "-o",
+            "branch.h5",
+        ],
+    );
     let start = repo("examples/optimize-start.toml");
     ok(
         dir,
@@ -178,6 +191,7 @@ fn every_output_kind_passes_cf_1_11_but_for_the_stated_warnings() {
         ("ref.h5", 3, 1),
         ("t3/table3.h5", 145, 32),
         ("opt/optimize.h5", 2, 0),
+        ("branch.h5", 2, 0),
     ] {
         let path = dir.join(f);
         let report = check(&path);

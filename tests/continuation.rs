@@ -185,7 +185,9 @@ fn grazing_in_u_max_agrees_with_cold_simulates() {
 // the forcing's phase a clock (c, s) = (cos w t, sin w t) integrated with the state
 // (Model::clock_states). Mass 1 kg, so P* = f W with W the forcing's work per cycle. A
 // second formulation, `duffing_double_well`, is x'' + delta x' - alpha x + beta x^3 = F cos(w t)
-// (the twin-well oscillator), started at the bottom of the well x = sqrt(alpha / beta).
+// (the twin-well oscillator), started at the bottom of the well x = sqrt(alpha / beta); a
+// third, `van_der_pol`, is x'' - mu (1 - x^2) x' + alpha x + beta x^3 = F cos(w t) with
+// mu = its `delta`.
 
 const fn param(name: &'static str, key: &'static str, long_name: &'static str) -> Param {
     Param {
@@ -222,6 +224,27 @@ const PARAMS_WELL: [Param; 4] = [
         "forcing amplitude F",
     ),
 ];
+
+const PARAMS_VDP: [Param; 4] = [
+    param(
+        "delta",
+        "model.van_der_pol.delta",
+        "van der Pol parameter mu",
+    ),
+    param("alpha", "model.van_der_pol.alpha", "linear stiffness alpha"),
+    Param {
+        domain: Domain::NonNegative,
+        ..param("beta", "model.van_der_pol.beta", "cubic stiffness beta")
+    },
+    param("force", "model.van_der_pol.force", "forcing amplitude F"),
+];
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Kind {
+    Hardening,
+    DoubleWell,
+    VanDerPol,
+}
 
 #[derive(Clone, Copy, Debug, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -269,6 +292,9 @@ struct Duffing {
     form: &'static DuffingFormulation,
     /// The linear stiffness: alpha, or -alpha for the double well.
     k1: f64,
+    /// v' = -damping (1 - kappa x^2) v - ...: (delta, 0), or (-mu, 1) for van der Pol.
+    damping: f64,
+    kappa: f64,
     w: f64,
     states: [StateVar; 4],
     roots: Vec<RootSpec>,
@@ -283,7 +309,21 @@ impl Duffing {
         Duffing {
             t,
             form,
-            k1: if form.well { -t.alpha } else { t.alpha },
+            k1: if form.kind == Kind::DoubleWell {
+                -t.alpha
+            } else {
+                t.alpha
+            },
+            damping: if form.kind == Kind::VanDerPol {
+                -t.delta
+            } else {
+                t.delta
+            },
+            kappa: if form.kind == Kind::VanDerPol {
+                1.0
+            } else {
+                0.0
+            },
             w: 2.0 * PI * f,
             states: [
                 sv("x", "displacement"),
@@ -304,7 +344,7 @@ impl Model for Duffing {
         &self.states
     }
     fn initial_state(&self) -> Vec<f64> {
-        let x0 = if self.form.well {
+        let x0 = if self.form.kind == Kind::DoubleWell {
             (self.t.alpha / self.t.beta).sqrt()
         } else {
             0.0
@@ -317,15 +357,19 @@ impl Model for Duffing {
     fn rhs(&self, y: &[f64], _u: f64, ydot: &mut [f64]) {
         let t = &self.t;
         ydot[0] = y[1];
-        ydot[1] = -t.delta * y[1] - self.k1 * y[0] - t.beta * y[0].powi(3) + t.force * y[2];
+        ydot[1] = -self.damping * (1.0 - self.kappa * y[0] * y[0]) * y[1]
+            - self.k1 * y[0]
+            - t.beta * y[0].powi(3)
+            + t.force * y[2];
         ydot[2] = -self.w * y[3];
         ydot[3] = self.w * y[2];
     }
     fn jacobian(&self, y: &[f64], _u: f64, jac: &mut DMatrixViewMut<'_, f64>) {
         let t = &self.t;
         jac[(0, 1)] = 1.0;
-        jac[(1, 0)] = -self.k1 - 3.0 * t.beta * y[0] * y[0];
-        jac[(1, 1)] = -t.delta;
+        jac[(1, 0)] =
+            2.0 * self.damping * self.kappa * y[0] * y[1] - self.k1 - 3.0 * t.beta * y[0] * y[0];
+        jac[(1, 1)] = -self.damping * (1.0 - self.kappa * y[0] * y[0]);
         jac[(1, 2)] = t.force;
         jac[(2, 3)] = -self.w;
         jac[(3, 2)] = self.w;
@@ -383,7 +427,7 @@ impl Model for Duffing {
 struct DuffingFormulation {
     name: &'static str,
     params: [Param; 4],
-    well: bool,
+    kind: Kind,
 }
 
 fn parse(table: &toml::Table, params: &[Param; 4]) -> Result<Table, TableError> {
@@ -412,10 +456,10 @@ impl Formulation for DuffingFormulation {
         "the forced Duffing oscillator (test only)"
     }
     fn params(&self) -> &'static [Param] {
-        if self.well {
-            &PARAMS_WELL
-        } else {
-            &PARAMS
+        match self.kind {
+            Kind::Hardening => &PARAMS,
+            Kind::DoubleWell => &PARAMS_WELL,
+            Kind::VanDerPol => &PARAMS_VDP,
         }
     }
     fn build(
@@ -424,7 +468,11 @@ impl Formulation for DuffingFormulation {
         config: &LoadedConfig,
     ) -> Result<Box<dyn Model>, TableError> {
         let f = config.get(&FREQUENCY).expect("the excitation's frequency");
-        let form: &'static DuffingFormulation = if self.well { &DOUBLE_WELL } else { &DUFFING };
+        let form: &'static DuffingFormulation = match self.kind {
+            Kind::Hardening => &DUFFING,
+            Kind::DoubleWell => &DOUBLE_WELL,
+            Kind::VanDerPol => &VAN_DER_POL,
+        };
         Ok(Box::new(Duffing::new(parse(table, &self.params)?, f, form)))
     }
     fn get(&self, table: &toml::Table, p: &Param) -> Option<f64> {
@@ -439,12 +487,17 @@ impl Formulation for DuffingFormulation {
 static DUFFING: DuffingFormulation = DuffingFormulation {
     name: "duffing",
     params: PARAMS,
-    well: false,
+    kind: Kind::Hardening,
 };
 static DOUBLE_WELL: DuffingFormulation = DuffingFormulation {
     name: "duffing_double_well",
     params: PARAMS_WELL,
-    well: true,
+    kind: Kind::DoubleWell,
+};
+static VAN_DER_POL: DuffingFormulation = DuffingFormulation {
+    name: "van_der_pol",
+    params: PARAMS_VDP,
+    kind: Kind::VanDerPol,
 };
 
 const W_LO: f64 = 1.07;
@@ -460,13 +513,17 @@ fn duffing_config() -> LoadedConfig {
 }
 
 /// Runs `tests/peers/duffing_auto.py` with `args` on the equations with the given start
-/// values (w, delta, alpha in AUTO's sign convention, beta, the rest position x0): the special
+/// values (w, delta, alpha, beta, the rest position x0, kappa; AUTO's equation is
+/// x'' + delta (1 - kappa x^2) x' + alpha x + beta x^3 = F cos(w t)): the special
 /// points it prints, (kind, parameter value), in the order found.
-fn run_auto(values: [f64; 5], args: &[String]) -> Vec<(String, f64)> {
+fn run_auto(values: [f64; 6], args: &[String]) -> Vec<(String, f64)> {
     let dir = tempfile::tempdir().unwrap();
     let d = |v: f64| format!("{v:.17e}").replace('e', "D");
     let mut src = std::fs::read_to_string(common::repo("tests/peers/duffing_auto.f90")).unwrap();
-    for (name, v) in ["W0", "DELTA", "ALPHA", "BETA", "X0"].iter().zip(values) {
+    for (name, v) in ["W0", "DELTA", "ALPHA", "BETA", "X0", "KAPPA"]
+        .iter()
+        .zip(values)
+    {
         src = src.replace(&format!("{name}\n"), &format!("{}\n", d(v)));
     }
     std::fs::write(dir.path().join("duffing.f90"), src).unwrap();
@@ -484,7 +541,7 @@ fn run_auto(values: [f64; 5], args: &[String]) -> Vec<(String, f64)> {
     );
     stdout
         .lines()
-        .filter(|l| l.starts_with("LP ") || l.starts_with("PD "))
+        .filter(|l| ["LP ", "PD ", "TR "].iter().any(|k| l.starts_with(k)))
         .map(|l| {
             let mut w = l.split_whitespace();
             let kind = w.next().unwrap().to_string();
@@ -502,7 +559,7 @@ fn auto_folds() -> Vec<f64> {
         format!("{W_LO}"),
         format!("{W_HI}"),
     ];
-    run_auto([W_LO, t.delta, t.alpha, t.beta, 0.0], &args)
+    run_auto([W_LO, t.delta, t.alpha, t.beta, 0.0, 0.0], &args)
         .into_iter()
         .map(|(_, w)| w)
         .collect()
@@ -765,7 +822,7 @@ fn double_well_folds_and_period_doubling_agree_with_auto_07p() {
         .filter(|s| matches!(s.kind, PointKind::Fold | PointKind::PeriodDoubling))
         .collect();
     let theirs = run_auto(
-        [1.0, 0.25, -1.0, 1.0, 1.0],
+        [1.0, 0.25, -1.0, 1.0, 1.0, 0.0],
         &["force".to_string(), "0.3".to_string()],
     );
     assert_eq!(theirs.len(), 3, "AUTO: {theirs:?}");
@@ -793,4 +850,52 @@ fn double_well_folds_and_period_doubling_agree_with_auto_07p() {
         b.points.len(),
         b.period_maps
     );
+}
+
+#[test]
+fn van_der_pol_torus_agrees_with_auto_07p() {
+    // The forced van der Pol oscillator x'' - 0.5 (1 - x^2) x' + x = F cos(1.2 t), detuned from
+    // its natural frequency: the small forced orbit is unstable (a complex pair outside the
+    // unit circle) and gains stability as F grows, the pair crossing |mu| = 1 (the torus, or
+    // Neimark-Sacker, bifurcation at the edge of quasi-periodic motion).
+    let _ = register(&VAN_DER_POL);
+    let text = format!(
+        "[model]\nformulation = \"van_der_pol\"\n[model.van_der_pol]\ndelta = 0.5\nalpha = 1.0\nbeta = 0.0\nforce = 0.4\n[excitation]\nfrequency = {}\n[solver]\nrtol = 1e-12\natol = 1e-12\nsteady_tol = 1e-10\n",
+        1.2 / (2.0 * PI)
+    );
+    let lc = LoadedConfig::from_text(&text, "van_der_pol.toml", &[]).unwrap();
+    let fam = ConfigFamily {
+        config: &lc,
+        param: PARAMS_VDP[3],
+    };
+    let t = std::time::Instant::now();
+    let b = continuation(&fam, 0.4, &ContinuationOptions::new(1.2)).unwrap();
+    let secs = t.elapsed().as_secs_f64();
+    assert!(b.reached, "{}", b.stop_reason);
+    let ours: Vec<_> = b
+        .special
+        .iter()
+        .filter(|s| s.kind != PointKind::Extremum)
+        .collect();
+    let theirs = run_auto(
+        [1.2, -0.5, 1.0, 0.0, 0.0, 1.0],
+        &["force".to_string(), "1.2".to_string()],
+    );
+    assert_eq!(theirs.len(), 1, "AUTO: {theirs:?}");
+    assert_eq!(ours.len(), 1, "{:?}", b.special);
+    let (o, (kind, f)) = (ours[0], &theirs[0]);
+    assert_eq!((o.kind, kind.as_str()), (PointKind::Torus, "TR"));
+    let d = (o.p - f).abs();
+    eprintln!(
+        "torus: workloop F = {:.12} (+- {:.1e}), AUTO-07p F = {f}, |difference| {d:.1e}; {} points, {} period maps, {secs:.1} s",
+        o.p, o.p_uncertainty, b.points.len(), b.period_maps
+    );
+    assert!(o.refined, "{o:?}");
+    assert!(d < 1e-6, "torus at {} vs AUTO's {f}", o.p);
+    // Unstable before, stable after, and a complex pair of modulus 1 there.
+    let i = o.point;
+    assert!(b.points[..i].iter().all(|q| !q.stable));
+    assert!(b.points[i + 1..].iter().all(|q| q.stable));
+    let m = b.points[i].multipliers[0];
+    assert!(m.1 != 0.0 && (m.0.hypot(m.1) - 1.0).abs() < 1e-6, "{m:?}");
 }

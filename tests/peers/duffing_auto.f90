@@ -1,9 +1,9 @@
-! AUTO-07p equations for tests/continuation.rs: the forced Duffing oscillator
-!   x'' + delta x' + alpha x + beta x^3 = F cos(w t),
-! made autonomous with the attracting clock (c, s) -> (cos w t, sin w t) (AUTO's standard
+! AUTO-07p equations for tests/continuation.rs: the forced oscillator
+!   x'' + delta (1 - kappa x^2) x' + alpha x + beta x^3 = F cos(w t)
+! (Duffing: kappa = 0; van der Pol: delta = -mu, kappa = 1), made autonomous with the attracting clock (c, s) -> (cos w t, sin w t) (AUTO's standard
 ! trick for periodic forcing). PAR(1) = w, PAR(2) = F, PAR(3) = delta, PAR(4) = alpha,
-! PAR(5) = beta, PAR(11) = the period. The start (STPNT) is the exact orbit at F = 0, at rest
-! at x = X0. W0, DELTA, ALPHA, BETA and X0 are put in by the test.
+! PAR(5) = beta, PAR(6) = kappa, PAR(11) = the period. The start (STPNT) is the exact
+! orbit at F = 0, at rest at x = X0. W0, DELTA, ALPHA, BETA, X0 and KAPPA are put in by the test.
 SUBROUTINE FUNC(NDIM,U,ICP,PAR,IJAC,F,DFDU,DFDP)
   IMPLICIT NONE
   INTEGER, INTENT(IN) :: NDIM, ICP(*), IJAC
@@ -15,7 +15,7 @@ SUBROUTINE FUNC(NDIM,U,ICP,PAR,IJAC,F,DFDU,DFDP)
   w = PAR(1)
   r = c*c + s*s
   F(1) = v
-  F(2) = -PAR(3)*v - PAR(4)*x - PAR(5)*x**3 + PAR(2)*c
+  F(2) = -PAR(3)*(1.0D0 - PAR(6)*x*x)*v - PAR(4)*x - PAR(5)*x**3 + PAR(2)*c
   F(3) = c - w*s - c*r
   F(4) = s + w*c - s*r
 END SUBROUTINE FUNC
@@ -32,6 +32,7 @@ SUBROUTINE STPNT(NDIM,U,PAR,T)
   PAR(3) = DELTA
   PAR(4) = ALPHA
   PAR(5) = BETA
+  PAR(6) = KAPPA
   PAR(11) = 2.0D0*PI/PAR(1)
   U(1) = X0
   U(2) = 0.0D0

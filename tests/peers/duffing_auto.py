@@ -9,8 +9,8 @@ printing one line per fold, `LP <w>`;
 
     python3 duffing_auto.py force F_HI
 
-continues it in F from 0 to F_HI (at the file's w) with fold and period-doubling detection,
-printing `LP <F>` and `PD <F>` lines in the order found.
+continues it in F from 0 to F_HI (at the file's w) with fold, period-doubling and torus
+detection, printing `LP <F>`, `PD <F>` and `TR <F>` lines in the order found.
 """
 import os
 import sys
@@ -43,7 +43,7 @@ elif mode == "force":
     in_f = auto.run(ICP=[2, 11], ILP=1, DS=0.002, DSMIN=1e-7, DSMAX=0.01,
                     UZSTOP={2: f_hi}, **common)
     for p in in_f():
-        if p["TY name"] in ("LP", "PD"):
+        if p["TY name"] in ("LP", "PD", "TR"):
             print(p["TY name"], repr(p["PAR(2)"]))
 else:
     sys.exit("mode must be frequency or force")
