@@ -734,6 +734,47 @@ fn command_writes_the_branch_and_the_figure() {
 }
 
 #[test]
+fn a_branch_that_stops_early_is_one_line_exit_1_after_its_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let ex = common::example();
+    let o = common::run(
+        dir.path(),
+        &[
+            "continue",
+            ex.to_str().unwrap(),
+            "--param",
+            "excitation.duty",
+            "--to",
+            "0.8",
+            "--max-points",
+            "3",
+            "-o",
+            "b.h5",
+        ],
+    );
+    let err = common::text(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    let last = err.trim_end().lines().last().unwrap();
+    assert!(
+        last.starts_with("workloop: continuation in excitation.duty failed at excitation.duty = ")
+            && last.contains("stopped before --to 0.8")
+            && last.contains("3 points"),
+        "{err}"
+    );
+    // The outputs hold the points computed, and say the branch did not reach --to.
+    assert!(dir.path().join("b.h5").is_file() && dir.path().join("b.svg").is_file());
+    let py = std::process::Command::new("/usr/bin/python3")
+        .args([
+            "-c",
+            "import h5py; f = h5py.File('b.h5', 'r'); print(int(f.attrs['reached']), len(f['branch/point']))",
+        ])
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    assert_eq!(common::text(&py.stdout).trim(), "0 3");
+}
+
+#[test]
 fn bad_input_is_one_line_and_exit_2_with_no_output() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("b.h5");
