@@ -785,8 +785,8 @@ pub fn continuation<F: Family + ?Sized>(
             Err(reason) => {
                 ds = 0.5 * ds.min(step.abs());
                 if ds < opts.min_step {
-                    let p_pred = eng.p_of(&(&last.e.x + &last.t * step));
-                    if !param.domain.contains(p_pred) {
+                    // The corrector's trials left the domain: the branch ends there.
+                    if reason.contains("the branch leaves the domain") {
                         stop_reason = format!(
                             "the branch leaves the domain of {} ({}) near p = {}",
                             param.key,
