@@ -2,10 +2,12 @@
 //! 1. every point of a short continuation in f on the shipped example against a cold
 //!    `simulate` (cycling from rest) at that f;
 //! 2. the extremum of P* in f against a golden-section search over cold simulates;
-//!    a grazing in u_max against cold simulates' own root crossings;
+//!    a grazing in u_max against cold simulates' own root crossings; dP*/dp on the branch
+//!    against central differences of cold simulates;
 //! 3. the folds of a forced Duffing oscillator's periodic orbits (a formulation defined only
 //!    in this file) against AUTO-07p's (`tests/peers/duffing_auto.*`; AUTO is required: the
-//!    test fails without it);
+//!    test fails without it), and likewise the folds and period doubling of a twin-well
+//!    Duffing oscillator and the torus of a forced van der Pol oscillator;
 //! 4. the command line: the HDF5 file and figure, and bad input.
 
 mod common;
@@ -130,6 +132,51 @@ fn extremum_in_f_agrees_with_golden_section_over_cold_simulates() {
     );
     assert!(df < 3e-5, "f* {} vs {f_gs}", e.p);
     assert!(dp < 1e-9, "P* {} vs {p_gs}", e.p_star);
+}
+
+/// P* of a cold simulate (cycling from rest) with `param` at `v`.
+fn cold_p_star_at(lc: &LoadedConfig, param: Param, v: f64) -> f64 {
+    let c = lc.with_values(&[(param, v)]).unwrap();
+    let model = c.build_model().unwrap();
+    let run = workloop::sim::simulate(&*model, &c.settings(&*model)).unwrap();
+    assert!(run.steady);
+    run.p_star()
+}
+
+#[test]
+fn dp_star_dp_on_the_branch_agrees_with_central_differences_of_cold_simulates() {
+    // f through the period map's sensitivities, beta (no sensitivity) through central
+    // differences of the period map: the branch's total dP*/dp at its start against a
+    // central difference of cold simulates (step 1e-4 relative: truncation ~1e-8, P*'s
+    // ~1e-10 relative noise gives ~1e-6 relative).
+    let lc = tight_example();
+    let beta = lc
+        .params()
+        .into_iter()
+        .find(|p| p.key == "muscle.beta")
+        .unwrap();
+    for (param, from, to, sens) in [(FREQUENCY, 1.0, 1.01, true), (beta, 0.6, 0.61, false)] {
+        let fam = ConfigFamily { config: &lc, param };
+        let b = continuation(&fam, from, &ContinuationOptions::new(to)).unwrap();
+        assert!(b.reached, "{}", b.stop_reason);
+        assert_eq!(
+            matches!(
+                b.derivative,
+                workloop::sim::continuation::Derivative::Sensitivity { .. }
+            ),
+            sens
+        );
+        let h = 1e-4 * from;
+        let fd = (cold_p_star_at(&lc, param, from + h) - cold_p_star_at(&lc, param, from - h))
+            / (2.0 * h);
+        let d = b.points[0].dp_star_dp;
+        let rel = (d / fd - 1.0).abs();
+        eprintln!(
+            "{}: dP*/dp on the branch {d:.10e}, central difference of cold simulates {fd:.10e} ({rel:.1e})",
+            param.key
+        );
+        assert!(rel < 1e-5, "{}: {d} vs {fd}", param.key);
+    }
 }
 
 /// The cycle's located crossings (curve breakpoints and turns) in the last cycle of a cold
