@@ -4,13 +4,16 @@
 //!
 //! - [`settings`]: what to simulate and how (the excitation, solver, steady-state strategy);
 //! - [`steady`]: the entry point [`simulate`], which picks the strategy;
+//! - [`anderson`]: Anderson acceleration of the cycle map (the default strategy's);
 //! - [`cycling`]: cycle after cycle until the steady-state test holds;
 //! - [`period_map`]: one period with forward sensitivities, and the run at given times;
 //! - [`shooting`]: Newton on the period map, Floquet multipliers;
 //! - [`gradient`]: dP*/dtheta at the periodic orbit;
+//! - [`continuation`]: the steady cycle followed in one parameter, with its special points;
 //! - [`results`]: what a run produces.
 
 pub mod anderson;
+pub mod continuation;
 pub mod cycling;
 pub mod excitation;
 pub mod gradient;
