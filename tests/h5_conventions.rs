@@ -27,13 +27,14 @@ fn ok(dir: &Path, args: &[&str]) {
     assert_eq!(o.status.code(), Some(0), "{args:?}: {}", text(&o.stderr));
 }
 
-/// Four runs: ok, not steady, and two solver failures (as in tests/sweep.rs).
+/// Four runs: ok, not steady, and two solver failures (as in tests/sweep.rs), by plain
+/// cycling (the accelerated default is steady within 2 cycles).
 fn failing_spec(dir: &Path) -> PathBuf {
     let p = dir.join("s.toml");
     std::fs::write(
         &p,
         format!(
-            "base = {:?}\nset = [\"solver.rtol=1e-8\", \"solver.steady_tol=1e-6\"]\n\
+            "base = {:?}\nset = [\"solver.rtol=1e-8\", \"solver.steady_tol=1e-6\", \"solver.periodic=\\\"cycling\\\"\"]\n\
              [[axis]]\nkey = \"solver.max_steps\"\nvalues = [100000, 3]\n\
              [[axis]]\nkey = \"solver.max_cycles\"\nvalues = [500, 2]\n",
             example().display().to_string()

@@ -9,8 +9,13 @@ use workloop::sim::period_map::{period_map, period_map_with};
 use workloop::sim::shooting::{shoot, ShootingOptions};
 use workloop::sim::{simulate, Settings};
 
+/// The config with `sets`, by plain cycling unless `sets` says otherwise ("cycling" in this
+/// file is plain cycling from rest, the accelerated default's fallback).
 fn load(sets: &[&str]) -> (LoadedConfig, MuscleOscillator, Settings) {
-    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    let sets: Vec<String> = std::iter::once("solver.periodic=cycling")
+        .chain(sets.iter().copied())
+        .map(|s| s.to_string())
+        .collect();
     let lc = LoadedConfig::from_text("", "test", &sets).unwrap();
     let model = lc.build_root().unwrap();
     let settings = lc.settings(&model);

@@ -152,11 +152,11 @@ fn py(script: &str) -> String {
 fn a_failing_run_is_recorded_and_the_sweep_goes_on() {
     let d = tempfile::tempdir().unwrap();
     // max_steps = 3 makes CVODE fail (too much work); max_cycles = 2 with a tight tolerance
-    // cannot be steady.
+    // cannot be steady by plain cycling (the accelerated default is, in 2 cycles).
     let s = spec(
         d.path(),
         "s.toml",
-        "set = [\"solver.rtol=1e-8\", \"solver.steady_tol=1e-6\"]\n\
+        "set = [\"solver.rtol=1e-8\", \"solver.steady_tol=1e-6\", \"solver.periodic=\\\"cycling\\\"\"]\n\
          [[axis]]\nkey = \"solver.max_steps\"\nvalues = [100000, 3]\n\
          [[axis]]\nkey = \"solver.max_cycles\"\nvalues = [500, 2]\n",
     );

@@ -35,14 +35,17 @@ pub fn bounds() -> [ParamBound; 5] {
 
 /// What the optimisation holds fixed, on top of the base config: the paper's fast muscle at
 /// full excitation, and tolerances loose enough to be quick but far below the changes of P*
-/// the search looks at.
-pub const FIXED: [&str; 6] = [
+/// the search looks at. Plain cycling from rest: the shipped optimum and the search's
+/// figures were found with it, and the accelerated default's P* at these tolerances differs
+/// by up to the steady tolerance (3.7e-7 at the optimum), which moves the search's path.
+pub const FIXED: [&str; 7] = [
     "muscle.strain_rate_max=10",
     "excitation.u_max=1",
     "oscillator.retune=false",
     "solver.rtol=1e-8",
     "solver.atol=1e-8",
     "solver.steady_tol=1e-6",
+    "solver.periodic=\"cycling\"",
 ];
 
 /// The base config with the `fixed` overrides applied on top of its own (parsed once; the
