@@ -123,7 +123,7 @@ fn certified(case: &Case) -> (f64, f64) {
 }
 
 fn main() {
-    let mut c = Criterion::default().configure_from_args();
+    let mut c = Criterion::default().without_plots().configure_from_args();
     let cases: Vec<Case> = CASES.iter().map(|(n, o)| load(n, o)).collect();
     let exe = harness::compile(&manifest(), &manifest().join("target/c_baseline"));
     let workloop = PathBuf::from(env!("CARGO_BIN_EXE_workloop"));
