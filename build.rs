@@ -1,4 +1,6 @@
-//! Binds the system SUNDIALS 6.x (Debian `libsundials-dev`) with bindgen and links it.
+//! Binds the system SUNDIALS 6.x (Debian `libsundials-dev`) with bindgen and links it, and
+//! refuses an `HDF5_DIR` (HDF5 itself is built from source by `hdf5-metno-sys`'s `static`
+//! feature).
 //!
 //! Every failure is reported as one line naming the cause and the fix, so nobody has to read a
 //! bindgen or linker backtrace to learn that a package is missing.
@@ -169,6 +171,16 @@ fn main() {
     println!("cargo:rerun-if-changed=build.rs");
     println!("cargo:rerun-if-env-changed=DEB_HOST_MULTIARCH");
     println!("cargo:rerun-if-env-changed=LIBCLANG_PATH");
+    println!("cargo:rerun-if-env-changed=HDF5_DIR");
+
+    // hdf5-metno-sys builds its bundled HDF5 only when HDF5_DIR is unset, and links the
+    // library HDF5_DIR names otherwise: refuse that instead of silently linking another HDF5.
+    if let Some(dir) = env::var_os("HDF5_DIR") {
+        fail(format!(
+            "HDF5_DIR is set ({}), which would link that HDF5 instead of the one built from hdf5-metno-src; unset it",
+            Path::new(&dir).display()
+        ));
+    }
 
     let version = check_headers();
     let lib_dir = find_lib_dir();

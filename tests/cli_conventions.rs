@@ -34,7 +34,11 @@ fn version_help_completions_and_man_pages() {
     let o = run(dir.path(), &["--version"]);
     assert_eq!(o.status.code(), Some(0));
     let v = text(&o.stdout);
-    assert!(v.contains("SUNDIALS 6.4") && v.contains("HDF5 1."), "{v}");
+    // HDF5 is the 2.2.0 bundled in hdf5-metno-src, linked statically (not Debian's 1.10).
+    assert!(
+        v.contains("SUNDIALS 6.4") && v.contains("HDF5 2.2.0"),
+        "{v}"
+    );
     let o = run(dir.path(), &["--help"]);
     let h = text(&o.stdout);
     assert!(h.contains("Exit status:") && h.contains("130") && h.contains("Examples:"));

@@ -446,9 +446,11 @@ fn table3_claims_its_figure_paths_before_the_work() {
 
 #[test]
 fn a_file_whose_hdf5_structure_is_damaged_is_one_line_not_a_crash() {
-    // Files the tool wrote, then mutated by the fuzz targets (fuzz/): libhdf5 itself crashes
-    // reading them (a segmentation fault in its global heap). The binary reads such a file in
-    // a child process first, so the crash is an input error, exit 2, and nothing is written.
+    // Files the tool wrote, then mutated by the fuzz targets (fuzz/): Debian's libhdf5 1.10.8
+    // crashed reading both (a segmentation fault in its global heap), which the probe child
+    // turned into an input error. HDF5 2.2.0 (built from hdf5-metno-src) refuses both with an
+    // error of its own: still one line, exit 2, nothing written. The child's endless loop is
+    // in tests/guard_hang.rs.
     let dir = tempfile::tempdir().unwrap();
     for (file, cmd) in [
         ("damaged_sweep.h5", "merge"),
@@ -473,7 +475,8 @@ fn a_file_whose_hdf5_structure_is_damaged_is_one_line_not_a_crash() {
         assert!(e.contains(file), "{e}");
         assert!(entries(dir.path()).is_empty(), "{:?}", entries(dir.path()));
     }
-    // At least one of them crashes the library in the child: the message says so.
+    // The sweep's damage is the size of a global-heap object (a `runs/status` string): the
+    // library says so now, instead of crashing on it.
     let o = run(
         dir.path(),
         &[
@@ -485,42 +488,37 @@ fn a_file_whose_hdf5_structure_is_damaged_is_one_line_not_a_crash() {
             "out.h5",
         ],
     );
-    assert!(
-        text(&o.stderr).contains("the file is damaged"),
-        "{}",
-        text(&o.stderr)
-    );
+    let e = one_line(&o.stderr);
+    assert!(e.contains("global heap object size"), "{e}");
 }
 
 #[test]
 fn a_file_that_declares_huge_datasets_is_refused_before_allocating() {
     // Fuzzing found a reference file whose one changed byte declares 4e9 times (read_reference
     // aborted allocating 34 GB), and a sweep file whose f64 column declares 2 GB elements
-    // (merge reached 2 GB of memory). Declared sizes and element sizes are checked first.
+    // (merge reached 2 GB of memory). Declared sizes and element sizes are checked first
+    // (io::h5::read_column); HDF5 2.2.0 already refuses these three files when the dataset is
+    // opened (a dimension above its maximum, a datatype larger than its precision), so the
+    // line is the library's. Either way it names the declared number, one line, exit 2.
     let dir = tempfile::tempdir().unwrap();
     let r = common::repo("tests/data/oversized_reference.h5");
     let r = r.to_str().unwrap();
     let o = run(dir.path(), &["compare", r, r]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
-    assert!(one_line(&o.stderr).contains("declares 4227858436 values"));
+    assert!(one_line(&o.stderr).contains("4227858436"));
     let s = common::repo("tests/data/oversized_sweep.h5");
     let o = run(dir.path(), &["merge", s.to_str().unwrap(), "-o", "out.h5"]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
-    assert!(one_line(&o.stderr).contains("8-byte floats were expected"));
+    assert!(one_line(&o.stderr).contains("2113929224"));
     assert!(entries(dir.path()).is_empty());
     // The guarded fuzz target's finding: an integer column whose type declares 4.3 GB
-    // elements (merge took 4.2 GB of memory and 8 s in the probe and again in the reader,
-    // then failed in H5Dread). Every column the sweep reader reads is checked the same way.
+    // elements (with 1.10.8, merge took 4.2 GB of memory and 8 s in the probe and again in
+    // the reader, then failed in H5Dread).
     let s = common::repo("tests/data/oversized_int_sweep.h5");
     let o = run(dir.path(), &["merge", s.to_str().unwrap(), "-o", "out.h5"]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
     let line = one_line(&o.stderr);
-    assert!(
-        line.contains(
-            "/runs/nonlin_iters has 4294443016-byte elements; 8-byte integers were expected"
-        ),
-        "{line}"
-    );
+    assert!(line.contains("4294443016"), "{line}");
     assert!(entries(dir.path()).is_empty());
 }
 

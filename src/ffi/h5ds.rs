@@ -1,10 +1,10 @@
-//! HDF5 dimension scales (the high-level `H5DS` API of Debian's `libhdf5_hl`).
+//! HDF5 dimension scales (the high-level `H5DS` API of `libhdf5_hl`, built with HDF5 itself).
 //!
-//! `hdf5-metno` has no binding for them, but its sys crate links `libhdf5_hl` when its `hl`
-//! feature is on, so two `extern "C"` declarations are all that is needed. Dimension scales are
-//! what netCDF-4 readers (netCDF-C, h5netcdf, xarray) take as named dimensions: a dataset
-//! marked as a scale is a dimension (and its coordinate variable), and a variable with a scale
-//! attached on each axis is labelled by those dimensions instead of `phony_dim_N`.
+//! `hdf5-metno` has no binding for them, but its sys crate builds and links `libhdf5_hl` when
+//! its `hl` feature is on, so two `extern "C"` declarations are all that is needed. Dimension
+//! scales are what netCDF-4 readers (netCDF-C, h5netcdf, xarray) take as named dimensions: a
+//! dataset marked as a scale is a dimension (and its coordinate variable), and a variable with
+//! a scale attached on each axis is labelled by those dimensions instead of `phony_dim_N`.
 //!
 //! Every call runs under `hdf5-metno`'s process-wide lock, like the crate's own calls.
 

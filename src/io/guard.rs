@@ -1,7 +1,7 @@
-//! Reading untrusted HDF5 files in a child process first. libhdf5 1.10 is not robust against
-//! a file whose structure is damaged: fuzzing found segmentation faults and endless loops
-//! inside the library (the global heap, object headers), which no check in this process can
-//! catch. So before a file is read here, the `workloop` binary reads it once in a child
+//! Reading untrusted HDF5 files in a child process first. HDF5 is not robust against a file
+//! whose structure is damaged: fuzzing found segmentation faults and endless loops inside
+//! Debian's libhdf5 1.10.8 (the global heap, object headers), and an endless loop in the
+//! global heap of the HDF5 2.2.0 linked now, which no check in this process can catch. So before a file is read here, the `workloop` binary reads it once in a child
 //! process (`workloop __probe-h5 KIND FILE`); a child killed by a signal, or still reading
 //! after [`PROBE_SECONDS`], makes the file an input error (one line, exit 2) and this
 //! process never touches it. A child that fails normally leaves the error to the reader
