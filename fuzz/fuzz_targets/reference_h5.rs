@@ -6,11 +6,11 @@
 //!
 //!     RUSTC_BOOTSTRAP=1 cargo fuzz run reference_h5 fuzz/corpus/reference_h5 -- -max_total_time=600
 //!
-//! The system libhdf5 (1.10.8) crashes and hangs on some mutated files, a huge declared
-//! dataset size makes the read abort on allocation, and under ASan a huge size read from the
-//! file aborts in malloc where glibc would return NULL (inputs kept in
-//! fuzz/artifacts/reference_h5/, described in fuzz/artifacts/README.md); that stops a plain
-//! run early. To fuzz on past them (each new crash, hang or leak is still written to
+//! Debian's libhdf5 1.10.8 (linked before HDF5 2.2.0) crashed and hung on some mutated files,
+//! and a huge declared dataset size made the read abort on allocation; HDF5 2.2.0 still loops
+//! forever on one of them, and under ASan a huge size read from the file aborts in malloc
+//! where glibc would return NULL (inputs kept in fuzz/artifacts/reference_h5/, described in
+//! fuzz/artifacts/README.md); that stops a plain run early. To fuzz on past them (each new crash, hang or leak is still written to
 //! fuzz/artifacts/reference_h5/):
 //!
 //!     ASAN_OPTIONS=allocator_may_return_null=1 RUSTC_BOOTSTRAP=1 cargo fuzz run reference_h5 \

@@ -7,9 +7,9 @@
 //!
 //!     RUSTC_BOOTSTRAP=1 cargo fuzz run sweep_h5 fuzz/corpus/sweep_h5 -- -max_total_time=600
 //!
-//! The system libhdf5 (1.10.8) crashes and hangs on some mutated files (inputs kept in
-//! fuzz/artifacts/sweep_h5/, described in fuzz/artifacts/README.md), which stops a plain run
-//! within a minute. To fuzz on past them (each new crash, hang or leak is still written to
+//! Debian's libhdf5 1.10.8 (linked before HDF5 2.2.0) crashed and hung on some mutated files
+//! (inputs kept in fuzz/artifacts/sweep_h5/, described in fuzz/artifacts/README.md; HDF5
+//! 2.2.0 refuses all of them with an error), which stopped a plain run within a minute. To fuzz on past them (each new crash, hang or leak is still written to
 //! fuzz/artifacts/sweep_h5/):
 //!
 //!     ASAN_OPTIONS=allocator_may_return_null=1 RUSTC_BOOTSTRAP=1 cargo fuzz run sweep_h5 \
