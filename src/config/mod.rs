@@ -22,6 +22,7 @@ use crate::solver::SolverOptions;
 use crate::solver::{Method, Nonlinear};
 use serde::{Deserialize, Serialize};
 
+pub mod family;
 pub mod formulation;
 pub mod formulations;
 
@@ -364,7 +365,7 @@ impl Default for SolverSection {
             max_steps: 100_000,
             quad_err_con: true,
             kink_restart: true,
-            periodic: crate::sim::Periodic::Cycling,
+            periodic: crate::sim::Periodic::Accelerated,
             max_order: None,
             max_step: None,
         }
