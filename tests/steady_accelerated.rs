@@ -188,9 +188,8 @@ fn every_formulation_agrees_with_plain_cycling() {
 #[test]
 fn chattering_roots_are_bounded_by_max_steps() {
     let dir = tempfile::tempdir().unwrap();
-    let out = run(
-        dir.path(),
-        &[
+    let simulate_chatter = |extra: &[&str]| {
+        let mut args = vec![
             "simulate",
             "/dev/null",
             "--set",
@@ -201,36 +200,22 @@ fn chattering_roots_are_bounded_by_max_steps() {
             "solver.max_cycles=3",
             "--set",
             "solver.max_steps=20000",
-            "--set",
-            "solver.periodic=cycling",
-        ],
-    );
-    let err = text(&out.stderr);
-    assert_eq!(out.status.code(), Some(1), "{err}");
-    assert_eq!(err.lines().count(), 1, "{err}");
+        ];
+        args.extend_from_slice(extra);
+        let out = run(dir.path(), &args);
+        let err = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{err}");
+        assert_eq!(err.lines().count(), 1, "{err}");
+        err
+    };
+    let err = simulate_chatter(&["--set", "solver.periodic=cycling"]);
     assert!(
         err.contains("restarts at located roots within one smooth segment")
             || err.contains("CV_TOO_MUCH_WORK"),
         "{err}"
     );
     // The accelerated default's loose phase meets the chatter first.
-    let out = run(
-        dir.path(),
-        &[
-            "simulate",
-            "/dev/null",
-            "--set",
-            "model.formulation=\"fibre_types\"",
-            "--set",
-            "model.fibre_types.fast_strain_rate_max=1e-308",
-            "--set",
-            "solver.max_cycles=3",
-            "--set",
-            "solver.max_steps=20000",
-        ],
-    );
-    let err = text(&out.stderr);
-    assert_eq!(out.status.code(), Some(1), "{err}");
+    let err = simulate_chatter(&[]);
     assert!(
         err.contains("20001 restarts at located roots within one smooth segment")
             && err.contains("more than solver.max_steps = 20000"),
