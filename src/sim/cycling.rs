@@ -314,7 +314,8 @@ pub(crate) fn cycle_from<M: Model + ?Sized>(
                 } else {
                     1.0
                 };
-                change *= (r / (1.0 - r)).clamp(0.0, 1.0);
+                // (r >= 1/2 includes a residual that grew: r / (1 - r) < 0 there.)
+                change *= if r < 0.5 { r / (1.0 - r) } else { 1.0 };
             }
             change <= (settings.steady_tol * p_star.abs()).max(p_floor)
         };

@@ -78,7 +78,8 @@ pub struct AccelOptions {
     /// The loose phase's rtol (atol scaled by loose_rtol / rtol); no loose phase when the
     /// requested rtol is at least this.
     pub loose_rtol: f64,
-    /// Pairs the Anderson accelerator keeps; 0 is plain cycling in both phases.
+    /// Pairs the Anderson accelerator keeps; with 0 the iterates are plain cycling's (the
+    /// steady test still uses Aitken's estimate).
     pub memory: usize,
 }
 
@@ -96,8 +97,10 @@ impl Default for AccelOptions {
 /// initial state at the loose tolerance until steady there (at 100 loose rtol, the noise
 /// floor of its steady test), then at the requested tolerances from the accelerated
 /// estimate of the loose orbit, the accelerator's history carried over (its secant model of
-/// the cycle map holds for both tolerances). The tight phase's cycles are the records and
-/// meet the same steady test as plain cycling. When the tight phase fails or is not steady
+/// the cycle map holds for both tolerances). The tight phase's cycles are the records; they
+/// meet plain cycling's steady test on the state, and on P* through Aitken's estimate of
+/// the distance from the orbit's (accelerated iterates jump: see [`super::cycling`]). When
+/// the loose phase fails, or the tight phase fails or is not steady
 /// within `max_cycles`, the run is plain cycling from the initial state, and
 /// `acceleration.fallback` says why (the CLI prints it).
 pub fn simulate_accelerated<M: Model + ?Sized>(
