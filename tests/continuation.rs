@@ -550,13 +550,29 @@ static VAN_DER_POL: DuffingFormulation = DuffingFormulation {
 const W_LO: f64 = 1.07;
 const W_HI: f64 = 1.6;
 
+/// A test oscillator's config at tight tolerances: formulation `name` with its `table`
+/// (TOML lines, or empty for the defaults), driven at angular frequency `w` (rad/s).
+fn oscillator_config(name: &str, table: &str, w: f64) -> LoadedConfig {
+    let text = format!(
+        "[model]\nformulation = \"{name}\"\n{table}[excitation]\nfrequency = {}\n[solver]\nrtol = 1e-12\natol = 1e-12\nsteady_tol = 1e-10\n",
+        w / (2.0 * PI)
+    );
+    LoadedConfig::from_text(&text, &format!("{name}.toml"), &[]).unwrap()
+}
+
 fn duffing_config() -> LoadedConfig {
     let _ = register(&DUFFING);
-    let text = format!(
-        "[model]\nformulation = \"duffing\"\n[excitation]\nfrequency = {}\n[solver]\nrtol = 1e-12\natol = 1e-12\nsteady_tol = 1e-10\n",
-        W_LO / (2.0 * PI)
-    );
-    LoadedConfig::from_text(&text, "duffing.toml", &[]).unwrap()
+    oscillator_config("duffing", "", W_LO)
+}
+
+/// The branch of `lc` in `param` from `from` to `to` (asserted reached), and its wall time (s).
+fn reached_branch(lc: &LoadedConfig, param: Param, from: f64, to: f64) -> (Branch, f64) {
+    let fam = ConfigFamily { config: lc, param };
+    let t = std::time::Instant::now();
+    let b = continuation(&fam, from, &ContinuationOptions::new(to)).unwrap();
+    let secs = t.elapsed().as_secs_f64();
+    assert!(b.reached, "{}", b.stop_reason);
+    (b, secs)
 }
 
 /// Runs `tests/peers/duffing_auto.py` with `args` on the equations with the given start
@@ -891,19 +907,12 @@ fn double_well_folds_and_period_doubling_agree_with_auto_07p() {
     // in F (a parameter without sensitivities: finite differences): the resonance bends
     // back (two folds), and the large orbit then period-doubles (a multiplier through -1).
     let _ = register(&DOUBLE_WELL);
-    let text = format!(
-        "[model]\nformulation = \"duffing_double_well\"\n[model.duffing_double_well]\ndelta = 0.25\nalpha = 1.0\nbeta = 1.0\nforce = 0.1\n[excitation]\nfrequency = {}\n[solver]\nrtol = 1e-12\natol = 1e-12\nsteady_tol = 1e-10\n",
-        1.0 / (2.0 * PI)
+    let lc = oscillator_config(
+        "duffing_double_well",
+        "[model.duffing_double_well]\ndelta = 0.25\nalpha = 1.0\nbeta = 1.0\nforce = 0.1\n",
+        1.0,
     );
-    let lc = LoadedConfig::from_text(&text, "double_well.toml", &[]).unwrap();
-    let fam = ConfigFamily {
-        config: &lc,
-        param: PARAMS_WELL[3],
-    };
-    let t = std::time::Instant::now();
-    let b = continuation(&fam, 0.1, &ContinuationOptions::new(0.3)).unwrap();
-    let secs = t.elapsed().as_secs_f64();
-    assert!(b.reached, "{}", b.stop_reason);
+    let (b, secs) = reached_branch(&lc, PARAMS_WELL[3], 0.1, 0.3);
     let ours: Vec<_> = b
         .special
         .iter()
@@ -947,19 +956,12 @@ fn van_der_pol_torus_agrees_with_auto_07p() {
     // unit circle) and gains stability as F grows, the pair crossing |mu| = 1 (the torus, or
     // Neimark-Sacker, bifurcation at the edge of quasi-periodic motion).
     let _ = register(&VAN_DER_POL);
-    let text = format!(
-        "[model]\nformulation = \"van_der_pol\"\n[model.van_der_pol]\ndelta = 0.5\nalpha = 1.0\nbeta = 0.0\nforce = 0.4\n[excitation]\nfrequency = {}\n[solver]\nrtol = 1e-12\natol = 1e-12\nsteady_tol = 1e-10\n",
-        1.2 / (2.0 * PI)
+    let lc = oscillator_config(
+        "van_der_pol",
+        "[model.van_der_pol]\ndelta = 0.5\nalpha = 1.0\nbeta = 0.0\nforce = 0.4\n",
+        1.2,
     );
-    let lc = LoadedConfig::from_text(&text, "van_der_pol.toml", &[]).unwrap();
-    let fam = ConfigFamily {
-        config: &lc,
-        param: PARAMS_VDP[3],
-    };
-    let t = std::time::Instant::now();
-    let b = continuation(&fam, 0.4, &ContinuationOptions::new(1.2)).unwrap();
-    let secs = t.elapsed().as_secs_f64();
-    assert!(b.reached, "{}", b.stop_reason);
+    let (b, secs) = reached_branch(&lc, PARAMS_VDP[3], 0.4, 1.2);
     let ours: Vec<_> = b
         .special
         .iter()
