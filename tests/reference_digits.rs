@@ -326,3 +326,37 @@ fn disagreeing_methods_certify_nothing() {
         .unwrap();
     assert!(!a.agrees && a.relative > 9e-7, "{a:?}");
 }
+
+/// The certified P* confirmed by an unrelated integrator at the 1e-12 level (issue 17, item 2):
+/// CVODES Adams (variable order up to 12, a multistep code sharing only the right-hand side
+/// with the Runge-Kutta stepper) on a ladder down to rtol 1e-14, the CLI's
+/// `--set solver.method=adams --rtols 1e-8,...,1e-14`. Its tightest rung must agree with the
+/// certified value within the two estimates (the certificate's rule) and to 1e-11 relative on
+/// the example and 3e-11 on the stiff muscle. Measured: 1.2e-12 and 7.0e-12.
+#[test]
+fn cvodes_adams_confirms_the_certified_p_star_near_1e_12() {
+    let rtols = [1e-8, 1e-9, 1e-10, 1e-11, 1e-12, 1e-13, 1e-14];
+    for (sets, allowed) in [
+        (&["solver.method=adams"][..], 1e-11),
+        (
+            &[
+                "solver.method=adams",
+                "muscle.strain_rate_max=0.05",
+                "muscle.tau_act=0.025",
+            ][..],
+            3e-11,
+        ),
+    ] {
+        let (model, s) = load(sets);
+        let r = reference(&model, &s, &rtols, &[]).unwrap();
+        assert!(r.converged, "{sets:?}: {:?}", r.warnings);
+        assert_eq!(r.cvode_method, "cvodes adams");
+        let adams = r.rungs.last().unwrap().p_star;
+        let d = (adams - r.p_star.value).abs() / r.p_star.value.abs();
+        eprintln!(
+            "{sets:?}: certified P* {} +- {:.1e}; CVODES Adams at rtol 1e-14 {adams}: {d:.1e} relative",
+            r.p_star.value, r.p_star.error
+        );
+        assert!(d <= allowed, "{sets:?}: {d:e}");
+    }
+}
