@@ -419,6 +419,7 @@ fn h5py_reads_the_exact_values_and_attributes() {
     assert_eq!(solver_types["rtol"], "float64");
     assert_eq!(solver_types["max_steps"], "int64");
     assert_eq!(solver_types["kink_restart"], "uint8");
+    assert_eq!(solver_types["turn_restart"], "uint8");
 
     assert_eq!(
         rep["software"],

@@ -416,6 +416,38 @@ fn steady_cycle_has_two_turns_and_positive_work() {
     );
 }
 
+/// `solver.turn_restart = false` (with `kink_restart = false`: no restart at any located
+/// root) still locates and reports every turn, at the same times, and restarts nowhere; P*
+/// stays within the integration error of the default run. Plain cycling, 12 cycles, so both
+/// runs record the same cycles; the turn times of the last cycle agree to 1e-9 s.
+#[test]
+fn turns_are_located_without_restarting_there() {
+    let p = |restart: bool| {
+        let r = run(&[
+            "solver.periodic=cycling",
+            "solver.min_cycles=12",
+            &format!("solver.kink_restart={restart}"),
+            &format!("solver.turn_restart={restart}"),
+        ])
+        .1;
+        assert!(r.steady);
+        r
+    };
+    let (with, without) = (p(true), p(false));
+    assert!(with.root_restarts > 0);
+    assert_eq!(without.root_restarts, 0);
+    let turns = |r: &RunResult| r.last().turns.iter().map(|t| t.t).collect::<Vec<f64>>();
+    let (a, b) = (turns(&with), turns(&without));
+    assert_eq!(a.len(), 2, "{a:?}");
+    assert_eq!(a.len(), b.len(), "{a:?} {b:?}");
+    for (x, y) in a.iter().zip(&b) {
+        assert!((x - y).abs() <= 1e-9, "{a:?} {b:?}");
+    }
+    // Measured: 1.3e-8 and 2.5e-9 from the certified value (the work-precision benchmark).
+    let d = rel(with.p_star(), without.p_star());
+    assert!(d <= 5e-8, "{d:e}");
+}
+
 /// The stiff, slow muscle (eps0 = 0.05 1/s) lengthens past vh = 1, the end of the FV curve:
 /// the crossings are located and restarted at, and P* converges as on smooth problems.
 /// The oscillator is pinned (c1 = c2 = 1, c3 = 0.5, f_d = 1 Hz, D = 0.5): on it, stepping

@@ -338,8 +338,12 @@ pub struct SolverSection {
     pub quad_err_con: bool,
     /// Locate every curve breakpoint by root finding and restart the integrator there; with
     /// false the integrator steps through them under error control. Turns (v_m = 0) are
-    /// located and restarted at either way.
+    /// located and restarted at either way (see `turn_restart`).
     pub kink_restart: bool,
+    /// Restart the integrator at every located turn (v_m = 0, where the force-velocity
+    /// curve's two branches join at vh = 0); with false a turn is still located and reported,
+    /// and the integrator goes on with its step history.
+    pub turn_restart: bool,
     /// How the steady cycle is found: "cycling" (cycle after cycle from rest) or "shooting"
     /// (Newton on the one-period map with the monodromy matrix from forward sensitivities;
     /// falls back to cycling, saying so, when Newton fails).
@@ -365,6 +369,7 @@ impl Default for SolverSection {
             max_steps: 100_000,
             quad_err_con: true,
             kink_restart: true,
+            turn_restart: true,
             periodic: crate::sim::Periodic::Accelerated,
             max_order: None,
             max_step: None,
@@ -1289,6 +1294,7 @@ impl LoadedConfig {
             samples_per_cycle: c.output.samples_per_cycle,
             whole_run: c.output.whole_run,
             kink_restart: v.kink_restart,
+            turn_restart: v.turn_restart,
             periodic: v.periodic,
         }
     }

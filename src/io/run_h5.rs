@@ -48,7 +48,7 @@
 //! /solver                   attributes: method (str), nonlinear (str), rtol (f64),
 //!                             atol (f64, the scalar config value, in units of each state's scale),
 //!                             steady_tol (f64), max_cycles (i64), max_steps (i64),
-//!                             quad_err_con (u8), kink_restart (u8)
+//!                             quad_err_con (u8), kink_restart (u8), turn_restart (u8)
 //!                           scalar i64 datasets, units "1": steps, rhs_evals, rhs_evals_jac,
 //!                             jac_evals, lin_setups, err_test_fails, nonlin_iters,
 //!                             nonlin_conv_fails, root_evals, quad_rhs_evals, reinits,
@@ -266,6 +266,7 @@ fn write_solver(
     num_attr(&g, "max_steps", s.max_steps)?;
     num_attr(&g, "quad_err_con", flag(s.quad_err_con))?;
     num_attr(&g, "kink_restart", flag(settings.kink_restart))?;
+    num_attr(&g, "turn_restart", flag(settings.turn_restart))?;
     str_attr(&g, "periodic", &serde_name(&settings.periodic)?)?;
     if let Some(a) = &result.acceleration {
         // The loose phase of an accelerated run: its counters are not in the table below

@@ -161,6 +161,14 @@ impl<M: Model + ?Sized> Run<'_, M> {
                     // Restart at every located root: a multistep history carried across a
                     // kink loses accuracy, and a restart also spares CVODE's "root found at
                     // and very near t" failure when a watched function lingers at zero.
+                    // Turns only with `turn_restart` (the work-precision benchmark measures
+                    // what the restart there buys).
+                    if !self
+                        .settings
+                        .restarts_at(self.model, &self.cv.system().watched, &found)
+                    {
+                        continue;
+                    }
                     let q = self.cv.quadrature()?.to_vec();
                     restarts_here += 1;
                     check_root_restarts(&self.settings.solver, restarts_here, out.t)?;

@@ -211,6 +211,10 @@ fn segment<M: Model + ?Sized>(
             StepKind::Step => {}
             StepKind::StopTime => break,
             StepKind::Root => {
+                let found = cv.roots_found()?;
+                if !settings.restarts_at(cv.system().model, &cv.system().watched, &found) {
+                    continue;
+                }
                 restarts_here += 1;
                 super::cycling::check_root_restarts(&settings.solver, restarts_here, o.t)?;
                 let y = cv.y().to_vec();

@@ -24,6 +24,9 @@ pub struct Settings {
     /// Locate the curve breakpoints and restart there; false: step through them under
     /// error control (turns are located and restarted at either way).
     pub kink_restart: bool,
+    /// Restart at located turns; false: a turn is located and reported, and the step
+    /// sequence goes on (a kink, when located, is always restarted at).
+    pub turn_restart: bool,
     /// How the steady cycle is found.
     pub periodic: Periodic,
 }
@@ -52,5 +55,20 @@ impl Settings {
         (0..model.roots().len())
             .filter(|&i| self.kink_restart || model.roots()[i].turn)
             .collect()
+    }
+
+    /// Whether a located root is restarted at: `found` holds CVODE's root directions per
+    /// watched function (`watched`, indices into `model.roots()`). A located kink always is;
+    /// a turn only with `turn_restart`.
+    pub fn restarts_at<M: crate::model::Model + ?Sized>(
+        &self,
+        model: &M,
+        watched: &[usize],
+        found: &[i32],
+    ) -> bool {
+        found
+            .iter()
+            .zip(watched)
+            .any(|(&dir, &i)| dir != 0 && (self.turn_restart || !model.roots()[i].turn))
     }
 }
