@@ -62,7 +62,17 @@ impl Restarts {
     }
 }
 
-const STIFF: [&str; 2] = ["muscle.strain_rate_max=0.05", "muscle.tau_act=0.025"];
+/// The shipped example and the stiff muscle (eps0 = 0.05), as `--set` overrides of it.
+fn problems() -> [(&'static str, Vec<String>); 2] {
+    let stiff = ["muscle.strain_rate_max=0.05", "muscle.tau_act=0.025"];
+    [
+        ("example", Vec::new()),
+        (
+            "stiff muscle",
+            stiff.iter().map(|s| s.to_string()).collect(),
+        ),
+    ]
+}
 
 fn load(
     extra: &[String],
@@ -136,13 +146,7 @@ fn restart_policy() {
     let mut table = String::from(
         "| problem | method | rtol | restarts at | relative error of P* | RHS evaluations | root restarts | time (ms) |\n|---|---|---|---|---|---|---|---|\n",
     );
-    for (problem, sets) in [
-        ("example", Vec::new()),
-        (
-            "stiff muscle",
-            STIFF.iter().map(|s| s.to_string()).collect(),
-        ),
-    ] {
+    for (problem, sets) in problems() {
         let (reference, bound) = certified(&sets);
         for method in ["bdf", "adams"] {
             for k in 6..=12 {
@@ -182,13 +186,7 @@ fn cycles_policy() {
     let mut table = String::from(
         "| problem | method | cycle | relative error of P* | relative P* change | scaled residual | default test stops here |\n|---|---|---|---|---|---|---|\n",
     );
-    for (problem, sets) in [
-        ("example", Vec::new()),
-        (
-            "stiff muscle",
-            STIFF.iter().map(|s| s.to_string()).collect(),
-        ),
-    ] {
+    for (problem, sets) in problems() {
         let (reference, _) = certified(&sets);
         for method in ["bdf", "adams"] {
             let mut s = sets.clone();
