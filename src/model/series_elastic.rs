@@ -174,65 +174,68 @@ pub const POWER_TENDON: usize = 19;
 /// Index of `power_damper` in [`OBSERVABLES`].
 pub const POWER_DAMPER: usize = 20;
 
-/// The fibre and tendon at one state: the solved velocity and its derivatives.
+/// The fibre and tendon at one state: the solved velocity and what the force is made of.
 #[derive(Clone, Copy, Debug)]
-struct Solved {
+pub struct Equilibrium {
     /// vh, the normalised fibre velocity.
-    vh: f64,
-    lh: f64,
-    lt: f64,
-    /// The MTU's normalised velocity.
-    vh_mtu: f64,
-    fa: f64,
-    dfa: f64,
-    fv: f64,
-    dfv: f64,
-    fp: f64,
-    dfp: f64,
-    ft: f64,
-    dft: f64,
+    pub vh: f64,
+    /// lh = l_m / l0.
+    pub lh: f64,
+    /// lt = l_T / l_s.
+    pub lt: f64,
+    /// The MTU's normalised velocity v_mtu / (l0 eps0).
+    pub vh_mtu: f64,
+    /// FA(lh) and its slope.
+    pub fa: f64,
+    /// dFA/dlh.
+    pub dfa: f64,
+    /// FV(vh).
+    pub fv: f64,
+    /// dFV/dvh.
+    pub dfv: f64,
+    /// FP(lh).
+    pub fp: f64,
+    /// dFP/dlh.
+    pub dfp: f64,
+    /// fT(lt).
+    pub ft: f64,
+    /// dfT/dlt.
+    pub dft: f64,
     /// F / F0.
-    f_norm: f64,
+    pub f_norm: f64,
 }
 
-/// The muscle-tendon unit on the root model's oscillator.
-pub struct SeriesElastic {
-    root: MuscleOscillator,
-    slack_ratio: f64,
-    k_t: f64,
-    damping: f64,
+/// Derivatives of the equilibrium by (a, l_m, l_mtu, v_mtu) (units 1, m, m, m s-1).
+#[derive(Clone, Copy, Debug)]
+pub struct EquilibriumDerivatives {
+    /// d(vh)/d(a, l_m, l_mtu, v_mtu).
+    pub dvh: [f64; 4],
+    /// d(F/F0)/d(a, l_m, l_mtu, v_mtu).
+    pub df: [f64; 4],
+}
+
+/// The tendon (De Groote et al. 2016 curve, slack length, damper) and the fibre's damped
+/// equilibrium with it, given the MTU's length and velocity: what `series_elastic` (the MTU
+/// on the oscillator) and `prescribed_mtu` (the MTU's length prescribed) share.
+#[derive(Clone, Debug)]
+pub struct Tendon {
+    /// l_s / l0.
+    pub slack_ratio: f64,
+    /// kT.
+    pub k_t: f64,
+    /// beta_T.
+    pub damping: f64,
     /// l_s (m).
-    l_s: f64,
-    /// l_tot + l_s (m): the wall's distance from the oscillator's origin.
-    span: f64,
+    pub l_s: f64,
     /// Bounds of FV (from its control points: a Bézier curve lies in their hull).
     fv_bounds: (f64, f64),
-    states: [StateVar; 4],
-    roots: Vec<RootSpec>,
-    lh_breaks: Vec<f64>,
-    vh_breaks: Vec<f64>,
 }
 
-/// Why the model cannot be built.
-#[derive(Clone, Debug, PartialEq)]
-pub enum TendonError {
-    /// A parameter is not finite or not positive (the key, and the value).
-    NotPositive(&'static str, f64),
-}
-
-impl std::fmt::Display for TendonError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            TendonError::NotPositive(k, v) => write!(f, "{v}: {k} must be finite and > 0"),
-        }
-    }
-}
-
-impl SeriesElastic {
-    /// The tendon of slack length `slack_ratio` l0, stiffness `k_t` and damping `damping`
-    /// in series with `root`'s muscle, on `root`'s oscillator.
+impl Tendon {
+    /// The tendon of slack length `slack_ratio` l0, stiffness `k_t` and damping `damping` in
+    /// series with `muscle`.
     pub fn new(
-        root: MuscleOscillator,
+        muscle: &Muscle,
         slack_ratio: f64,
         k_t: f64,
         damping: f64,
@@ -246,68 +249,21 @@ impl SeriesElastic {
                 return Err(TendonError::NotPositive(key, v));
             }
         }
-        let g = root.muscle.geometry;
-        let l_s = slack_ratio * g.l0;
-        let c = &root.muscle.curves;
-        let fv_points = c.force_velocity().points();
-        let fv_bounds = fv_points
+        let fv_bounds = muscle
+            .curves
+            .force_velocity()
+            .points()
             .iter()
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
                 (lo.min(p[1]), hi.max(p[1]))
             });
-        let sv = |name, units, long_name, scale| StateVar {
-            quantity: q(name, units, long_name),
-            scale,
-        };
-        let states = [
-            sv("a", "1", "muscle activation", 1.0),
-            sv("l_m", "m", "fibre length", g.l0),
-            sv("x", "m", "oscillator position", g.l0),
-            sv("xdot", "m s-1", "oscillator velocity", g.v_scale),
-        ];
-        let lengths = c.length_breakpoints();
-        let lh_breaks: Vec<f64> = lengths.iter().map(|(b, _)| *b).collect();
-        let mut roots: Vec<RootSpec> = lengths
-            .iter()
-            .map(|(b, curve)| RootSpec {
-                name: format!("lh = {b} ({curve}, fibre)"),
-                turn: false,
-            })
-            .collect();
-        let vh_breaks = c.force_velocity().breakpoints();
-        for b in &vh_breaks {
-            roots.push(RootSpec {
-                name: format!("vh = {b} ({}, fibre)", c.force_velocity().name()),
-                turn: false,
-            });
-        }
-        roots.push(RootSpec {
-            name: "v_mtu = 0 (turn of the MTU)".into(),
-            turn: true,
-        });
-        Ok(SeriesElastic {
-            span: g.l_tot + l_s,
-            root,
+        Ok(Tendon {
             slack_ratio,
             k_t,
             damping,
-            l_s,
+            l_s: slack_ratio * muscle.geometry.l0,
             fv_bounds,
-            states,
-            roots,
-            lh_breaks,
-            vh_breaks,
         })
-    }
-
-    /// The root model it extends.
-    pub fn root(&self) -> &MuscleOscillator {
-        &self.root
-    }
-
-    /// The tendon's slack length l_s (m).
-    pub fn slack_length(&self) -> f64 {
-        self.l_s
     }
 
     /// The tendon curve fT(lt) and its slope, c1 exp(kT (lt - c2)) - c3.
@@ -321,19 +277,15 @@ impl SeriesElastic {
         TENDON_C2 + ((f + TENDON_C3) / TENDON_C1).ln() / self.k_t
     }
 
-    fn muscle(&self) -> &Muscle {
-        &self.root.muscle
-    }
-
-    /// Solves h(vh) = 0 for the fibre velocity at state y: safeguarded Newton inside the
-    /// bracket that the bounds of FV give (h is increasing with slope >= beta_T).
-    fn solve(&self, y: &[f64]) -> Solved {
-        let g = &self.muscle().geometry;
-        let curves = &self.muscle().curves;
-        let (a, l_m, x, xdot) = (y[0], y[1], y[2], y[3]);
+    /// Solves h(vh) = a FA FV(vh) + FP + beta_T vh - fT(lt) - beta_T vh_mtu = 0 for the fibre
+    /// velocity, the fibre at activation `a` and length `l_m` (m), the MTU at length `l_mtu`
+    /// (m) and normalised velocity `vh_mtu`: safeguarded Newton inside the bracket that the
+    /// bounds of FV give (h is increasing with slope >= beta_T).
+    pub fn solve(&self, muscle: &Muscle, a: f64, l_m: f64, l_mtu: f64, vh_mtu: f64) -> Equilibrium {
+        let g = &muscle.geometry;
+        let curves = &muscle.curves;
         let lh = l_m / g.l0;
-        let lt = (self.span - x - l_m) / self.l_s;
-        let vh_mtu = -xdot / g.v_scale;
+        let lt = (l_mtu - l_m) / self.l_s;
         let (fa, dfa) = curves.active_force_length().eval(lh);
         let (fp, dfp) = curves.passive_force_length().eval(lh);
         let (ft, dft) = self.tendon_force(lt);
@@ -371,7 +323,7 @@ impl SeriesElastic {
                 break;
             }
         }
-        Solved {
+        Equilibrium {
             vh: w,
             lh,
             lt,
@@ -388,28 +340,210 @@ impl SeriesElastic {
         }
     }
 
-    /// d(vh)/dy and d(F/F0)/dy at a solved state.
-    fn derivatives(&self, y: &[f64], s: &Solved) -> ([f64; 4], [f64; 4]) {
-        let g = &self.muscle().geometry;
+    /// d(vh)/d(a, l_m, l_mtu, v_mtu) and d(F/F0)/d(same) at a solved equilibrium, by the
+    /// implicit function theorem: d vh = -(dh) / (dh/dvh).
+    pub fn derivatives(&self, muscle: &Muscle, a: f64, s: &Equilibrium) -> EquilibriumDerivatives {
+        let g = &muscle.geometry;
         let beta = self.damping;
-        let a = y[0];
         let dh_dw = a * s.fa * s.dfv + beta;
-        // dlt/dl_m = dlt/dx = -1/l_s; dvh_mtu/dxdot = -1/v_scale.
+        // dlt/dl_m = -1/l_s, dlt/dl_mtu = 1/l_s; dvh_mtu/dv_mtu = 1/v_scale.
         let dh = [
             s.fa * s.fv,
             (a * s.dfa * s.fv + s.dfp) / g.l0 + s.dft / self.l_s,
-            s.dft / self.l_s,
-            beta / g.v_scale,
+            -(s.dft / self.l_s),
+            -(beta / g.v_scale),
         ];
-        let dw = dh.map(|d| -d / dh_dw);
+        let dvh = dh.map(|d| -d / dh_dw);
         // F/F0 = fT(lt) + beta (vh_mtu - vh).
         let df = [
-            -beta * dw[0],
-            -s.dft / self.l_s - beta * dw[1],
-            -s.dft / self.l_s - beta * dw[2],
-            -beta / g.v_scale - beta * dw[3],
+            -beta * dvh[0],
+            -s.dft / self.l_s - beta * dvh[1],
+            s.dft / self.l_s - beta * dvh[2],
+            beta / g.v_scale - beta * dvh[3],
         ];
-        (dw, df)
+        EquilibriumDerivatives { dvh, df }
+    }
+
+    /// The power (W) delivered by the contractile element, the parallel elastic element, the
+    /// tendon spring and the tendon damper, fibre velocity `v_m` and MTU velocity `v_mtu`
+    /// (m/s); they add up to -F v_mtu.
+    pub fn element_powers(
+        &self,
+        muscle: &Muscle,
+        a: f64,
+        s: &Equilibrium,
+        v_m: f64,
+        v_mtu: f64,
+    ) -> [f64; 4] {
+        let g = &muscle.geometry;
+        let v_t = v_mtu - v_m;
+        [
+            -g.f0 * a * s.fa * s.fv * v_m,
+            -g.f0 * s.fp * v_m,
+            -g.f0 * s.ft * v_t,
+            -g.f0 * self.damping * (v_t / g.v_scale) * v_t,
+        ]
+    }
+
+    /// The fibre length (m) in static equilibrium with the tendon, inactive (FP(lh) = fT(lt)),
+    /// when the MTU spans `l_mtu` (m) and the fibre alone would be at `l_mtu - l_s` > 0: by
+    /// bisection (FP is non-decreasing in lh, fT decreasing in l_m at fixed l_mtu).
+    pub fn static_fibre_length(&self, muscle: &Muscle, l_mtu: f64) -> f64 {
+        let l0 = muscle.geometry.l0;
+        let fp = |l: f64| muscle.curves.passive_force_length().eval(l / l0).0;
+        let g = |l: f64| fp(l) - self.tendon_force((l_mtu - l) / self.l_s).0;
+        // At hi the tendon is slack (fT = 0 <= FP); at lo it carries FP(hi) >= FP(lo).
+        let mut hi = l_mtu - self.l_s;
+        let mut lo = l_mtu - self.l_s * self.tendon_length_at(fp(hi));
+        if g(hi) <= 0.0 {
+            return hi;
+        }
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if !(mid > lo && mid < hi) {
+                break;
+            }
+            if g(mid) > 0.0 {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        0.5 * (lo + hi)
+    }
+}
+
+/// The muscle-tendon unit on the root model's oscillator.
+pub struct SeriesElastic {
+    root: MuscleOscillator,
+    tendon: Tendon,
+    /// l_tot + l_s (m): the wall's distance from the oscillator's origin.
+    span: f64,
+    states: [StateVar; 4],
+    roots: Vec<RootSpec>,
+    lh_breaks: Vec<f64>,
+    vh_breaks: Vec<f64>,
+}
+
+/// Why the model cannot be built.
+#[derive(Clone, Debug, PartialEq)]
+pub enum TendonError {
+    /// A parameter is not finite or not positive (the key, and the value).
+    NotPositive(&'static str, f64),
+}
+
+impl std::fmt::Display for TendonError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            TendonError::NotPositive(k, v) => write!(f, "{v}: {k} must be finite and > 0"),
+        }
+    }
+}
+
+/// The root functions of a fibre in series with a tendon: lh at the length curves'
+/// breakpoints, vh at the force-velocity curve's, then `turn` (the MTU's turn, last).
+/// Returns the specs and the breakpoints (lh, vh).
+pub fn fibre_roots(muscle: &Muscle, turn: &str) -> (Vec<RootSpec>, Vec<f64>, Vec<f64>) {
+    let c = &muscle.curves;
+    let lengths = c.length_breakpoints();
+    let lh_breaks: Vec<f64> = lengths.iter().map(|(b, _)| *b).collect();
+    let mut roots: Vec<RootSpec> = lengths
+        .iter()
+        .map(|(b, curve)| RootSpec {
+            name: format!("lh = {b} ({curve}, fibre)"),
+            turn: false,
+        })
+        .collect();
+    let vh_breaks = c.force_velocity().breakpoints();
+    for b in &vh_breaks {
+        roots.push(RootSpec {
+            name: format!("vh = {b} ({}, fibre)", c.force_velocity().name()),
+            turn: false,
+        });
+    }
+    roots.push(RootSpec {
+        name: turn.into(),
+        turn: true,
+    });
+    (roots, lh_breaks, vh_breaks)
+}
+
+impl SeriesElastic {
+    /// The tendon of slack length `slack_ratio` l0, stiffness `k_t` and damping `damping`
+    /// in series with `root`'s muscle, on `root`'s oscillator.
+    pub fn new(
+        root: MuscleOscillator,
+        slack_ratio: f64,
+        k_t: f64,
+        damping: f64,
+    ) -> Result<Self, TendonError> {
+        let tendon = Tendon::new(&root.muscle, slack_ratio, k_t, damping)?;
+        let g = root.muscle.geometry;
+        let sv = |name, units, long_name, scale| StateVar {
+            quantity: q(name, units, long_name),
+            scale,
+        };
+        let states = [
+            sv("a", "1", "muscle activation", 1.0),
+            sv("l_m", "m", "fibre length", g.l0),
+            sv("x", "m", "oscillator position", g.l0),
+            sv("xdot", "m s-1", "oscillator velocity", g.v_scale),
+        ];
+        let (roots, lh_breaks, vh_breaks) =
+            fibre_roots(&root.muscle, "v_mtu = 0 (turn of the MTU)");
+        Ok(SeriesElastic {
+            span: g.l_tot + tendon.l_s,
+            root,
+            tendon,
+            states,
+            roots,
+            lh_breaks,
+            vh_breaks,
+        })
+    }
+
+    /// The root model it extends.
+    pub fn root(&self) -> &MuscleOscillator {
+        &self.root
+    }
+
+    /// The tendon.
+    pub fn tendon(&self) -> &Tendon {
+        &self.tendon
+    }
+
+    /// The tendon's slack length l_s (m).
+    pub fn slack_length(&self) -> f64 {
+        self.tendon.l_s
+    }
+
+    /// The tendon curve fT(lt) and its slope, c1 exp(kT (lt - c2)) - c3.
+    pub fn tendon_force(&self, lt: f64) -> (f64, f64) {
+        self.tendon.tendon_force(lt)
+    }
+
+    /// Normalised tendon length at which fT = f (f > -c3): the inverse of the curve.
+    pub fn tendon_length_at(&self, f: f64) -> f64 {
+        self.tendon.tendon_length_at(f)
+    }
+
+    fn muscle(&self) -> &Muscle {
+        &self.root.muscle
+    }
+
+    /// The fibre velocity at state y: the MTU spans l_tot + l_s - x at velocity -xdot.
+    fn solve(&self, y: &[f64]) -> Equilibrium {
+        let g = &self.muscle().geometry;
+        let vh_mtu = -y[3] / g.v_scale;
+        self.tendon
+            .solve(self.muscle(), y[0], y[1], self.span - y[2], vh_mtu)
+    }
+
+    /// d(vh)/dy and d(F/F0)/dy at a solved state (dl_mtu/dx = dv_mtu/dxdot = -1).
+    fn derivatives(&self, y: &[f64], s: &Equilibrium) -> ([f64; 4], [f64; 4]) {
+        let d = self.tendon.derivatives(self.muscle(), y[0], s);
+        let to_state = |v: [f64; 4]| [v[0], v[1], -v[2], -v[3]];
+        (to_state(d.dvh), to_state(d.df))
     }
 
     /// The tendon's static normalised length when the fibre rests at l0, inactive.
@@ -426,7 +560,7 @@ impl Model for SeriesElastic {
 
     fn initial_state(&self) -> Vec<f64> {
         let g = &self.muscle().geometry;
-        let l_t = self.l_s * self.static_tendon_length();
+        let l_t = self.tendon.l_s * self.static_tendon_length();
         vec![0.0, g.l0, self.span - g.l0 - l_t, 0.0]
     }
 
@@ -500,7 +634,9 @@ impl Model for SeriesElastic {
         let v_m = g.v_scale * s.vh;
         let l_mtu = self.span - y[2];
         let v_mtu = -y[3];
-        let v_t = v_mtu - v_m;
+        let [ce, pe, tendon, damper] =
+            self.tendon
+                .element_powers(self.muscle(), y[0], &s, v_m, v_mtu);
         let vals = [
             y[0],
             y[1],
@@ -517,12 +653,12 @@ impl Model for SeriesElastic {
             v_mtu,
             l_mtu / g.l0,
             s.vh_mtu,
-            self.l_s * s.lt,
+            self.tendon.l_s * s.lt,
             s.lt - 1.0,
-            -g.f0 * y[0] * s.fa * s.fv * v_m,
-            -g.f0 * s.fp * v_m,
-            -g.f0 * s.ft * v_t,
-            -g.f0 * self.damping * (v_t / g.v_scale) * v_t,
+            ce,
+            pe,
+            tendon,
+            damper,
         ];
         out[..vals.len()].copy_from_slice(&vals);
     }
@@ -543,9 +679,9 @@ impl Model for SeriesElastic {
     fn parameters(&self) -> Vec<(Param, f64)> {
         let mut p = self.root.parameters();
         p.extend([
-            (SLACK_RATIO, self.slack_ratio),
-            (K_T, self.k_t),
-            (DAMPING, self.damping),
+            (SLACK_RATIO, self.tendon.slack_ratio),
+            (K_T, self.tendon.k_t),
+            (DAMPING, self.tendon.damping),
         ]);
         p
     }
@@ -555,7 +691,7 @@ impl Model for SeriesElastic {
         d.extend([
             (
                 q("l_s", "m", "tendon slack length l_s = slack_ratio l0"),
-                self.l_s,
+                self.tendon.l_s,
             ),
             (
                 q(
@@ -579,7 +715,7 @@ impl Model for SeriesElastic {
                     "N m-1",
                     "tendon stiffness dF/dl_T at F = F0, F0 kT (1 + c3)/l_s",
                 ),
-                self.muscle().geometry.f0 * self.k_t * (1.0 + TENDON_C3) / self.l_s,
+                self.muscle().geometry.f0 * self.tendon.k_t * (1.0 + TENDON_C3) / self.tendon.l_s,
             ),
         ]);
         d
