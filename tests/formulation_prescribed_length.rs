@@ -357,14 +357,23 @@ fn example_is_steady() {
 }
 
 /// Newton shooting holds the drive's clock at its exact start (its phase is neutral, a
-/// Floquet multiplier 1) and finds the orbit cycling finds; the gradient by L, X, the duty
-/// and u_max matches central differences; dP*/df is not available (NaN).
+/// Floquet multiplier 1) and finds the orbit cycling finds; the gradient by L, X, the duty,
+/// u_max and the frequency f matches central differences of Newton-converged P*, for the
+/// sine and for the sawtooth (whose corners, where the power jumps, move in time with f).
 #[test]
 fn shooting_and_gradient_hold_the_clock() {
+    shooting_and_gradient(&[]);
+    shooting_and_gradient(&[
+        "model.prescribed_length.waveform=sawtooth",
+        "model.prescribed_length.shortening_fraction=0.6",
+    ]);
+}
+
+fn shooting_and_gradient(waveform: &[&str]) {
     use workloop::sim::gradient::gradient;
     use workloop::sim::shooting::{shoot, ShootingOptions};
     use workloop::sim::Periodic;
-    let base = [
+    let mut base = vec![
         "solver.rtol=1e-11",
         "solver.atol=1e-11",
         "solver.steady_tol=1e-9",
@@ -372,6 +381,7 @@ fn shooting_and_gradient_hold_the_clock() {
         "model.prescribed_length.amplitude=0.2",
         "model.prescribed_length.phase=0.1",
     ];
+    base.extend(waveform);
     let converged = |extra: Option<String>| {
         let mut sets: Vec<&str> = base.to_vec();
         let e = extra.unwrap_or_default();
@@ -396,7 +406,7 @@ fn shooting_and_gradient_hold_the_clock() {
     let cyc = simulate(&*model, &settings).unwrap();
     let rel = sh.p_star / cyc.p_star() - 1.0;
     eprintln!(
-        "shooting P* {} vs cycling {}: {rel:e}",
+        "{waveform:?}: shooting P* {} vs cycling {}: {rel:e}",
         sh.p_star,
         cyc.p_star()
     );
@@ -409,21 +419,23 @@ fn shooting_and_gradient_hold_the_clock() {
     let g = gradient(&*model, &settings, &sh.state, &Default::default()).unwrap();
     assert_eq!(g.params.len(), 5);
     for (k, p) in g.params.iter().enumerate() {
-        if p.name == "frequency" {
-            assert!(g.d_p_star[k].is_nan());
-            continue;
-        }
         let v = match p.name {
             "duty" => 0.654824520639661,
             "u_max" => 0.8,
             "mean_length" => 1.0,
             "amplitude" => 0.2,
+            "frequency" => 1.0,
             other => panic!("unexpected gradient parameter {other}"),
         };
         let h = 1e-4;
         let at = |x: f64| converged(Some(format!("{}={x:e}", p.key))).2.p_star;
         let fd = (at(v + h) - at(v - h)) / (2.0 * h);
-        eprintln!("dP*/d{}: {} vs differences {fd}", p.name, g.d_p_star[k]);
+        eprintln!(
+            "{waveform:?}: dP*/d{}: {} vs differences {fd} ({:.1e} relative)",
+            p.name,
+            g.d_p_star[k],
+            (g.d_p_star[k] - fd).abs() / fd.abs()
+        );
         assert!(
             (g.d_p_star[k] - fd).abs() < 1e-5 * g.p_star.abs() / v,
             "{}: {} vs {fd}",

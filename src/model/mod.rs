@@ -214,6 +214,35 @@ pub trait Model: Send + Sync {
     fn d_muscle_mass_d_param(&self, _k: usize) -> f64 {
         0.0
     }
+    /// Whether the right-hand side or the power depends on the excitation frequency f
+    /// itself, at a fixed state (a drive whose clock runs at f): then
+    /// [`Model::d_rhs_d_frequency`] and [`Model::d_power_d_frequency`] give that dependence
+    /// and dP*/df includes it. False by default (the root model sees f only through the
+    /// excitation's edges). A model with [`Model::clock_states`] that does not declare it
+    /// gets dP*/df = NaN: its clock runs at f, a dependence the period map cannot guess.
+    fn depends_on_frequency(&self) -> bool {
+        false
+    }
+    /// d(rhs)/df at (y, u), the explicit dependence on the excitation frequency (see
+    /// [`Model::depends_on_frequency`]). Zero by default.
+    fn d_rhs_d_frequency(&self, _y: &[f64], _u: f64, out: &mut [f64]) {
+        out.fill(0.0);
+    }
+    /// d(power)/df at (y, u), the explicit dependence of the work's integrand on the
+    /// excitation frequency. Zero by default.
+    fn d_power_d_frequency(&self, _y: &[f64], _u: f64) -> f64 {
+        0.0
+    }
+    /// Root functions (indices into [`Model::roots`]) at which the right-hand side or the
+    /// power itself jumps, not only a derivative (a prescribed sawtooth's corners, where the
+    /// velocity reverses at once). At such a root the period map adds the sensitivities'
+    /// jump (z'- - z'+) dt*/dtheta, dt*/dtheta = -(dg/dy s)/(dg/dy z'), as it does at the
+    /// falling edge: nonzero only for a parameter that moves the root in time. Empty by
+    /// default (a root then marks a kink only, across which the sensitivities are
+    /// continuous).
+    fn jump_roots(&self) -> &[usize] {
+        &[]
+    }
     /// d(rhs)/du at (y, u), for derivatives by the excitation's amplitude. Zero by default.
     fn d_rhs_d_u(&self, _y: &[f64], _u: f64, out: &mut [f64]) {
         out.fill(0.0);

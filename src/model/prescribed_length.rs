@@ -239,18 +239,89 @@ pub struct Drive {
     pub frequency: f64,
 }
 
-/// Kinematics at one state, with the derivatives by (c, s).
-struct Kin {
-    lh: f64,
+/// Kinematics at one state, with the derivatives by (c, s). At a fixed state lh does not
+/// depend on f and lh_dot is proportional to it (dlh/dt = f dlh/dq).
+#[derive(Clone, Copy, Debug)]
+pub struct Kin {
+    /// The normalised length lh.
+    pub lh: f64,
     /// dlh/dt (1/s).
-    lh_dot: f64,
-    dlh: [f64; 2],
-    dlh_dot: [f64; 2],
+    pub lh_dot: f64,
+    /// d(lh)/d(c, s).
+    pub dlh: [f64; 2],
+    /// d(lh_dot)/d(c, s) (1/s).
+    pub dlh_dot: [f64; 2],
 }
 
 impl Drive {
+    /// w = 2 pi f, the clock's angular frequency (rad/s).
+    pub fn omega(&self) -> f64 {
+        2.0 * PI * self.frequency
+    }
+
+    /// The clock's start (c, s) = (cos 2 pi phi, sin 2 pi phi): independent of f.
+    pub fn initial_clock(&self) -> [f64; 2] {
+        let p = 2.0 * PI * self.phase;
+        [p.cos(), p.sin()]
+    }
+
+    /// The clock's right-hand side (dc/dt, ds/dt) at (c, s).
+    pub fn clock_rhs(&self, c: f64, s: f64) -> [f64; 2] {
+        let w = self.omega();
+        let rad = w * (1.0 - c * c - s * s);
+        [-w * s + rad * c, w * c + rad * s]
+    }
+
+    /// The clock's Jacobian d(dc/dt, ds/dt)/d(c, s), by rows.
+    pub fn clock_jacobian(&self, c: f64, s: f64) -> [[f64; 2]; 2] {
+        let w = self.omega();
+        let rad = w * (1.0 - c * c - s * s);
+        [
+            [rad - 2.0 * w * c * c, -w - 2.0 * w * c * s],
+            [w - 2.0 * w * c * s, rad - 2.0 * w * s * s],
+        ]
+    }
+
+    /// d(dc/dt, ds/dt)/df at (c, s): the clock's right-hand side is w times a function of
+    /// (c, s), so its derivative by f is that right-hand side over f.
+    pub fn d_clock_rhs_d_frequency(&self, c: f64, s: f64) -> [f64; 2] {
+        let r = 1.0 - c * c - s * s;
+        [2.0 * PI * (-s + r * c), 2.0 * PI * (c + r * s)]
+    }
+
+    /// Whether the velocity is smooth between the turns (sine, table), so that the
+    /// force-velocity curve's breakpoints are root functions; the sawtooth's is piecewise
+    /// constant.
+    pub fn smooth_velocity(&self) -> bool {
+        !matches!(self.waveform, Waveform::Sawtooth { .. })
+    }
+
+    /// The turn's root function at clock (c, s) with normalised velocity `vh` of the driven
+    /// length: vh itself (sine, table), or for the sawtooth, whose velocity jumps at its
+    /// corners, c - cos pi (1 - sigma), positive while lengthening and zero exactly at them.
+    pub fn turn_root(&self, c: f64, vh: f64) -> f64 {
+        match self.waveform {
+            Waveform::Sawtooth { sigma } => c - (PI * (1.0 - sigma)).cos(),
+            _ => vh,
+        }
+    }
+
+    /// What the turn's root function is, for the outputs.
+    pub fn turn_name(&self, velocity: &str) -> String {
+        match self.waveform {
+            Waveform::Sawtooth { .. } => "sawtooth corner (turn)".into(),
+            _ => format!("{velocity} = 0 (turn)"),
+        }
+    }
+
+    /// The phase q in [0, 1) at clock (c, s).
+    pub fn phase_at(c: f64, s: f64) -> f64 {
+        let q = s.atan2(c) / (2.0 * PI);
+        q - q.floor()
+    }
+
     /// The normalised length lh and its rate (1/s) at phase state (c, s).
-    fn kin(&self, c: f64, s: f64) -> Kin {
+    pub fn kin(&self, c: f64, s: f64) -> Kin {
         let w = 2.0 * PI * self.frequency;
         let (l, x) = (self.mean_length, self.amplitude);
         match &self.waveform {
@@ -369,6 +440,8 @@ pub struct PrescribedLength {
     lh_breaks: Vec<f64>,
     /// vh = c root functions (not for the sawtooth, whose velocity is piecewise constant).
     vh_breaks: Vec<f64>,
+    /// The sawtooth's corner root, where the velocity and the power jump.
+    jumps: Vec<usize>,
 }
 
 impl PrescribedLength {
@@ -385,7 +458,7 @@ impl PrescribedLength {
             })
             .collect();
         let mut vh_breaks = Vec::new();
-        if !matches!(drive.waveform, Waveform::Sawtooth { .. }) {
+        if drive.smooth_velocity() {
             for c in muscle.curves.force_velocity().breakpoints() {
                 if c != 0.0 {
                     vh_breaks.push(c);
@@ -397,18 +470,21 @@ impl PrescribedLength {
             }
         }
         roots.push(RootSpec {
-            name: match drive.waveform {
-                Waveform::Sawtooth { .. } => "sawtooth corner (turn)".into(),
-                _ => "vh = 0 (turn)".into(),
-            },
+            name: drive.turn_name("vh"),
             turn: true,
         });
+        let jumps = if drive.smooth_velocity() {
+            vec![]
+        } else {
+            vec![roots.len() - 1]
+        };
         PrescribedLength {
             muscle,
             drive,
             roots,
             lh_breaks,
             vh_breaks,
+            jumps,
         }
     }
 
@@ -428,10 +504,6 @@ impl PrescribedLength {
         let l0 = self.muscle.geometry.l0;
         (l0 * k.lh, l0 * k.lh_dot)
     }
-
-    fn omega(&self) -> f64 {
-        2.0 * PI * self.drive.frequency
-    }
 }
 
 impl Model for PrescribedLength {
@@ -439,28 +511,26 @@ impl Model for PrescribedLength {
         &STATES
     }
     fn initial_state(&self) -> Vec<f64> {
-        let p = 2.0 * PI * self.drive.phase;
-        vec![0.0, p.cos(), p.sin()]
+        let [c, s] = self.drive.initial_clock();
+        vec![0.0, c, s]
     }
     fn initial_state_description(&self) -> String {
         "a = 0 and the drive's clock at phase phi (c, s) = (cos 2 pi phi, sin 2 pi phi) at t = 0, the start of an on-phase".into()
     }
     fn rhs(&self, y: &[f64], u: f64, ydot: &mut [f64]) {
-        let w = self.omega();
-        let rad = w * (1.0 - y[1] * y[1] - y[2] * y[2]);
         ydot[0] = self.muscle.activation.rate(y[0], u);
-        ydot[1] = -w * y[2] + rad * y[1];
-        ydot[2] = w * y[1] + rad * y[2];
+        let [dc, ds] = self.drive.clock_rhs(y[1], y[2]);
+        ydot[1] = dc;
+        ydot[2] = ds;
     }
     fn jacobian(&self, y: &[f64], u: f64, jac: &mut DMatrixViewMut<'_, f64>) {
-        let w = self.omega();
-        let (c, s) = (y[1], y[2]);
-        let rad = w * (1.0 - c * c - s * s);
         jac[(0, 0)] = self.muscle.activation.d_rate_da(u);
-        jac[(1, 1)] = rad - 2.0 * w * c * c;
-        jac[(1, 2)] = -w - 2.0 * w * c * s;
-        jac[(2, 1)] = w - 2.0 * w * c * s;
-        jac[(2, 2)] = rad - 2.0 * w * s * s;
+        let j = self.drive.clock_jacobian(y[1], y[2]);
+        for (r, row) in j.iter().enumerate() {
+            for (k, v) in row.iter().enumerate() {
+                jac[(1 + r, 1 + k)] = *v;
+            }
+        }
     }
     fn power(&self, y: &[f64], _u: f64) -> f64 {
         let (l_m, v_m) = self.length_velocity(y[1], y[2]);
@@ -501,10 +571,7 @@ impl Model for PrescribedLength {
             gout[n + i] = vh - c;
         }
         let last = n + self.vh_breaks.len();
-        gout[last] = match self.drive.waveform {
-            Waveform::Sawtooth { sigma } => y[1] - (PI * (1.0 - sigma)).cos(),
-            _ => vh,
-        };
+        gout[last] = self.drive.turn_root(y[1], vh);
     }
     fn observables(&self) -> &[Quantity] {
         &OBSERVABLES
@@ -512,7 +579,6 @@ impl Model for PrescribedLength {
     fn observe(&self, y: &[f64], _u: f64, out: &mut [f64]) {
         let (l_m, v_m) = self.length_velocity(y[1], y[2]);
         let f = self.muscle.force(y[0], l_m, v_m);
-        let q = y[2].atan2(y[1]) / (2.0 * PI);
         let vals = [
             y[0],
             l_m,
@@ -525,7 +591,7 @@ impl Model for PrescribedLength {
             f.lh,
             f.vh,
             f.force / self.muscle.geometry.f0,
-            q - q.floor(),
+            Drive::phase_at(y[1], y[2]),
         ];
         out[..vals.len()].copy_from_slice(&vals);
     }
@@ -610,6 +676,10 @@ impl Model for PrescribedLength {
     fn clock_states(&self) -> &[usize] {
         &[1, 2]
     }
+    /// The sawtooth's corners: the power -F v_m jumps with the velocity.
+    fn jump_roots(&self) -> &[usize] {
+        &self.jumps
+    }
     fn sensitivity_params(&self) -> &[Param] {
         match self.drive.waveform {
             Waveform::Table(_) => &[],
@@ -647,5 +717,24 @@ impl Model for PrescribedLength {
         out.fill(0.0);
         let act = &self.muscle.activation;
         out[0] = (1.0 - y[0] * (1.0 - act.beta)) / act.tau_act;
+    }
+    /// The clock runs at w = 2 pi f and v_m = l0 f dlh/dq.
+    fn depends_on_frequency(&self) -> bool {
+        true
+    }
+    /// Only the clock's rows: the activation does not see f.
+    fn d_rhs_d_frequency(&self, y: &[f64], _u: f64, out: &mut [f64]) {
+        out.fill(0.0);
+        let [dc, ds] = self.drive.d_clock_rhs_d_frequency(y[1], y[2]);
+        out[1] = dc;
+        out[2] = ds;
+    }
+    /// power = -F v_m; at a fixed state lh is fixed and v_m, vh are proportional to f:
+    /// d(power)/df = -(dF/dvh vh v_m + F v_m) / f.
+    fn d_power_d_frequency(&self, y: &[f64], _u: f64) -> f64 {
+        let (l_m, v_m) = self.length_velocity(y[1], y[2]);
+        let f = self.muscle.force(y[0], l_m, v_m);
+        let d_force = self.muscle.geometry.f0 * y[0] * f.fa * f.dfv * f.vh;
+        -(d_force * v_m + f.force * v_m) / self.drive.frequency
     }
 }

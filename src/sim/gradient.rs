@@ -58,9 +58,9 @@ pub fn gradient<M: Model + ?Sized>(
         .position(|p| *p == FREQUENCY)
         .expect("the gradient includes f");
     d[i_f] += pm.work / mass;
-    if !clock.is_empty() {
-        // The clock runs at the excitation's frequency, a dependence the period map does
-        // not differentiate: dP*/df is not available for such a model.
+    if !clock.is_empty() && !model.depends_on_frequency() {
+        // The clock runs at the excitation's frequency, a dependence the model does not
+        // give (Model::depends_on_frequency): dP*/df is not available for it.
         d[i_f] = f64::NAN;
     }
     let p_star = f * pm.work / mass;

@@ -17,6 +17,13 @@
 //!   move the edge; for D and f, which move it, s+ = s- + (f- - f+) dt_off/dtheta with
 //!   dt_off/dD = T and dt_off/df = -D/f^2;
 //! - at the end of the cycle T = 1/f, for f: dz(T)/df = s(T) + z'(T) dT/df, dT/df = -1/f^2.
+//!
+//! A model whose right-hand side depends on f itself (a prescribed drive's clock runs at
+//! w = 2 pi f, its velocity is f dl/dq; [`Model::depends_on_frequency`]) adds its d(rhs)/df
+//! and d(power)/df to the f sensitivity's right-hand side. Its clock starts at a value that
+//! does not depend on f, s_f(0) = 0 as for every parameter; its phase sensitivity grows as
+//! 2 pi t, which the end-of-cycle term -z'(T)/f^2 cancels (the clock is back at its start
+//! at T whatever f).
 
 use super::excitation::{DUTY, FREQUENCY, U_MAX};
 use super::settings::Settings;
@@ -45,6 +52,9 @@ enum Direct {
     Param(usize),
     /// d(rhs)/du, in the on-phase only (d/du_max).
     OnPhaseU,
+    /// d(rhs)/df, the model's explicit dependence on the excitation frequency
+    /// ([`Model::depends_on_frequency`]).
+    Frequency,
 }
 
 /// The model plus the work as a state, as CVODES sees it during shooting.
@@ -138,6 +148,10 @@ impl<M: Model + ?Sized> OdeSystem for Augmented<'_, M> {
                         self.model.d_rhs_d_u(&y[..n], self.u, &mut d[..n]);
                         self.model.d_power_d_u(&y[..n], self.u)
                     }
+                    Direct::Frequency => {
+                        self.model.d_rhs_d_frequency(&y[..n], self.u, &mut d[..n]);
+                        self.model.d_power_d_frequency(&y[..n], self.u)
+                    }
                 };
                 for i in 0..=n {
                     sdot[i] += d[i];
@@ -215,13 +229,80 @@ fn segment<M: Model + ?Sized>(
                 super::cycling::check_root_restarts(&settings.solver, restarts_here, o.t)?;
                 let y = cv.y().to_vec();
                 if cv.n_sens() > 0 {
-                    let s = cv.sens()?;
+                    let mut s = cv.sens()?;
+                    jump_at_root(cv, &y, &mut s, period)?;
                     cv.reinit_sens(o.t, &y, &[], &s)?;
                 } else {
                     cv.reinit(o.t, &y, &[])?;
                 }
                 cv.set_stop_time(t_end)?;
                 *root_restarts += 1;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// At a located root that is one of [`Model::jump_roots`] (the right-hand side or the power
+/// jumps there): s+ = s- + (z'- - z'+) dt*/dtheta for every sensitivity, dt*/dtheta =
+/// -(dg/dz s)/(dg/dz z'). The two sides z'- and z'+ are the right-hand side a little before
+/// and after the root along the flow (1e-10 of the period: far beyond CVODE's root
+/// location, ~100 eps t, so each is on its side; near enough that the smooth part moves by
+/// about 1e-10 relative); the directional derivatives of g are central differences (exact
+/// for a root function linear in the state, as a sawtooth corner's is).
+fn jump_at_root<M: Model + ?Sized>(
+    cv: &mut Cvode<Augmented<'_, M>>,
+    z: &[f64],
+    s: &mut [Vec<f64>],
+    period: f64,
+) -> Result<(), Error> {
+    if cv.system().model.jump_roots().is_empty() {
+        return Ok(());
+    }
+    let found = cv.roots_found()?;
+    let sys = cv.system();
+    let (model, n, u) = (sys.model, sys.n, sys.u);
+    let scales: Vec<f64> = model.states().iter().map(|v| v.scale).collect();
+    let mut g = vec![0.0; model.roots().len()];
+    // d g_i / d z along v, by a central difference of step 1e-6 of the states' scales.
+    let mut along = |i: usize, v: &[f64]| {
+        let size = (0..n).map(|j| v[j].abs() / scales[j]).fold(0.0, f64::max);
+        if size == 0.0 {
+            return 0.0;
+        }
+        let h = 1e-6 / size;
+        let at = |sign: f64, g: &mut Vec<f64>| {
+            let y: Vec<f64> = (0..n).map(|j| z[j] + sign * h * v[j]).collect();
+            model.eval_roots(&y, g);
+            g[i]
+        };
+        (at(1.0, &mut g) - at(-1.0, &mut g)) / (2.0 * h)
+    };
+    let mut zdot = vec![0.0; n + 1];
+    sys.eval(z, u, &mut zdot);
+    let delta = 1e-10 * period;
+    let side = |sign: f64| {
+        let y: Vec<f64> = (0..=n).map(|j| z[j] + sign * delta * zdot[j]).collect();
+        let mut out = vec![0.0; n + 1];
+        sys.eval(&y, u, &mut out);
+        out
+    };
+    let (before, after) = (side(-1.0), side(1.0));
+    for (k, &flag) in found.iter().enumerate() {
+        let i = sys.watched[k];
+        if flag == 0 || !model.jump_roots().contains(&i) {
+            continue;
+        }
+        let rate = along(i, &zdot);
+        if rate == 0.0 {
+            continue;
+        }
+        for sk in s.iter_mut() {
+            let dt = -along(i, sk) / rate;
+            if dt != 0.0 {
+                for j in 0..=n {
+                    sk[j] += (before[j] - after[j]) * dt;
+                }
             }
         }
     }
@@ -242,15 +323,19 @@ fn new_solver<'a, M: Model + ?Sized>(
     if let Some(ps) = params {
         direct.extend((0..np).map(|k| vec![Direct::Param(k)]));
         // D moves the falling edge only; u_max enters through u in the on-phase; f moves the
-        // edges, and the model parameters that follow it enter directly.
+        // edges, and the model parameters that follow it, and the model's own dependence on
+        // f (a drive's clock), enter directly.
         direct.push(vec![]);
         direct.push(vec![Direct::OnPhaseU]);
-        direct.push(
-            ps.follow_frequency
-                .iter()
-                .map(|&k| Direct::Param(k))
-                .collect(),
-        );
+        let mut by_f: Vec<Direct> = ps
+            .follow_frequency
+            .iter()
+            .map(|&k| Direct::Param(k))
+            .collect();
+        if model.depends_on_frequency() {
+            by_f.push(Direct::Frequency);
+        }
+        direct.push(by_f);
     }
     let direct_len = direct.len();
     let watched = settings.watched_roots(model);
