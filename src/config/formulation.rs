@@ -210,6 +210,7 @@ pub const BUILT_IN: &[&dyn Formulation] = &[
     &super::formulations::fibre_types::FibreTypesFormulation,
     &super::formulations::history::HistoryFormulation,
     &super::formulations::prescribed_length::PrescribedLengthFormulation,
+    &super::formulations::prescribed_mtu::PrescribedMtuFormulation,
 ];
 
 static REGISTERED: RwLock<Vec<&'static dyn Formulation>> = RwLock::new(Vec::new());

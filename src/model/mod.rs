@@ -13,6 +13,7 @@ pub mod oscillator;
 pub mod param;
 pub mod physio;
 pub mod prescribed_length;
+pub mod prescribed_mtu;
 pub mod series_elastic;
 pub mod system;
 

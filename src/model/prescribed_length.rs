@@ -366,6 +366,62 @@ impl Drive {
         }
     }
 
+    /// The drive's parameters with their values, as `params` = [L, X, phi, sigma] of a
+    /// formulation's table: L and X for the sine and the sawtooth, sigma for the sawtooth,
+    /// phi always.
+    pub fn parameters(&self, params: &[Param; 4]) -> Vec<(Param, f64)> {
+        let [l, x, phi, sigma] = *params;
+        let mut out = Vec::new();
+        match self.waveform {
+            Waveform::Sine => out.extend([(l, self.mean_length), (x, self.amplitude)]),
+            Waveform::Sawtooth { sigma: v } => {
+                out.extend([(l, self.mean_length), (x, self.amplitude), (sigma, v)])
+            }
+            Waveform::Table(_) => {}
+        }
+        out.push((phi, self.phase));
+        out
+    }
+
+    /// The root model's derived quantities of `muscle` (l0, l_tot, area, F0, mass,
+    /// v_scale), then the drive's frequency and its length range.
+    pub fn derived(&self, muscle: &Muscle) -> Vec<(Quantity, f64)> {
+        let g = &muscle.geometry;
+        let (lo, hi) = self.length_range();
+        let mut out: Vec<(Quantity, f64)> = ROOT_DERIVED[..6]
+            .iter()
+            .copied()
+            .zip([g.l0, g.l_tot, g.area, g.f0, g.mass, g.v_scale])
+            .collect();
+        out.extend([
+            (
+                Quantity {
+                    name: "drive_frequency",
+                    units: "Hz",
+                    long_name: "frequency of the prescribed length, the excitation's f",
+                },
+                self.frequency,
+            ),
+            (
+                Quantity {
+                    name: "lh_min",
+                    units: "1",
+                    long_name: "smallest prescribed lh (table: of its samples)",
+                },
+                lo,
+            ),
+            (
+                Quantity {
+                    name: "lh_max",
+                    units: "1",
+                    long_name: "largest prescribed lh (table: of its samples)",
+                },
+                hi,
+            ),
+        ]);
+        out
+    }
+
     /// The smallest and largest lh over the cycle (for the table: of its samples).
     pub fn length_range(&self) -> (f64, f64) {
         match &self.waveform {
@@ -376,6 +432,24 @@ impl Drive {
             ),
         }
     }
+}
+
+/// The muscle's parameters with their values ([`MUSCLE_PARAMS`]), for a formulation on the
+/// root muscle without its oscillator.
+pub fn muscle_parameters(muscle: &Muscle) -> Vec<(Param, f64)> {
+    let p = &muscle.params;
+    let act = &muscle.activation;
+    let values = [
+        p.l0,
+        p.sigma0,
+        p.rho,
+        p.aspect_ratio,
+        p.strain_rate_max,
+        act.tau_act,
+        act.beta,
+        p.lambda,
+    ];
+    MUSCLE_PARAMS.into_iter().zip(values).collect()
 }
 
 /// The observables: the root model's, with the power as -F_m v_m, then the phase.
@@ -606,69 +680,12 @@ impl Model for PrescribedLength {
         NAME
     }
     fn parameters(&self) -> Vec<(Param, f64)> {
-        let p = &self.muscle.params;
-        let act = &self.muscle.activation;
-        let muscle = [
-            p.l0,
-            p.sigma0,
-            p.rho,
-            p.aspect_ratio,
-            p.strain_rate_max,
-            act.tau_act,
-            act.beta,
-            p.lambda,
-        ];
-        let mut out: Vec<(Param, f64)> = MUSCLE_PARAMS.into_iter().zip(muscle).collect();
-        let d = &self.drive;
-        match d.waveform {
-            Waveform::Sine => {
-                out.extend([(MEAN_LENGTH, d.mean_length), (AMPLITUDE, d.amplitude)]);
-            }
-            Waveform::Sawtooth { sigma } => out.extend([
-                (MEAN_LENGTH, d.mean_length),
-                (AMPLITUDE, d.amplitude),
-                (SHORTENING_FRACTION, sigma),
-            ]),
-            Waveform::Table(_) => {}
-        }
-        out.push((PHASE, d.phase));
+        let mut out = muscle_parameters(&self.muscle);
+        out.extend(self.drive.parameters(&PARAMS));
         out
     }
     fn derived(&self) -> Vec<(Quantity, f64)> {
-        let g = &self.muscle.geometry;
-        let (lo, hi) = self.drive.length_range();
-        let mut out: Vec<(Quantity, f64)> = ROOT_DERIVED[..6]
-            .iter()
-            .copied()
-            .zip([g.l0, g.l_tot, g.area, g.f0, g.mass, g.v_scale])
-            .collect();
-        out.extend([
-            (
-                Quantity {
-                    name: "drive_frequency",
-                    units: "Hz",
-                    long_name: "frequency of the prescribed length, the excitation's f",
-                },
-                self.drive.frequency,
-            ),
-            (
-                Quantity {
-                    name: "lh_min",
-                    units: "1",
-                    long_name: "smallest prescribed lh (table: of its samples)",
-                },
-                lo,
-            ),
-            (
-                Quantity {
-                    name: "lh_max",
-                    units: "1",
-                    long_name: "largest prescribed lh (table: of its samples)",
-                },
-                hi,
-            ),
-        ]);
-        out
+        self.drive.derived(&self.muscle)
     }
     fn curves(&self) -> Vec<CurveInfo<'_>> {
         self.muscle.curve_infos()

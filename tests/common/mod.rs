@@ -73,7 +73,7 @@ pub mod random_params {
 pub mod formulation {
     use nalgebra::DMatrix;
     use workloop::config::LoadedConfig;
-    use workloop::model::Model;
+    use workloop::model::{Model, Param, Quantity, RootSpec, StateVar, WorkLoopAxes};
     use workloop::sim::gradient::gradient;
     use workloop::sim::shooting::{shoot, ShootingOptions};
     use workloop::sim::simulate;
@@ -179,6 +179,70 @@ pub mod formulation {
             checked += 1;
         }
         assert_eq!(checked, 4);
+    }
+
+    /// The model with its power replaced by one observable: the work quadrature then integrates
+    /// that element's power under error control.
+    pub struct PowerOf<'a> {
+        /// The model.
+        pub model: &'a dyn Model,
+        /// The observable integrated as the work.
+        pub index: usize,
+        /// The initial state.
+        pub y0: Vec<f64>,
+    }
+
+    impl workloop::model::Model for PowerOf<'_> {
+        fn states(&self) -> &[StateVar] {
+            self.model.states()
+        }
+        fn initial_state(&self) -> Vec<f64> {
+            self.y0.clone()
+        }
+        fn initial_state_description(&self) -> String {
+            "the steady cycle's start".into()
+        }
+        fn rhs(&self, y: &[f64], u: f64, ydot: &mut [f64]) {
+            self.model.rhs(y, u, ydot)
+        }
+        fn jacobian(&self, y: &[f64], u: f64, jac: &mut nalgebra::DMatrixViewMut<'_, f64>) {
+            self.model.jacobian(y, u, jac)
+        }
+        fn power(&self, y: &[f64], u: f64) -> f64 {
+            let mut out = vec![0.0; self.model.observables().len()];
+            self.model.observe(y, u, &mut out);
+            out[self.index]
+        }
+        fn work_scale(&self) -> f64 {
+            self.model.work_scale()
+        }
+        fn muscle_mass(&self) -> f64 {
+            self.model.muscle_mass()
+        }
+        fn roots(&self) -> &[RootSpec] {
+            self.model.roots()
+        }
+        fn eval_roots(&self, y: &[f64], g: &mut [f64]) {
+            self.model.eval_roots(y, g)
+        }
+        fn observables(&self) -> &[Quantity] {
+            self.model.observables()
+        }
+        fn observe(&self, y: &[f64], u: f64, out: &mut [f64]) {
+            self.model.observe(y, u, out)
+        }
+        fn work_loop(&self) -> WorkLoopAxes {
+            self.model.work_loop()
+        }
+        fn name(&self) -> &'static str {
+            self.model.name()
+        }
+        fn parameters(&self) -> Vec<(Param, f64)> {
+            self.model.parameters()
+        }
+        fn derived(&self) -> Vec<(Quantity, f64)> {
+            self.model.derived()
+        }
     }
 
     /// Writes `[model] formulation = NAME` with `table` as `[model.NAME]` and runs

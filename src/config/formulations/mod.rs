@@ -6,4 +6,5 @@ pub mod fibre_types;
 pub mod history;
 pub mod muscle_mass;
 pub mod prescribed_length;
+pub mod prescribed_mtu;
 pub mod series_elastic;

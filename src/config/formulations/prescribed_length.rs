@@ -34,8 +34,24 @@ pub struct PrescribedLengthFormulation;
 
 const WAVEFORMS: [&str; 3] = ["sine", "sawtooth", "table"];
 
+/// The table's string keys besides its numbers.
+pub const DRIVE_KEYS: [&str; 2] = ["waveform", "file"];
+
+/// The drive's numbers [L, X, phi, sigma] of a table whose drive parameters are `params`
+/// (`prescribed_length`'s, or another formulation's with the same names) and whose other
+/// keys, read elsewhere, are `other_keys`.
+pub fn drive_values(
+    table: &toml::Table,
+    params: &[Param; 4],
+    other_keys: &[&str],
+) -> Result<Vec<f64>, TableError> {
+    let mut other = DRIVE_KEYS.to_vec();
+    other.extend(other_keys);
+    read_params(table, params, &DEFAULTS, &other)
+}
+
 fn values(table: &toml::Table) -> Result<Vec<f64>, TableError> {
-    read_params(table, &PARAMS, &DEFAULTS, &["waveform", "file"])
+    drive_values(table, &PARAMS, &[])
 }
 
 /// Reads the table's CSV file `path` (t, lh) for frequency `f`: the spline over q = f t.
@@ -106,8 +122,16 @@ fn table_path(config: &LoadedConfig, file: &str) -> PathBuf {
     }
 }
 
-fn drive(table: &toml::Table, config: &LoadedConfig) -> Result<Drive, TableError> {
-    let v = values(table)?;
+/// Reads and checks the drive of a table (`waveform`, `file` and the numbers `params`, as
+/// `[model.prescribed_length]` has them), its other keys being `other_keys`: for every
+/// formulation with a prescribed length.
+pub fn read_drive(
+    table: &toml::Table,
+    config: &LoadedConfig,
+    params: &[Param; 4],
+    other_keys: &[&str],
+) -> Result<Drive, TableError> {
+    let v = drive_values(table, params, other_keys)?;
     let (mean_length, amplitude, phase, sigma) = (v[0], v[1], v[2], v[3]);
     let frequency = config.config.excitation.frequency;
     let kind = read_choice(table, "waveform", &WAVEFORMS, "sine")?;
@@ -198,7 +222,7 @@ impl Formulation for PrescribedLengthFormulation {
         table: &toml::Table,
         config: &LoadedConfig,
     ) -> Result<Box<dyn Model>, TableError> {
-        let d = drive(table, config)?;
+        let d = read_drive(table, config, &PARAMS, &[])?;
         let root = root_of(config)?;
         Ok(Box::new(PrescribedLength::new(root, d)))
     }

@@ -23,11 +23,22 @@ pub struct SeriesElasticFormulation;
 const BOUNDS: [(f64, f64); 3] = [(1e-3, 1e3), (1e-1, 1e6), (1e-6, 1e3)];
 
 fn values(table: &toml::Table) -> Result<Vec<f64>, TableError> {
-    let v = read_params(table, &PARAMS, &DEFAULTS, &[])?;
+    read_tendon(table, &PARAMS, &[])
+}
+
+/// Reads and checks the tendon's [slack_ratio, k_t, damping] of a table whose tendon
+/// parameters are `params` (`series_elastic`'s, or another formulation's with the same
+/// names) and whose other keys, read elsewhere, are `other_keys`.
+pub fn read_tendon(
+    table: &toml::Table,
+    params: &[Param; 3],
+    other_keys: &[&str],
+) -> Result<Vec<f64>, TableError> {
+    let v = read_params(table, params, &DEFAULTS, other_keys)?;
     // The domains say > 0; these bounds keep the tendon's exponential and the fibre
     // velocity's bracket finite (kT (lt - 1) < 709 over any reachable stretch; the stiff
     // limit is measured to kT = 1e5) and the slack length comparable with l0.
-    for ((p, x), (lo, hi)) in PARAMS.iter().zip(&v).zip(BOUNDS) {
+    for ((p, x), (lo, hi)) in params.iter().zip(&v).zip(BOUNDS) {
         if !(lo..=hi).contains(x) {
             return Err(TableError::at(
                 p.name,

@@ -1,0 +1,446 @@
+//! The muscle-tendon unit under a prescribed length (formulation "prescribed_mtu") against
+//! what it must reduce to and what it must conserve: `prescribed_length` with the same l(t)
+//! as the tendon stiffens (with the measured rate), no net work by the tendon spring over a
+//! steady cycle (the fibre's work is the unit's plus what the damper dissipates), without
+//! excitation no net work but the damper's, shooting against cycling, the certified
+//! reference, a sweep over kT, the gradient (by L, X, D, u_max and f) against central
+//! differences, the Jacobian, and the config errors.
+
+mod common;
+
+use common::formulation::PowerOf;
+use std::f64::consts::PI;
+use workloop::config::LoadedConfig;
+use workloop::model::prescribed_mtu::POWER_CE;
+use workloop::model::Model;
+use workloop::sim::gradient::gradient;
+use workloop::sim::shooting::{shoot, ShootingOptions};
+use workloop::sim::{simulate, Periodic};
+
+const TIGHT: [&str; 3] = [
+    "solver.rtol=1e-10",
+    "solver.atol=1e-10",
+    "solver.steady_tol=1e-8",
+];
+
+/// A sine drive with force through most of the cycle (as prescribed_length's shooting test).
+const SINE: [&str; 3] = ["excitation.u_max=0.8", "amplitude=0.2", "phase=0.1"];
+
+/// A sawtooth, shortening 60 % of the cycle.
+const SAWTOOTH: [&str; 5] = [
+    "excitation.u_max=0.8",
+    "amplitude=0.2",
+    "phase=0.1",
+    "waveform=sawtooth",
+    "shortening_fraction=0.6",
+];
+
+/// The overrides for `formulation`, a drive key `k=v` becoming `model.NAME.k=v`.
+fn sets(formulation: &str, drive: &[&str], extra: &[&str]) -> Vec<String> {
+    let mut v = vec![format!("model.formulation={formulation}")];
+    for d in drive {
+        let key = d.split('=').next().unwrap_or(d);
+        if key.contains('.') {
+            v.push(d.to_string());
+        } else {
+            v.push(format!("model.{formulation}.{d}"));
+        }
+    }
+    v.extend(extra.iter().map(|s| s.to_string()));
+    v
+}
+
+fn load(sets: &[String]) -> LoadedConfig {
+    LoadedConfig::from_text("", "test", sets).unwrap()
+}
+
+/// The Newton-converged steady cycle (shooting from cycling's last cycle): model, settings,
+/// start, P*.
+fn steady(sets: &[String], tol: f64) -> (Box<dyn Model>, workloop::sim::Settings, Vec<f64>, f64) {
+    let lc = load(sets);
+    let model = lc.build_model().unwrap();
+    let settings = lc.settings(&*model);
+    // Newton from cycling's last cycle, steady or not (without excitation the net work is
+    // the damper's small dissipation, and cycling's relative P* criterion may not settle).
+    let r = simulate(&*model, &settings).unwrap();
+    let sh = shoot(
+        &*model,
+        &settings,
+        &r.last().state_start,
+        &ShootingOptions::new(tol),
+    );
+    assert!(sh.converged(), "{sets:?}: {:?}", sh.outcome);
+    (model, settings, sh.state, sh.p_star)
+}
+
+fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs()
+}
+
+/// As kT grows, P* approaches prescribed_length's with the same l(t) at first order in 1/kT,
+/// for the sine and the sawtooth; slack_ratio = 0.5 approaches it too (the MTU spans
+/// l_s + l(t)). Each P* is Newton-converged (rtol = atol = 1e-10).
+#[test]
+fn stiff_tendon_converges_to_prescribed_length() {
+    for drive in [&SINE[..], &SAWTOOTH[..]] {
+        // Newton to 1e-9 (at rtol 1e-10; 1e-11 is below its noise at kT = 1e4).
+        let p_rigid = steady(&sets("prescribed_length", drive, &TIGHT), 1e-9).3;
+        let mut errors = Vec::new();
+        for k in ["1e2", "1e3", "1e4", "1e5"] {
+            let kt = format!("k_t={k}");
+            let mut d = drive.to_vec();
+            d.push(&kt);
+            let p = steady(&sets("prescribed_mtu", &d, &TIGHT), 1e-9).3;
+            errors.push(rel(p, p_rigid));
+        }
+        let orders: Vec<f64> = errors.windows(2).map(|w| (w[0] / w[1]).log10()).collect();
+        eprintln!(
+            "{drive:?}: prescribed_length P* {p_rigid}; relative P* change at kT = 1e2 .. 1e5: \
+             {errors:?}; orders {orders:?}"
+        );
+        // From kT = 1e3 on, the asymptotic first order (kT = 1e2 to 1e3 is not yet: 0.88
+        // for the sine).
+        for o in &orders[1..] {
+            assert!((o - 1.0).abs() < 0.05, "order {o} ({errors:?})");
+        }
+        assert!(errors[3] < 1e-5, "{errors:?}");
+        let mut d = drive.to_vec();
+        d.extend(["k_t=1e5", "slack_ratio=0.5"]);
+        let p = steady(&sets("prescribed_mtu", &d, &TIGHT), 1e-9).3;
+        eprintln!("slack_ratio 0.5, kT = 1e5: {:e}", rel(p, p_rigid));
+        assert!(rel(p, p_rigid) < 2.0 * errors[3], "{p} vs {p_rigid}");
+    }
+}
+
+/// The works of the four elements over one period from `y0`, and the unit's: each CVODE's
+/// quadrature of that observable's power.
+fn element_works(
+    model: &dyn Model,
+    settings: &workloop::sim::Settings,
+    y0: &[f64],
+) -> (f64, [f64; 4]) {
+    let mut settings = settings.clone();
+    settings.max_cycles = 1;
+    settings.min_cycles = 0;
+    settings.periodic = Periodic::Cycling;
+    let work_of = |index: usize| {
+        let m = PowerOf {
+            model,
+            index,
+            y0: y0.to_vec(),
+        };
+        simulate(&m, &settings).unwrap().last().work
+    };
+    (work_of(7), [0, 1, 2, 3].map(|k| work_of(POWER_CE + k)))
+}
+
+/// Over the Newton-converged steady cycle the tendon spring and the parallel elastic element
+/// return what they store; the contractile element's work is the unit's plus the damper's
+/// dissipation; the four add up to the unit's. At rtol = atol = 1e-11: at 1e-10 the
+/// sawtooth's works (whose integrands jump at the corners) add up to the unit's only to
+/// 2.3e-8, at 1e-12 to 1.3e-11 (the quadratures' own error).
+#[test]
+fn tendon_does_no_net_work_over_the_steady_cycle() {
+    let tighter = [
+        "solver.rtol=1e-11",
+        "solver.atol=1e-11",
+        "solver.steady_tol=1e-9",
+    ];
+    for drive in [&SINE[..], &SAWTOOTH[..]] {
+        let (model, settings, y, _) = steady(&sets("prescribed_mtu", drive, &tighter), 1e-11);
+        let (w, [ce, pe, tendon, damper]) = element_works(&*model, &settings, &y);
+        eprintln!(
+            "{drive:?}: W = {w:e} J; W_ce = {ce:e}, W_pe = {pe:e}, W_tendon = {tendon:e}, \
+             W_damper = {damper:e}; W_tendon/W = {:e}, W_pe/W = {:e}, W_damper/W = {:e}, \
+             (sum - W)/W = {:e}",
+            tendon / w,
+            pe / w,
+            damper / w,
+            (ce + pe + tendon + damper - w) / w
+        );
+        assert!((tendon / w).abs() < 1e-8, "tendon {tendon} of {w}");
+        assert!((pe / w).abs() < 1e-8, "pe {pe} of {w}");
+        assert!(damper < 0.0 && -damper / w < 1e-2, "damper {damper} of {w}");
+        assert!(((ce + pe + tendon + damper) - w).abs() / w < 1e-8);
+        assert!(rel(ce, w - damper) < 1e-8, "{ce} vs {}", w - damper);
+    }
+}
+
+/// Without excitation (u_max = 0) the contractile element does nothing and the elastic
+/// elements return what they store: the unit's net work per steady cycle is the damper's
+/// dissipation alone, which vanishes with the damping.
+#[test]
+fn no_excitation_no_net_work_but_the_dampers() {
+    for drive in [
+        &["amplitude=0.3", "excitation.u_max=0"][..],
+        &[
+            "waveform=sawtooth",
+            "shortening_fraction=0.25",
+            "amplitude=0.35",
+            "mean_length=1.2",
+            "phase=0.3",
+            "excitation.u_max=0",
+        ][..],
+    ] {
+        let mut dissipated = Vec::new();
+        for beta in ["0.1", "0.01"] {
+            let b = format!("damping={beta}");
+            let mut d = drive.to_vec();
+            d.push(&b);
+            let (model, settings, y, _) = steady(&sets("prescribed_mtu", &d, &TIGHT), 1e-11);
+            let (w, [ce, pe, tendon, damper]) = element_works(&*model, &settings, &y);
+            let scale = model.work_scale();
+            eprintln!(
+                "{d:?}: W = {:e} F0 l0; W_ce = {ce:e}, W_pe = {:e}, W_tendon = {:e}, \
+                 W_damper = {:e} F0 l0; (W - W_damper)/(F0 l0) = {:e}",
+                w / scale,
+                pe / scale,
+                tendon / scale,
+                damper / scale,
+                (w - damper) / scale
+            );
+            // The passive force does work: the control that the loop is not trivially zero.
+            let lc = load(&sets("prescribed_mtu", &d, &TIGHT));
+            let r = simulate(&*model, &lc.settings(&*model)).unwrap();
+            let fp = r.steady_series.column("FP").unwrap();
+            assert!(fp.iter().cloned().fold(0.0, f64::max) > 0.01);
+            assert_eq!(ce, 0.0);
+            assert!(damper <= 0.0);
+            assert!(
+                (w - damper).abs() < 100.0 * 1e-10 * scale,
+                "W {w:e}, damper {damper:e}"
+            );
+            dissipated.push(-damper / scale);
+        }
+        // The dissipation falls with beta_T (the tendon's stretch rate is set by its
+        // stiffness, not by the damper, so about in proportion).
+        eprintln!("dissipation at beta_T = 0.1, 0.01: {dissipated:?} F0 l0");
+        assert!(dissipated[1] < 0.2 * dissipated[0], "{dissipated:?}");
+    }
+}
+
+/// Newton shooting holds the clock and finds the orbit cycling finds; the gradient by L, X,
+/// D, u_max and f matches central differences of Newton-converged P*.
+#[test]
+fn shooting_and_gradient_match_cycling_and_differences() {
+    for drive in [&SINE[..], &SAWTOOTH[..]] {
+        let tight = [
+            "solver.rtol=1e-11",
+            "solver.atol=1e-11",
+            "solver.steady_tol=1e-9",
+        ];
+        let base = sets("prescribed_mtu", drive, &tight);
+        let lc = load(&base);
+        let model = lc.build_model().unwrap();
+        let settings = lc.settings(&*model);
+        let cyc = simulate(&*model, &settings).unwrap();
+        let sh = shoot(
+            &*model,
+            &settings,
+            &model.initial_state(),
+            &ShootingOptions::new(1e-11),
+        );
+        assert!(sh.converged(), "{:?}", sh.outcome);
+        assert_eq!(sh.state[2..], model.initial_state()[2..]);
+        let r = rel(sh.p_star, cyc.p_star());
+        eprintln!(
+            "{drive:?}: shooting P* {} vs cycling {}: {r:e}",
+            sh.p_star,
+            cyc.p_star()
+        );
+        assert!(r < 1e-8);
+        let g = gradient(&*model, &settings, &sh.state, &lc.param_sens(&*model)).unwrap();
+        assert_eq!(g.params.len(), 5);
+        for (k, p) in g.params.iter().enumerate() {
+            let v = lc.get(p).unwrap();
+            let at = |x: f64| {
+                let mut s = base.clone();
+                s.push(format!("{}={x:e}", p.key));
+                steady(&s, 1e-11).3
+            };
+            // Central differences at steps 3h and h, Richardson-extrapolated (error O(h^4)):
+            // the sawtooth's P* scatters by about 3e-9 relative between Newton-converged
+            // orbits at rtol 1e-11, which a plain difference at step 1e-4 would amplify to
+            // 1e-4 relative (dP*/dD: -19.87330 at step 1e-4, -19.87800 at 1e-3, -19.90823 at
+            // 3e-3, extrapolated -19.87422, the sensitivities' -19.87420).
+            let h = 1e-3 * v.abs();
+            let diff = |h: f64| (at(v + h) - at(v - h)) / (2.0 * h);
+            let fd = (9.0 * diff(h) - diff(3.0 * h)) / 8.0;
+            eprintln!(
+                "{drive:?}: dP*/d{} = {} vs differences {fd} ({:.1e} relative)",
+                p.name,
+                g.d_p_star[k],
+                rel(g.d_p_star[k], fd)
+            );
+            assert!(
+                (g.d_p_star[k] - fd).abs() < 1e-5 * g.p_star.abs() / v,
+                "{}: {} vs {fd}",
+                p.name,
+                g.d_p_star[k]
+            );
+        }
+    }
+}
+
+/// The analytic Jacobian and d(power)/dy against central differences, for the three
+/// waveforms, off the unit circle too.
+#[test]
+fn jacobian_matches_differences() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("t.csv");
+    let mut csv = String::from("t,lh\n");
+    for j in 0..50 {
+        let t = j as f64 / 50.0;
+        csv.push_str(&format!(
+            "{t},{}\n",
+            1.0 + 0.1 * (2.0 * PI * t).sin() + 0.03 * (4.0 * PI * t).cos()
+        ));
+    }
+    std::fs::write(&path, csv).unwrap();
+    let file = format!("file={:?}", path.to_str().unwrap());
+    for drive in [
+        vec!["amplitude=0.2"],
+        vec!["waveform=sawtooth", "shortening_fraction=0.3"],
+        vec!["waveform=table", file.as_str()],
+    ] {
+        let model = load(&sets("prescribed_mtu", &drive, &["scaling.lambda=10"]))
+            .build_model()
+            .unwrap();
+        let l0 = model.states()[1].scale;
+        let mut obs = vec![0.0; model.observables().len()];
+        // (a, q, clock radius, tendon strain): the fibre at l_mtu - l_s (1 + strain), so
+        // that the tendon carries a force of the fibre's order (slack_ratio 1: l_s = l0).
+        for (a, q, r, strain) in [
+            (0.4, 0.1, 1.0, 0.02),
+            (0.9, 0.55, 1.01, 0.035),
+            (0.2, 0.8, 0.98, 0.005),
+            (0.0, 0.3, 1.0, 0.01),
+        ] {
+            let mut y = [a, l0, r * (2.0 * PI * q).cos(), r * (2.0 * PI * q).sin()];
+            model.observe(&y, 0.7, &mut obs);
+            y[1] = obs[11] - l0 * (1.0 + strain);
+            common::formulation::check_jacobian(&*model, &y, 0.7, 1e-6);
+        }
+    }
+}
+
+/// `reference` certifies P*, the work and the cycle start of the sine's steady cycle, and
+/// its P* is shooting's within CVODES' tolerance.
+#[test]
+fn reference_certifies_the_sine() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = dir.path().join("c.toml");
+    std::fs::write(
+        &config,
+        "[model]\nformulation = \"prescribed_mtu\"\n[model.prescribed_mtu]\n\
+         amplitude = 0.2\nphase = 0.1\n[excitation]\nu_max = 0.8\n",
+    )
+    .unwrap();
+    let out = common::run(
+        dir.path(),
+        &["reference", config.to_str().unwrap(), "--json"],
+    );
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout)
+        .unwrap_or_else(|e| panic!("{e}: {}", common::text(&out.stderr)));
+    let p = &j["p_star"];
+    let (value, error, digits) = (
+        p["value"].as_f64().unwrap(),
+        p["error"].as_f64().unwrap(),
+        p["digits"].as_u64().unwrap(),
+    );
+    let start: Vec<u64> = j["cycle_start"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["digits"].as_u64().unwrap())
+        .collect();
+    eprintln!(
+        "reference P* {value:.15} +- {error:.1e} ({digits} digits), work {} digits, cycle start digits {start:?}",
+        j["work"]["digits"]
+    );
+    assert_eq!(p["converged"], true);
+    assert_eq!(j["work"]["converged"], true);
+    assert!(digits >= 10, "{digits}");
+    for c in j["cycle_start"].as_array().unwrap() {
+        assert_eq!(c["converged"], true, "{c}");
+    }
+    let lc = LoadedConfig::from_file(
+        &config,
+        &["solver.rtol=1e-11".into(), "solver.atol=1e-11".into()],
+    )
+    .unwrap();
+    let model = lc.build_model().unwrap();
+    let sh = shoot(
+        &*model,
+        &lc.settings(&*model),
+        &model.initial_state(),
+        &ShootingOptions::new(1e-11),
+    );
+    eprintln!(
+        "shooting at rtol 1e-11: {} ({:e} relative)",
+        sh.p_star,
+        rel(sh.p_star, value)
+    );
+    assert!(rel(sh.p_star, value) < 1e-8);
+}
+
+/// A sweep over kT: its runs are the single simulations.
+#[test]
+fn sweep_over_the_tendon_stiffness() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = common::repo("examples/formulations/prescribed_mtu.toml");
+    let spec = dir.path().join("spec.toml");
+    let values = [20.0, 35.0, 200.0];
+    std::fs::write(
+        &spec,
+        format!(
+            "base = {:?}\n[[axis]]\nkey = \"model.prescribed_mtu.k_t\"\nvalues = [20.0, 35.0, 200.0]\n",
+            base.to_str().unwrap()
+        ),
+    )
+    .unwrap();
+    let out = dir.path().join("s.h5");
+    let o = common::run(
+        dir.path(),
+        &["sweep", spec.to_str().unwrap(), "-o", out.to_str().unwrap()],
+    );
+    assert!(o.status.success(), "{}", common::text(&o.stderr));
+    let f = hdf5::File::open(&out).unwrap();
+    let p: Vec<f64> = f.dataset("runs/p_star").unwrap().read_raw().unwrap();
+    assert_eq!(p.len(), values.len());
+    for (k, v) in values.iter().enumerate() {
+        let lc =
+            LoadedConfig::from_file(&base, &[format!("model.prescribed_mtu.k_t={v}")]).unwrap();
+        let model = lc.build_model().unwrap();
+        let r = simulate(&*model, &lc.settings(&*model)).unwrap();
+        eprintln!("kT = {v}: sweep P* {} vs simulate {}", p[k], r.p_star());
+        assert_eq!(p[k], r.p_star(), "kT = {v}");
+    }
+    // Stiffer tendon, nearer prescribed_length's 64.081 W/kg: P* is monotone here.
+    assert!(p[0] != p[1] && p[1] != p[2]);
+}
+
+/// Bad tables: exit 2, one line, naming the key.
+#[test]
+fn bad_tables_are_one_line_errors() {
+    for (table, expect) in [
+        ("k_t = 0", "model.prescribed_mtu.k_t"),
+        ("k_t = 1e7", "model.prescribed_mtu.k_t"),
+        ("damping = nan", "model.prescribed_mtu.damping"),
+        ("slack_ratio = -1", "model.prescribed_mtu.slack_ratio"),
+        ("slack_ratio = \"long\"", "model.prescribed_mtu.slack_ratio"),
+        ("kt = 35", "did you mean `k_t`"),
+        ("amplitud = 0.1", "did you mean `amplitude`"),
+        ("amplitude = 1.0", "model.prescribed_mtu.amplitude"),
+        (
+            "shortening_fraction = 0.3",
+            "model.prescribed_mtu.shortening_fraction",
+        ),
+        ("waveform = \"square\"", "model.prescribed_mtu.waveform"),
+        ("phase = 1.5", "model.prescribed_mtu.phase"),
+        ("waveform = \"table\"", "model.prescribed_mtu.file"),
+        ("file = \"x.csv\"", "model.prescribed_mtu.file"),
+    ] {
+        common::formulation::check_table_error("prescribed_mtu", table, expect);
+    }
+}
