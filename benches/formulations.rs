@@ -46,6 +46,7 @@ fn main() {
             "fibre_types",
             "history",
             "prescribed_length",
+            "prescribed_mtu",
         ] {
             cases.push((name, format!("examples/formulations/{name}.toml")));
         }

@@ -1,8 +1,8 @@
 //! The muscle-tendon unit under a prescribed length (formulation "prescribed_mtu"): the
 //! lab's work loop of `prescribed_length` applied to the unit of `series_elastic`, the root
 //! model's fibre in series with a tendon. The drive (waveform, clock, turns) is
-//! [`prescribed_length::Drive`]; the tendon and the fibre's damped equilibrium with it are
-//! [`series_elastic::Tendon`]. Nothing of either is repeated here: this file composes them.
+//! [`Drive`]; the tendon and the fibre's damped equilibrium with it are
+//! [`Tendon`]. Nothing of either is repeated here: this file composes them.
 //!
 //! # Geometry
 //!
