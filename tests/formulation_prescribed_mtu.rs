@@ -444,3 +444,33 @@ fn bad_tables_are_one_line_errors() {
         common::formulation::check_table_error("prescribed_mtu", table, expect);
     }
 }
+
+/// A table is samples in seconds over one period of the configured f: at another f it is
+/// another trajectory, so dP*/df is not defined by it and is NaN (D and u_max are given).
+#[test]
+fn a_table_has_no_frequency_derivative() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("t.csv");
+    let mut csv = String::from("t,lh\n");
+    for j in 0..40 {
+        let t = j as f64 / 40.0;
+        csv.push_str(&format!("{t},{}\n", 1.0 + 0.1 * (2.0 * PI * t).sin()));
+    }
+    std::fs::write(&path, csv).unwrap();
+    let file = format!("file={:?}", path.to_str().unwrap());
+    let lc = load(&sets("prescribed_mtu", &["waveform=table", &file], &[]));
+    let model = lc.build_model().unwrap();
+    assert!(!model.depends_on_frequency());
+    let settings = lc.settings(&*model);
+    let g = gradient(
+        &*model,
+        &settings,
+        &model.initial_state(),
+        &lc.param_sens(&*model),
+    )
+    .unwrap();
+    let names: Vec<&str> = g.params.iter().map(|p| p.name).collect();
+    assert_eq!(names, ["duty", "u_max", "frequency"]);
+    assert!(g.d_p_star[0].is_finite() && g.d_p_star[1].is_finite());
+    assert!(g.d_p_star[2].is_nan());
+}

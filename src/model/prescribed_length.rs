@@ -289,6 +289,15 @@ impl Drive {
         [2.0 * PI * (-s + r * c), 2.0 * PI * (c + r * s)]
     }
 
+    /// Whether the length cycle is defined in the phase q whatever f (sine, sawtooth), so
+    /// that P* is a function of f with the rest fixed and dP*/df is the model's explicit
+    /// dependence on f. A table is samples in seconds over one period of the configured f:
+    /// at another f it is another trajectory (or no longer one period), so dP*/df is not
+    /// defined by it (NaN).
+    pub fn defined_in_phase(&self) -> bool {
+        !matches!(self.waveform, Waveform::Table(_))
+    }
+
     /// Whether the velocity is smooth between the turns (sine, table), so that the
     /// force-velocity curve's breakpoints are root functions; the sawtooth's is piecewise
     /// constant.
@@ -735,9 +744,10 @@ impl Model for PrescribedLength {
         let act = &self.muscle.activation;
         out[0] = (1.0 - y[0] * (1.0 - act.beta)) / act.tau_act;
     }
-    /// The clock runs at w = 2 pi f and v_m = l0 f dlh/dq.
+    /// The clock runs at w = 2 pi f and v_m = l0 f dlh/dq (sine and sawtooth; see
+    /// [`Drive::defined_in_phase`] for the table).
     fn depends_on_frequency(&self) -> bool {
-        true
+        self.drive.defined_in_phase()
     }
     /// Only the clock's rows: the activation does not see f.
     fn d_rhs_d_frequency(&self, y: &[f64], _u: f64, out: &mut [f64]) {

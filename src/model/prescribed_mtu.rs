@@ -458,9 +458,10 @@ impl Model for PrescribedMtu {
         let act = &self.muscle.activation;
         out[0] = (1.0 - y[0] * (1.0 - act.beta)) / act.tau_act;
     }
-    /// The clock runs at w = 2 pi f and v_mtu = l0 f dlh/dq.
+    /// The clock runs at w = 2 pi f and v_mtu = l0 f dlh/dq (sine and sawtooth; see
+    /// [`Drive::defined_in_phase`] for the table).
     fn depends_on_frequency(&self) -> bool {
-        true
+        self.drive.defined_in_phase()
     }
     /// At a fixed state l_mtu does not depend on f and v_mtu is proportional to it.
     fn d_rhs_d_frequency(&self, y: &[f64], _u: f64, out: &mut [f64]) {
