@@ -669,9 +669,11 @@ pub fn continuation<F: Family + ?Sized>(
     let free: Vec<usize> = (0..n).filter(|i| !clock.contains(i)).collect();
     let scales: Vec<f64> = free.iter().map(|&i| model.states()[i].scale).collect();
     let grad = gradient_params(model);
-    // A drive's clock runs at f, a dependence the period map's f-sensitivity does not hold.
+    // A drive's clock runs at f, a dependence the period map's f-sensitivity holds only when
+    // the model gives it (Model::depends_on_frequency).
+    let f_sensitivity = clock.is_empty() || model.depends_on_frequency();
     let derivative = match grad.iter().position(|p| *p == param) {
-        Some(index) if param != FREQUENCY || clock.is_empty() => Derivative::Sensitivity { index },
+        Some(index) if param != FREQUENCY || f_sensitivity => Derivative::Sensitivity { index },
         _ => Derivative::FiniteDifference {
             rel_step: opts.fd_rel_step,
         },
