@@ -239,18 +239,98 @@ pub struct Drive {
     pub frequency: f64,
 }
 
-/// Kinematics at one state, with the derivatives by (c, s).
-struct Kin {
-    lh: f64,
+/// Kinematics at one state, with the derivatives by (c, s). At a fixed state lh does not
+/// depend on f and lh_dot is proportional to it (dlh/dt = f dlh/dq).
+#[derive(Clone, Copy, Debug)]
+pub struct Kin {
+    /// The normalised length lh.
+    pub lh: f64,
     /// dlh/dt (1/s).
-    lh_dot: f64,
-    dlh: [f64; 2],
-    dlh_dot: [f64; 2],
+    pub lh_dot: f64,
+    /// d(lh)/d(c, s).
+    pub dlh: [f64; 2],
+    /// d(lh_dot)/d(c, s) (1/s).
+    pub dlh_dot: [f64; 2],
 }
 
 impl Drive {
+    /// w = 2 pi f, the clock's angular frequency (rad/s).
+    pub fn omega(&self) -> f64 {
+        2.0 * PI * self.frequency
+    }
+
+    /// The clock's start (c, s) = (cos 2 pi phi, sin 2 pi phi): independent of f.
+    pub fn initial_clock(&self) -> [f64; 2] {
+        let p = 2.0 * PI * self.phase;
+        [p.cos(), p.sin()]
+    }
+
+    /// The clock's right-hand side (dc/dt, ds/dt) at (c, s).
+    pub fn clock_rhs(&self, c: f64, s: f64) -> [f64; 2] {
+        let w = self.omega();
+        let rad = w * (1.0 - c * c - s * s);
+        [-w * s + rad * c, w * c + rad * s]
+    }
+
+    /// The clock's Jacobian d(dc/dt, ds/dt)/d(c, s), by rows.
+    pub fn clock_jacobian(&self, c: f64, s: f64) -> [[f64; 2]; 2] {
+        let w = self.omega();
+        let rad = w * (1.0 - c * c - s * s);
+        [
+            [rad - 2.0 * w * c * c, -w - 2.0 * w * c * s],
+            [w - 2.0 * w * c * s, rad - 2.0 * w * s * s],
+        ]
+    }
+
+    /// d(dc/dt, ds/dt)/df at (c, s): the clock's right-hand side is w times a function of
+    /// (c, s), so its derivative by f is that right-hand side over f.
+    pub fn d_clock_rhs_d_frequency(&self, c: f64, s: f64) -> [f64; 2] {
+        let r = 1.0 - c * c - s * s;
+        [2.0 * PI * (-s + r * c), 2.0 * PI * (c + r * s)]
+    }
+
+    /// Whether the length cycle is defined in the phase q whatever f (sine, sawtooth), so
+    /// that P* is a function of f with the rest fixed and dP*/df is the model's explicit
+    /// dependence on f. A table is samples in seconds over one period of the configured f:
+    /// at another f it is another trajectory (or no longer one period), so dP*/df is not
+    /// defined by it (NaN).
+    pub fn defined_in_phase(&self) -> bool {
+        !matches!(self.waveform, Waveform::Table(_))
+    }
+
+    /// Whether the velocity is smooth between the turns (sine, table), so that the
+    /// force-velocity curve's breakpoints are root functions; the sawtooth's is piecewise
+    /// constant.
+    pub fn smooth_velocity(&self) -> bool {
+        !matches!(self.waveform, Waveform::Sawtooth { .. })
+    }
+
+    /// The turn's root function at clock (c, s) with normalised velocity `vh` of the driven
+    /// length: vh itself (sine, table), or for the sawtooth, whose velocity jumps at its
+    /// corners, c - cos pi (1 - sigma), positive while lengthening and zero exactly at them.
+    pub fn turn_root(&self, c: f64, vh: f64) -> f64 {
+        match self.waveform {
+            Waveform::Sawtooth { sigma } => c - (PI * (1.0 - sigma)).cos(),
+            _ => vh,
+        }
+    }
+
+    /// What the turn's root function is, for the outputs.
+    pub fn turn_name(&self, velocity: &str) -> String {
+        match self.waveform {
+            Waveform::Sawtooth { .. } => "sawtooth corner (turn)".into(),
+            _ => format!("{velocity} = 0 (turn)"),
+        }
+    }
+
+    /// The phase q in [0, 1) at clock (c, s).
+    pub fn phase_at(c: f64, s: f64) -> f64 {
+        let q = s.atan2(c) / (2.0 * PI);
+        q - q.floor()
+    }
+
     /// The normalised length lh and its rate (1/s) at phase state (c, s).
-    fn kin(&self, c: f64, s: f64) -> Kin {
+    pub fn kin(&self, c: f64, s: f64) -> Kin {
         let w = 2.0 * PI * self.frequency;
         let (l, x) = (self.mean_length, self.amplitude);
         match &self.waveform {
@@ -295,6 +375,62 @@ impl Drive {
         }
     }
 
+    /// The drive's parameters with their values, as `params` = [L, X, phi, sigma] of a
+    /// formulation's table: L and X for the sine and the sawtooth, sigma for the sawtooth,
+    /// phi always.
+    pub fn parameters(&self, params: &[Param; 4]) -> Vec<(Param, f64)> {
+        let [l, x, phi, sigma] = *params;
+        let mut out = Vec::new();
+        match self.waveform {
+            Waveform::Sine => out.extend([(l, self.mean_length), (x, self.amplitude)]),
+            Waveform::Sawtooth { sigma: v } => {
+                out.extend([(l, self.mean_length), (x, self.amplitude), (sigma, v)])
+            }
+            Waveform::Table(_) => {}
+        }
+        out.push((phi, self.phase));
+        out
+    }
+
+    /// The root model's derived quantities of `muscle` (l0, l_tot, area, F0, mass,
+    /// v_scale), then the drive's frequency and its length range.
+    pub fn derived(&self, muscle: &Muscle) -> Vec<(Quantity, f64)> {
+        let g = &muscle.geometry;
+        let (lo, hi) = self.length_range();
+        let mut out: Vec<(Quantity, f64)> = ROOT_DERIVED[..6]
+            .iter()
+            .copied()
+            .zip([g.l0, g.l_tot, g.area, g.f0, g.mass, g.v_scale])
+            .collect();
+        out.extend([
+            (
+                Quantity {
+                    name: "drive_frequency",
+                    units: "Hz",
+                    long_name: "frequency of the prescribed length, the excitation's f",
+                },
+                self.frequency,
+            ),
+            (
+                Quantity {
+                    name: "lh_min",
+                    units: "1",
+                    long_name: "smallest prescribed lh (table: of its samples)",
+                },
+                lo,
+            ),
+            (
+                Quantity {
+                    name: "lh_max",
+                    units: "1",
+                    long_name: "largest prescribed lh (table: of its samples)",
+                },
+                hi,
+            ),
+        ]);
+        out
+    }
+
     /// The smallest and largest lh over the cycle (for the table: of its samples).
     pub fn length_range(&self) -> (f64, f64) {
         match &self.waveform {
@@ -305,6 +441,24 @@ impl Drive {
             ),
         }
     }
+}
+
+/// The muscle's parameters with their values ([`MUSCLE_PARAMS`]), for a formulation on the
+/// root muscle without its oscillator.
+pub fn muscle_parameters(muscle: &Muscle) -> Vec<(Param, f64)> {
+    let p = &muscle.params;
+    let act = &muscle.activation;
+    let values = [
+        p.l0,
+        p.sigma0,
+        p.rho,
+        p.aspect_ratio,
+        p.strain_rate_max,
+        act.tau_act,
+        act.beta,
+        p.lambda,
+    ];
+    MUSCLE_PARAMS.into_iter().zip(values).collect()
 }
 
 /// The observables: the root model's, with the power as -F_m v_m, then the phase.
@@ -369,6 +523,8 @@ pub struct PrescribedLength {
     lh_breaks: Vec<f64>,
     /// vh = c root functions (not for the sawtooth, whose velocity is piecewise constant).
     vh_breaks: Vec<f64>,
+    /// The sawtooth's corner root, where the velocity and the power jump.
+    jumps: Vec<usize>,
 }
 
 impl PrescribedLength {
@@ -385,7 +541,7 @@ impl PrescribedLength {
             })
             .collect();
         let mut vh_breaks = Vec::new();
-        if !matches!(drive.waveform, Waveform::Sawtooth { .. }) {
+        if drive.smooth_velocity() {
             for c in muscle.curves.force_velocity().breakpoints() {
                 if c != 0.0 {
                     vh_breaks.push(c);
@@ -397,18 +553,21 @@ impl PrescribedLength {
             }
         }
         roots.push(RootSpec {
-            name: match drive.waveform {
-                Waveform::Sawtooth { .. } => "sawtooth corner (turn)".into(),
-                _ => "vh = 0 (turn)".into(),
-            },
+            name: drive.turn_name("vh"),
             turn: true,
         });
+        let jumps = if drive.smooth_velocity() {
+            vec![]
+        } else {
+            vec![roots.len() - 1]
+        };
         PrescribedLength {
             muscle,
             drive,
             roots,
             lh_breaks,
             vh_breaks,
+            jumps,
         }
     }
 
@@ -428,10 +587,6 @@ impl PrescribedLength {
         let l0 = self.muscle.geometry.l0;
         (l0 * k.lh, l0 * k.lh_dot)
     }
-
-    fn omega(&self) -> f64 {
-        2.0 * PI * self.drive.frequency
-    }
 }
 
 impl Model for PrescribedLength {
@@ -439,28 +594,26 @@ impl Model for PrescribedLength {
         &STATES
     }
     fn initial_state(&self) -> Vec<f64> {
-        let p = 2.0 * PI * self.drive.phase;
-        vec![0.0, p.cos(), p.sin()]
+        let [c, s] = self.drive.initial_clock();
+        vec![0.0, c, s]
     }
     fn initial_state_description(&self) -> String {
         "a = 0 and the drive's clock at phase phi (c, s) = (cos 2 pi phi, sin 2 pi phi) at t = 0, the start of an on-phase".into()
     }
     fn rhs(&self, y: &[f64], u: f64, ydot: &mut [f64]) {
-        let w = self.omega();
-        let rad = w * (1.0 - y[1] * y[1] - y[2] * y[2]);
         ydot[0] = self.muscle.activation.rate(y[0], u);
-        ydot[1] = -w * y[2] + rad * y[1];
-        ydot[2] = w * y[1] + rad * y[2];
+        let [dc, ds] = self.drive.clock_rhs(y[1], y[2]);
+        ydot[1] = dc;
+        ydot[2] = ds;
     }
     fn jacobian(&self, y: &[f64], u: f64, jac: &mut DMatrixViewMut<'_, f64>) {
-        let w = self.omega();
-        let (c, s) = (y[1], y[2]);
-        let rad = w * (1.0 - c * c - s * s);
         jac[(0, 0)] = self.muscle.activation.d_rate_da(u);
-        jac[(1, 1)] = rad - 2.0 * w * c * c;
-        jac[(1, 2)] = -w - 2.0 * w * c * s;
-        jac[(2, 1)] = w - 2.0 * w * c * s;
-        jac[(2, 2)] = rad - 2.0 * w * s * s;
+        let j = self.drive.clock_jacobian(y[1], y[2]);
+        for (r, row) in j.iter().enumerate() {
+            for (k, v) in row.iter().enumerate() {
+                jac[(1 + r, 1 + k)] = *v;
+            }
+        }
     }
     fn power(&self, y: &[f64], _u: f64) -> f64 {
         let (l_m, v_m) = self.length_velocity(y[1], y[2]);
@@ -501,10 +654,7 @@ impl Model for PrescribedLength {
             gout[n + i] = vh - c;
         }
         let last = n + self.vh_breaks.len();
-        gout[last] = match self.drive.waveform {
-            Waveform::Sawtooth { sigma } => y[1] - (PI * (1.0 - sigma)).cos(),
-            _ => vh,
-        };
+        gout[last] = self.drive.turn_root(y[1], vh);
     }
     fn observables(&self) -> &[Quantity] {
         &OBSERVABLES
@@ -512,7 +662,6 @@ impl Model for PrescribedLength {
     fn observe(&self, y: &[f64], _u: f64, out: &mut [f64]) {
         let (l_m, v_m) = self.length_velocity(y[1], y[2]);
         let f = self.muscle.force(y[0], l_m, v_m);
-        let q = y[2].atan2(y[1]) / (2.0 * PI);
         let vals = [
             y[0],
             l_m,
@@ -525,7 +674,7 @@ impl Model for PrescribedLength {
             f.lh,
             f.vh,
             f.force / self.muscle.geometry.f0,
-            q - q.floor(),
+            Drive::phase_at(y[1], y[2]),
         ];
         out[..vals.len()].copy_from_slice(&vals);
     }
@@ -540,75 +689,22 @@ impl Model for PrescribedLength {
         NAME
     }
     fn parameters(&self) -> Vec<(Param, f64)> {
-        let p = &self.muscle.params;
-        let act = &self.muscle.activation;
-        let muscle = [
-            p.l0,
-            p.sigma0,
-            p.rho,
-            p.aspect_ratio,
-            p.strain_rate_max,
-            act.tau_act,
-            act.beta,
-            p.lambda,
-        ];
-        let mut out: Vec<(Param, f64)> = MUSCLE_PARAMS.into_iter().zip(muscle).collect();
-        let d = &self.drive;
-        match d.waveform {
-            Waveform::Sine => {
-                out.extend([(MEAN_LENGTH, d.mean_length), (AMPLITUDE, d.amplitude)]);
-            }
-            Waveform::Sawtooth { sigma } => out.extend([
-                (MEAN_LENGTH, d.mean_length),
-                (AMPLITUDE, d.amplitude),
-                (SHORTENING_FRACTION, sigma),
-            ]),
-            Waveform::Table(_) => {}
-        }
-        out.push((PHASE, d.phase));
+        let mut out = muscle_parameters(&self.muscle);
+        out.extend(self.drive.parameters(&PARAMS));
         out
     }
     fn derived(&self) -> Vec<(Quantity, f64)> {
-        let g = &self.muscle.geometry;
-        let (lo, hi) = self.drive.length_range();
-        let mut out: Vec<(Quantity, f64)> = ROOT_DERIVED[..6]
-            .iter()
-            .copied()
-            .zip([g.l0, g.l_tot, g.area, g.f0, g.mass, g.v_scale])
-            .collect();
-        out.extend([
-            (
-                Quantity {
-                    name: "drive_frequency",
-                    units: "Hz",
-                    long_name: "frequency of the prescribed length, the excitation's f",
-                },
-                self.drive.frequency,
-            ),
-            (
-                Quantity {
-                    name: "lh_min",
-                    units: "1",
-                    long_name: "smallest prescribed lh (table: of its samples)",
-                },
-                lo,
-            ),
-            (
-                Quantity {
-                    name: "lh_max",
-                    units: "1",
-                    long_name: "largest prescribed lh (table: of its samples)",
-                },
-                hi,
-            ),
-        ]);
-        out
+        self.drive.derived(&self.muscle)
     }
     fn curves(&self) -> Vec<CurveInfo<'_>> {
         self.muscle.curve_infos()
     }
     fn clock_states(&self) -> &[usize] {
         &[1, 2]
+    }
+    /// The sawtooth's corners: the power -F v_m jumps with the velocity.
+    fn jump_roots(&self) -> &[usize] {
+        &self.jumps
     }
     fn sensitivity_params(&self) -> &[Param] {
         match self.drive.waveform {
@@ -647,5 +743,25 @@ impl Model for PrescribedLength {
         out.fill(0.0);
         let act = &self.muscle.activation;
         out[0] = (1.0 - y[0] * (1.0 - act.beta)) / act.tau_act;
+    }
+    /// The clock runs at w = 2 pi f and v_m = l0 f dlh/dq (sine and sawtooth; see
+    /// [`Drive::defined_in_phase`] for the table).
+    fn depends_on_frequency(&self) -> bool {
+        self.drive.defined_in_phase()
+    }
+    /// Only the clock's rows: the activation does not see f.
+    fn d_rhs_d_frequency(&self, y: &[f64], _u: f64, out: &mut [f64]) {
+        out.fill(0.0);
+        let [dc, ds] = self.drive.d_clock_rhs_d_frequency(y[1], y[2]);
+        out[1] = dc;
+        out[2] = ds;
+    }
+    /// power = -F v_m; at a fixed state lh is fixed and v_m, vh are proportional to f:
+    /// d(power)/df = -(dF/dvh vh v_m + F v_m) / f.
+    fn d_power_d_frequency(&self, y: &[f64], _u: f64) -> f64 {
+        let (l_m, v_m) = self.length_velocity(y[1], y[2]);
+        let f = self.muscle.force(y[0], l_m, v_m);
+        let d_force = self.muscle.geometry.f0 * y[0] * f.fa * f.dfv * f.vh;
+        -(d_force * v_m + f.force * v_m) / self.drive.frequency
     }
 }
