@@ -49,26 +49,31 @@ pub enum Periodic {
 
 impl Settings {
     /// The model's root functions the integrator watches (indices into `model.roots()`):
-    /// the turns always (they are reported, and vh = 0 is the FV joint), the curve
-    /// breakpoints only with `kink_restart` (else the integrator steps through them).
+    /// the turns always (they are reported, and vh = 0 is the FV joint), a root where the
+    /// right-hand side jumps always, the curve breakpoints only with `kink_restart` (else the
+    /// integrator steps through them).
     pub fn watched_roots<M: crate::model::Model + ?Sized>(&self, model: &M) -> Vec<usize> {
         (0..model.roots().len())
-            .filter(|&i| self.kink_restart || model.roots()[i].turn)
+            .filter(|&i| {
+                self.kink_restart || model.roots()[i].turn || model.jump_roots().contains(&i)
+            })
             .collect()
     }
 
     /// Whether a located root is restarted at: `found` holds CVODE's root directions per
-    /// watched function (`watched`, indices into `model.roots()`). A located kink always is;
-    /// a turn only with `turn_restart`.
+    /// watched function (`watched`, indices into `model.roots()`). A located kink always is,
+    /// and so is a root where the right-hand side jumps ([`crate::model::Model::jump_roots`]:
+    /// a sawtooth drive's corners, which are its turns); any other turn only with
+    /// `turn_restart`.
     pub fn restarts_at<M: crate::model::Model + ?Sized>(
         &self,
         model: &M,
         watched: &[usize],
         found: &[i32],
     ) -> bool {
-        found
-            .iter()
-            .zip(watched)
-            .any(|(&dir, &i)| dir != 0 && (self.turn_restart || !model.roots()[i].turn))
+        found.iter().zip(watched).any(|(&dir, &i)| {
+            dir != 0
+                && (self.turn_restart || !model.roots()[i].turn || model.jump_roots().contains(&i))
+        })
     }
 }
