@@ -16,7 +16,7 @@ use crate::model::physio::{
 };
 use crate::model::system::MuscleOscillator;
 use crate::model::Model;
-use crate::sim::excitation::{SquareWave, EXCITATION_PARAMS};
+use crate::sim::excitation::{PulseTrain, SquareWave, EXCITATION_PARAMS, PULSE_PARAMS};
 use crate::sim::Settings;
 use crate::solver::SolverOptions;
 use crate::solver::{Method, Nonlinear};
@@ -36,7 +36,7 @@ pub struct Config {
     pub muscle: MuscleSection,
     /// `[oscillator]`: the oscillator's coefficients.
     pub oscillator: OscillatorSection,
-    /// `[excitation]`: the square wave.
+    /// `[excitation]`: the square wave, and the pulse train inside its on-window.
     pub excitation: ExcitationSection,
     /// `[scaling]`: the geometric scale.
     pub scaling: ScalingSection,
@@ -150,7 +150,8 @@ impl Default for OscillatorSection {
     }
 }
 
-/// `[excitation]`: the square wave u(t).
+/// `[excitation]`: the square wave u(t), optionally a pulse train inside its on-window
+/// ([`crate::sim::excitation`]).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ExcitationSection {
@@ -160,6 +161,13 @@ pub struct ExcitationSection {
     pub duty: f64,
     /// Excitation amplitude, in [0, 1].
     pub u_max: f64,
+    /// Pulse frequency f_p (Hz) of a pulse train in the on-window; with `pulse_width`, or
+    /// neither (the square wave).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pulse_frequency: Option<f64>,
+    /// Pulse width w (s), in (0, 1/f_p]; with `pulse_frequency`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pulse_width: Option<f64>,
 }
 
 impl Default for ExcitationSection {
@@ -168,6 +176,8 @@ impl Default for ExcitationSection {
             frequency: 1.0,
             duty: 0.654824520639661,
             u_max: 1.0,
+            pulse_frequency: None,
+            pulse_width: None,
         }
     }
 }
@@ -405,6 +415,8 @@ pub struct Limits {
     pub samples: u64,
     /// The range of `muscle.tau_act` (s).
     pub tau_act: (f64, f64),
+    /// Most pulses per on-window of a pulse train.
+    pub pulses_per_cycle: u64,
     /// Largest |coordinate| of a curve's control point (normalised quantities).
     pub curve_coordinate: f64,
 }
@@ -416,6 +428,7 @@ pub const LIMITS: Limits = Limits {
     samples_per_cycle: 1_000_000,
     samples: 10_000_000,
     tau_act: (1e-6, 1e6),
+    pulses_per_cycle: 10_000,
     curve_coordinate: 1e3,
 };
 
@@ -569,6 +582,8 @@ macro_rules! param_field {
             e::FREQUENCY => $plain!($c.excitation.frequency),
             e::DUTY => $plain!($c.excitation.duty),
             e::U_MAX => $plain!($c.excitation.u_max),
+            e::PULSE_FREQUENCY => $optional!($c.excitation.pulse_frequency),
+            e::PULSE_WIDTH => $optional!($c.excitation.pulse_width),
             _ => None,
         }
     }};
@@ -788,7 +803,7 @@ impl LoadedConfig {
     }
 
     /// Every scalar parameter this configuration has: the selected formulation's, then the
-    /// excitation's.
+    /// excitation's (the pulse train's when it has one).
     pub fn params(&self) -> Vec<Param> {
         let f = self.formulation();
         let own: Vec<Param> = if f.name() == formulation::ROOT || f.on_root() {
@@ -800,15 +815,22 @@ impl LoadedConfig {
         } else {
             f.params().to_vec()
         };
-        own.into_iter().chain(EXCITATION_PARAMS).collect()
+        let pulses = self.config.excitation.pulse_frequency.is_some()
+            || self.config.excitation.pulse_width.is_some();
+        own.into_iter()
+            .chain(EXCITATION_PARAMS)
+            .chain(PULSE_PARAMS.into_iter().filter(|_| pulses))
+            .collect()
     }
 
-    /// Every parameter of the root model's sections and the excitation, in config order.
+    /// Every parameter of the root model's sections and the excitation (the pulse train's
+    /// included), in config order.
     pub fn declared_params() -> impl Iterator<Item = Param> {
         MUSCLE_PARAMS
             .into_iter()
             .chain(OSCILLATOR_PARAMS)
             .chain(EXCITATION_PARAMS)
+            .chain(PULSE_PARAMS)
     }
 
     /// The value of a declared parameter as used: given, or its default (tau_act from
@@ -1123,7 +1145,92 @@ impl LoadedConfig {
                 ),
             ));
         }
+        self.validate_pulses(t_end)
+    }
+
+    /// The pulse train: both keys or neither, w <= 1/f_p, a bounded number of pulses, and
+    /// every piece of the schedule long enough to tell its edges apart.
+    fn validate_pulses(&self, t_end: f64) -> Result<(), Error> {
+        let e = &self.config.excitation;
+        let (fp, w) = match (e.pulse_frequency, e.pulse_width) {
+            (None, None) => return Ok(()),
+            (Some(fp), Some(w)) => (fp, w),
+            (given, _) => {
+                let (key, other) = if given.is_some() {
+                    ("excitation.pulse_frequency", "excitation.pulse_width")
+                } else {
+                    ("excitation.pulse_width", "excitation.pulse_frequency")
+                };
+                return Err(Error::config(
+                    self.origin(key),
+                    Some(key),
+                    format!(
+                        "{key} is given without {other}: give both (a pulse train in the on-window) or neither (the square wave)"
+                    ),
+                ));
+            }
+        };
+        if w > 1.0 / fp {
+            return Err(self.bad(
+                "excitation.pulse_width",
+                num(w),
+                &format!(
+                    "must be <= 1/excitation.pulse_frequency = {} s (w = 1/f_p: the pulses touch, the square wave)",
+                    num(1.0 / fp)
+                ),
+            ));
+        }
+        let wave = self.wave();
+        let k = wave.pulses_per_cycle();
+        if k > LIMITS.pulses_per_cycle {
+            return Err(self.bad(
+                "excitation.pulse_frequency",
+                num(fp),
+                &format!(
+                    "gives {k} pulses per on-window (D f_p / f); at most {} are allowed (a bound that keeps a run's time sane)",
+                    LIMITS.pulses_per_cycle
+                ),
+            ));
+        }
+        let mut t = 0.0;
+        for piece in wave.pieces(0) {
+            let len = piece.t_end - t;
+            if !(len > 1e3 * f64::EPSILON * t_end.max(1.0)) || !(len >= 1e-9) {
+                let what = if piece.on {
+                    "a pulse"
+                } else {
+                    "a gap between pulses"
+                };
+                return Err(self.bad(
+                    "excitation.pulse_width",
+                    num(w),
+                    &format!(
+                        "with excitation.pulse_frequency = {} and the window D T = {} s, {what} ending at {} s lasts {} s; every pulse and gap must last at least 1e-9 s and be resolvable at t = {} s",
+                        num(fp),
+                        num(wave.duty * wave.period()),
+                        num(piece.t_end),
+                        num(len),
+                        num(t_end)
+                    ),
+                ));
+            }
+            t = piece.t_end;
+        }
         Ok(())
+    }
+
+    /// The excitation `[excitation]` describes (validated: both pulse keys or neither).
+    pub fn wave(&self) -> SquareWave {
+        let e = &self.config.excitation;
+        SquareWave {
+            frequency: e.frequency,
+            duty: e.duty,
+            u_max: e.u_max,
+            pulses: match (e.pulse_frequency, e.pulse_width) {
+                (Some(frequency), Some(width)) => Some(PulseTrain { frequency, width }),
+                _ => None,
+            },
+        }
     }
 
     /// tau_act as given, or Table 1's value for eps0 = 5 or 10.
@@ -1260,11 +1367,7 @@ impl LoadedConfig {
     pub fn settings(&self, model: &dyn Model) -> Settings {
         let c = &self.config;
         let v = &c.solver;
-        let wave = SquareWave {
-            frequency: c.excitation.frequency,
-            duty: c.excitation.duty,
-            u_max: c.excitation.u_max,
-        };
+        let wave = self.wave();
         Settings {
             wave,
             solver: SolverOptions {

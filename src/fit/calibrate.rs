@@ -832,7 +832,7 @@ fn d_ln_p_star(
     theta: &[f64],
     context: &str,
 ) -> Result<Vec<f64>, Error> {
-    let names = gradient_params(model);
+    let names = gradient_params(model, &lc.settings(model).wave);
     let covered = t.params.iter().any(|fp| names.contains(&fp.param));
     let g = if covered {
         Some(gradient(

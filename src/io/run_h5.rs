@@ -40,7 +40,9 @@
 //!                             muscle.aspect_ratio, muscle.strain_rate_max (s-1),
 //!                             muscle.tau_act (s), muscle.beta, scaling.lambda, oscillator.c1,
 //!                             oscillator.c2 (kg N-1), oscillator.c3, oscillator.f_d (Hz),
-//!                             excitation.frequency (Hz), excitation.duty, excitation.u_max
+//!                             excitation.frequency (Hz), excitation.duty, excitation.u_max,
+//!                             with a pulse train excitation.pulse_frequency (Hz) and
+//!                             excitation.pulse_width (s)
 //! /curves/<name>            for name in force_velocity, active_force_length, passive_force_length:
 //!                             point(n)   i64   control point index 0..n-1 (dimension scale)
 //!                             x(point)   f64   control point x (vh or lh), units "1"
@@ -98,7 +100,6 @@ use super::h5::{
 use crate::config::LoadedConfig;
 use crate::error::Error;
 use crate::model::Model;
-use crate::sim::excitation::EXCITATION_PARAMS;
 use crate::sim::{RunResult, Settings, TimeSeries, TurnKind};
 use crate::solver::SolverStats;
 
@@ -187,7 +188,7 @@ fn write_parameters(file: &Group, model: &dyn Model, settings: &Settings) -> H5R
     for (p, v) in model.parameters() {
         param_scalar(&g, &p, v)?;
     }
-    for p in EXCITATION_PARAMS {
+    for p in settings.wave.params() {
         let v = settings.wave.param(&p).expect("an excitation parameter");
         param_scalar(&g, &p, v)?;
     }

@@ -4,8 +4,9 @@
 //! It shares with CVODES only the model's right-hand side. Everything that limits CVODES'
 //! digits is done differently:
 //! - one-step: nothing is carried across an edge or a kink, so a restart costs nothing;
-//! - excitation edges and output times are hit by the step itself (its last step is shortened
-//!   to land on them): the state there is the method's own, never an interpolant;
+//! - excitation edges (every edge of the schedule, pulses included) and output times are hit
+//!   by the step itself (its last step is shortened to land on them): the state there is the
+//!   method's own, never an interpolant;
 //! - a watched root (curve breakpoint or turn) is located by bisection on the size of the step
 //!   that crosses it, each trial a full Runge-Kutta step from the step's start, so the state at
 //!   the root is the method's own too, to a few ulp of t;
@@ -297,24 +298,26 @@ impl<'a, M: Model + ?Sized> Erk<'a, M> {
         let mut h = 1e-4 * self.wave.period();
         let mut c = 0u32;
         loop {
-            let (t_on, t_off, t_next) = self.wave.edges(c);
+            let t_on = self.wave.time(c, 0.0);
             z[self.n] = 0.0;
             self.comp[self.n] = 0.0;
             self.gross = 0.0;
-            let lo = times.partition_point(|&t| t < t_on);
-            let mid = times.partition_point(|&t| t < t_off);
-            let hi = times.partition_point(|&t| t < t_next);
-            h = self.segment(
-                &mut z,
-                (t_on, t_off),
-                self.wave.u_max,
-                h,
-                &times[lo..mid],
-                &mut out,
-            )?;
-            h = self.segment(&mut z, (t_off, t_next), 0.0, h, &times[mid..hi], &mut out)?;
+            let mut t_start = t_on;
+            for piece in self.wave.pieces(c) {
+                let lo = times.partition_point(|&t| t < t_start);
+                let hi = times.partition_point(|&t| t < piece.t_end);
+                h = self.segment(
+                    &mut z,
+                    (t_start, piece.t_end),
+                    piece.u,
+                    h,
+                    &times[lo..hi],
+                    &mut out,
+                )?;
+                t_start = piece.t_end;
+            }
             c += 1;
-            if c >= cycles && t_next > t_last {
+            if c >= cycles && t_start > t_last {
                 break;
             }
         }

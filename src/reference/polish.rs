@@ -111,7 +111,7 @@ pub fn polish(
         return Err(bad("give one (lo, hi) bound per parameter".into()));
     }
     let model0 = base.build_model()?;
-    let all = gradient_params(&*model0);
+    let all = gradient_params(&*model0, &base.settings(&*model0).wave);
     let mut idx = Vec::new();
     for p in params {
         let i = all.iter().position(|q| q == p).ok_or_else(|| {

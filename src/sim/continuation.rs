@@ -382,7 +382,7 @@ impl<F: Family + ?Sized> Engine<'_, F> {
                 let pm = self.pmap(&mb, &y, true)?;
                 let dy: Vec<f64> = (0..y.len()).map(|i| pm.dy_dtheta[(i, index)]).collect();
                 let mut d = f * pm.dw_dtheta[index] / mass;
-                let names = gradient_params(&*mb.model);
+                let names = gradient_params(&*mb.model, &mb.settings.wave);
                 if names[index] == FREQUENCY {
                     d += pm.work / mass;
                 }
@@ -668,7 +668,7 @@ pub fn continuation<F: Family + ?Sized>(
     let clock = model.clock_states();
     let free: Vec<usize> = (0..n).filter(|i| !clock.contains(i)).collect();
     let scales: Vec<f64> = free.iter().map(|&i| model.states()[i].scale).collect();
-    let grad = gradient_params(model);
+    let grad = gradient_params(model, &mb0.settings.wave);
     // A drive's clock runs at f, a dependence the period map's f-sensitivity does not hold.
     let derivative = match grad.iter().position(|p| *p == param) {
         Some(index) if param != FREQUENCY || clock.is_empty() => Derivative::Sensitivity { index },

@@ -1,8 +1,10 @@
 //! The simulation driver: cycles the excitation until the cycle is steady.
 //!
-//! Each cycle is two smooth segments, [nT, nT + DT) with u = u_max and [nT + DT, (n+1)T) with
-//! u = 0. The integrator stops exactly on each edge (a stop time, never stepping across it)
-//! and is restarted there, since the right-hand side jumps. Inside a segment, root finding
+//! Each cycle is the smooth pieces of the excitation's schedule
+//! ([`super::excitation::SquareWave::pieces`]): for the square wave [nT, nT + DT) with
+//! u = u_max and [nT + DT, (n+1)T) with u = 0, for a pulse train each pulse and each gap. The
+//! integrator stops exactly on each edge (a stop time, never stepping across it) and is
+//! restarted there, since the right-hand side jumps. Inside a segment, root finding
 //! locates the curve breakpoints and the turns (v_m = 0); the integrator is restarted at each
 //! located crossing as well, so that no multistep formula is carried across a kink.
 
@@ -237,14 +239,7 @@ pub(crate) fn cycle_from<M: Model + ?Sized>(
     };
 
     let nsamp = settings.samples_per_cycle;
-    let on_phases: Vec<f64> = (0..nsamp)
-        .map(|j| j as f64 / nsamp as f64)
-        .filter(|&p| p < wave.duty)
-        .collect();
-    let off_phases: Vec<f64> = (0..nsamp)
-        .map(|j| j as f64 / nsamp as f64)
-        .filter(|&p| p >= wave.duty)
-        .collect();
+    let phases: Vec<f64> = (0..nsamp).map(|j| j as f64 / nsamp as f64).collect();
 
     let mut cycles: Vec<CycleRecord> = Vec::new();
     let mut whole = settings.whole_run.then(|| TimeSeries::new(quantities));
@@ -260,28 +255,35 @@ pub(crate) fn cycle_from<M: Model + ?Sized>(
     let mut state = y0.clone();
 
     for n in 0..settings.max_cycles {
-        let (t_on, t_off, t_next) = wave.edges(n);
+        let t_on = wave.time(n, 0.0);
         log.turns.clear();
         log.crossings = 0;
         log.length = (f64::INFINITY, f64::NEG_INFINITY);
         log.velocity = (f64::INFINITY, f64::NEG_INFINITY);
         log.series.clear();
-        // The rising edge: u jumps to u_max, the work integral restarts from 0.
-        run.cv.system_mut().u = wave.u_max;
-        if n > 0 {
-            run.cv.reinit(t_on, &state, &[0.0])?;
-            edge_restarts += 1;
+        let times: Vec<f64> = phases.iter().map(|&p| wave.time(n, p)).collect();
+        let mut t_start = t_on;
+        let mut lo = 0;
+        for (i, piece) in wave.pieces(n).iter().enumerate() {
+            run.cv.system_mut().u = piece.u;
+            if i == 0 {
+                // The cycle's start (an on-edge): the work integral restarts from 0.
+                if n > 0 {
+                    run.cv.reinit(t_on, &state, &[0.0])?;
+                    edge_restarts += 1;
+                }
+            } else {
+                // An edge of u inside the cycle: state and work carry on.
+                let y = run.cv.y().to_vec();
+                let q = run.cv.quadrature()?.to_vec();
+                run.cv.reinit(t_start, &y, &q)?;
+                edge_restarts += 1;
+            }
+            let hi = lo + times[lo..].partition_point(|&t| t < piece.t_end);
+            run.segment(&mut log, n, piece.t_end, piece.u, &times[lo..hi])?;
+            lo = hi;
+            t_start = piece.t_end;
         }
-        let times: Vec<f64> = on_phases.iter().map(|&p| wave.time(n, p)).collect();
-        run.segment(&mut log, n, t_off, wave.u_max, &times)?;
-        // The falling edge: u drops to 0.
-        let y_mid = run.cv.y().to_vec();
-        let q_mid = run.cv.quadrature()?.to_vec();
-        run.cv.system_mut().u = 0.0;
-        run.cv.reinit(t_off, &y_mid, &q_mid)?;
-        edge_restarts += 1;
-        let times: Vec<f64> = off_phases.iter().map(|&p| wave.time(n, p)).collect();
-        run.segment(&mut log, n, t_next, 0.0, &times)?;
 
         let work = run.cv.quadrature()?[0];
         let end = run.cv.y().to_vec();

@@ -52,7 +52,7 @@ pub fn gradient<M: Model + ?Sized>(
     let mass = model.muscle_mass();
     let dw = dys.transpose() * &pm.dw_dy0 + &pm.dw_dtheta;
     let mut d: Vec<f64> = dw.iter().map(|v| f * v / mass).collect();
-    let names = gradient_params(model);
+    let names = gradient_params(model, &settings.wave);
     let i_f = names
         .iter()
         .position(|p| *p == FREQUENCY)

@@ -12,13 +12,16 @@
 //! - at a located root t* (curve breakpoint or turn) the right-hand side is continuous (only
 //!   its derivative jumps), so state and sensitivities are continuous: CVodeReInit +
 //!   CVodeSensReInit with the values at t*;
-//! - at the falling edge t_off = D T the right-hand side jumps (u_max -> 0); the state is
-//!   continuous, and so are the sensitivities with respect to y0 and to parameters that do not
-//!   move the edge; for D and f, which move it, s+ = s- + (f- - f+) dt_off/dtheta with
-//!   dt_off/dD = T and dt_off/df = -D/f^2;
+//! - at every edge of u inside the cycle ([`super::excitation::SquareWave::pieces`]: the
+//!   falling edge t_off = D T of the square wave; each pulse's start k/f_p and end k/f_p + w,
+//!   or D T for a pulse the window cuts) the right-hand side jumps; the state is continuous,
+//!   and so are the sensitivities with respect to y0 and to parameters that do not move the
+//!   edge; for a parameter that moves it (D, f, f_p, w), s+ = s- + (f- - f+) dt_edge/dtheta,
+//!   with the schedule's rates (dt_off/dD = T, dt_off/df = -D/f^2, d(k/f_p)/df_p = -k/f_p^2,
+//!   d(k/f_p + w)/dw = 1);
 //! - at the end of the cycle T = 1/f, for f: dz(T)/df = s(T) + z'(T) dT/df, dT/df = -1/f^2.
 
-use super::excitation::{DUTY, FREQUENCY, U_MAX};
+use super::excitation::{EdgeRates, SquareWave, DUTY, FREQUENCY, PULSE_PARAMS, U_MAX};
 use super::settings::Settings;
 use crate::error::Error;
 use crate::ffi::cvode::{Cvode, OdeSystem, StepKind};
@@ -28,13 +31,29 @@ use nalgebra::{DMatrix, DMatrixViewMut, DVector};
 
 /// The excitation's parameters of the P* gradient, after the model's own
 /// ([`Model::sensitivity_params`]): they move the edges, which the period map accounts for.
+/// With a pulse train, f_p and w follow ([`PULSE_PARAMS`]).
 pub const EXCITATION_GRADIENT: [Param; 3] = [DUTY, U_MAX, FREQUENCY];
 
-/// The parameters of the P* gradient of `model`, in order: the model's sensitivity
-/// parameters, then duty D, u_max and the frequency f.
-pub fn gradient_params<M: Model + ?Sized>(model: &M) -> Vec<Param> {
+/// The parameters of the P* gradient of `model` under `wave`, in order: the model's
+/// sensitivity parameters, then duty D, u_max and the frequency f, then with a pulse train
+/// the pulse frequency f_p and width w.
+pub fn gradient_params<M: Model + ?Sized>(model: &M, wave: &SquareWave) -> Vec<Param> {
     let mut v = model.sensitivity_params().to_vec();
     v.extend(EXCITATION_GRADIENT);
+    if wave.pulses.is_some() {
+        v.extend(PULSE_PARAMS);
+    }
+    v
+}
+
+/// The edge rates in the order of the excitation's gradient parameters after u_max (which
+/// moves no edge): D at offset 0, f at 2, f_p at 3, w at 4 from the first excitation index.
+fn edge_terms(r: &EdgeRates, pulses: bool) -> Vec<(usize, f64)> {
+    let mut v = vec![(0, r.duty), (2, r.frequency)];
+    if pulses {
+        v.push((3, r.pulse_frequency));
+        v.push((4, r.pulse_width));
+    }
     v
 }
 
@@ -43,7 +62,7 @@ pub fn gradient_params<M: Model + ?Sized>(model: &M) -> Vec<Param> {
 enum Direct {
     /// d(rhs)/d(theta_k), k into [`Model::sensitivity_params`].
     Param(usize),
-    /// d(rhs)/du, in the on-phase only (d/du_max).
+    /// d(rhs)/du, where u = u_max only (d/du_max).
     OnPhaseU,
 }
 
@@ -51,7 +70,7 @@ enum Direct {
 struct Augmented<'a, M: Model + ?Sized> {
     model: &'a M,
     u: f64,
-    /// Inside the on-phase (u = u_max), for d/du_max.
+    /// Inside a piece with u = u_max, for d/du_max.
     on: bool,
     n: usize,
     watched: Vec<usize>,
@@ -241,8 +260,9 @@ fn new_solver<'a, M: Model + ?Sized>(
     let mut direct: Vec<Vec<Direct>> = Vec::new();
     if let Some(ps) = params {
         direct.extend((0..np).map(|k| vec![Direct::Param(k)]));
-        // D moves the falling edge only; u_max enters through u in the on-phase; f moves the
-        // edges, and the model parameters that follow it enter directly.
+        // D moves the falling edge only; u_max enters through u where u = u_max; f moves the
+        // edges, and the model parameters that follow it enter directly; f_p and w move the
+        // pulse edges only.
         direct.push(vec![]);
         direct.push(vec![Direct::OnPhaseU]);
         direct.push(
@@ -251,6 +271,10 @@ fn new_solver<'a, M: Model + ?Sized>(
                 .map(|&k| Direct::Param(k))
                 .collect(),
         );
+        if settings.wave.pulses.is_some() {
+            direct.push(vec![]);
+            direct.push(vec![]);
+        }
     }
     let direct_len = direct.len();
     let watched = settings.watched_roots(model);
@@ -282,7 +306,8 @@ fn new_solver<'a, M: Model + ?Sized>(
             atol.push(opts.atol.iter().map(|a| a / scales[j]).collect());
         }
         if params.is_some() {
-            // Parameters are O(1) in their units (c1, c2 kg/N, c3, f_d Hz, D, u_max, f Hz).
+            // Parameters are O(1) in their units (c1, c2 kg/N, c3, f_d Hz, D, u_max, f Hz, f_p
+            // Hz; w s is smaller, but dz/dw is then as large as the others).
             for _ in 0..direct_len {
                 s0.push(vec![0.0; n + 1]);
                 atol.push(opts.atol.clone());
@@ -323,52 +348,73 @@ pub fn period_map_with<M: Model + ?Sized>(
 ) -> Result<PeriodMap, Error> {
     let n = model.states().len();
     let wave = settings.wave;
-    let (period, f, duty) = (wave.period(), wave.frequency, wave.duty);
-    let (_, t_off, t_end) = wave.edges(0);
+    let pulses = wave.pulses.is_some();
     let mut z0 = y0.to_vec();
     z0.push(0.0);
     let mut cv = new_solver(model, settings, &z0, params, true, sens_err_con)?;
     let mut restarts = 0u64;
     let mut none = Vec::new();
-    segment(&mut cv, t_off, settings, &[], &mut none, &mut restarts)?;
-    // The falling edge.
-    let z_mid = cv.y().to_vec();
-    let mut s = cv.sens()?;
-    if params.is_some() {
-        let mut f_minus = vec![0.0; n + 1];
-        let mut f_plus = vec![0.0; n + 1];
-        cv.system().eval(&z_mid, wave.u_max, &mut f_minus);
-        cv.system().eval(&z_mid, 0.0, &mut f_plus);
-        let np = model.sensitivity_params().len();
-        let i_d = n + np;
-        let i_f = n + np + 2;
-        for i in 0..=n {
-            let jump = f_minus[i] - f_plus[i];
-            s[i_d][i] += jump * period;
-            s[i_f][i] += jump * (-duty / (f * f));
+    let pieces = wave.pieces(0);
+    let np = model.sensitivity_params().len();
+    // The first excitation parameter's sensitivity (D), then u_max, f, f_p, w.
+    let i_e = n + np;
+    for (i, piece) in pieces.iter().enumerate() {
+        segment(
+            &mut cv,
+            piece.t_end,
+            settings,
+            &[],
+            &mut none,
+            &mut restarts,
+        )?;
+        let Some(next) = pieces.get(i + 1) else {
+            break;
+        };
+        // An edge: u jumps to the next piece's.
+        let z_mid = cv.y().to_vec();
+        let mut s = cv.sens()?;
+        if params.is_some() {
+            let mut f_minus = vec![0.0; n + 1];
+            let mut f_plus = vec![0.0; n + 1];
+            cv.system().eval(&z_mid, piece.u, &mut f_minus);
+            cv.system().eval(&z_mid, next.u, &mut f_plus);
+            for (off, rate) in edge_terms(&piece.rates, pulses) {
+                if rate == 0.0 {
+                    continue;
+                }
+                for k in 0..=n {
+                    s[i_e + off][k] += (f_minus[k] - f_plus[k]) * rate;
+                }
+            }
         }
+        {
+            let sys = cv.system_mut();
+            sys.u = next.u;
+            sys.on = next.on;
+            sys.jac_key = None;
+        }
+        cv.reinit_sens(piece.t_end, &z_mid, &[], &s)?;
     }
-    {
-        let sys = cv.system_mut();
-        sys.u = 0.0;
-        sys.on = false;
-        sys.jac_key = None;
-    }
-    cv.reinit_sens(t_off, &z_mid, &[], &s)?;
-    segment(&mut cv, t_end, settings, &[], &mut none, &mut restarts)?;
     let z_end = cv.y().to_vec();
     let mut s = cv.sens()?;
     if params.is_some() {
+        let last = pieces.last().expect("a cycle has pieces");
         let mut f_end = vec![0.0; n + 1];
-        cv.system().eval(&z_end, 0.0, &mut f_end);
-        for i in 0..=n {
-            s[n + model.sensitivity_params().len() + 2][i] += f_end[i] * (-1.0 / (f * f));
+        cv.system().eval(&z_end, last.u, &mut f_end);
+        // dz(T)/dtheta = s(T) + z'(T) dT/dtheta (T moves with f only).
+        for (off, rate) in edge_terms(&last.rates, pulses) {
+            if rate == 0.0 {
+                continue;
+            }
+            for k in 0..=n {
+                s[i_e + off][k] += f_end[k] * rate;
+            }
         }
     }
     let dy_dy0 = DMatrix::from_fn(n, n, |i, j| s[j][i]);
     let dw_dy0 = DVector::from_fn(n, |j, _| s[j][n]);
     let (dy_dtheta, dw_dtheta) = if params.is_some() {
-        let p = gradient_params(model).len();
+        let p = gradient_params(model, &settings.wave).len();
         (
             DMatrix::from_fn(n, p, |i, k| s[n + k][i]),
             DVector::from_fn(p, |k, _| s[n + k][n]),
@@ -408,38 +454,29 @@ pub fn trajectory<M: Model + ?Sized>(
     let t_last = times.last().copied().unwrap_or(0.0);
     let mut c = 0u32;
     while out.len() < times.len() {
-        let (t_on, t_off, t_next) = wave.edges(c);
-        if c > 0 {
-            let z = cv.y().to_vec();
-            cv.system_mut().u = wave.u_max;
-            cv.system_mut().on = true;
-            cv.system_mut().jac_key = None;
-            cv.reinit(t_on, &z, &[])?;
+        let t_on = wave.time(c, 0.0);
+        let mut t_start = t_on;
+        for (i, piece) in wave.pieces(c).iter().enumerate() {
+            if c > 0 || i > 0 {
+                let z = cv.y().to_vec();
+                let sys = cv.system_mut();
+                sys.u = piece.u;
+                sys.on = piece.on;
+                sys.jac_key = None;
+                cv.reinit(t_start, &z, &[])?;
+            }
+            let lo = times.partition_point(|&t| t < t_start);
+            let hi = times.partition_point(|&t| t < piece.t_end);
+            segment(
+                &mut cv,
+                piece.t_end,
+                settings,
+                &times[lo..hi],
+                &mut out,
+                &mut restarts,
+            )?;
+            t_start = piece.t_end;
         }
-        let lo = times.partition_point(|&t| t < t_on);
-        let mid = times.partition_point(|&t| t < t_off);
-        let hi = times.partition_point(|&t| t < t_next);
-        segment(
-            &mut cv,
-            t_off,
-            settings,
-            &times[lo..mid],
-            &mut out,
-            &mut restarts,
-        )?;
-        let z = cv.y().to_vec();
-        cv.system_mut().u = 0.0;
-        cv.system_mut().on = false;
-        cv.system_mut().jac_key = None;
-        cv.reinit(t_off, &z, &[])?;
-        segment(
-            &mut cv,
-            t_next,
-            settings,
-            &times[mid..hi],
-            &mut out,
-            &mut restarts,
-        )?;
         c += 1;
         if t_on > t_last + period {
             break;
