@@ -289,6 +289,8 @@ fn gradient_matches_central_differences() {
 
 /// (e) `workloop reference` certifies a pulse-train config, and its certified error bound on
 /// the activation holds against the exact solution (from rest, a(0) = 0, over the times).
+/// Measured: P* = 7.391578771232 W/kg +- 5.8e-13 (13 correct digits), every ladder agrees;
+/// the bound on a 8.1e-15 against a true error of 2.8e-15.
 #[test]
 fn reference_certifies_a_pulse_train() {
     let dir = tempfile::tempdir().unwrap();
@@ -552,4 +554,45 @@ fn hdf5_holds_the_pulse_parameters() {
             }
         }
     }
+}
+
+/// (i) The pulse parameters are typed parameters of a config that has a pulse train (and
+/// only then): `--set KEY=VALUE` and the typed setter agree, and the gradient lists them.
+#[test]
+fn pulse_parameters_are_typed() {
+    let square = LoadedConfig::defaults();
+    assert!(!square
+        .params()
+        .iter()
+        .any(|p| p.key.starts_with("excitation.pulse")));
+    let base = [
+        "excitation.pulse_frequency=20",
+        "excitation.pulse_width=0.01",
+    ];
+    let lc = load(&base);
+    let keys: Vec<&str> = lc.params().iter().map(|p| p.key).collect();
+    assert_eq!(
+        keys[keys.len() - 2..],
+        ["excitation.pulse_frequency", "excitation.pulse_width"]
+    );
+    for (p, v) in lc.params().into_iter().rev().take(2).zip([0.015, 30.0]) {
+        let mut sets = base.to_vec();
+        let s = format!("{}={v:?}", p.key);
+        sets.push(&s);
+        let by_text = load(&sets);
+        assert_eq!(by_text.get(&p), Some(v));
+        let typed = lc.with_values(&[(p, v)]).unwrap();
+        assert_eq!(typed.config, by_text.config, "{}", p.key);
+        assert_eq!(
+            lc.settings(&*lc.build_model().unwrap()).wave.param(&p),
+            lc.get(&p)
+        );
+    }
+    // A typed value out of range is refused, naming the key.
+    let p = lc.params().pop().unwrap();
+    let e = lc.with_values(&[(p, 0.06)]).unwrap_err().render();
+    assert!(
+        e.contains("excitation.pulse_width") && e.contains("<= 1/"),
+        "{e}"
+    );
 }
