@@ -5,7 +5,7 @@
 //! X = (y0_i / s_i, p / p_s) (s_i each state's natural scale, p_s = |p_to - p_from|, so that
 //! the whole requested range is 1) the Jacobian is [M - I | dP/dp], with the monodromy M
 //! from the period map's forward sensitivities, and dP/dp either from its parameter
-//! sensitivities (a parameter of [`gradient_params`], the edge terms for D and f included)
+//! sensitivities (a parameter of [`gradient_params`], the edge terms for D, f, f_p and w included)
 //! or from a central difference of P in p ([`Derivative`]).
 //!
 //! - Predictor: X + ds t, t the unit tangent (the null vector of the Jacobian, oriented as the
