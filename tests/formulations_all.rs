@@ -1,6 +1,7 @@
 //! Every shipped formulation through the commands: each example of `examples/formulations/`
-//! is a complete, steady config of the formulation it is named after, listed in the README's
-//! table; the formulation is a sweep axis (a string column) whose runs equal the single
+//! is a complete, steady config of the formulation it is named after (`NAME.toml`, or
+//! `NAME-VARIANT.toml` for a variant such as `prescribed_length-pulses.toml`), listed in the
+//! README's table; the formulation is a sweep axis (a string column) whose runs equal the single
 //! simulations; `table3` and `optimize` run on a formulation's config.
 
 mod common;
@@ -15,7 +16,12 @@ fn examples() -> Vec<(String, std::path::PathBuf)> {
         .unwrap()
         .map(|e| e.unwrap().path())
         .filter(|p| p.extension().is_some_and(|e| e == "toml"))
-        .map(|p| (p.file_stem().unwrap().to_string_lossy().into_owned(), p))
+        .map(|p| {
+            let stem = p.file_stem().unwrap().to_string_lossy().into_owned();
+            // NAME-VARIANT: a variant of formulation NAME's example.
+            let name = stem.split('-').next().unwrap_or(&stem).to_string();
+            (name, p)
+        })
         .collect();
     v.sort();
     v

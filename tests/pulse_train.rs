@@ -82,6 +82,25 @@ fn fused_pulses_are_the_square_wave() {
             "D = {duty}, f_p = {fp}, w = {w}: square wave P* {square:.12}, fused train {fused:.12}"
         );
         assert_eq!(fused.to_bits(), square.to_bits());
+        // Fused, P* is not differentiable in f_p and w: NaN there, the rest as usual.
+        let lc = load(&with);
+        let model = lc.build_model().unwrap();
+        let settings = lc.settings(&*model);
+        let sh = shoot(
+            &*model,
+            &settings,
+            &model.initial_state(),
+            &ShootingOptions::new(1e-10),
+        );
+        let g = gradient(&*model, &settings, &sh.state, &lc.param_sens(&*model)).unwrap();
+        for (p, d) in g.params.iter().zip(&g.d_p_star) {
+            assert_eq!(
+                d.is_nan(),
+                p.key.starts_with("excitation.pulse"),
+                "{}",
+                p.key
+            );
+        }
     }
     let square = p_star(&["excitation.duty=0.5"]);
     let w = format!("excitation.pulse_width={:e}", 0.1 * (1.0 - 1e-6));

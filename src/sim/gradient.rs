@@ -1,6 +1,6 @@
 //! The gradient of P* at a periodic orbit, from the one-period map's sensitivities.
 
-use super::excitation::FREQUENCY;
+use super::excitation::{FREQUENCY, PULSE_PARAMS};
 use super::period_map::{gradient_params, period_map, ParamSens};
 use super::settings::Settings;
 use crate::error::{Error, NumericalError};
@@ -62,6 +62,15 @@ pub fn gradient<M: Model + ?Sized>(
         // The clock runs at the excitation's frequency, a dependence the period map does
         // not differentiate: dP*/df is not available for such a model.
         d[i_f] = f64::NAN;
+    }
+    if settings.wave.pulses.is_some_and(|p| p.fused()) {
+        // w = 1/f_p: the pulses touch and no edge moves with f_p or w, but P* is not
+        // differentiable there (w cannot grow; shrinking it opens gaps): not available.
+        for (k, p) in names.iter().enumerate() {
+            if PULSE_PARAMS.contains(p) {
+                d[k] = f64::NAN;
+            }
+        }
     }
     let p_star = f * pm.work / mass;
     for (k, dk) in d
