@@ -1,6 +1,6 @@
 //! The lab's work loop (formulation "prescribed_length"): the root model's muscle with its
 //! length prescribed instead of set by an oscillator (Josephson 1985; Askew & Marsh 1997),
-//! stimulated by the same square wave.
+//! stimulated by the same excitation (the square wave or a pulse train in its on-window).
 //!
 //! The model gets the excitation u but not the time, so the drive's clock is part of the
 //! state: a phase pair (c, s) that is exactly (cos 2 pi q, sin 2 pi q), q = f t + phi the

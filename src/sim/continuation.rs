@@ -5,7 +5,7 @@
 //! X = (y0_i / s_i, p / p_s) (s_i each state's natural scale, p_s = |p_to - p_from|, so that
 //! the whole requested range is 1) the Jacobian is [M - I | dP/dp], with the monodromy M
 //! from the period map's forward sensitivities, and dP/dp either from its parameter
-//! sensitivities (a parameter of [`gradient_params`], the edge terms for D and f included)
+//! sensitivities (a parameter of [`gradient_params`], the edge terms for D, f, f_p and w included)
 //! or from a central difference of P in p ([`Derivative`]).
 //!
 //! - Predictor: X + ds t, t the unit tangent (the null vector of the Jacobian, oriented as the
@@ -382,7 +382,7 @@ impl<F: Family + ?Sized> Engine<'_, F> {
                 let pm = self.pmap(&mb, &y, true)?;
                 let dy: Vec<f64> = (0..y.len()).map(|i| pm.dy_dtheta[(i, index)]).collect();
                 let mut d = f * pm.dw_dtheta[index] / mass;
-                let names = gradient_params(&*mb.model);
+                let names = gradient_params(&*mb.model, &mb.settings.wave);
                 if names[index] == FREQUENCY {
                     d += pm.work / mass;
                 }
@@ -668,7 +668,7 @@ pub fn continuation<F: Family + ?Sized>(
     let clock = model.clock_states();
     let free: Vec<usize> = (0..n).filter(|i| !clock.contains(i)).collect();
     let scales: Vec<f64> = free.iter().map(|&i| model.states()[i].scale).collect();
-    let grad = gradient_params(model);
+    let grad = gradient_params(model, &mb0.settings.wave);
     // A drive's clock runs at f, a dependence the period map's f-sensitivity holds only when
     // the model gives it (Model::depends_on_frequency).
     let f_sensitivity = clock.is_empty() || model.depends_on_frequency();
