@@ -360,3 +360,60 @@ fn cvodes_adams_confirms_the_certified_p_star_near_1e_12() {
         assert!(d <= allowed, "{sets:?}: {d:e}");
     }
 }
+
+/// A prescribed drive's clock (c, s) against its exact solution (cos 2 pi q, sin 2 pi q),
+/// q = f t + phi, at every truncation of the Runge-Kutta ladders: the run from t = 0 of the
+/// pulse-train example (a sine drive). The clock is integrated to the rounding level at every
+/// rung, so its ladder certifies by the rounding band (`ladder::ROUNDING_BAND`); the bound
+/// must still cover the true error. Measured: the truncations at 3 and 4 rungs certify
+/// nothing (the order-6 ladder's clock is still moving); at 5 rungs c and s are bounded by
+/// 1.3e-12 and 1.0e-12 (true errors 7.3e-15 and 7.7e-15); at 6, by 1.1e-13 and 8.1e-14
+/// (true errors 1.6e-14 and 1.5e-14).
+#[test]
+fn a_prescribed_drives_clock_certificate_is_honest() {
+    let lc = LoadedConfig::from_file(
+        std::path::Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/examples/formulations/prescribed_length-pulses.toml"
+        )),
+        &[],
+    )
+    .unwrap();
+    let model = lc.build_model().unwrap();
+    let s = lc.settings(&*model);
+    let times = times(&s);
+    let phi = 0.2; // the example's model.prescribed_length.phase
+    let f = s.wave.frequency;
+    let r = reference(&*model, &s, &DEFAULT_RTOLS, &times).unwrap();
+    assert!(r.converged, "{:?}", r.warnings);
+    for k in 3..=r.rk8_rungs.len() {
+        let t = assemble(
+            &*model,
+            &s,
+            r.rungs.clone(),
+            r.rk8_rungs[..k].to_vec(),
+            r.rk6_rungs[..k].to_vec(),
+            &times,
+        );
+        let rtol = t.rk8_rungs.last().unwrap().rtol;
+        let series = &r.rk8_rungs[k - 1].series;
+        for (i, name, exact) in [
+            (1, "c", f64::cos as fn(f64) -> f64),
+            (2, "s", f64::sin as fn(f64) -> f64),
+        ] {
+            let true_err = times
+                .iter()
+                .zip(series)
+                .map(|(tk, y)| {
+                    (y[i] - exact(2.0 * std::f64::consts::PI * (f * tk + phi))).abs()
+                })
+                .fold(0.0, f64::max);
+            check(
+                &format!("clock rtol {rtol:e}: series {name}"),
+                &t.series_summary[i],
+                true_err,
+                rtol,
+            );
+        }
+    }
+}

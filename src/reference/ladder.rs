@@ -15,7 +15,9 @@
 //!   magnitude is the rounding level, for P* and W 1e-14 of the gross work where a
 //!   Runge-Kutta ladder measures it, since W is a difference of positive and negative works);
 //! - the ladder has converged when that estimate is at most half the largest earlier
-//!   difference (or at the rounding floor). When it has not, the number is flagged and a
+//!   difference (or at the rounding floor), or when every difference is within
+//!   [`ROUNDING_BAND`] floors: the number is at the rounding level from the loosest rung on,
+//!   and its error is the largest difference. When it has not, the number is flagged and a
 //!   warning printed, rather than a digit count the ladder cannot back;
 //! - correct digits = floor(-log10(error / magnitude)).
 //!
@@ -49,6 +51,10 @@ pub const ERK_RTOLS: [f64; 6] = [1e-10, 1e-11, 1e-12, 1e-13, 1e-14, 1e-15];
 
 /// Relative rounding floor of an estimate.
 pub const FLOOR: f64 = 1e-14;
+
+/// A ladder whose every difference is within this many rounding floors is at the rounding
+/// level throughout: its differences are noise and cannot shrink (see [`estimate_with_floor`]).
+pub const ROUNDING_BAND: f64 = 10.0;
 
 /// A value with its estimated error.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
@@ -90,7 +96,13 @@ pub fn estimate_with_floor(values: &[f64], magnitude: f64, floor: f64) -> Estima
     let prev = d[d.len() - 2];
     let error = last.max(prev / 5.0).max(floor);
     let earlier = d[..d.len() - 1].iter().copied().fold(0.0, f64::max);
-    let converged = error <= floor || error <= 0.5 * earlier;
+    // A quantity at the rounding level from the loosest rung on (a prescribed drive's clock,
+    // which every rung integrates to rounding): its differences are noise about the floor,
+    // which cannot shrink. Converged, with the largest difference as its error.
+    let largest = earlier.max(last);
+    let at_rounding = largest <= ROUNDING_BAND * floor;
+    let error = if at_rounding { error.max(largest) } else { error };
+    let converged = at_rounding || error <= floor || error <= 0.5 * earlier;
     let digits = digits(error, magnitude);
     Estimate {
         value,
