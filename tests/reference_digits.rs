@@ -404,9 +404,7 @@ fn a_prescribed_drives_clock_certificate_is_honest() {
             let true_err = times
                 .iter()
                 .zip(series)
-                .map(|(tk, y)| {
-                    (y[i] - exact(2.0 * std::f64::consts::PI * (f * tk + phi))).abs()
-                })
+                .map(|(tk, y)| (y[i] - exact(2.0 * std::f64::consts::PI * (f * tk + phi))).abs())
                 .fold(0.0, f64::max);
             check(
                 &format!("clock rtol {rtol:e}: series {name}"),

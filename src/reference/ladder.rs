@@ -101,7 +101,11 @@ pub fn estimate_with_floor(values: &[f64], magnitude: f64, floor: f64) -> Estima
     // which cannot shrink. Converged, with the largest difference as its error.
     let largest = earlier.max(last);
     let at_rounding = largest <= ROUNDING_BAND * floor;
-    let error = if at_rounding { error.max(largest) } else { error };
+    let error = if at_rounding {
+        error.max(largest)
+    } else {
+        error
+    };
     let converged = at_rounding || error <= floor || error <= 0.5 * earlier;
     let digits = digits(error, magnitude);
     Estimate {
