@@ -474,3 +474,65 @@ fn a_table_has_no_frequency_derivative() {
     assert!(g.d_p_star[0].is_finite() && g.d_p_star[1].is_finite());
     assert!(g.d_p_star[2].is_nan());
 }
+
+/// The replay check for the muscle-tendon unit: `series_elastic`'s steady cycle on
+/// the oscillator (rtol = atol = 1e-12), its MTU length sampled at N points per cycle and
+/// replayed through `prescribed_mtu` with `waveform = "table"` (the table's lh is
+/// (l_mtu - l_s)/l0, the same tendon and muscle), gives the oscillator model's force and
+/// P*: the two share one muscle-tendon unit. P* and the force at the samples are asserted to
+/// 1e-8 (relative, and of F0; as for the root model's replay in
+/// `formulation_prescribed_length.rs`). Measured: N = 16,000: P* 2.5e-10 relative, force
+/// 5.6e-10 F0; N = 32,000: 1.8e-10 and 5.3e-10 (the tendon smooths the force, which the
+/// root model's replay gets only to 1e-8 F0).
+#[test]
+fn replayed_series_elastic_cycle_gives_its_force_and_power() {
+    let tight = [
+        "solver.rtol=1e-12",
+        "solver.atol=1e-12",
+        "solver.steady_tol=1e-10",
+    ];
+    let tendon = ["slack_ratio=1.0", "k_t=35.0", "damping=0.1"];
+    for n in [16000u32, 32000] {
+        let samples = format!("output.samples_per_cycle={n}");
+        let mut osc_extra: Vec<&str> = tight.to_vec();
+        osc_extra.push(&samples);
+        let osc = load(&sets("series_elastic", &tendon, &osc_extra));
+        let om = osc.build_model().unwrap();
+        let or = simulate(&*om, &osc.settings(&*om)).unwrap();
+        assert!(or.steady);
+        let ts = &or.steady_series;
+        let t0 = or.last().t_start;
+        let l0 = osc.config.muscle.l0;
+        let l_s = 1.0 * l0;
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("cycle.csv");
+        let mut csv = String::from("t,lh\n");
+        for (t, l) in ts.t.iter().zip(ts.column("l_mtu").unwrap()) {
+            csv.push_str(&format!("{:.17e},{:.17e}\n", t - t0, (l - l_s) / l0));
+        }
+        std::fs::write(&path, csv).unwrap();
+
+        let file = format!("file={:?}", path.to_str().unwrap());
+        let mut drive: Vec<&str> = tendon.to_vec();
+        drive.extend(["waveform=table", &file]);
+        let mtu = load(&sets("prescribed_mtu", &drive, &osc_extra));
+        let mm = mtu.build_model().unwrap();
+        let mr = simulate(&*mm, &mtu.settings(&*mm)).unwrap();
+        assert!(mr.steady);
+        let d_p = rel(mr.p_star(), or.p_star());
+        let a = ts.column("F_norm").unwrap();
+        let b = mr.steady_series.column("F_norm").unwrap();
+        let d_f = a
+            .iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max);
+        eprintln!(
+            "replay N = {n}: P* {} vs series_elastic {} ({d_p:.1e} relative), max |dF/F0| {d_f:.1e}",
+            mr.p_star(),
+            or.p_star()
+        );
+        assert!(d_p < 1e-8, "N = {n}: {d_p:e}");
+        assert!(d_f < 1e-8, "N = {n}: {d_f:e}");
+    }
+}
