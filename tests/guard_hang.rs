@@ -14,6 +14,10 @@ use workloop::io::guard::{check, enable_with, Kind};
 
 #[test]
 fn a_file_that_makes_hdf5_loop_is_an_error_after_the_limit() {
+    // The in-process reader's error on a damaged file the library refuses, before the guard
+    // is on.
+    let damaged = common::repo("tests/data/damaged_reference.h5");
+    let in_process = workloop::io::reference_h5::read_reference(&damaged).unwrap_err();
     enable_with(PathBuf::from(BIN), Duration::from_secs(2));
     let hanging = common::repo("tests/data/hanging_reference.h5");
     let started = Instant::now();
@@ -31,8 +35,9 @@ fn a_file_that_makes_hdf5_loop_is_an_error_after_the_limit() {
         took >= Duration::from_secs(2) && took < Duration::from_secs(20),
         "{took:?}"
     );
-    // A damaged file the library refuses with an error of its own is left to the reader:
-    // the child failed normally, so the guard passes it on.
-    let damaged = common::repo("tests/data/damaged_reference.h5");
-    assert!(check(&damaged, Kind::Reference, &[]).is_ok());
+    // A damaged file the library refuses with an error of its own: the child's reader failed
+    // with an input error, and the guard returns that error (the same line as the reader
+    // here), so this process never opens the file (tests/guard_verdict.rs).
+    let e = check(&damaged, Kind::Reference, &[]).unwrap_err();
+    assert_eq!(e.render(), in_process.render());
 }

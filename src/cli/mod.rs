@@ -188,10 +188,15 @@ pub fn main() -> ExitCode {
     run(args)
 }
 
-/// The child of [`crate::io::guard::check`]: reads the file as its kind, exit 0 when it
-/// reads, 2 when it fails normally (a crash or a hang is the parent's to report).
+/// The child of [`crate::io::guard::check`]: reads the file as its kind, exactly as the
+/// parent's reader would, and reports how that went ([`crate::io::guard::probe_report`]):
+/// exit 0 when it reads; 2 with the error's message and source chain on standard output
+/// when the reader refuses the file with an input error (the parent returns that error and
+/// never opens the file); 3 for any other error (the parent reads the file itself). A crash
+/// or a hang is the parent's to report.
 fn probe(args: &[OsString]) -> ExitCode {
-    use crate::io::guard::Kind;
+    use crate::io::guard::{probe_report, Kind, PROBE_USAGE};
+    use std::io::Write;
     crate::io::guard::disable();
     let (Some(kind), Some(path)) = (
         args.first()
@@ -199,7 +204,7 @@ fn probe(args: &[OsString]) -> ExitCode {
             .and_then(Kind::from_name),
         args.get(1),
     ) else {
-        return ExitCode::from(2);
+        return ExitCode::from(PROBE_USAGE);
     };
     let path = std::path::Path::new(path);
     let wanted: Vec<String> = args[2..]
@@ -207,16 +212,22 @@ fn probe(args: &[OsString]) -> ExitCode {
         .map(|a| a.to_string_lossy().into_owned())
         .collect();
     let read = match kind {
-        Kind::Reference => {
-            crate::io::reference_h5::read_reference(path).and_then(|s| s.check(path))
-        }
+        Kind::Reference => crate::io::reference_h5::read_reference(path).map(drop),
         Kind::Sweep => crate::io::sweep_h5::read_sweep(path, true).map(drop),
+        Kind::SweepHead => crate::io::sweep_h5::read_sweep(path, false).map(drop),
         Kind::Other => crate::io::reference_h5::read_other_h5(path, &wanted).map(drop),
     };
-    match read {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(_) => ExitCode::from(2),
+    let (code, report) = probe_report(path, read);
+    let mut out = std::io::stdout().lock();
+    if out
+        .write_all(report.as_bytes())
+        .and_then(|()| out.flush())
+        .is_err()
+    {
+        // The parent cannot learn the message: let it read the file itself.
+        return ExitCode::from(crate::io::guard::PROBE_OTHER_ERROR);
     }
+    ExitCode::from(code)
 }
 
 /// Runs the command line `args` (the first is the program name) in this process: prints

@@ -1,11 +1,23 @@
 //! Reading untrusted HDF5 files in a child process first. HDF5 is not robust against a file
 //! whose structure is damaged: fuzzing found segmentation faults and endless loops inside
-//! Debian's libhdf5 1.10.8 (the global heap, object headers), and an endless loop in the
-//! global heap of the HDF5 2.2.0 linked now, which no check in this process can catch. So before a file is read here, the `workloop` binary reads it once in a child
-//! process (`workloop __probe-h5 KIND FILE`); a child killed by a signal, or still reading
-//! after [`PROBE_SECONDS`], makes the file an input error (one line, exit 2) and this
-//! process never touches it. A child that fails normally leaves the error to the reader
-//! here, which fails the same way.
+//! Debian's libhdf5 1.10.8 (the global heap, object headers), an endless loop in the global
+//! heap of the HDF5 2.2.0 linked now, and a leak in HDF5 2.2.0 when opening a file with a
+//! damaged object header fails (`H5O__add_cont_msg`), none of which a check in this process
+//! can catch. So before a file is read here, the `workloop` binary reads it once in a child
+//! process (`workloop __probe-h5 KIND FILE`), exactly as the reader here would, and the
+//! child's verdict decides:
+//! - the child read the file (exit [`PROBE_READ`]): the reader here reads it;
+//! - the child was killed by a signal, or is still reading after [`PROBE_SECONDS`]: the file
+//!   is an input error (one line, exit 2), and this process never opens it;
+//! - the child's reader refused the file with an input error (exit [`PROBE_INPUT_ERROR`],
+//!   the error's message and its source chain on the child's standard output, one line
+//!   each): this process returns that same error ([`Error::Input`] for the same path, the
+//!   same text, so the same exit status 2) and never opens the file. So HDF5's error paths
+//!   on a damaged file (where the 2.2.0 leak is) run only in the child;
+//! - anything else (the child's reader failed with another kind of error, exit
+//!   [`PROBE_OTHER_ERROR`]; the child panicked, could not start, or sent no message): the
+//!   reader here reads the file itself, as without the guard, and fails or succeeds in its
+//!   own way (a defect of this crate shows up here as it would unguarded).
 //!
 //! Only the binary's own process probes (see [`enable`]): a library user reading files
 //! in-process (the tests calling [`crate::cli::run`]) reads directly. A library user that
@@ -15,6 +27,7 @@
 //! that).
 
 use crate::error::Error;
+use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -23,6 +36,21 @@ use std::time::{Duration, Instant};
 
 /// How long a child may read one file (s): a damaged file can make libhdf5 loop forever.
 pub const PROBE_SECONDS: u64 = 60;
+
+/// The probe's exit status when its reader read the file.
+pub const PROBE_READ: u8 = 0;
+
+/// The probe's exit status when its reader refused the file with an input error
+/// ([`Error::Input`] for the probed path); its standard output then holds the error's
+/// message and, when it has one, its rendered source chain, one line each ([`probe_report`]).
+pub const PROBE_INPUT_ERROR: u8 = 2;
+
+/// The probe's exit status when its reader failed with another kind of error: the reader in
+/// the parent reads the file itself.
+pub const PROBE_OTHER_ERROR: u8 = 3;
+
+/// The probe's exit status for a command line it does not understand.
+pub const PROBE_USAGE: u8 = 64;
 
 static ENABLED: AtomicBool = AtomicBool::new(false);
 
@@ -53,8 +81,11 @@ pub fn disable() {
 pub enum Kind {
     /// A reference file ([`super::reference_h5::read_reference`]).
     Reference,
-    /// A sweep or shard file, with its rows ([`super::sweep_h5::read_sweep`]).
+    /// A sweep or shard file, with its rows ([`super::sweep_h5::read_sweep`] with `rows`).
     Sweep,
+    /// A sweep or shard file, its identity only ([`super::sweep_h5::read_sweep`] without
+    /// `rows`).
+    SweepHead,
     /// Another integrator's HDF5 output ([`super::reference_h5::read_other_h5`]).
     Other,
 }
@@ -65,20 +96,72 @@ impl Kind {
         match self {
             Kind::Reference => "reference",
             Kind::Sweep => "sweep",
+            Kind::SweepHead => "sweep-head",
             Kind::Other => "other",
         }
     }
 
     /// The kind named `name`.
     pub fn from_name(name: &str) -> Option<Kind> {
-        [Kind::Reference, Kind::Sweep, Kind::Other]
+        [Kind::Reference, Kind::Sweep, Kind::SweepHead, Kind::Other]
             .into_iter()
             .find(|k| k.name() == name)
     }
 }
 
-/// Reads `path` as `kind` in a child process first (when enabled); an error when the child
-/// crashed or hung. `extra` are the reader's further arguments (the states wanted).
+/// The probe child's report of its reader's result on `path`: its exit status, and what it
+/// prints on its standard output. An [`Error::Input`] for `path` itself becomes
+/// [`PROBE_INPUT_ERROR`] and its message and source chain (each on one line, as
+/// [`Error::render`] joins them); any other error is [`PROBE_OTHER_ERROR`], with nothing to
+/// print.
+pub fn probe_report(path: &Path, read: Result<(), Error>) -> (u8, String) {
+    match read {
+        Ok(()) => (PROBE_READ, String::new()),
+        Err(Error::Input {
+            path: p,
+            message,
+            source,
+        }) if p == path => {
+            let mut out = message.replace('\n', " ");
+            out.push('\n');
+            if let Some(source) = source {
+                let mut chain = source.to_string();
+                let mut next = source.source();
+                while let Some(s) = next {
+                    chain.push_str(": ");
+                    chain.push_str(&s.to_string());
+                    next = s.source();
+                }
+                out.push_str(&chain.replace('\n', " "));
+                out.push('\n');
+            }
+            (PROBE_INPUT_ERROR, out)
+        }
+        Err(_) => (PROBE_OTHER_ERROR, String::new()),
+    }
+}
+
+/// The input error a probe child reported on its standard output ([`probe_report`]): its
+/// message and, if given, its source chain; None when the output is not such a report.
+fn reported_error(path: &Path, stdout: &[u8]) -> Option<Error> {
+    let text = std::str::from_utf8(stdout).ok()?.strip_suffix('\n')?;
+    let mut lines = text.split('\n');
+    let message = lines.next()?.to_string();
+    let source = lines.next().map(str::to_string);
+    if lines.next().is_some() {
+        return None;
+    }
+    Some(match source {
+        Some(source) => Error::input_from(path, message, source),
+        None => Error::input(path, message),
+    })
+}
+
+/// Reads `path` as `kind` in a child process first (when enabled). An error when the child
+/// crashed or hung, and the child's own error when its reader refused the file with an
+/// input error (the file is then never opened here); Ok when the child read it, or failed
+/// in another way (the reader here then reads the file itself). `extra` are the reader's
+/// further arguments (the states wanted).
 pub fn check(path: &Path, kind: Kind, extra: &[String]) -> Result<(), Error> {
     if !ENABLED.load(Ordering::SeqCst) {
         return Ok(());
@@ -96,18 +179,31 @@ pub fn check(path: &Path, kind: Kind, extra: &[String]) -> Result<(), Error> {
         .arg(path)
         .args(extra)
         .stdin(Stdio::null())
-        .stdout(Stdio::null())
+        .stdout(Stdio::piped())
         .stderr(Stdio::null())
         .spawn()
     {
         Ok(c) => c,
         Err(_) => return Ok(()),
     };
+    // Read the child's report while it runs (a full pipe must not stop it); it ends when
+    // the child exits or is killed.
+    let reader = child.stdout.take().map(|mut out| {
+        std::thread::spawn(move || {
+            let mut buf = Vec::new();
+            let _ = out.read_to_end(&mut buf);
+            buf
+        })
+    });
+    let report = |reader: Option<std::thread::JoinHandle<Vec<u8>>>| {
+        reader.and_then(|r| r.join().ok()).unwrap_or_default()
+    };
     let started = Instant::now();
     loop {
         match child.try_wait() {
             Ok(Some(status)) => {
                 use std::os::unix::process::ExitStatusExt;
+                let stdout = report(reader);
                 if let Some(sig) = status.signal() {
                     return Err(Error::input(
                         path,
@@ -116,11 +212,17 @@ pub fn check(path: &Path, kind: Kind, extra: &[String]) -> Result<(), Error> {
                         ),
                     ));
                 }
+                if status.code() == Some(i32::from(PROBE_INPUT_ERROR)) {
+                    if let Some(e) = reported_error(path, &stdout) {
+                        return Err(e);
+                    }
+                }
                 return Ok(());
             }
             Ok(None) if started.elapsed() > limit => {
                 let _ = child.kill();
                 let _ = child.wait();
+                drop(report(reader));
                 return Err(Error::input(
                     path,
                     format!(
@@ -130,7 +232,12 @@ pub fn check(path: &Path, kind: Kind, extra: &[String]) -> Result<(), Error> {
                 ));
             }
             Ok(None) => std::thread::sleep(Duration::from_millis(5)),
-            Err(_) => return Ok(()),
+            Err(_) => {
+                let _ = child.kill();
+                let _ = child.wait();
+                drop(report(reader));
+                return Ok(());
+            }
         }
     }
 }

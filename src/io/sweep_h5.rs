@@ -588,7 +588,12 @@ fn read_attr_i64(loc: &hdf5::Location, name: &str) -> H5Result<i64> {
 /// Reads a sweep file's identity (and its rows when `rows`); an error says the file is not
 /// a workloop sweep file.
 pub fn read_sweep(path: &Path, rows: bool) -> Result<SweepFile, Error> {
-    super::guard::check(path, super::guard::Kind::Sweep, &[])?;
+    let kind = if rows {
+        super::guard::Kind::Sweep
+    } else {
+        super::guard::Kind::SweepHead
+    };
+    super::guard::check(path, kind, &[])?;
     let bad = |m: String| Error::input(path, m);
     let file = File::open(path).map_err(|e| bad(format!("cannot open as HDF5: {e}")))?;
     let head = (|| -> H5Result<SweepFile> {
