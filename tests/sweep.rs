@@ -411,6 +411,68 @@ fn a_torn_journal_line_is_dropped_on_resume() {
     assert!(text(&out.stderr).contains("journal line 2 is damaged"));
 }
 
+#[test]
+fn a_journal_row_of_the_wrong_size_is_a_damaged_line_not_a_panic() {
+    // The journal fuzz target's class: a row that is valid JSON but not of a row's sizes
+    // (7 floats where the writer indexes 8, a series in a sweep without them) made
+    // `--resume` panic indexing it when it wrote the file. Such a row is a damaged line
+    // now: dropped as the last line (the run is done again), refused with anything after it.
+    let d = tempfile::tempdir().unwrap();
+    let s = spec(
+        d.path(),
+        "s.toml",
+        "set = [\"solver.rtol=1e-8\", \"solver.steady_tol=1e-6\"]\n[[axis]]\nkey = \"excitation.u_max\"\nvalues = [0.2, 0.4]\n",
+    );
+    let s = s.to_str().unwrap();
+    assert_eq!(
+        run(d.path(), &["sweep", s, "-o", "full.h5", "-q"])
+            .status
+            .code(),
+        Some(0)
+    );
+    let hash = py(&format!(
+        "import h5py\nprint(h5py.File({:?}, 'r').attrs['spec_hash'])",
+        d.path().join("full.h5").display().to_string()
+    ));
+    let header = format!(
+        r#"{{"workloop_sweep_journal":1,"spec_hash":"{}","runs":2,"shard_index":0,"shard_count":1,"save_series":false}}"#,
+        hash.trim()
+    );
+    let ints = vec!["0"; 15].join(",");
+    let short =
+        format!(r#"{{"run":1,"status":"ok","error":"","floats":[0,0,0,0,0,0,0],"ints":[{ints}]}}"#);
+    let with_series = format!(
+        r#"{{"run":1,"status":"ok","error":"","floats":[0,0,0,0,0,0,0,0],"ints":[{ints}],"series":{{"t":[0],"u":[0],"cycle":[0],"columns":[[0]]}}}}"#
+    );
+    for (name, row) in [("a", &short), ("b", &with_series)] {
+        // The last line: dropped, and the sweep finishes as a fresh one.
+        let out_name = format!("{name}.h5");
+        std::fs::write(
+            d.path().join(format!("{out_name}.journal")),
+            format!("{header}\n{row}\n"),
+        )
+        .unwrap();
+        let out = run(d.path(), &["sweep", s, "-o", &out_name, "--resume", "-q"]);
+        assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+        h5diff(&d.path().join("full.h5"), &d.path().join(&out_name));
+        // With a line after it: one line naming the journal and the damaged line, exit 2.
+        let out_name = format!("{name}-more.h5");
+        std::fs::write(
+            d.path().join(format!("{out_name}.journal")),
+            format!("{header}\n{row}\n{row}\n"),
+        )
+        .unwrap();
+        let out = run(d.path(), &["sweep", s, "-o", &out_name, "--resume", "-q"]);
+        assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
+        let e = text(&out.stderr);
+        assert_eq!(e.lines().count(), 1, "{e}");
+        assert!(
+            e.contains("journal line 2 is damaged") && e.contains(&format!("{out_name}.journal")),
+            "{e}"
+        );
+    }
+}
+
 fn shards(dir: &Path, spec: &Path, k: u64) -> Vec<PathBuf> {
     (0..k)
         .map(|i| {

@@ -8,7 +8,7 @@
 //! crash in the middle of a write) is dropped on reading and cut off before appending.
 
 use crate::error::Error;
-use crate::sweep::row::Row;
+use crate::sweep::row::{Row, INT_COLUMNS, N_FLOATS};
 use serde::{Deserialize, Serialize};
 use std::fs::{File, OpenOptions};
 use std::io::{BufRead, BufReader, Write};
@@ -71,6 +71,47 @@ fn write_err(path: &Path, what: &str, e: std::io::Error) -> Error {
     Error::output_write(output_of(path), format!("{what} {}", path.display()), e)
 }
 
+/// Whether `row` has the sizes every row of the sweep `header` has: [`N_FLOATS`] floats, one
+/// int per [`INT_COLUMNS`], a series only when the sweep saves them, and then its times,
+/// excitation, cycle indices and every column equally long, with `columns` columns (the
+/// rows before it) when given. The text says what is wrong.
+fn row_sizes(row: &Row, header: &Header, columns: Option<usize>) -> Result<(), String> {
+    if row.floats.len() != N_FLOATS || row.ints.len() != INT_COLUMNS.len() {
+        return Err(format!(
+            "run {}: {} floats and {} ints; a row has {N_FLOATS} and {}",
+            row.run,
+            row.floats.len(),
+            row.ints.len(),
+            INT_COLUMNS.len()
+        ));
+    }
+    let Some(s) = &row.series else { return Ok(()) };
+    if !header.save_series {
+        return Err(format!(
+            "run {}: a series in a journal of a sweep without them (save_series false)",
+            row.run
+        ));
+    }
+    let n = s.t.len();
+    if s.u.len() != n || s.cycle.len() != n || s.columns.iter().any(|c| c.len() != n) {
+        return Err(format!(
+            "run {}: series of unequal lengths ({n} times, {} excitation values, {} cycle indices, columns of {:?})",
+            row.run,
+            s.u.len(),
+            s.cycle.len(),
+            s.columns.iter().map(Vec::len).collect::<Vec<_>>()
+        ));
+    }
+    match columns {
+        Some(c) if c != s.columns.len() => Err(format!(
+            "run {}: {} series columns; the rows before it have {c}",
+            row.run,
+            s.columns.len()
+        )),
+        _ => Ok(()),
+    }
+}
+
 fn read_err(path: &Path, message: String) -> Error {
     Error::input(path, message)
 }
@@ -111,7 +152,9 @@ impl Journal {
     }
 
     /// Reads a journal: its header and rows (a torn last line dropped), and opens it for
-    /// appending after the last complete line.
+    /// appending after the last complete line. A row is damaged, like a line that is not a
+    /// row, when its sizes are not the ones the sweep writer indexes ([`row_sizes`]): dropped
+    /// as the last line, an error with anything after it.
     pub fn open(path: &Path) -> Result<(Journal, Header, Vec<Row>), Error> {
         let f = File::open(path).map_err(|e| read_io_err(path, "cannot read the journal", e))?;
         let mut reader = BufReader::new(f);
@@ -121,6 +164,8 @@ impl Journal {
         let mut line = String::new();
         let mut lineno = 0;
         let mut damaged: Option<Error> = None;
+        // The number of series columns of the rows read so far (every row has the same).
+        let mut series_columns: Option<usize> = None;
         loop {
             line.clear();
             let n = reader
@@ -145,8 +190,20 @@ impl Journal {
                     )
                 })?);
             } else {
-                match serde_json::from_str::<Row>(&line) {
-                    Ok(row) => rows.push(row),
+                let checked = serde_json::from_str::<Row>(&line)
+                    .map_err(|e| e.to_string())
+                    .and_then(|row| {
+                        let h = header.as_ref().expect("the header is read first");
+                        row_sizes(&row, h, series_columns)?;
+                        Ok(row)
+                    });
+                match checked {
+                    Ok(row) => {
+                        if let Some(s) = &row.series {
+                            series_columns = Some(s.columns.len());
+                        }
+                        rows.push(row)
+                    }
                     Err(e) => {
                         // Dropped if it is the last line (a crash mid-write), an error if
                         // anything follows it.
