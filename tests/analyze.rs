@@ -704,3 +704,38 @@ fn the_readme_example_runs() {
         assert!(((x - w) / w).abs() < 1e-3, "{x} vs {w}");
     }
 }
+
+#[test]
+fn ddf_values_that_overflow_in_the_rescaling_are_refused() {
+    // Every number in the file is finite, but (volts + offset) * scale, or sample / frequency,
+    // is not: the reader returned infinite forces and times (the lab_read fuzz target's
+    // class: what a reader returns is finite). One line naming the line and the channel.
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let good = ddf_text(1000.0, 101, true);
+    let huge = good
+        .replace("500.000000\t0.200000", "1e308\t0.200000")
+        .replace("-0.050000\t0.000000", "1e308\t0.000000");
+    assert_ne!(huge, good);
+    std::fs::write(d.join("huge.ddf"), &huge).unwrap();
+    let e = read_recording(&d.join("huge.ddf"), &ReadOptions::default())
+        .unwrap_err()
+        .render();
+    assert!(
+        e.contains("huge.ddf") && e.contains("channel `AI1`") && e.contains("not a finite value"),
+        "{e}"
+    );
+    let o = run(d, &["analyze", "huge.ddf", "--l0", "10"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+    assert_eq!(text(&o.stderr).lines().count(), 1, "{}", text(&o.stderr));
+    // A frequency so small that the third sample's time overflows (0, 1e308, inf).
+    let tiny = ddf_text(1000.0, 3, true).replace(
+        "Sample Frequency (Hz): 1000",
+        "Sample Frequency (Hz): 1e-308",
+    );
+    std::fs::write(d.join("tiny.ddf"), &tiny).unwrap();
+    let e = read_recording(&d.join("tiny.ddf"), &ReadOptions::default())
+        .unwrap_err()
+        .render();
+    assert!(e.contains("not a finite time"), "{e}");
+}

@@ -739,10 +739,42 @@ pub fn parse_ddf(text: &str, path: &Path, opts: &ReadOptions) -> Result<Recordin
             Some(c) => get(c)?,
             None => row_index as f64,
         };
-        rec.t.push(sample / fs);
+        // Finite inputs can still overflow here (a huge scale or offset, a tiny frequency):
+        // every value of a recording is finite.
+        let t = sample / fs;
+        if !t.is_finite() {
+            return Err(err(format!(
+                "line {line}: sample {sample} at {fs} Hz is at t = {t} s, not a finite time"
+            )));
+        }
+        rec.t.push(t);
         // workloopR, rescale_data: (raw + offset) * scale.
-        rec.length.push((get(lc)? + l_offset) * l_scale * lk);
-        rec.force.push((get(fc)? + f_offset) * f_scale * fk);
+        let rescaled = |c: usize, offset: f64, scale: f64, k: f64, unit: &str| {
+            let volts = get(c)?;
+            let v = (volts + offset) * scale * k;
+            if v.is_finite() {
+                Ok(v)
+            } else {
+                Err(err(format!(
+                    "line {line}, channel `{}`: ({volts} V + offset {offset} V) * scale {scale} {unit}/V = {v}, not a finite value",
+                    names[c]
+                )))
+            }
+        };
+        rec.length.push(rescaled(
+            lc,
+            l_offset,
+            l_scale,
+            lk,
+            &rec.columns.length.unit,
+        )?);
+        rec.force.push(rescaled(
+            fc,
+            f_offset,
+            f_scale,
+            fk,
+            &rec.columns.force.unit,
+        )?);
         if let (Some(c), Some(s)) = (sc, rec.stim.as_mut()) {
             s.push(get(c)?);
         }
