@@ -153,8 +153,8 @@ impl Journal {
 
     /// Reads a journal: its header and rows (a torn last line dropped), and opens it for
     /// appending after the last complete line. A row is damaged, like a line that is not a
-    /// row, when its sizes are not the ones the sweep writer indexes ([`row_sizes`]): dropped
-    /// as the last line, an error with anything after it.
+    /// row, when its sizes are not the ones the sweep writer indexes (floats, ints and
+    /// series): dropped as the last line, an error with anything after it.
     pub fn open(path: &Path) -> Result<(Journal, Header, Vec<Row>), Error> {
         let f = File::open(path).map_err(|e| read_io_err(path, "cannot read the journal", e))?;
         let mut reader = BufReader::new(f);
