@@ -33,6 +33,10 @@ mod simulate;
 mod sweep;
 mod table3;
 
+/// `workloop fit`'s reader of its data file (x, y pairs), as the command calls it (the fuzz
+/// target `fit_data` feeds it arbitrary files).
+pub use fit::read_csv as read_fit_data;
+
 use clap::{FromArgMatches, Parser, Subcommand};
 use std::ffi::OsString;
 use std::process::ExitCode;

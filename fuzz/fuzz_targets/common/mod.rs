@@ -1,5 +1,6 @@
-//! What the HDF5 fuzz targets share: each input as a file (libhdf5 reads files), and, for
-//! the guarded targets, the guard set up as the `workloop` binary has it.
+//! What the fuzz targets share: each input as a file (the readers read files, as the CLI
+//! calls them), and, for the guarded HDF5 targets, the guard set up as the `workloop` binary
+//! has it.
 
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -7,6 +8,7 @@ use std::time::Duration;
 
 /// Writes `data` to this process's input file for `target` (one name per process, in the
 /// temp directory), calls `read` on it, then removes it.
+#[allow(dead_code)] // not every target shares this
 pub fn with_input_file(target: &str, data: &[u8], read: impl FnOnce(&Path)) {
     static PATH: OnceLock<PathBuf> = OnceLock::new();
     let path = PATH.get_or_init(|| {
@@ -15,6 +17,20 @@ pub fn with_input_file(target: &str, data: &[u8], read: impl FnOnce(&Path)) {
     std::fs::write(path, data).expect("write the input to the temp file");
     read(path);
     let _ = std::fs::remove_file(path);
+}
+
+/// Writes `data` to this process's input file for `target` whose name ends in `suffix`
+/// (`.csv`, `.ddf`: some readers choose the format by extension; in the temp directory),
+/// calls `read` on it, then removes it.
+#[allow(dead_code)] // not every target shares this
+pub fn with_named_input_file(target: &str, suffix: &str, data: &[u8], read: impl FnOnce(&Path)) {
+    let path = std::env::temp_dir().join(format!(
+        "workloop-fuzz-{target}-{}{suffix}",
+        std::process::id()
+    ));
+    std::fs::write(&path, data).expect("write the input to the temp file");
+    read(&path);
+    let _ = std::fs::remove_file(&path);
 }
 
 /// Turns the guard on (once) as the binary has it, probing with a `workloop` binary:
