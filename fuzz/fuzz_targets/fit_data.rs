@@ -4,7 +4,7 @@
 //! file. Nothing may panic. Every pair that reads is finite and within +-1e3.
 //!
 //!     RUSTC_BOOTSTRAP=1 cargo fuzz run fit_data fuzz/corpus/fit_data -- -max_total_time=600 \
-//!         -timeout=30 -max_len=4096
+//!         -timeout=30 -max_len=8192
 
 #![no_main]
 
