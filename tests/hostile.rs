@@ -701,3 +701,52 @@ fn merge_and_missing_refuse_a_shard_directory_a_shard_is_still_being_written_int
     );
     drop(lock);
 }
+
+/// An endless stream named as an input (`/dev/zero` as the config, as a spec's base and as a
+/// drive's table; an endless standard input) is one line, exit 2, after reading at most the
+/// input's bound (`io::read`: 64 MiB for TOML, 1 GiB for data files), not a process that grows
+/// until the machine stops it. Every reader that reads a whole file goes through that one
+/// bounded read.
+#[test]
+fn an_endless_input_stream_is_one_line_not_a_blow_up() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = run(dir.path(), &["simulate", "/dev/zero"]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = one_line(&o.stderr);
+    assert!(
+        e.contains("/dev/zero") && e.contains("more than 67108864 bytes"),
+        "{e}"
+    );
+
+    std::fs::write(
+        dir.path().join("spec.toml"),
+        "base = \"/dev/zero\"\n[[axis]]\nkey = \"excitation.u_max\"\nvalues = [0.5]\n",
+    )
+    .unwrap();
+    let o = run(dir.path(), &["sweep", "spec.toml", "-o", "s.h5"]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = one_line(&o.stderr);
+    assert!(e.contains("/dev/zero") && e.contains("more than"), "{e}");
+    assert!(!dir.path().join("s.h5").exists());
+
+    let mut child = Command::new(BIN)
+        .current_dir(dir.path())
+        .args(["simulate", "-"])
+        .stdin(Stdio::piped())
+        .stderr(Stdio::piped())
+        .stdout(Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut stdin = child.stdin.take().unwrap();
+    let writer = std::thread::spawn(move || {
+        use std::io::Write;
+        let block = vec![b'#'; 1 << 16];
+        // Until the reader stops reading (a broken pipe ends the loop).
+        while stdin.write_all(&block).is_ok() {}
+    });
+    let o = child.wait_with_output().unwrap();
+    writer.join().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let e = one_line(&o.stderr);
+    assert!(e.contains("(stdin)") && e.contains("more than"), "{e}");
+}

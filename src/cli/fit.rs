@@ -59,7 +59,8 @@ pub fn read_csv(
     x_col: Option<&str>,
     y_col: Option<&str>,
 ) -> Result<Vec<Point>, Error> {
-    let bytes = std::fs::read(path).map_err(|e| Error::input_from(path, "cannot read", e))?;
+    let bytes = crate::io::read::read_limited(path, crate::io::read::DATA_LIMIT)
+        .map_err(|e| Error::input_from(path, "cannot read", e))?;
     parse_csv(path, &bytes, x_col, y_col)
 }
 

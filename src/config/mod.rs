@@ -521,12 +521,11 @@ fn renumber(path: &str) -> String {
 /// "(stdin)". `what` names the kind of file in an error.
 pub fn read_input(path: &std::path::Path, what: &str) -> Result<(String, String), Error> {
     if path.as_os_str() == "-" {
-        let mut text = String::new();
-        std::io::Read::read_to_string(&mut std::io::stdin(), &mut text)
+        let text = crate::io::read::read_stdin_string(crate::io::read::TEXT_LIMIT)
             .map_err(|e| Error::input_from("(stdin)", format!("cannot read the {what}"), e))?;
         return Ok((text, "(stdin)".into()));
     }
-    let text = std::fs::read_to_string(path)
+    let text = crate::io::read::read_limited_string(path, crate::io::read::TEXT_LIMIT)
         .map_err(|e| Error::input_from(path, format!("cannot read {what}"), e))?;
     Ok((text, path.display().to_string()))
 }

@@ -230,12 +230,13 @@ impl Targets {
         let (base_text, base_name) = match &raw.base {
             Some(b) => {
                 let p = dir.join(b);
-                let t = std::fs::read_to_string(&p).map_err(|e| {
-                    bad(
-                        Some("base"),
-                        format!("base = {b:?}: cannot read {}: {e}", p.display()),
-                    )
-                })?;
+                let t = crate::io::read::read_limited_string(&p, crate::io::read::TEXT_LIMIT)
+                    .map_err(|e| {
+                        bad(
+                            Some("base"),
+                            format!("base = {b:?}: cannot read {}: {e}", p.display()),
+                        )
+                    })?;
                 (t, p.display().to_string())
             }
             None => (String::new(), "(defaults)".to_string()),

@@ -10,7 +10,8 @@
 //! - [`csv_in`]: every CSV file read, on the `csv` crate (delimiter detection, columns by
 //!   name or index);
 //! - [`guard`]: untrusted HDF5 files read in a child process first;
-//! - [`atomic`]: outputs that appear whole or not at all;
+//! - [`atomic`]: outputs that appear whole or not at all; [`read`]: every input file read
+//!   whole, bounded in size;
 //! - [`plot`]: figures; [`report`]: summaries for a terminal or as JSON.
 
 pub mod atomic;
@@ -21,6 +22,7 @@ pub mod guard;
 pub mod h5;
 pub mod optimize_h5;
 pub mod plot;
+pub mod read;
 pub mod reference_h5;
 pub mod report;
 pub mod run_h5;

@@ -11,7 +11,8 @@ fn input_err(path: &Path, message: String) -> Error {
 }
 
 fn read_csv(path: &Path) -> Result<StateSeries, Error> {
-    let bytes = std::fs::read(path).map_err(|e| Error::input_from(path, "cannot read", e))?;
+    let bytes = super::read::read_limited(path, super::read::DATA_LIMIT)
+        .map_err(|e| Error::input_from(path, "cannot read", e))?;
     parse_csv(&bytes, path)
 }
 

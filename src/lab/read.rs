@@ -254,7 +254,8 @@ pub fn split_unit(name: &str) -> (String, Option<String>) {
 /// Reads `path` as `opts` say; the recording is checked (at least 3 samples, time strictly
 /// increasing, every value finite).
 pub fn read_recording(path: &Path, opts: &ReadOptions) -> Result<Recording, Error> {
-    let bytes = std::fs::read(path).map_err(|e| Error::input_from(path, "cannot read", e))?;
+    let bytes = crate::io::read::read_limited(path, crate::io::read::DATA_LIMIT)
+        .map_err(|e| Error::input_from(path, "cannot read", e))?;
     let format = opts.format.unwrap_or_else(|| Format::from_path(path));
     let rec = match format {
         Format::Csv => parse_csv(&bytes, path, opts)?,

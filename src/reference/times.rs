@@ -10,7 +10,7 @@ pub fn parse_times(arg: &str) -> Result<Vec<f64>, Error> {
     let path = Path::new(arg);
     let (text, source) = if path.is_file() {
         (
-            std::fs::read_to_string(path)
+            crate::io::read::read_limited_string(path, crate::io::read::DATA_LIMIT)
                 .map_err(|e| Error::input_from(path, "cannot read times", e))?,
             arg.to_string(),
         )

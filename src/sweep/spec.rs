@@ -187,17 +187,20 @@ impl Sweep {
         let raw = parse_raw(&text, &name)?;
         let dir = path.parent().unwrap_or(Path::new(""));
         let base_path = dir.join(&raw.base);
-        let base_text = std::fs::read_to_string(&base_path).map_err(|e| {
-            Error::config(
-                Origin::File(name.clone()),
-                Some("base"),
-                format!(
-                    "base = {:?}: cannot read {}: {e}",
-                    raw.base,
-                    base_path.display()
-                ),
-            )
-        })?;
+        let base_text =
+            crate::io::read::read_limited_string(&base_path, crate::io::read::TEXT_LIMIT).map_err(
+                |e| {
+                    Error::config(
+                        Origin::File(name.clone()),
+                        Some("base"),
+                        format!(
+                            "base = {:?}: cannot read {}: {e}",
+                            raw.base,
+                            base_path.display()
+                        ),
+                    )
+                },
+            )?;
         Self::build(raw, text, name, base_text, base_path.display().to_string())
     }
 

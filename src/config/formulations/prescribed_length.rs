@@ -56,7 +56,8 @@ fn values(table: &toml::Table) -> Result<Vec<f64>, TableError> {
 
 /// Reads the table's CSV file `path` (t, lh) for frequency `f`: the spline over q = f t.
 pub fn read_table(path: &Path, f: f64) -> Result<PeriodicSpline, String> {
-    let bytes = std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let bytes = crate::io::read::read_limited(path, crate::io::read::DATA_LIMIT)
+        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
     let period = 1.0 / f;
     let mut q = Vec::new();
     let mut y = Vec::new();
