@@ -168,9 +168,21 @@ impl Journal {
         let mut series_columns: Option<usize> = None;
         loop {
             line.clear();
-            let n = reader
+            // Each line at most the data bound (io::read): a journal that is a link to a
+            // device or an endless stream is one line, exit 2, not a line that never ends.
+            let limit = crate::io::read::DATA_LIMIT;
+            let n = std::io::Read::take(&mut reader, limit + 1)
                 .read_line(&mut line)
                 .map_err(|e| read_io_err(path, "cannot read the journal", e))?;
+            if n as u64 > limit {
+                return Err(read_err(
+                    path,
+                    format!(
+                        "journal line {}: more than {limit} bytes, the most read from one line (a device or an endless stream?)",
+                        lineno + 1
+                    ),
+                ));
+            }
             if n == 0 {
                 break;
             }
