@@ -387,26 +387,9 @@ fn reference_certifies_the_sine() {
 /// A sweep over kT: its runs are the single simulations.
 #[test]
 fn sweep_over_the_tendon_stiffness() {
-    let dir = tempfile::tempdir().unwrap();
     let base = common::repo("examples/formulations/prescribed_mtu.toml");
-    let spec = dir.path().join("spec.toml");
     let values = [20.0, 35.0, 200.0];
-    std::fs::write(
-        &spec,
-        format!(
-            "base = {:?}\n[[axis]]\nkey = \"model.prescribed_mtu.k_t\"\nvalues = [20.0, 35.0, 200.0]\n",
-            base.to_str().unwrap()
-        ),
-    )
-    .unwrap();
-    let out = dir.path().join("s.h5");
-    let o = common::run(
-        dir.path(),
-        &["sweep", spec.to_str().unwrap(), "-o", out.to_str().unwrap()],
-    );
-    assert!(o.status.success(), "{}", common::text(&o.stderr));
-    let f = hdf5::File::open(&out).unwrap();
-    let p: Vec<f64> = f.dataset("runs/p_star").unwrap().read_raw().unwrap();
+    let p = common::sweep_p_star(&base, "model.prescribed_mtu.k_t", "20.0, 35.0, 200.0");
     assert_eq!(p.len(), values.len());
     for (k, v) in values.iter().enumerate() {
         let lc =

@@ -57,25 +57,12 @@ fn every_formulation_has_a_steady_example_and_a_readme_row() {
 
 #[test]
 fn the_formulation_is_a_sweep_axis() {
-    let dir = tempfile::tempdir().unwrap();
-    let spec = dir.path().join("spec.toml");
     let base = common::example();
-    std::fs::write(
-        &spec,
-        format!(
-            "base = {:?}\n[[axis]]\nkey = \"model.formulation\"\nvalues = [\"root\", \"activation_shift\", \"fibre_types\"]\n",
-            base.to_str().unwrap()
-        ),
-    )
-    .unwrap();
-    let out = dir.path().join("s.h5");
-    let o = common::run(
-        dir.path(),
-        &["sweep", spec.to_str().unwrap(), "-o", out.to_str().unwrap()],
+    let p = common::sweep_p_star(
+        &base,
+        "model.formulation",
+        "\"root\", \"activation_shift\", \"fibre_types\"",
     );
-    assert!(o.status.success(), "{}", common::text(&o.stderr));
-    let f = hdf5::File::open(&out).unwrap();
-    let p: Vec<f64> = f.dataset("runs/p_star").unwrap().read_raw().unwrap();
     for (i, name) in ["root", "activation_shift", "fibre_types"]
         .iter()
         .enumerate()

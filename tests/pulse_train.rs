@@ -616,25 +616,8 @@ fn pulse_parameters_are_typed() {
 /// (j) A pulse parameter is a sweep axis: each run's P* is the single simulation's.
 #[test]
 fn pulse_width_is_a_sweep_axis() {
-    let dir = tempfile::tempdir().unwrap();
     let base = common::repo("examples/formulations/prescribed_length-pulses.toml");
-    let spec = dir.path().join("spec.toml");
-    std::fs::write(
-        &spec,
-        format!(
-            "base = {:?}\n[[axis]]\nkey = \"excitation.pulse_width\"\nvalues = [0.005, 0.015]\n",
-            base.to_str().unwrap()
-        ),
-    )
-    .unwrap();
-    let out = dir.path().join("s.h5");
-    let o = common::run(
-        dir.path(),
-        &["sweep", spec.to_str().unwrap(), "-o", out.to_str().unwrap()],
-    );
-    assert!(o.status.success(), "{}", common::text(&o.stderr));
-    let f = hdf5::File::open(&out).unwrap();
-    let p: Vec<f64> = f.dataset("runs/p_star").unwrap().read_raw().unwrap();
+    let p = common::sweep_p_star(&base, "excitation.pulse_width", "0.005, 0.015");
     for (i, w) in [0.005, 0.015].iter().enumerate() {
         let lc = LoadedConfig::from_file(&base, &[format!("excitation.pulse_width={w}")]).unwrap();
         let model = lc.build_model().unwrap();

@@ -29,6 +29,30 @@ pub fn text(b: &[u8]) -> String {
     String::from_utf8_lossy(b).into_owned()
 }
 
+/// `workloop sweep` of `base` over one axis, `key` taking `values` (TOML array items, e.g.
+/// `0.5, 1.0` or `"root", "fibre_types"`): each run's P* from the file's `runs/p_star`, in
+/// run order. The sweep must succeed.
+pub fn sweep_p_star(base: &Path, key: &str, values: &str) -> Vec<f64> {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = dir.path().join("spec.toml");
+    std::fs::write(
+        &spec,
+        format!(
+            "base = {:?}\n[[axis]]\nkey = {key:?}\nvalues = [{values}]\n",
+            base.to_str().unwrap()
+        ),
+    )
+    .unwrap();
+    let out = dir.path().join("s.h5");
+    let o = run(
+        dir.path(),
+        &["sweep", spec.to_str().unwrap(), "-o", out.to_str().unwrap()],
+    );
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let f = hdf5::File::open(&out).unwrap();
+    f.dataset("runs/p_star").unwrap().read_raw().unwrap()
+}
+
 /// Random valid physiological curve parameters, over the ranges the constraint and
 /// inversion tests sweep.
 pub mod random_params {
