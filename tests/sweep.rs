@@ -473,6 +473,71 @@ fn a_journal_row_of_the_wrong_size_is_a_damaged_line_not_a_panic() {
     }
 }
 
+#[test]
+fn a_journal_whose_rows_all_have_the_wrong_series_columns_is_bad_input() {
+    // Issue 13's misfiled error: every row with the same wrong number of series columns
+    // passed the reader (the rows agreed with each other) and was caught only when the file
+    // was written, exit 1 (output). The reader now checks the rows against the sweep's own
+    // observables: a damaged line, exit 2, naming the journal and the line.
+    let d = tempfile::tempdir().unwrap();
+    let s = spec(
+        d.path(),
+        "s.toml",
+        "set = [\"solver.rtol=1e-8\", \"solver.steady_tol=1e-6\"]\n[[axis]]\nkey = \"excitation.u_max\"\nvalues = [0.2, 0.4]\n",
+    );
+    let s = s.to_str().unwrap();
+    let full = run(
+        d.path(),
+        &["sweep", s, "-o", "full.h5", "--save-series", "-q"],
+    );
+    assert_eq!(full.status.code(), Some(0), "{}", text(&full.stderr));
+    let hash = py(&format!(
+        "import h5py\nprint(h5py.File({:?}, 'r').attrs['spec_hash'])",
+        d.path().join("full.h5").display().to_string()
+    ));
+    let header = format!(
+        r#"{{"workloop_sweep_journal":1,"spec_hash":"{}","runs":2,"shard_index":0,"shard_count":1,"save_series":true}}"#,
+        hash.trim()
+    );
+    let ints = vec!["0"; 15].join(",");
+    let row = |run: u32| {
+        format!(
+            r#"{{"run":{run},"status":"ok","error":"","floats":[0,0,0,0,0,0,0,0],"ints":[{ints}],"series":{{"t":[0],"u":[0],"cycle":[0],"columns":[[0]]}}}}"#
+        )
+    };
+    std::fs::write(
+        d.path().join("w.h5.journal"),
+        format!("{header}\n{}\n{}\n", row(0), row(1)),
+    )
+    .unwrap();
+    let out = run(
+        d.path(),
+        &["sweep", s, "-o", "w.h5", "--save-series", "--resume", "-q"],
+    );
+    let e = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{e}");
+    assert_eq!(e.lines().count(), 1, "{e}");
+    assert!(
+        e.contains("w.h5.journal")
+            && e.contains("journal line 2 is damaged")
+            && e.contains("1 series columns"),
+        "{e}"
+    );
+    // As the last line only, it is a torn end: dropped, the run done again, the file equal
+    // to the uninterrupted sweep's.
+    std::fs::write(
+        d.path().join("v.h5.journal"),
+        format!("{header}\n{}\n", row(1)),
+    )
+    .unwrap();
+    let out = run(
+        d.path(),
+        &["sweep", s, "-o", "v.h5", "--save-series", "--resume", "-q"],
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    h5diff(&d.path().join("full.h5"), &d.path().join("v.h5"));
+}
+
 fn shards(dir: &Path, spec: &Path, k: u64) -> Vec<PathBuf> {
     (0..k)
         .map(|i| {

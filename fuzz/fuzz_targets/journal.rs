@@ -20,7 +20,7 @@ use workloop::sweep::row::{INT_COLUMNS, N_FLOATS};
 
 fuzz_target!(|data: &[u8]| {
     common::with_named_input_file("journal", ".h5.journal", data, |path| {
-        let Ok((journal, header, rows)) = Journal::open(path) else {
+        let Ok((journal, header, rows)) = Journal::open(path, None) else {
             return;
         };
         drop(journal);
@@ -52,7 +52,7 @@ fuzz_target!(|data: &[u8]| {
             kept.ends_with(b"\n"),
             "the kept journal ends at a line's end"
         );
-        let (_, header2, rows2) = Journal::open(path).expect("the kept journal opens again");
+        let (_, header2, rows2) = Journal::open(path, None).expect("the kept journal opens again");
         assert_eq!(header2, header);
         // Debug text: NaN values compare equal there.
         assert_eq!(

@@ -104,7 +104,7 @@ fn row_sizes(row: &Row, header: &Header, columns: Option<usize>) -> Result<(), S
     }
     match columns {
         Some(c) if c != s.columns.len() => Err(format!(
-            "run {}: {} series columns; the rows before it have {c}",
+            "run {}: {} series columns; the sweep's rows have {c}",
             row.run,
             s.columns.len()
         )),
@@ -154,8 +154,13 @@ impl Journal {
     /// Reads a journal: its header and rows (a torn last line dropped), and opens it for
     /// appending after the last complete line. A row is damaged, like a line that is not a
     /// row, when its sizes are not the ones the sweep writer indexes (floats, ints and
-    /// series): dropped as the last line, an error with anything after it.
-    pub fn open(path: &Path) -> Result<(Journal, Header, Vec<Row>), Error> {
+    /// series, with `series_columns` columns when given: the sweep's observables, so that a
+    /// journal whose every row has the wrong count is refused here, as input, not when the
+    /// file is written): dropped as the last line, an error with anything after it.
+    pub fn open(
+        path: &Path,
+        series_columns: Option<usize>,
+    ) -> Result<(Journal, Header, Vec<Row>), Error> {
         let f = File::open(path).map_err(|e| read_io_err(path, "cannot read the journal", e))?;
         let mut reader = BufReader::new(f);
         let mut good_len: u64 = 0;
@@ -164,8 +169,9 @@ impl Journal {
         let mut line = String::new();
         let mut lineno = 0;
         let mut damaged: Option<Error> = None;
-        // The number of series columns of the rows read so far (every row has the same).
-        let mut series_columns: Option<usize> = None;
+        // The number of series columns: the sweep's, or else the rows' read so far (every
+        // row has the same).
+        let mut series_columns = series_columns;
         loop {
             line.clear();
             // Each line at most the data bound (io::read): a journal that is a link to a

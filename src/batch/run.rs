@@ -369,7 +369,13 @@ pub fn run_sweep(sweep: &Sweep, out: &Path, opts: &Options) -> Result<Summary, E
 
     let mut rows: Vec<Option<Row>> = vec![None; (stop - start) as usize];
     let mut journal = if journal_exists && opts.resume {
-        let (j, h, old) = Journal::open(&jpath)?;
+        // The series columns every row must have: one per observable of the sweep's model.
+        let columns = if opts.save_series {
+            Some(sweep.observables()?.len())
+        } else {
+            None
+        };
+        let (j, h, old) = Journal::open(&jpath, columns)?;
         if h != header {
             return Err(bad_output(
                 out,
