@@ -180,6 +180,50 @@ fn replay(n: u32) -> (f64, f64) {
     (rel, df)
 }
 
+/// The activation's exact periodic solution under the square wave (f, D, u_max), from
+/// `Activation::exact`: a(T) = a(0), a(t_off) from the on-phase, then decay at u = 0.
+fn exact_periodic_activation(
+    act: workloop::model::activation::Activation,
+    (f, duty, u_max): (f64, f64, f64),
+) -> impl Fn(f64) -> f64 {
+    let period = 1.0 / f;
+    let t_off = duty * period;
+    let e_on = act.exact(0.0, u_max, t_off);
+    let k_on = act.exact(1.0, u_max, t_off) - e_on; // a(t_off) = e_on + k_on a0
+    let k_off = act.exact(1.0, 0.0, period - t_off); // a(T) = k_off a(t_off)
+    let a0 = k_off * e_on / (1.0 - k_off * k_on);
+    let a_mid = act.exact(a0, u_max, t_off);
+    move |t| {
+        if t < t_off {
+            act.exact(a0, u_max, t)
+        } else {
+            act.exact(a_mid, 0.0, t - t_off)
+        }
+    }
+}
+
+/// Composite 5-point Gauss-Legendre of `g` over (a, b) in `m` panels.
+fn gauss_legendre(g: &impl Fn(f64) -> f64, a: f64, b: f64, m: usize) -> f64 {
+    let gl = [
+        (0.0, 128.0 / 225.0),
+        (-0.538_469_310_105_683_1, 0.478_628_670_499_366_5),
+        (0.538_469_310_105_683_1, 0.478_628_670_499_366_5),
+        (-0.906_179_845_938_664, 0.236_926_885_056_189_1),
+        (0.906_179_845_938_664, 0.236_926_885_056_189_1),
+    ];
+    let h = (b - a) / m as f64;
+    (0..m)
+        .map(|i| {
+            let c = a + (i as f64 + 0.5) * h;
+            gl.iter()
+                .map(|(x, wt)| wt * g(c + 0.5 * h * x))
+                .sum::<f64>()
+                * 0.5
+                * h
+        })
+        .sum()
+}
+
 /// (c) Sine: the work per cycle against a quadrature of -F v over the cycle computed here,
 /// from the muscle's force function at l(t) = l0 (L + X sin 2 pi (f t + phi)) and the
 /// activation's exact periodic piecewise-exponential solution (Activation::exact).
@@ -211,52 +255,22 @@ fn sine_work_matches_an_independent_quadrature() {
         },
     );
     let muscle = pl.muscle();
-    let act = muscle.activation;
     let (f, duty, u_max) = (2.0, 0.4, 1.0);
-    let period = 1.0 / f;
-    let t_off = duty * period;
-    // Periodic a0: a(T) = a0 with a(t_off) from exact(a0, u_max, t_off), then decay at u = 0.
-    let e_on = act.exact(0.0, u_max, t_off);
-    let k_on = act.exact(1.0, u_max, t_off) - e_on; // a(t_off) = e_on + k_on a0
-    let k_off = act.exact(1.0, 0.0, period - t_off); // a(T) = k_off a(t_off)
-    let a0 = k_off * e_on / (1.0 - k_off * k_on);
-    let a_mid = act.exact(a0, u_max, t_off);
+    let activation = exact_periodic_activation(muscle.activation, (f, duty, u_max));
+    let (period, t_off) = (1.0 / f, duty / f);
     let l0 = muscle.geometry.l0;
     let w = 2.0 * PI * f;
     let integrand = |t: f64| {
-        let a = if t < t_off {
-            act.exact(a0, u_max, t)
-        } else {
-            act.exact(a_mid, 0.0, t - t_off)
-        };
         let arg = w * t + 2.0 * PI * phase;
         let l = l0 * (mean + amp * arg.sin());
         let v = l0 * amp * w * arg.cos();
-        -muscle.force(a, l, v).force * v
+        -muscle.force(activation(t), l, v).force * v
     };
-    // Composite 5-point Gauss-Legendre on each segment.
-    let gl = [
-        (0.0, 128.0 / 225.0),
-        (-0.538_469_310_105_683_1, 0.478_628_670_499_366_5),
-        (0.538_469_310_105_683_1, 0.478_628_670_499_366_5),
-        (-0.906_179_845_938_664, 0.236_926_885_056_189_1),
-        (0.906_179_845_938_664, 0.236_926_885_056_189_1),
-    ];
-    let quad = |a: f64, b: f64, m: usize| {
-        let h = (b - a) / m as f64;
-        (0..m)
-            .map(|i| {
-                let c = a + (i as f64 + 0.5) * h;
-                gl.iter()
-                    .map(|(x, wt)| wt * integrand(c + 0.5 * h * x))
-                    .sum::<f64>()
-                    * 0.5
-                    * h
-            })
-            .sum::<f64>()
+    let quad = |m: usize| {
+        gauss_legendre(&integrand, 0.0, t_off, 2 * m)
+            + gauss_legendre(&integrand, t_off, period, 3 * m)
     };
-    let w_quad = quad(0.0, t_off, 40_000) + quad(t_off, period, 60_000);
-    let w_coarse = quad(0.0, t_off, 20_000) + quad(t_off, period, 30_000);
+    let (w_quad, w_coarse) = (quad(20_000), quad(10_000));
     let rel = r.work() / w_quad - 1.0;
     eprintln!(
         "sine work: model {:e} J, quadrature {w_quad:e} J (halved grid {:e} relative), relative {rel:e}",
@@ -265,6 +279,103 @@ fn sine_work_matches_an_independent_quadrature() {
     );
     assert!(w_quad.abs() > 1e-3 * model.work_scale());
     assert!(rel.abs() < 1e-7, "relative {rel:e}");
+}
+
+/// (c') The shipped sawtooth example's certified reference (issue 16: the order-8 ladder
+/// settles on a prescribed drive) against a quadrature computed here: -F v over the cycle
+/// from the test's own piecewise-linear l(t) and the exact periodic activation, split at the
+/// excitation edge and the two corners (where v jumps), so the quadrature converges at its
+/// full order. The reference must be certified to 12 digits, and the quadrature within
+/// its bound.
+#[test]
+fn sawtooth_reference_matches_an_independent_quadrature() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/formulations/prescribed_length.toml"
+    );
+    let lc = LoadedConfig::from_file(std::path::Path::new(path), &[]).unwrap();
+    let model = lc.build_model().unwrap();
+    let settings = lc.settings(&*model);
+    let r = workloop::reference::ladder::reference(
+        &*model,
+        &settings,
+        &workloop::reference::ladder::DEFAULT_RTOLS,
+        &[0.0, 0.5],
+    )
+    .unwrap();
+    // The example's drive, read back from the file's numbers (kept in step by the file).
+    let (mean, amp, sigma, phase) = (1.094, 0.415, 0.647, 0.140);
+    let (f, duty, u_max) = (1.0, 0.654824520639661, 1.0);
+    let pl = PrescribedLength::new(
+        lc.root_parts().unwrap(),
+        Drive {
+            waveform: Waveform::Sawtooth { sigma },
+            mean_length: mean,
+            amplitude: amp,
+            phase,
+            frequency: f,
+        },
+    );
+    let muscle = pl.muscle();
+    let activation = exact_periodic_activation(muscle.activation, (f, duty, u_max));
+    let l0 = muscle.geometry.l0;
+    let h = (1.0 - sigma) / 2.0;
+    // q = f t + phi in [-h, 1 - h): lengthening at X/h per cycle up to q = h, then shortening.
+    let integrand = |t: f64| {
+        let q = (f * t + phase + h).rem_euclid(1.0) - h;
+        let (lh, slope) = if q < h {
+            (mean + amp * q / h, amp / h)
+        } else {
+            (
+                mean + amp * (1.0 - 2.0 * (q - h) / sigma),
+                -2.0 * amp / sigma,
+            )
+        };
+        let v = l0 * f * slope;
+        -muscle.force(activation(t), l0 * lh, v).force * v
+    };
+    let corner = |q: f64| (q - phase).rem_euclid(1.0) / f;
+    let mut breaks = [0.0, duty / f, corner(h), corner(1.0 - h), 1.0 / f];
+    breaks.sort_by(f64::total_cmp);
+    let quad = |per_cycle: f64| {
+        breaks
+            .windows(2)
+            .map(|w| {
+                gauss_legendre(
+                    &integrand,
+                    w[0],
+                    w[1],
+                    ((w[1] - w[0]) * f * per_cycle).ceil() as usize,
+                )
+            })
+            .sum::<f64>()
+    };
+    let (w_quad, w_coarse) = (quad(200_000.0), quad(100_000.0));
+    let (value, bound) = (r.work.value, r.work.error);
+    eprintln!(
+        "sawtooth work: reference {value:e} +- {bound:.1e} J ({} digits, P* {} +- {:.1e}), \
+         quadrature {w_quad:e} J (halved grid {:.1e} relative), difference {:.1e} relative",
+        r.work.digits,
+        r.p_star.value,
+        r.p_star.error,
+        w_coarse / w_quad - 1.0,
+        value / w_quad - 1.0
+    );
+    assert!(r.converged, "{:?}", r.warnings);
+    assert!(
+        r.p_star.converged && r.p_star.digits >= 12,
+        "{:?}",
+        r.p_star
+    );
+    assert!(r.work.converged && r.work.digits >= 12, "{:?}", r.work);
+    assert!(
+        (w_coarse / w_quad - 1.0).abs() < 1e-13,
+        "the quadrature has not converged"
+    );
+    assert!(
+        (value - w_quad).abs() <= bound + 1e-14 * w_quad.abs(),
+        "{value:e} vs {w_quad:e}"
+    );
 }
 
 /// (d) The analytic Jacobian and d(power)/dy against central differences, off the unit

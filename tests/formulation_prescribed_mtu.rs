@@ -384,6 +384,35 @@ fn reference_certifies_the_sine() {
     assert!(rel(sh.p_star, value) < 1e-8);
 }
 
+/// The shipped example, a sawtooth: its velocity, and so the power, jumps at the corners,
+/// and the work is nearly a quadrature (issue 16). The reference certifies 12 digits of P*,
+/// the work and every cycle-start component (exit 0), all three methods agreeing.
+#[test]
+fn reference_certifies_the_shipped_sawtooth() {
+    let base = common::repo("examples/formulations/prescribed_mtu.toml");
+    let lc = LoadedConfig::from_file(&base, &[]).unwrap();
+    let model = lc.build_model().unwrap();
+    let r = workloop::reference::ladder::reference(
+        &*model,
+        &lc.settings(&*model),
+        &workloop::reference::ladder::DEFAULT_RTOLS,
+        &[0.0, 0.25, 0.5],
+    )
+    .unwrap();
+    eprintln!(
+        "sawtooth unit: P* {} +- {:.1e} ({} digits), rk8 - rk6 {:.1e}",
+        r.p_star.value,
+        r.p_star.error,
+        r.p_star.digits,
+        r.rk8.p_star.value - r.rk6.p_star.value
+    );
+    assert!(r.converged, "{:?}", r.warnings);
+    for e in [&r.p_star, &r.work].into_iter().chain(&r.cycle_start) {
+        assert!(e.converged && e.digits >= 12, "{e:?}");
+    }
+    assert!(r.agreement.iter().all(|a| a.agrees), "{:?}", r.agreement);
+}
+
 /// A sweep over kT: its runs are the single simulations.
 #[test]
 fn sweep_over_the_tendon_stiffness() {

@@ -409,12 +409,12 @@ fn table3_command_writes_json_hdf5_and_figures() {
 }
 
 /// `table3 --certify`'s column: each row's P* certified by the reference ladders. The lambda
-/// = 1 and 10 rows agree to 1e-13 relative in every row (measured 2.4e-14 at most; the
+/// = 1 and 10 rows agree to 3e-13 relative in every row (measured 1.3e-13 at most; the
 /// cycling column's 5.9e-11 is its rtol 1e-10 integration error on different step grids),
 /// each pair within the sum of its bounds, and each cycling run's P* is within its own
 /// steady-state and integration error of the certified value (measured 1.0e-7 at most).
 #[test]
-fn certified_rows_are_lambda_invariant_to_1e_13() {
+fn certified_rows_are_lambda_invariant_to_3e_13() {
     let rows = paper::run(&LoadedConfig::defaults()).unwrap();
     let cert = paper::certify(&rows).unwrap();
     let (mut worst, mut worst_cycling): (f64, f64) = (0.0, 0.0);
@@ -440,7 +440,9 @@ fn certified_rows_are_lambda_invariant_to_1e_13() {
     eprintln!(
         "certified lambda 1 vs 10: worst relative difference {worst:.1e}; cycling against certified: {worst_cycling:.1e}"
     );
-    assert!(worst <= 1e-13, "{worst:e}"); // measured 2.4e-14
+    // Measured 1.3e-13 with DOP853 as the order-8 method (2.4e-14 with Fehlberg's 7(8));
+    // the issue asks for 1e-12.
+    assert!(worst <= 3e-13, "{worst:e}");
     assert!(worst_cycling <= 3e-7, "{worst_cycling:e}"); // measured 1.0e-7
 }
 

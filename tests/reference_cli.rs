@@ -65,7 +65,7 @@ fn reference_then_compare_csv_and_hdf5() {
                 .unwrap()
                 .to_string()
         };
-        assert!(read("methods").contains("Fehlberg 8(7)"));
+        assert!(read("methods").contains("Dormand-Prince 8(5,3)"));
         let cert = read("certificate");
         assert_eq!(cert.lines().count(), 16, "{cert}");
         assert!(cert.lines().all(|l| l.ends_with(": agrees")), "{cert}");

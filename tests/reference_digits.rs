@@ -211,8 +211,9 @@ fn certified_p_star_is_lambda_invariant() {
         d / p1.value.abs()
     );
     assert!(d <= p1.error + p10.error, "{d:e}");
-    // Measured 2.6e-15 relative (bounds 5.1e-14 each); the issue asks for 1e-12.
-    assert!(d <= 1e-14 * p1.value.abs(), "{:e}", d / p1.value);
+    // Measured 5.6e-14 relative with DOP853 as the order-8 method (bounds 5.1e-14 each; with
+    // Fehlberg's 7(8) it was 2.6e-15); the issue asks for 1e-12.
+    assert!(d <= 1e-13 * p1.value.abs(), "{:e}", d / p1.value);
 }
 
 /// The tables copied from libsundials_arkode are the published explicit pairs: their orders
@@ -238,6 +239,80 @@ fn butcher_tables_are_the_published_ones() {
         }
         assert_ne!(t.b, t.d, "{}: an embedding", t.name);
     }
+}
+
+/// The order-8 ladder's table, DOP853 as copied from the published digits: A strictly lower
+/// triangular with c_i = sum_j a_ij, and the quadrature order conditions sum b_i c_i^k =
+/// 1/(k+1) to order 8, of the order-5 weights to order 5 and of the order-3 ones to order 3.
+/// Then the method's order on a nonlinear problem with a known solution, the logistic curve
+/// y' = y (1 - y): halving a fixed step divides the error by 2^8 (order within 15% of 8). Last, the reason it
+/// replaced Fehlberg's 7(8): on a pure quadrature (stage derivatives g(t + c_i h)),
+/// Fehlberg's error weights give exactly 0, DOP853's do not.
+#[test]
+fn dop853_is_an_order_8_method_whose_estimate_sees_quadratures() {
+    use workloop::ffi::butcher::{load, ButcherTable, ErkTable, Estimator};
+    use workloop::reference::dop853::dop853;
+    let t = dop853();
+    let s = t.b.len();
+    assert_eq!((t.q, t.p, s, t.c.len()), (8, 7, 12, 12));
+    let Estimator::Dop853 { e5, e3 } = &t.estimator else {
+        panic!("DOP853's estimator")
+    };
+    for (i, row) in t.a.iter().enumerate() {
+        assert_eq!(row.len(), i);
+        assert!((row.iter().sum::<f64>() - t.c[i]).abs() <= 1e-14, "row {i}");
+    }
+    let moment =
+        |w: &[f64], k: i32| -> f64 { w.iter().zip(&t.c).map(|(w, c)| w * c.powi(k)).sum() };
+    let b5: Vec<f64> = t.b.iter().zip(e5).map(|(b, e)| b - e).collect();
+    let b3: Vec<f64> = t.b.iter().zip(e3).map(|(b, e)| b - e).collect();
+    for (w, order, what) in [(&t.b, 8, "b"), (&b5, 5, "order-5"), (&b3, 3, "order-3")] {
+        for k in 0..order {
+            let m = moment(w, k);
+            assert!(
+                (m - 1.0 / (k + 1) as f64).abs() <= 2e-14,
+                "{what}: sum w c^{k} = {m}"
+            );
+        }
+    }
+    // The order-5 weights are not of order 6 (else the estimate would be of another order).
+    assert!((moment(&b5, 5) - 1.0 / 6.0).abs() > 1e-6);
+    // Fixed-step order on the logistic equation y' = y (1 - y), y(0) = 0.001, to t = 10
+    // (from 16 and 32 steps: the errors are 4e-11 and 2e-13, clear of rounding).
+    let exact = |tt: f64| 1.0 / (1.0 + 999.0 * (-tt).exp());
+    let solve = |tab: &ButcherTable, steps: usize| {
+        let h = 10.0 / steps as f64;
+        let mut y = 0.001;
+        for _ in 0..steps {
+            let mut k = vec![0.0; tab.b.len()];
+            for i in 0..k.len() {
+                let yi = y + h * tab.a[i].iter().zip(&k).map(|(a, k)| a * k).sum::<f64>();
+                k[i] = yi * (1.0 - yi);
+            }
+            y += h * tab.b.iter().zip(&k).map(|(b, k)| b * k).sum::<f64>();
+        }
+        (y - exact(10.0)).abs()
+    };
+    let (e1, e2) = (solve(&t, 16), solve(&t, 32));
+    let order = (e1 / e2).log2();
+    eprintln!("DOP853 on the logistic curve: errors {e1:.2e}, {e2:.2e}, observed order {order:.2}");
+    assert!((order - 8.0).abs() < 0.15 * 8.0, "observed order {order}");
+    // A quadrature: k_i = g(t0 + c_i h) for a smooth g.
+    let g = |x: f64| (3.0 * x).sin() + x.powi(9);
+    let fehlberg = load(ErkTable::Fehlberg78).unwrap();
+    let estimate = |tab: &ButcherTable, e: &[f64]| -> f64 {
+        tab.c.iter().zip(e).map(|(c, e)| e * g(0.3 + c)).sum()
+    };
+    let fe: Vec<f64> = fehlberg
+        .b
+        .iter()
+        .zip(&fehlberg.d)
+        .map(|(b, d)| b - d)
+        .collect();
+    let (blind, sees) = (estimate(&fehlberg, &fe), estimate(&t, e5));
+    eprintln!("error weights on a quadrature: Fehlberg {blind:e}, DOP853 {sees:e}");
+    assert!(blind.abs() < 1e-15, "Fehlberg: {blind:e}");
+    assert!(sees.abs() > 1e-4, "DOP853: {sees:e}");
 }
 
 /// At least 12 certified digits of every number (issue 17), with the CLI's defaults: P* and W

@@ -22,6 +22,26 @@ pub struct ButcherTable {
     pub b: Vec<f64>,
     /// Weights of the embedded method.
     pub d: Vec<f64>,
+    /// How the step's error is estimated from the stages.
+    pub estimator: Estimator,
+}
+
+/// A step's error estimate.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Estimator {
+    /// The difference of the method and its embedding, h sum (b_i - d_i) k_i.
+    Embedded,
+    /// Hairer's DOP853 estimate from an order-5 and an order-3 embedding. With
+    /// err5 = h sum e5_i k_i and err3 = h sum e3_i k_i, each scaled by the weights,
+    /// |err5|^2 / sqrt(|err5|^2 + 0.01 |err3|^2) (Hairer, Norsett and Wanner, Solving
+    /// ODEs I, 2nd ed., II.10): an order-7 estimate. The error weights are stored as
+    /// published (not as differences of weights, which would round them).
+    Dop853 {
+        /// b minus the order-5 weights.
+        e5: Vec<f64>,
+        /// b minus the order-3 weights.
+        e3: Vec<f64>,
+    },
 }
 
 /// The explicit tables the reference uses.
@@ -80,6 +100,7 @@ pub fn load(table: ErkTable) -> Option<ButcherTable> {
             c: std::slice::from_raw_parts(t.c, s).to_vec(),
             b: std::slice::from_raw_parts(t.b, s).to_vec(),
             d: std::slice::from_raw_parts(t.d, s).to_vec(),
+            estimator: Estimator::Embedded,
         })
     }
 }

@@ -18,7 +18,7 @@
 //! scaled residual stops falling (the rounding level).
 
 use crate::error::{Error, NumericalError};
-use crate::ffi::butcher::ButcherTable;
+use crate::ffi::butcher::{ButcherTable, Estimator};
 use crate::model::Model;
 use crate::sim::excitation::SquareWave;
 use nalgebra::{DMatrix, DVector};
@@ -121,22 +121,36 @@ impl<'a, M: Model + ?Sized> Erk<'a, M> {
             let (_, rest) = k.split_at_mut(i);
             self.f(&tmp, u, &mut rest[0]);
         }
-        let mut err2 = 0.0;
+        // Sums of squares of the scaled error estimates (the second only for DOP853).
+        let (mut err2, mut err3) = (0.0, 0.0);
         for c in 0..m {
-            let mut acc = 0.0;
-            let mut e = 0.0;
-            for (i, ki) in k.iter().enumerate() {
-                acc += self.table.b[i] * ki[c];
-                e += (self.table.b[i] - self.table.d[i]) * ki[c];
-            }
+            let acc: f64 = self.table.b.iter().zip(&k).map(|(b, ki)| b * ki[c]).sum();
             self.delta[c] = h * acc;
             out[c] = z[c] + h * acc;
             let w = self.rtol * z[c].abs().max(out[c].abs()) + self.atol[c];
-            err2 += (h * e / w).powi(2);
+            let weighted =
+                |e: &[f64]| h * e.iter().zip(&k).map(|(e, ki)| e * ki[c]).sum::<f64>() / w;
+            match &self.table.estimator {
+                Estimator::Embedded => {
+                    let e: f64 = (0..s)
+                        .map(|i| (self.table.b[i] - self.table.d[i]) * k[i][c])
+                        .sum();
+                    err2 += (h * e / w).powi(2);
+                }
+                Estimator::Dop853 { e5, e3 } => {
+                    err2 += weighted(e5).powi(2);
+                    err3 += weighted(e3).powi(2);
+                }
+            }
         }
         self.k = k;
         self.tmp = tmp;
-        (err2 / m as f64).sqrt()
+        match self.table.estimator {
+            Estimator::Embedded => (err2 / m as f64).sqrt(),
+            // Hairer's combination: err5^2 / sqrt(err5^2 + 0.01 err3^2), as an RMS.
+            Estimator::Dop853 { .. } if err2 == 0.0 => 0.0,
+            Estimator::Dop853 { .. } => err2 / ((err2 + 0.01 * err3) * m as f64).sqrt(),
+        }
     }
 
     /// Accepts the last step: z += delta with compensated (Kahan) summation, so that the
@@ -177,6 +191,7 @@ impl<'a, M: Model + ?Sized> Erk<'a, M> {
         // The exponent of the step-size controller: the embedded order + 1.
         let expo = 1.0 / (self.table.p.min(self.table.q) as f64 + 1.0);
         let mut rejected = false;
+        let mut nonfinite = 0u32;
         while t < t1 {
             while next < times.len() && times[next] <= t {
                 out.push(z.to_vec());
@@ -199,8 +214,18 @@ impl<'a, M: Model + ?Sized> Erk<'a, M> {
             self.steps += 1;
             let err = self.step(z, u, hs, &mut znew);
             if !err.is_finite() {
-                return Err(failed(t, "the step's error estimate is not finite".into()));
+                // A trial step too long for the model's domain (a stage outside it gives a
+                // non-finite derivative): shorter, as CVODES does with a recoverable failure,
+                // up to 30 times in a row (0.2^30 of the step) before it counts as a failure.
+                nonfinite += 1;
+                if nonfinite > 30 {
+                    return Err(failed(t, "the step's error estimate is not finite".into()));
+                }
+                h = 0.2 * hs;
+                rejected = true;
+                continue;
             }
+            nonfinite = 0;
             if err > 1.0 {
                 h = hs * (0.9 * err.powf(-expo)).clamp(0.2, 1.0);
                 rejected = true;

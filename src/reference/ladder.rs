@@ -17,12 +17,13 @@
 //! - the ladder has converged when that estimate is at most half the largest earlier
 //!   difference (or at the rounding floor), or when every difference is within
 //!   [`ROUNDING_BAND`] floors: the number is at the rounding level from the loosest rung on,
-//!   and its error is the largest difference. When it has not, the number is flagged and a
-//!   warning printed, rather than a digit count the ladder cannot back;
+//!   and its error is the band (or the largest difference, if larger). When it has not, the
+//!   number is flagged and a warning printed, rather than a digit count the ladder cannot
+//!   back;
 //! - correct digits = floor(-log10(error / magnitude)).
 //!
 //! Two more ladders, of an independent integrator ([`super::erk`]: explicit Runge-Kutta in
-//! Rust, Fehlberg 8(7) and Verner 6(5), tolerance 1e-10 to 1e-15, its own periodic orbit by
+//! Rust, Dormand-Prince 8(5,3) and Verner 6(5), tolerance 1e-10 to 1e-15, its own periodic orbit by
 //! Newton to the rounding level), give the certified values. CVODES alone stops near 1e-12
 //! relative in P* even at rtol 1e-14 (measured: its global error is the sum of thousands of
 //! local errors, and its period map is noisy at that level), so it is the check, not the
@@ -34,6 +35,7 @@
 //! - it is certified only if all three ladders converged and the order-8 value agrees with
 //!   each other method's within the sum of their estimates ([`Agreement`]).
 
+use super::dop853::dop853;
 use super::erk::{erk_orbit, Erk};
 use crate::error::Error;
 use crate::ffi::butcher::{load, ButcherTable, ErkTable};
@@ -98,11 +100,14 @@ pub fn estimate_with_floor(values: &[f64], magnitude: f64, floor: f64) -> Estima
     let earlier = d[..d.len() - 1].iter().copied().fold(0.0, f64::max);
     // A quantity at the rounding level from the loosest rung on (a prescribed drive's clock,
     // which every rung integrates to rounding): its differences are noise about the floor,
-    // which cannot shrink. Converged, with the largest difference as its error.
+    // which cannot shrink. Converged, and known to the band, not to its largest difference:
+    // an error common to the rungs at that level is invisible to the ladder (measured: the
+    // example's series of a at rtol 1e-10, 1e-11 and 1e-12 within 2.3e-14 of each other,
+    // all 6e-14 from the exact solution).
     let largest = earlier.max(last);
     let at_rounding = largest <= ROUNDING_BAND * floor;
     let error = if at_rounding {
-        error.max(largest)
+        error.max(largest).max(ROUNDING_BAND * floor)
     } else {
         error
     };
@@ -173,7 +178,7 @@ pub struct Agreement {
 }
 
 /// Name of the order-8 ladder's method.
-pub const RK8: &str = "rk8 (Fehlberg 8(7), Rust)";
+pub const RK8: &str = "rk8 (Dormand-Prince 8(5,3), Rust)";
 /// Name of the order-6 ladder's method.
 pub const RK6: &str = "rk6 (Verner 6(5), Rust)";
 
@@ -346,8 +351,7 @@ pub fn erk_ladders<M: Model + ?Sized>(
     )?
     .dy_dy0;
     let mut out = Vec::new();
-    for (which, name) in [(ErkTable::Fehlberg78, "rk8"), (ErkTable::Verner65, "rk6")] {
-        let tab = table(which)?;
+    for (tab, name) in [(dop853(), "rk8"), (table(ErkTable::Verner65)?, "rk6")] {
         let mut y = y_start.to_vec();
         let mut ladder = Vec::new();
         for &rtol in rtols {
@@ -591,7 +595,9 @@ pub fn assemble<M: Model + ?Sized>(
 /// Correct digits of a value with absolute error `error`, relative to `magnitude`.
 pub fn digits(error: f64, magnitude: f64) -> u32 {
     if magnitude.abs() > 0.0 && error > 0.0 {
-        (-(error / magnitude.abs()).log10())
+        // A ratio at a power of ten up to rounding (a bound of exactly ten floors) counts as
+        // that power, not one digit less.
+        (-(error / magnitude.abs()).log10() + 1e-9)
             .floor()
             .clamp(0.0, 16.0) as u32
     } else {

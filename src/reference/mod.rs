@@ -5,6 +5,7 @@
 //! ([`crate::sim::shooting`], [`crate::sim::gradient`]).
 
 pub mod compare;
+pub mod dop853;
 pub mod erk;
 pub mod ladder;
 pub mod polish;
