@@ -592,15 +592,15 @@ fn reference_certifies_the_exact_p_star() {
         (p - p_exact).abs()
     );
     assert!((p - p_exact).abs() <= err, "the bound must hold");
-    // Measured: true error 3.6e-15 (7e-16 relative), bound 6.3e-14, the rounding floor
-    // 1e-14 |P*| and the order-6 difference (the README's figures; the CVODES-only reference
-    // had 5.1e-10 and 4.4e-9).
+    // Measured: true error 8.9e-16 (1.7e-16 relative), bound 5.8e-14, the rounding floor
+    // 1e-14 |P*| and the order-6 difference (the README's figures; with Fehlberg's 7(8) as
+    // rk8, 3.6e-15 and 6.3e-14; the CVODES-only reference had 5.1e-10 and 4.4e-9).
     assert!(
         (p - p_exact).abs() <= 1.5e-14,
         "true error {:e}",
         (p - p_exact).abs()
     );
-    assert_eq!(format!("{err:.1e}"), "6.3e-14");
+    assert_eq!(format!("{err:.1e}"), "5.8e-14");
     let series = f.group("series").unwrap();
     assert!(series.link_exists("x") && series.link_exists("v"));
 }
