@@ -34,8 +34,8 @@ pub enum Estimator {
     /// Hairer's DOP853 estimate from an order-5 and an order-3 embedding. With
     /// err5 = h sum e5_i k_i and err3 = h sum e3_i k_i, each scaled by the weights,
     /// |err5|^2 / sqrt(|err5|^2 + 0.01 |err3|^2) (Hairer, Norsett and Wanner, Solving
-    /// ODEs I, 2nd ed., II.10): an order-7 estimate. The error weights are stored as
-    /// published (not as differences of weights, which would round them).
+    /// ODEs I, 2nd ed., II.10): an order-7 estimate. e5 is stored as published (not as a
+    /// difference of rounded weights); e3 as Hairer's code forms it, b - bhh.
     Dop853 {
         /// b minus the order-5 weights.
         e5: Vec<f64>,
