@@ -411,6 +411,32 @@ fn a_torn_journal_line_is_dropped_on_resume() {
     assert!(text(&out.stderr).contains("journal line 2 is damaged"));
 }
 
+/// A two-run sweep spec in `dir`, run whole to `full.h5` (with its series when
+/// `save_series`), and the header line its journal has: for journals written by hand.
+fn two_run_sweep(dir: &Path, save_series: bool) -> (String, String) {
+    let s = spec(
+        dir,
+        "s.toml",
+        "set = [\"solver.rtol=1e-8\", \"solver.steady_tol=1e-6\"]\n[[axis]]\nkey = \"excitation.u_max\"\nvalues = [0.2, 0.4]\n",
+    );
+    let s = s.to_str().unwrap().to_string();
+    let mut args = vec!["sweep", &s, "-o", "full.h5", "-q"];
+    if save_series {
+        args.push("--save-series");
+    }
+    let full = run(dir, &args);
+    assert_eq!(full.status.code(), Some(0), "{}", text(&full.stderr));
+    let hash = py(&format!(
+        "import h5py\nprint(h5py.File({:?}, 'r').attrs['spec_hash'])",
+        dir.join("full.h5").display().to_string()
+    ));
+    let header = format!(
+        r#"{{"workloop_sweep_journal":1,"spec_hash":"{}","runs":2,"shard_index":0,"shard_count":1,"save_series":{save_series}}}"#,
+        hash.trim()
+    );
+    (s, header)
+}
+
 #[test]
 fn a_journal_row_of_the_wrong_size_is_a_damaged_line_not_a_panic() {
     // The journal fuzz target's class: a row that is valid JSON but not of a row's sizes
@@ -418,26 +444,8 @@ fn a_journal_row_of_the_wrong_size_is_a_damaged_line_not_a_panic() {
     // `--resume` panic indexing it when it wrote the file. Such a row is a damaged line
     // now: dropped as the last line (the run is done again), refused with anything after it.
     let d = tempfile::tempdir().unwrap();
-    let s = spec(
-        d.path(),
-        "s.toml",
-        "set = [\"solver.rtol=1e-8\", \"solver.steady_tol=1e-6\"]\n[[axis]]\nkey = \"excitation.u_max\"\nvalues = [0.2, 0.4]\n",
-    );
-    let s = s.to_str().unwrap();
-    assert_eq!(
-        run(d.path(), &["sweep", s, "-o", "full.h5", "-q"])
-            .status
-            .code(),
-        Some(0)
-    );
-    let hash = py(&format!(
-        "import h5py\nprint(h5py.File({:?}, 'r').attrs['spec_hash'])",
-        d.path().join("full.h5").display().to_string()
-    ));
-    let header = format!(
-        r#"{{"workloop_sweep_journal":1,"spec_hash":"{}","runs":2,"shard_index":0,"shard_count":1,"save_series":false}}"#,
-        hash.trim()
-    );
+    let (s, header) = two_run_sweep(d.path(), false);
+    let s = s.as_str();
     let ints = vec!["0"; 15].join(",");
     let short =
         format!(r#"{{"run":1,"status":"ok","error":"","floats":[0,0,0,0,0,0,0],"ints":[{ints}]}}"#);
@@ -480,25 +488,8 @@ fn a_journal_whose_rows_all_have_the_wrong_series_columns_is_bad_input() {
     // was written, exit 1 (output). The reader now checks the rows against the sweep's own
     // observables: a damaged line, exit 2, naming the journal and the line.
     let d = tempfile::tempdir().unwrap();
-    let s = spec(
-        d.path(),
-        "s.toml",
-        "set = [\"solver.rtol=1e-8\", \"solver.steady_tol=1e-6\"]\n[[axis]]\nkey = \"excitation.u_max\"\nvalues = [0.2, 0.4]\n",
-    );
-    let s = s.to_str().unwrap();
-    let full = run(
-        d.path(),
-        &["sweep", s, "-o", "full.h5", "--save-series", "-q"],
-    );
-    assert_eq!(full.status.code(), Some(0), "{}", text(&full.stderr));
-    let hash = py(&format!(
-        "import h5py\nprint(h5py.File({:?}, 'r').attrs['spec_hash'])",
-        d.path().join("full.h5").display().to_string()
-    ));
-    let header = format!(
-        r#"{{"workloop_sweep_journal":1,"spec_hash":"{}","runs":2,"shard_index":0,"shard_count":1,"save_series":true}}"#,
-        hash.trim()
-    );
+    let (s, header) = two_run_sweep(d.path(), true);
+    let s = s.as_str();
     let ints = vec!["0"; 15].join(",");
     let row = |run: u32| {
         format!(
