@@ -4,7 +4,9 @@
 //! the sizes the sweep writer indexes (`N_FLOATS` floats, one int per `INT_COLUMNS`), a
 //! series only when the header says the sweep saves them, and each series' times, excitation,
 //! cycle indices and columns equally long; the file left behind is the input up to its last
-//! complete line, and opening it again reads the same header and rows.
+//! complete line, and opening it again reads the same header and rows. Read once more with
+//! the sweep's number of series columns given (as `--resume` does), only rows of that count
+//! are returned, a prefix of the others.
 //!
 //!     RUSTC_BOOTSTRAP=1 cargo fuzz run journal fuzz/corpus/journal -- -max_total_time=600 \
 //!         -timeout=30 -max_len=8192
@@ -60,5 +62,26 @@ fuzz_target!(|data: &[u8]| {
             format!("{rows:?}"),
             "the same rows again"
         );
+        // As `sweep --resume` reads it, with the sweep's number of series columns: the
+        // first series' count, or one more (chosen by the input's length). What opens has
+        // only rows of that count, and they are a prefix of the rows read without it.
+        let Some(first) = rows.iter().find_map(|r| r.series.as_ref()) else {
+            return;
+        };
+        let expected = first.columns.len() + data.len() % 2;
+        std::fs::write(path, &kept).expect("restore the kept journal");
+        if let Ok((_, _, rows3)) = Journal::open(path, Some(expected)) {
+            for r in &rows3 {
+                if let Some(s) = &r.series {
+                    assert_eq!(s.columns.len(), expected, "run {} series columns", r.run);
+                }
+            }
+            assert!(rows3.len() <= rows.len());
+            assert_eq!(
+                format!("{rows3:?}"),
+                format!("{:?}", &rows[..rows3.len()]),
+                "a prefix of the rows"
+            );
+        }
     });
 });
