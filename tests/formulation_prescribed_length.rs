@@ -303,9 +303,27 @@ fn sawtooth_reference_matches_an_independent_quadrature() {
         &[0.0, 0.5],
     )
     .unwrap();
-    // The example's drive, read back from the file's numbers (kept in step by the file).
-    let (mean, amp, sigma, phase) = (1.094, 0.415, 0.647, 0.140);
-    let (f, duty, u_max) = (1.0, 0.654824520639661, 1.0);
+    // The example's drive and excitation, read from the file itself.
+    let file: toml::Table = std::fs::read_to_string(path).unwrap().parse().unwrap();
+    let num = |section: &str, key: &str| -> f64 {
+        let mut t = &file;
+        for part in section.split('.') {
+            t = t[part].as_table().unwrap();
+        }
+        t[key].as_float().unwrap()
+    };
+    let drive = |key: &str| num("model.prescribed_length", key);
+    let (mean, amp, sigma, phase) = (
+        drive("mean_length"),
+        drive("amplitude"),
+        drive("shortening_fraction"),
+        drive("phase"),
+    );
+    let (f, duty, u_max) = (
+        num("excitation", "frequency"),
+        num("excitation", "duty"),
+        num("excitation", "u_max"),
+    );
     let pl = PrescribedLength::new(
         lc.root_parts().unwrap(),
         Drive {
