@@ -11,7 +11,7 @@ use crate::error::Error;
 use crate::sweep::row::{Row, INT_COLUMNS, N_FLOATS};
 use serde::{Deserialize, Serialize};
 use std::fs::{File, OpenOptions};
-use std::io::{BufRead, BufReader, Write};
+use std::io::{BufReader, Write};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -173,22 +173,16 @@ impl Journal {
         // row has the same).
         let mut series_columns = series_columns;
         loop {
-            line.clear();
             // Each line at most the data bound (io::read): a journal that is a link to a
             // device or an endless stream is one line, exit 2, not a line that never ends.
-            let limit = crate::io::read::DATA_LIMIT;
-            let n = std::io::Read::take(&mut reader, limit + 1)
-                .read_line(&mut line)
-                .map_err(|e| read_io_err(path, "cannot read the journal", e))?;
-            if n as u64 > limit {
-                return Err(read_err(
-                    path,
-                    format!(
-                        "journal line {}: more than {limit} bytes, the most read from one line (a device or an endless stream?)",
-                        lineno + 1
-                    ),
-                ));
-            }
+            let n = crate::io::read::read_line_limited(
+                &mut reader,
+                &mut line,
+                crate::io::read::DATA_LIMIT,
+            )
+            .map_err(|e| {
+                read_io_err(path, &format!("cannot read journal line {}", lineno + 1), e)
+            })?;
             if n == 0 {
                 break;
             }

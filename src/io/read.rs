@@ -3,7 +3,7 @@
 //! closes) is one line, exit 2, instead of a process that grows until the machine stops it.
 //! The errors are `std::io::Error`s, so each reader keeps its own message ("cannot read ...").
 
-use std::io::Read;
+use std::io::{BufRead, Read};
 use std::path::Path;
 
 /// The most read from a TOML file: a config, a sweep spec, calibration targets (64 MiB).
@@ -28,18 +28,38 @@ pub fn read_stdin_string(limit: u64) -> std::io::Result<String> {
     utf8(read_all(std::io::stdin().lock(), limit)?)
 }
 
+/// One line of `reader` into `line` (cleared first), at most `limit` bytes: the bytes read
+/// (0 at the end), or an error of kind `FileTooLarge` for a longer line (a file read line by
+/// line, such as a sweep's journal, has the same bound as one read whole).
+pub fn read_line_limited(
+    reader: &mut impl BufRead,
+    line: &mut String,
+    limit: u64,
+) -> std::io::Result<usize> {
+    line.clear();
+    let n = reader.take(limit + 1).read_line(line)?;
+    if n as u64 > limit {
+        return Err(too_large(limit));
+    }
+    Ok(n)
+}
+
 fn read_all(r: impl Read, limit: u64) -> std::io::Result<Vec<u8>> {
     let mut bytes = Vec::new();
     r.take(limit + 1).read_to_end(&mut bytes)?;
     if bytes.len() as u64 > limit {
-        return Err(std::io::Error::new(
-            std::io::ErrorKind::FileTooLarge,
-            format!(
-                "more than {limit} bytes, the most read from such a file (a device or an endless stream?)"
-            ),
-        ));
+        return Err(too_large(limit));
     }
     Ok(bytes)
+}
+
+fn too_large(limit: u64) -> std::io::Error {
+    std::io::Error::new(
+        std::io::ErrorKind::FileTooLarge,
+        format!(
+            "more than {limit} bytes, the most read from such a file (a device or an endless stream?)"
+        ),
+    )
 }
 
 fn utf8(bytes: Vec<u8>) -> std::io::Result<String> {
