@@ -39,6 +39,10 @@ pub struct Erk<'a, M: Model + ?Sized> {
     /// Indices into `model.roots()` that are located.
     watched: Vec<usize>,
     n: usize,
+    /// The error weights, once: b - d for an embedded pair, e5 for DOP853.
+    err: Vec<f64>,
+    /// DOP853's order-3 error weights (Hairer's combined estimate); None for a plain pair.
+    err3: Option<Vec<f64>>,
     k: Vec<Vec<f64>>,
     tmp: Vec<f64>,
     /// The last step's increment h sum b_i k_i.
@@ -76,6 +80,13 @@ impl<'a, M: Model + ?Sized> Erk<'a, M> {
         let mut atol: Vec<f64> = model.states().iter().map(|s| rtol * s.scale).collect();
         atol.push(rtol * model.work_scale());
         let s = table.b.len();
+        let (err, err3) = match &table.estimator {
+            Estimator::Embedded => (
+                table.b.iter().zip(&table.d).map(|(b, d)| b - d).collect(),
+                None,
+            ),
+            Estimator::Dop853 { e5, e3 } => (e5.clone(), Some(e3.clone())),
+        };
         Erk {
             model,
             table,
@@ -85,6 +96,8 @@ impl<'a, M: Model + ?Sized> Erk<'a, M> {
             g: vec![0.0; model.roots().len()],
             watched,
             n,
+            err,
+            err3,
             k: vec![vec![0.0; n + 1]; s],
             tmp: vec![0.0; n + 1],
             delta: vec![0.0; n + 1],
@@ -130,26 +143,18 @@ impl<'a, M: Model + ?Sized> Erk<'a, M> {
             let w = self.rtol * z[c].abs().max(out[c].abs()) + self.atol[c];
             let weighted =
                 |e: &[f64]| h * e.iter().zip(&k).map(|(e, ki)| e * ki[c]).sum::<f64>() / w;
-            match &self.table.estimator {
-                Estimator::Embedded => {
-                    let e: f64 = (0..s)
-                        .map(|i| (self.table.b[i] - self.table.d[i]) * k[i][c])
-                        .sum();
-                    err2 += (h * e / w).powi(2);
-                }
-                Estimator::Dop853 { e5, e3 } => {
-                    err2 += weighted(e5).powi(2);
-                    err3 += weighted(e3).powi(2);
-                }
+            err2 += weighted(&self.err).powi(2);
+            if let Some(e3) = &self.err3 {
+                err3 += weighted(e3).powi(2);
             }
         }
         self.k = k;
         self.tmp = tmp;
-        match self.table.estimator {
-            Estimator::Embedded => (err2 / m as f64).sqrt(),
+        match self.err3 {
+            None => (err2 / m as f64).sqrt(),
             // Hairer's combination: err5^2 / sqrt(err5^2 + 0.01 err3^2), as an RMS.
-            Estimator::Dop853 { .. } if err2 == 0.0 => 0.0,
-            Estimator::Dop853 { .. } => err2 / ((err2 + 0.01 * err3) * m as f64).sqrt(),
+            Some(_) if err2 == 0.0 => 0.0,
+            Some(_) => err2 / ((err2 + 0.01 * err3) * m as f64).sqrt(),
         }
     }
 
