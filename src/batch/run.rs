@@ -171,17 +171,6 @@ impl Drop for JournalLock {
 }
 
 fn lock_journal(out: &Path, jpath: &Path) -> Result<JournalLock, Error> {
-    // Only a regular file is a journal (as only a regular file is replaced by an output): a
-    // link to a device would be written, and a disk's first bytes replaced by the header.
-    if std::fs::metadata(jpath).is_ok_and(|m| !m.is_file()) {
-        return Err(bad_output(
-            out,
-            format!(
-                "its journal {} is not a regular file (a directory, device, pipe or socket, or a link to one): only a regular file is used as a journal; remove it",
-                jpath.display()
-            ),
-        ));
-    }
     let file = std::fs::OpenOptions::new()
         .read(true)
         .write(true)
