@@ -593,22 +593,62 @@ fn a_file_size_limit_fails_the_write_not_the_process() {
 
 #[test]
 fn a_full_disk_under_the_journal_is_a_write_failure_naming_the_output() {
-    // /dev/full fails every write with ENOSPC, as a full disk does. The journal is opened by
-    // its path, so a link to /dev/full in its place makes the journal's first write fail.
-    // (Outputs themselves are only ever regular files; their write failures are covered by
-    // the file-size limit above.)
-    assert!(Path::new("/dev/full").exists(), "needs /dev/full");
+    // A full disk: a 1 MiB tmpfs, mounted in a private mount namespace (so nothing outside
+    // the test sees it) and filled before the sweep starts. The journal is created (an inode
+    // is free) and its first write fails with ENOSPC. The sweep runs inside the namespace; a
+    // listing of the disk afterwards is written outside it. (Outputs' own write failures are
+    // covered by the file-size limit above.)
     let dir = tempfile::tempdir().unwrap();
     write_spec(dir.path(), "", TWO_RUNS);
-    std::os::unix::fs::symlink("/dev/full", dir.path().join("s.h5.journal")).unwrap();
-    let o = run(dir.path(), &["sweep", "s.toml", "-o", "s.h5", "--quiet"]);
+    std::fs::create_dir(dir.path().join("disk")).unwrap();
+    let script = r#"mount -t tmpfs -o size=1m tmpfs disk || exit 97
+cp base.toml s.toml disk/ && cd disk || exit 98
+head -c 2m /dev/zero > filler 2>/dev/null
+[ "$(df --output=avail . | tail -1)" -eq 0 ] || exit 99
+"$0" sweep s.toml -o s.h5 --quiet
+code=$?
+ls -A > ../listing
+exit $code"#;
+    let o = Command::new("unshare")
+        .args(private_mount_namespace())
+        .args(["sh", "-c", script, BIN])
+        .current_dir(dir.path())
+        .output()
+        .expect("needs unshare (util-linux)");
+    assert!(
+        !matches!(o.status.code(), Some(97..=99)),
+        "setting up the full disk failed: {:?} {}",
+        o.status,
+        text(&o.stderr)
+    );
     let e = failed_writing(&o, "s.h5");
     assert!(
         e.contains("s.h5.journal") && e.contains("No space left on device"),
         "{e}"
     );
-    no_temporaries(dir.path());
-    assert!(!dir.path().join("s.h5").exists(), "no output");
+    let listing = std::fs::read_to_string(dir.path().join("listing")).unwrap();
+    let mut left: Vec<&str> = listing.lines().collect();
+    left.sort_unstable();
+    assert_eq!(
+        left,
+        ["base.toml", "filler", "s.toml"],
+        "no output, journal or temporary"
+    );
+}
+
+/// `unshare` arguments for a private mount namespace in which a tmpfs can be mounted: root
+/// has the capability itself (and a user namespace is refused inside a chroot); anyone else
+/// gets it in a new user namespace.
+fn private_mount_namespace() -> &'static [&'static str] {
+    let root = Command::new("id")
+        .arg("-u")
+        .output()
+        .is_ok_and(|o| o.stdout.trim_ascii() == b"0");
+    if root {
+        &["--mount"]
+    } else {
+        &["--mount", "--map-root-user"]
+    }
 }
 
 #[test]

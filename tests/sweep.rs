@@ -529,6 +529,42 @@ fn a_journal_whose_rows_all_have_the_wrong_series_columns_is_bad_input() {
     h5diff(&d.path().join("full.h5"), &d.path().join("v.h5"));
 }
 
+#[test]
+fn a_journal_that_is_a_device_is_refused_not_written() {
+    // The journal is opened (and, with no content, created and written) before any work. A
+    // journal path that is a link to a device was opened and written: the header and every
+    // row went to the device (harmless for /dev/null, not for a disk), and the link was
+    // removed at the end. Only a regular file is a journal, as only a regular file is
+    // replaced by an output.
+    let d = tempfile::tempdir().unwrap();
+    let s = spec(
+        d.path(),
+        "s.toml",
+        "set = [\"solver.rtol=1e-6\", \"solver.steady_tol=1e-4\"]\n[[axis]]\nkey = \"excitation.u_max\"\nvalues = [0.5]\n",
+    );
+    let journal = d.path().join("o.h5.journal");
+    std::os::unix::fs::symlink("/dev/null", &journal).unwrap();
+    for resume in [false, true] {
+        let mut args = vec!["sweep", s.to_str().unwrap(), "-o", "o.h5", "-q"];
+        if resume {
+            args.push("--resume");
+        }
+        let out = run(d.path(), &args);
+        let e = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{e}");
+        assert_eq!(e.lines().count(), 1, "{e}");
+        assert!(
+            e.contains("o.h5.journal") && e.contains("not a regular file"),
+            "{e}"
+        );
+        assert!(
+            std::fs::symlink_metadata(&journal).is_ok(),
+            "the link stays"
+        );
+        assert!(!d.path().join("o.h5").exists());
+    }
+}
+
 fn shards(dir: &Path, spec: &Path, k: u64) -> Vec<PathBuf> {
     (0..k)
         .map(|i| {

@@ -171,6 +171,21 @@ impl Drop for JournalLock {
 }
 
 fn lock_journal(out: &Path, jpath: &Path) -> Result<JournalLock, Error> {
+    // Only a regular file is a journal (as only a regular file is replaced by an output): a
+    // link to a device would be written, and a disk's first bytes replaced by the header.
+    // Checked before the open (a device is never opened) and on the open file (no race).
+    let not_regular = || {
+        bad_output(
+            out,
+            format!(
+                "its journal {} is not a regular file (a directory, device, pipe or socket, or a link to one): only a regular file is used as a journal; remove it",
+                jpath.display()
+            ),
+        )
+    };
+    if std::fs::metadata(jpath).is_ok_and(|m| !m.is_file()) {
+        return Err(not_regular());
+    }
     let file = std::fs::OpenOptions::new()
         .read(true)
         .write(true)
@@ -183,6 +198,9 @@ fn lock_journal(out: &Path, jpath: &Path) -> Result<JournalLock, Error> {
                 format!("cannot open its journal {}: {e}", jpath.display()),
             )
         })?;
+    if file.metadata().is_ok_and(|m| !m.is_file()) {
+        return Err(not_regular());
+    }
     match file.try_lock() {
         Ok(()) => Ok(JournalLock {
             _file: file,
