@@ -565,6 +565,49 @@ fn a_journal_that_is_a_device_is_refused_not_written() {
     }
 }
 
+#[test]
+fn a_shard_lock_file_that_is_a_device_is_refused_not_opened() {
+    // The shard directory's lock file is opened in place (by writers, and by merge and
+    // missing); like the journal, only a regular file is used: a device is never opened.
+    let d = tempfile::tempdir().unwrap();
+    let s = spec(
+        d.path(),
+        "s.toml",
+        "set = [\"solver.rtol=1e-6\", \"solver.steady_tol=1e-4\"]\n[[axis]]\nkey = \"excitation.u_max\"\nvalues = [0.5, 1.0]\n",
+    );
+    std::fs::create_dir(d.path().join("sh")).unwrap();
+    let lock = d.path().join("sh/.workloop-shards.lock");
+    std::os::unix::fs::symlink("/dev/null", &lock).unwrap();
+    let spec_arg = s.to_str().unwrap();
+    let cases: [&[&str]; 3] = [
+        &[
+            "sweep",
+            spec_arg,
+            "-o",
+            "sh/a.h5",
+            "--shard-count",
+            "2",
+            "--shard-index",
+            "0",
+            "-q",
+        ],
+        &["merge", "-o", "m.h5", "sh/a.h5", "-q"],
+        &["missing", spec_arg, "sh", "--shard-count", "2"],
+    ];
+    for args in cases {
+        let out = run(d.path(), args);
+        let e = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {e}");
+        assert_eq!(e.lines().count(), 1, "{e}");
+        assert!(
+            e.contains(".workloop-shards.lock") && e.contains("not a regular file"),
+            "{args:?}: {e}"
+        );
+        assert!(std::fs::symlink_metadata(&lock).is_ok(), "the link stays");
+    }
+    assert!(!d.path().join("sh/a.h5").exists() && !d.path().join("m.h5").exists());
+}
+
 fn shards(dir: &Path, spec: &Path, k: u64) -> Vec<PathBuf> {
     (0..k)
         .map(|i| {

@@ -10,6 +10,7 @@
 //! a lock (there is no writer to wait for), and creates nothing there.
 
 use crate::error::Error;
+use crate::io::atomic::{open_regular, OpenRegular};
 use std::fs::{File, OpenOptions, TryLockError};
 use std::path::{Path, PathBuf};
 
@@ -35,21 +36,26 @@ pub fn dir_of(path: &Path) -> PathBuf {
 pub fn lock_for_writing(out: &Path) -> Result<DirLock, Error> {
     let dir = dir_of(out);
     let lock = dir.join(LOCK_NAME);
-    let file = OpenOptions::new()
-        .read(true)
-        .write(true)
-        .create(true)
-        .truncate(false)
-        .open(&lock)
-        .map_err(|e| {
-            Error::output_claim(
-                out,
-                format!(
+    let file = open_regular(
+        &lock,
+        OpenOptions::new()
+            .read(true)
+            .write(true)
+            .create(true)
+            .truncate(false),
+    )
+    .map_err(|e| {
+        Error::output_claim(
+            out,
+            match e {
+                OpenRegular::NotRegular => not_regular(&lock),
+                OpenRegular::Io(e) => format!(
                     "cannot open the shard directory's lock file {}: {e}",
                     lock.display()
                 ),
-            )
-        })?;
+            },
+        )
+    })?;
     match file.try_lock_shared() {
         Ok(()) => Ok(DirLock { _file: file }),
         Err(TryLockError::WouldBlock) => Err(Error::Busy {
@@ -77,16 +83,19 @@ pub fn lock_for_reading(dir: &Path) -> Result<Option<DirLock>, Error> {
         dir
     };
     let lock = dir.join(LOCK_NAME);
-    let file = match File::open(&lock) {
+    let file = match open_regular(&lock, OpenOptions::new().read(true)) {
         Ok(f) => f,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(OpenRegular::Io(e)) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
         Err(e) => {
             return Err(Error::input(
                 dir,
-                format!(
-                    "cannot open the shard directory's lock file {}: {e}",
-                    lock.display()
-                ),
+                match e {
+                    OpenRegular::NotRegular => not_regular(&lock),
+                    OpenRegular::Io(e) => format!(
+                        "cannot open the shard directory's lock file {}: {e}",
+                        lock.display()
+                    ),
+                },
             ))
         }
     };
@@ -125,4 +134,11 @@ pub fn lock_dirs_for_reading(files: &[PathBuf]) -> Result<Vec<DirLock>, Error> {
         locks.extend(lock_for_reading(&d)?);
     }
     Ok(locks)
+}
+
+fn not_regular(lock: &Path) -> String {
+    format!(
+        "the shard directory's lock file {} is not a regular file (a directory, device, pipe or socket, or a link to one); remove it",
+        lock.display()
+    )
 }

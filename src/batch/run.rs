@@ -170,37 +170,31 @@ impl Drop for JournalLock {
     }
 }
 
+use crate::io::atomic::OpenRegular;
+
 fn lock_journal(out: &Path, jpath: &Path) -> Result<JournalLock, Error> {
-    // Only a regular file is a journal (as only a regular file is replaced by an output): a
-    // link to a device would be written, and a disk's first bytes replaced by the header.
-    // Checked before the open (a device is never opened) and on the open file (no race).
-    let not_regular = || {
+    // Only a regular file is a journal: a link to a device would be written, and a disk's
+    // first bytes replaced by the header.
+    let file = crate::io::atomic::open_regular(
+        jpath,
+        std::fs::OpenOptions::new()
+            .read(true)
+            .write(true)
+            .create(true)
+            .truncate(false),
+    )
+    .map_err(|e| {
         bad_output(
             out,
-            format!(
-                "its journal {} is not a regular file (a directory, device, pipe or socket, or a link to one): only a regular file is used as a journal; remove it",
-                jpath.display()
-            ),
+            match e {
+                OpenRegular::NotRegular => format!(
+                    "its journal {} is not a regular file (a directory, device, pipe or socket, or a link to one): only a regular file is used as a journal; remove it",
+                    jpath.display()
+                ),
+                OpenRegular::Io(e) => format!("cannot open its journal {}: {e}", jpath.display()),
+            },
         )
-    };
-    if std::fs::metadata(jpath).is_ok_and(|m| !m.is_file()) {
-        return Err(not_regular());
-    }
-    let file = std::fs::OpenOptions::new()
-        .read(true)
-        .write(true)
-        .create(true)
-        .truncate(false)
-        .open(jpath)
-        .map_err(|e| {
-            bad_output(
-                out,
-                format!("cannot open its journal {}: {e}", jpath.display()),
-            )
-        })?;
-    if file.metadata().is_ok_and(|m| !m.is_file()) {
-        return Err(not_regular());
-    }
+    })?;
     match file.try_lock() {
         Ok(()) => Ok(JournalLock {
             _file: file,

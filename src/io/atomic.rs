@@ -245,3 +245,29 @@ impl Drop for AtomicOutput {
         }
     }
 }
+
+/// Why [`open_regular`] did not open a file.
+#[derive(Debug)]
+pub enum OpenRegular {
+    /// The path is (or links to) a directory, device, pipe or socket.
+    NotRegular,
+    /// The open itself failed.
+    Io(std::io::Error),
+}
+
+/// Opens `path` with `options` only if it is a regular file (or does not exist and is
+/// created): checked before the open, so a device is never opened (opening some has effects),
+/// and on the open file, so a swap in between is caught. For the files written in place
+/// (a sweep's journal, a shard directory's lock file), held to the outputs' rule that only a
+/// regular file is ever written.
+pub fn open_regular(path: &Path, options: &fs::OpenOptions) -> Result<fs::File, OpenRegular> {
+    let regular = |m: fs::Metadata| m.is_file();
+    if fs::metadata(path).is_ok_and(|m| !regular(m)) {
+        return Err(OpenRegular::NotRegular);
+    }
+    let file = options.open(path).map_err(OpenRegular::Io)?;
+    if file.metadata().is_ok_and(|m| !regular(m)) {
+        return Err(OpenRegular::NotRegular);
+    }
+    Ok(file)
+}
