@@ -592,15 +592,37 @@ fn a_file_size_limit_fails_the_write_not_the_process() {
 }
 
 #[test]
-fn a_full_disk_under_the_journal_is_a_write_failure_naming_the_output() {
-    // A full disk: a 1 MiB tmpfs, mounted in a private mount namespace (so nothing outside
-    // the test sees it) and filled before the sweep starts. The journal is created (an inode
-    // is free) and its first write fails with ENOSPC. The sweep runs inside the namespace; a
-    // listing of the disk afterwards is written outside it. (Outputs' own write failures are
-    // covered by the file-size limit above.)
+fn a_journal_that_cannot_be_written_is_a_write_failure_naming_the_output() {
+    // The report: a journal write failing with ENOSPC exited 2 (bad input). A failed journal
+    // write is the machine's failure, exit 1, whatever the errno: the error is classified by
+    // where it happened (src/batch/journal.rs write_err), not by its kind.
+    //
+    // Everywhere: a file-size limit of 0 blocks, so the journal's first write (its header,
+    // the first bytes the sweep writes) fails with EFBIG.
     let dir = tempfile::tempdir().unwrap();
     write_spec(dir.path(), "", TWO_RUNS);
-    std::fs::create_dir(dir.path().join("disk")).unwrap();
+    let o = run_under_file_size_limit(dir.path(), 0, &["sweep", "s.toml", "-o", "s.h5", "--quiet"]);
+    let e = failed_writing(&o, "s.h5");
+    assert!(
+        e.contains("s.h5.journal") && e.contains("File too large"),
+        "{e}"
+    );
+    assert_eq!(
+        entries(dir.path()),
+        ["base.toml", "s.toml"],
+        "no output, journal or temporary"
+    );
+
+    // Where the machine allows a private mount namespace (root, or user namespaces): a real
+    // full disk, a 1 MiB tmpfs filled before the sweep starts, so the journal is created (an
+    // inode is free) and its first write fails with ENOSPC. The sweep runs inside the
+    // namespace; a listing of the disk afterwards is written outside it.
+    let disk = dir.path().join("disk");
+    std::fs::create_dir(&disk).unwrap();
+    let Some(unshare) = private_mount_namespace(&disk) else {
+        eprintln!("no private mount namespace here: the ENOSPC half of this test did not run");
+        return;
+    };
     let script = r#"mount -t tmpfs -o size=1m tmpfs disk || exit 97
 cp base.toml s.toml disk/ && cd disk || exit 98
 head -c 2m /dev/zero > filler 2>/dev/null
@@ -610,11 +632,11 @@ code=$?
 ls -A > ../listing
 exit $code"#;
     let o = Command::new("unshare")
-        .args(private_mount_namespace())
+        .args(unshare)
         .args(["sh", "-c", script, BIN])
         .current_dir(dir.path())
         .output()
-        .expect("needs unshare (util-linux)");
+        .unwrap();
     assert!(
         !matches!(o.status.code(), Some(97..=99)),
         "setting up the full disk failed: {:?} {}",
@@ -636,19 +658,20 @@ exit $code"#;
     );
 }
 
-/// `unshare` arguments for a private mount namespace in which a tmpfs can be mounted: root
-/// has the capability itself (and a user namespace is refused inside a chroot); anyone else
-/// gets it in a new user namespace.
-fn private_mount_namespace() -> &'static [&'static str] {
-    let root = Command::new("id")
-        .arg("-u")
-        .output()
-        .is_ok_and(|o| o.stdout.trim_ascii() == b"0");
-    if root {
-        &["--mount"]
-    } else {
-        &["--mount", "--map-root-user"]
-    }
+/// `unshare` arguments for a private mount namespace in which a tmpfs can be mounted on
+/// `probe`, if this machine gives one: root has the capability itself (and a user namespace
+/// is refused inside a chroot); anyone else may get it in a new user namespace.
+fn private_mount_namespace(probe: &Path) -> Option<&'static [&'static str]> {
+    let options: [&'static [&'static str]; 2] = [&["--mount"], &["--mount", "--map-root-user"]];
+    options.into_iter().find(|args| {
+        Command::new("unshare")
+            .args(*args)
+            .args(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs"])
+            .arg(probe)
+            .stderr(Stdio::null())
+            .status()
+            .is_ok_and(|s| s.success())
+    })
 }
 
 #[test]
