@@ -91,6 +91,18 @@ pub enum NumericalError {
         /// The bound (solver.max_steps, or CVODE's default 500 for 0).
         max_steps: i64,
     },
+    /// The muscle's normalised length l/l0 (the work loop's length) reached zero or below, or
+    /// stopped being a number: the model has left its physical domain, and what it computes
+    /// there (zero force, a P* of zero) is not an answer.
+    #[error("the muscle length l/l0 reached {lh} at t = {t:e} s (cycle {cycle}): it must stay > 0; the load (oscillator c1, c2, c3, f_d) or the drive takes the muscle through zero length")]
+    MuscleLengthNotPositive {
+        /// The length reached (l/l0), rendered.
+        lh: String,
+        /// When (s).
+        t: f64,
+        /// In which cycle (0 = the first).
+        cycle: u32,
+    },
     /// I - M is singular: a Floquet multiplier equals 1, so the orbit's derivatives do not
     /// exist.
     #[error("I - M is singular: the periodic orbit has a multiplier 1")]
@@ -116,7 +128,7 @@ pub enum NumericalError {
         detail: String,
     },
     /// A search found no usable point: every evaluation failed or was not steady.
-    #[error("no evaluation of the {evaluations} gave a steady P*{}", first.as_ref().map(|f| format!("; the first failure was {f}")).unwrap_or_default())]
+    #[error("no evaluation of the {evaluations} gave a steady P*{}", first.as_ref().map_or_else(|| " (none failed: each was not steady within solver.max_cycles, or outside the bounds, where a search counts no P*)".to_string(), |f| format!("; the first failure was {f}")))]
     NoUsableEvaluation {
         /// Evaluations made.
         evaluations: usize,
@@ -294,6 +306,7 @@ impl Error {
                 NumericalError::LadderNotConverged { .. } => 4,
                 NumericalError::OptimumNotConfirmed { .. } => 5,
                 NumericalError::NoPeriodicOrbit { .. }
+                | NumericalError::MuscleLengthNotPositive { .. }
                 | NumericalError::SingularMonodromy
                 | NumericalError::ErkFailed { .. }
                 | NumericalError::RootChatter { .. }

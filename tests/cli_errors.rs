@@ -165,6 +165,12 @@ bad_config! {
     // Finite values whose consequences are not: caught as input, not as a solver failure.
     l0_huge: "[muscle]\nl0 = 1e308\n", [], ["derived cross-sectional area", "inf", "muscle.l0"];
     lambda_huge: "[scaling]\nlambda = 1e200\n", [], ["derived", "scaling.lambda"];
+    // Subnormal: F0 lost its digits (CVODE then refused a zero error weight at t = 0), and
+    // P* = f W / m_m overflowed to inf.
+    sigma0_subnormal: "[muscle]\nsigma0 = 1e-308\n", [], ["derived isometric force F0", "normal"];
+    rho_subnormal: "[muscle]\nrho = 1e-308\n", [], ["derived muscle mass m_m", "normal"];
+    atol_underflows_on_the_work_scale:
+        "[muscle]\nsigma0 = 1e-290\n", [], ["solver.atol", "work scale F0 l0", "normal"];
     frequency_huge: "[excitation]\nfrequency = 1e300\n", [], ["excitation.frequency", "1e300", "1e-9 s"];
     duplicate_key: "[muscle]\nl0 = 0.02\nl0 = 0.03\n", [], ["line 3", "duplicate key"];
     empty_points: "[curves.force_velocity]\npoints = []\n", [], ["curves.force_velocity.points", "got 0"];
@@ -276,6 +282,11 @@ bad_config! {
         ["solver.steady_tol", "0.05", "100 * solver.rtol"];
     steady_tol_below_100_rtol_default_rtol:
         "[solver]\nsteady_tol = 1e-9\n", [], ["solver.steady_tol", ">= 100 * solver.rtol"];
+    atol_one_or_more: "[solver]\natol = 2.5\n", [], ["solver.atol", "= 2.5", "must be < 1"];
+    steady_tol_one_or_more:
+        "[solver]\nsteady_tol = 1e308\n", [], ["solver.steady_tol", "= 1e308", "must be < 1"];
+    c3_leaves_the_muscle_no_length:
+        "[oscillator]\nc3 = 2\n", [], ["oscillator.c3", "= 2", "must be < 2"];
     max_cycles_zero: "[solver]\nmax_cycles = 0\n", [], ["solver.max_cycles", "= 0", ">= 2"];
     max_cycles_one: "[solver]\nmax_cycles = 1\n", [], ["solver.max_cycles", "= 1", ">= 2"];
     min_cycles_above_max_cycles:

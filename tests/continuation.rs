@@ -450,6 +450,10 @@ impl Model for Duffing {
         out[2] = y[2];
         out[3] = self.power(y, u);
     }
+    // The length axis is a displacement about zero, not a muscle's l/l0.
+    fn length_is_muscle_length(&self) -> bool {
+        false
+    }
     fn work_loop(&self) -> WorkLoopAxes {
         WorkLoopAxes {
             length: 0,

@@ -418,17 +418,40 @@ fn optimize_with_every_simulation_failing_writes_nothing_and_names_the_flag() {
             "12",
             "--quiet",
             "-o",
-            "opt",
+            "opt/run1",
         ],
     );
     assert_eq!(o.status.code(), Some(1), "{}", text(&o.stderr));
     let e = one_line(&o.stderr);
     assert!(e.contains("CV_TOO_MUCH_WORK"), "{e}");
-    assert!(
-        entries(&dir.path().join("opt")).is_empty(),
-        "{:?}",
-        entries(&dir.path().join("opt"))
+    // Nor the directories it created for its outputs (they were left behind, empty).
+    assert!(entries(dir.path()).is_empty(), "{:?}", entries(dir.path()));
+    // A directory that was there stays.
+    std::fs::create_dir(dir.path().join("mine")).unwrap();
+    let o = run(
+        dir.path(),
+        &[
+            "optimize",
+            "--set",
+            "solver.max_steps=3",
+            "--max-evals",
+            "8",
+            "--quiet",
+            "-o",
+            "mine",
+        ],
     );
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o.stderr));
+    assert_eq!(entries(dir.path()), ["mine"]);
+    assert!(entries(&dir.path().join("mine")).is_empty());
+    // Fewer simulations than one generation of the search is no search.
+    let o = run(
+        dir.path(),
+        &["optimize", "--max-evals", "7", "--quiet", "-o", "x"],
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+    assert!(one_line(&o.stderr).contains("--max-evals"));
+    assert_eq!(entries(dir.path()), ["mine"]);
 }
 
 #[test]
@@ -812,4 +835,55 @@ fn an_endless_input_stream_is_one_line_not_a_blow_up() {
     assert_eq!(o.status.code(), Some(2));
     let e = one_line(&o.stderr);
     assert!(e.contains("(stdin)") && e.contains("more than"), "{e}");
+}
+
+#[test]
+fn a_load_that_takes_the_muscle_through_zero_length_is_refused_not_answered() {
+    // The muscle only pulls, and l/l0 <= 0 is outside every curve's meaning: there the model
+    // computes zero force and a P* of zero (or of nothing). Before: c3 = 2 (the oscillator
+    // resting where the muscle has no length) gave P* = 0, exit 0; c3 = 1e308 spent over a
+    // minute in one CVode call; c1 = 0.1 (a spring too weak to hold the contracting
+    // muscle) ran 500 cycles with l/l0 down to -0.17 and reported a P*.
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = example();
+    let cfg = cfg.to_str().unwrap();
+    for c3 in ["2", "2.5", "1e308"] {
+        let set = format!("oscillator.c3={c3}");
+        let o = run(dir.path(), &["simulate", cfg, "--set", &set, "-o", "o.h5"]);
+        assert_eq!(o.status.code(), Some(2), "{set}: {}", text(&o.stderr));
+        let e = one_line(&o.stderr);
+        assert!(
+            e.contains("oscillator.c3") && e.contains("must be < 2"),
+            "{e}"
+        );
+    }
+    for periodic in ["accelerated", "cycling", "shooting"] {
+        let set = format!("solver.periodic={periodic}");
+        let o = run(
+            dir.path(),
+            &[
+                "simulate",
+                cfg,
+                "--set",
+                "oscillator.c1=0.1",
+                "--set",
+                &set,
+                "-o",
+                "o.h5",
+            ],
+        );
+        assert_eq!(o.status.code(), Some(1), "{set}: {}", text(&o.stderr));
+        let e = one_line(&o.stderr);
+        assert!(
+            e.contains("muscle length l/l0 reached -") && e.contains("must stay > 0"),
+            "{e}"
+        );
+    }
+    assert!(entries(dir.path()).is_empty(), "{:?}", entries(dir.path()));
+    // Just inside: the muscle resting at 0.01 l0 is a (powerless) answer.
+    let o = run(
+        dir.path(),
+        &["simulate", cfg, "--set", "oscillator.c3=1.99", "--json"],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
 }

@@ -29,7 +29,7 @@ fn number_after(line: &str, prefix: &str) -> f64 {
 }
 
 /// 60 evaluations from examples/optimize-start.toml with seed 1 (the README's search, cut
-/// short): from P* = 50.8586 W/kg at the start to 62.45794128 W/kg after 64 simulations (the
+/// short): from P* = 50.8586 W/kg at the start to 55.39337800 W/kg after 64 simulations (the
 /// last generation completes), not yet a maximum, so every parameter has a higher neighbour
 /// and the command exits 5 after writing its files.
 #[test]
@@ -57,7 +57,15 @@ fn a_short_search_improves_and_is_not_confirmed() {
         last.starts_with("workloop: the optimum is not confirmed"),
         "{stderr}"
     );
-    assert_eq!(stderr.matches("workloop:").count(), 1, "{stderr}");
+    // Besides it, only the warning that some simulations failed: here a load that drove the
+    // muscle through zero length (counted as P* = -inf; it gave a meaningless P* before).
+    for l in stderr.lines().filter(|l| l.starts_with("workloop:")) {
+        assert!(
+            l == last || (l.contains("some simulations failed") && l.contains("muscle length")),
+            "{stderr}"
+        );
+    }
+    assert!(stderr.matches("workloop:").count() <= 2, "{stderr}");
 
     let p_start = p_star(&start, &[]);
     eprintln!("start: P* {p_start}");
@@ -68,9 +76,11 @@ fn a_short_search_improves_and_is_not_confirmed() {
         .expect(&stdout);
     let best = number_after(best_line, "best P* = ");
     assert!(best_line.contains("after 64 simulations"), "{best_line}");
-    // Loose: another build may take other last digits, and CMA-ES follows them.
-    assert!((best - 62.45794128).abs() <= 1e-3, "{best_line}");
-    assert!(best > p_start + 10.0);
+    // Loose: another build may take other last digits, and CMA-ES follows them. (62.45794128
+    // before a run that drives the muscle through zero length counted as failed: one of the
+    // first generation's samples is such a run, and the path changed with its rank.)
+    assert!((best - 55.39337800).abs() <= 1e-3, "{best_line}");
+    assert!(best > p_start + 4.0);
 
     // The files: the optimised config reproduces the printed P* by a plain simulation.
     let toml_path = dir.path().join("opt/optimized.toml");

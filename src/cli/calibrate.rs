@@ -229,10 +229,8 @@ fn figure(t: &Targets, c: &Calibration) -> Figure {
 
 pub fn run(a: Args) -> Result<(), Error> {
     let targets = Targets::from_file(&a.targets)?;
-    if !a.output.is_dir() {
-        std::fs::create_dir_all(&a.output)
-            .map_err(|e| Error::output_write(&a.output, "cannot create directory", e))?;
-    }
+    // Removed again (where this run created it) unless the outputs are written.
+    let out_dir = crate::io::atomic::OutputDir::create(&a.output)?;
     let toml_out = AtomicOutput::prepare(&a.output.join("calibrated.toml"), a.force)?;
     let h5_out = AtomicOutput::prepare(&a.output.join("calibrate.h5"), a.force)?;
     let fig_out = plot::claim(&a.output.join("fit"), a.force)?;
@@ -341,6 +339,7 @@ pub fn run(a: Args) -> Result<(), Error> {
     let figures = fig_out.write(&figure(&targets, &c))?;
     toml_out.commit()?;
     h5_out.commit()?;
+    out_dir.keep();
     for p in figures {
         eprintln!("wrote {}", p.display());
     }

@@ -101,8 +101,22 @@ fn polish(
     Ok(())
 }
 
+/// The most simulations one `optimize` may run (10^7: days at the rates measured here).
+const MAX_EVALS: usize = 10_000_000;
+
 pub fn run(a: Args) -> Result<(), Error> {
     let base = crate::config::LoadedConfig::from_optional_file(a.config.as_deref(), &a.set)?;
+    // One generation of the search is 8 simulations (fewer is no search); every one is kept
+    // for optimize.h5 and the figure, so the count is bounded like every other input.
+    if !(8..=MAX_EVALS).contains(&a.max_evals) {
+        return Err(Error::flag(
+            "--max-evals",
+            format!(
+                "{}: must be in [8, {MAX_EVALS}] (a generation of the search is 8 simulations)",
+                a.max_evals
+            ),
+        ));
+    }
     let bounds = parse_bounds(&a.bound)?;
     let fixed: Vec<String> = FIXED.iter().map(|s| s.to_string()).collect();
     // The search's config (its loose tolerances) and the exact one (only the physics fixed),
@@ -111,10 +125,8 @@ pub fn run(a: Args) -> Result<(), Error> {
     let exact = oscillator::with_fixed(&base, &fixed[..3])?;
     // The start must itself be a valid config.
     oscillator::configure(&search, &[0.5, 1.0, 0.5, 1.0, 0.5])?;
-    if !a.output.is_dir() {
-        std::fs::create_dir_all(&a.output)
-            .map_err(|e| Error::output_write(&a.output, "cannot create directory", e))?;
-    }
+    // Removed again (where this run created it) unless the outputs are written.
+    let out_dir = crate::io::atomic::OutputDir::create(&a.output)?;
     let toml_out = AtomicOutput::prepare(&a.output.join("optimized.toml"), a.force)?;
     let h5_out = AtomicOutput::prepare(&a.output.join("optimize.h5"), a.force)?;
     let fig_out = plot::claim(&a.output.join("convergence"), a.force)?;
@@ -256,6 +268,7 @@ pub fn run(a: Args) -> Result<(), Error> {
     let figures = fig_out.write(&fig)?;
     toml_out.commit()?;
     h5_out.commit()?;
+    out_dir.keep();
     for p in figures {
         eprintln!("wrote {}", p.display());
     }

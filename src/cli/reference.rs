@@ -64,6 +64,20 @@ pub fn run(a: Args) -> Result<(), Error> {
                 .collect()
         }
     };
+    // The run from rest to the last time is bounded as every simulation is: by
+    // solver.max_cycles periods (else --times 1e15 integrates for days).
+    let horizon = f64::from(loaded.config.solver.max_cycles) * settings.wave.period();
+    if let Some(&last) = times.last().filter(|&&t| t > horizon) {
+        return Err(Error::flag(
+            "--times",
+            format!(
+                "the last time, {} s, is past solver.max_cycles = {} cycles ({} s from rest): raise solver.max_cycles to reach it",
+                crate::model::param::fmt_value(last),
+                loaded.config.solver.max_cycles,
+                crate::model::param::fmt_value(horizon)
+            ),
+        ));
+    }
     let rtols: Vec<f64> = if a.rtols.is_empty() {
         DEFAULT_RTOLS.to_vec()
     } else {

@@ -8,7 +8,7 @@ use crate::paper::{self, Row};
 use crate::sim::excitation::{FREQUENCY, U_MAX};
 use crate::Error;
 use serde_json::json;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -204,17 +204,10 @@ fn fig4(rows: &[Row]) -> Figure {
     }
 }
 
-fn dir_ready(dir: &Path) -> Result<(), Error> {
-    if !dir.is_dir() {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| Error::output_write(dir, "cannot create directory", e))?;
-    }
-    Ok(())
-}
-
 pub fn run(a: Args) -> Result<(), Error> {
     let base = crate::config::LoadedConfig::from_optional_file(a.config.as_deref(), &a.set)?;
-    dir_ready(&a.output)?;
+    // Removed again (where this run created it) unless the outputs are written.
+    let out_dir = crate::io::atomic::OutputDir::create(&a.output)?;
     let h5 = AtomicOutput::prepare(&a.output.join("table3.h5"), a.force)?;
     // Every output is claimed before the work: a refused figure path fails at once.
     let fig3_out = plot::claim(&a.output.join("fig3"), a.force)?;
@@ -232,6 +225,7 @@ pub fn run(a: Args) -> Result<(), Error> {
     written.extend(fig3_out.write(&fig3(&rows))?);
     written.extend(fig4_out.write(&fig4(&rows))?);
     h5.commit()?;
+    out_dir.keep();
     let unsteady = rows.iter().filter(|r| !r.result.steady).count();
     if a.json {
         let list: Vec<_> = rows

@@ -972,6 +972,17 @@ impl LoadedConfig {
         }
         positive("solver.atol", v.atol)?;
         positive("solver.steady_tol", v.steady_tol)?;
+        // Both are fractions of a natural scale (atol: each state's; steady_tol: the state's
+        // and P*'s): at 1 or more any answer passes.
+        for (key, v) in [("solver.atol", v.atol), ("solver.steady_tol", v.steady_tol)] {
+            if v >= 1.0 {
+                return Err(self.bad(
+                    key,
+                    num(v),
+                    "must be < 1: it is a fraction of each quantity's natural scale, and at 1 or more any answer passes",
+                ));
+            }
+        }
         if v.steady_tol < 100.0 * v.rtol {
             return Err(self.bad(
                 "solver.steady_tol",
@@ -1108,14 +1119,37 @@ impl LoadedConfig {
             ("oscillator stiffness k", o.k, from_oscillator),
             ("oscillator damping b", o.b, from_oscillator),
         ];
+        // Normal, not only > 0: a subnormal F0 or m_m (sigma0 or rho = 1e-308) has lost its
+        // digits, and P* = f W / m_m overflows.
         for (what, v, from) in derived {
-            if !(v.is_finite() && v > 0.0) {
+            if !(v.is_normal() && v > 0.0) {
                 return Err(Error::config(
                     Origin::File(self.source_name.clone()),
                     None,
                     format!(
-                        "the derived {what} = {}: must be finite and > 0 (it follows from {from}; one of them is out of a usable range)",
+                        "the derived {what} = {}: must be finite, > 0 and a normal double (>= 2.2e-308) (it follows from {from}; one of them is out of a usable range)",
                         num(v)
+                    ),
+                ));
+            }
+        }
+        // The absolute tolerances are atol times the natural scales: one that underflows is
+        // an error weight CVODE refuses (or, subnormal, a tolerance without digits).
+        let scales = [
+            ("length scale l0", g.l0),
+            ("velocity scale l0 eps0", g.v_scale),
+            ("work scale F0 l0", g.f0 * g.l0),
+        ];
+        for (what, scale) in scales {
+            let tol = c.solver.atol * scale;
+            if !tol.is_normal() {
+                return Err(self.bad(
+                    "solver.atol",
+                    num(c.solver.atol),
+                    &format!(
+                        "times the {what} = {} is {}, not a normal double (>= 2.2e-308): raise solver.atol, or bring {from_muscle} into a usable range",
+                        num(scale),
+                        num(tol)
                     ),
                 ));
             }
@@ -1125,6 +1159,15 @@ impl LoadedConfig {
                 "oscillator.c3",
                 num(c.oscillator.c3),
                 "gives a non-finite x0",
+            ));
+        }
+        // The muscle only pulls, towards its own shortening, as the spring pulls towards x0:
+        // with the rest position at or beyond l_tot the muscle would pass through zero length.
+        if !(g.l_tot - o.x0 > 0.0) {
+            return Err(self.bad(
+                "oscillator.c3",
+                num(c.oscillator.c3),
+                "must be < 2: the oscillator rests at x0 = c3 (l_tot - l0) = c3 l0, where the muscle, l_tot - x0 = (2 - c3) l0 long, would have no length",
             ));
         }
         Ok(())

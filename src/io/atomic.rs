@@ -20,13 +20,83 @@ fn pending() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
     PENDING.lock().unwrap_or_else(|e| e.into_inner())
 }
 
-/// Removes every temporary file of this process's uncommitted outputs (for a signal handler,
-/// before the process exits). Returns how many were removed.
+/// The directories this process created for outputs that are not yet written, deepest
+/// last: removed (when empty) with the temporaries.
+static PENDING_DIRS: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+fn pending_dirs() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
+    PENDING_DIRS.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// Removes every temporary file of this process's uncommitted outputs, and then the output
+/// directories it created for them (for a signal handler, before the process exits).
+/// Returns how many files were removed.
 pub fn remove_pending() -> usize {
     let mut p = pending();
     let n = p.iter().filter(|t| fs::remove_file(t).is_ok()).count();
     p.clear();
+    let mut d = pending_dirs();
+    for dir in d.iter().rev() {
+        let _ = fs::remove_dir(dir);
+    }
+    d.clear();
     n
+}
+
+/// An output directory (`optimize -o DIR`, `table3 -o DIR`, ...), created with its missing
+/// parents when it does not exist. If the command fails (or is interrupted) before
+/// [`OutputDir::keep`], what it created is removed again, where it is still empty: a failed
+/// run leaves no empty directory behind.
+#[derive(Debug)]
+pub struct OutputDir {
+    created: Vec<PathBuf>,
+}
+
+impl OutputDir {
+    /// `path` as a directory, created (with its missing parents) if need be.
+    pub fn create(path: &Path) -> Result<OutputDir, Error> {
+        let mut missing = Vec::new();
+        let mut p = Some(path);
+        while let Some(d) = p.filter(|d| !d.as_os_str().is_empty() && !d.exists()) {
+            missing.push(d.to_path_buf());
+            p = d.parent();
+        }
+        missing.reverse();
+        // Dropped on an error below: what this call made is removed again.
+        let mut made = OutputDir { created: vec![] };
+        for d in missing {
+            match fs::create_dir(&d) {
+                Ok(()) => {
+                    pending_dirs().push(d.clone());
+                    made.created.push(d);
+                }
+                // Made by someone else meanwhile: theirs, not ours to remove.
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists && d.is_dir() => {}
+                Err(e) => return Err(Error::output_write(path, "cannot create directory", e)),
+            }
+        }
+        if !path.is_dir() {
+            return Err(output_error(path, "is not a directory"));
+        }
+        Ok(made)
+    }
+
+    /// The command's outputs are written: the directory stays.
+    pub fn keep(mut self) {
+        let mut d = pending_dirs();
+        d.retain(|p| !self.created.contains(p));
+        self.created.clear();
+    }
+}
+
+impl Drop for OutputDir {
+    fn drop(&mut self) {
+        let mut d = pending_dirs();
+        for dir in self.created.iter().rev() {
+            let _ = fs::remove_dir(dir);
+            d.retain(|p| p != dir);
+        }
+    }
 }
 
 /// The longest file name most file systems take (bytes).

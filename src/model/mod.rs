@@ -172,6 +172,13 @@ pub trait Model: Send + Sync {
     fn observe(&self, y: &[f64], u: f64, out: &mut [f64]);
     /// Which observables the work loop is measured on.
     fn work_loop(&self) -> WorkLoopAxes;
+    /// Whether the work loop's length is a muscle's l/l0, which must stay > 0: the muscle
+    /// only pulls, and at zero length the model has left its domain (the simulation stops
+    /// there with an error). True by default; a formulation whose length axis is not a
+    /// muscle length (a displacement about zero) says false.
+    fn length_is_muscle_length(&self) -> bool {
+        true
+    }
 
     /// The formulation's name, as written to outputs.
     fn name(&self) -> &'static str;

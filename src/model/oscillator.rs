@@ -25,7 +25,8 @@ pub const C2: Param = Param {
     long_name: "oscillator mass per unit root-model isometric force",
     domain: Domain::Positive,
 };
-/// c3: the oscillator's resting length as a fraction of l_tot - l0 (dimensionless, >= 0).
+/// c3: the oscillator's resting length as a fraction of l_tot - l0 (dimensionless, in [0, 2):
+/// at 2 the rest position leaves the muscle no length).
 pub const C3: Param = Param {
     name: "c3",
     symbol: "c3",

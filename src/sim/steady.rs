@@ -8,7 +8,7 @@ use super::results::Acceleration;
 use super::results::RunResult;
 use super::settings::{Periodic, Settings};
 use super::shooting::{shoot, ShootingOptions};
-use crate::error::Error;
+use crate::error::{Error, NumericalError};
 use crate::model::Model;
 use std::time::Instant;
 
@@ -186,8 +186,19 @@ pub fn simulate_accelerated<M: Model + ?Sized>(
             plain.periodic = Periodic::Cycling;
             match simulate_from(model, &plain, &y0, model.initial_state_description()) {
                 Ok(run) => run,
-                // Where the run first failed says more than the repetition from rest.
-                Err(e) => return Err(first.unwrap_or(e)),
+                // Where the run first failed says more than the repetition from rest, except
+                // where the muscle leaves its domain: the accelerated phases start from
+                // extrapolated states, plain cycling says when, from rest, it happens.
+                Err(e) => {
+                    let physical = matches!(
+                        e,
+                        Error::Numerical(NumericalError::MuscleLengthNotPositive { .. })
+                    );
+                    return Err(match first {
+                        Some(f) if !physical => f,
+                        _ => e,
+                    });
+                }
             }
         }
     };
