@@ -17,6 +17,9 @@ use std::path::{Path, PathBuf};
 /// The lock file's name in a shard directory (hidden; not `*.h5`, so no shard glob sees it).
 pub const LOCK_NAME: &str = ".workloop-shards.lock";
 
+/// The lock file, as its errors name it.
+const WHAT: &str = "the shard directory's lock file";
+
 /// A held lock on a shard directory, released when dropped (or when the process ends).
 #[derive(Debug)]
 pub struct DirLock {
@@ -44,18 +47,7 @@ pub fn lock_for_writing(out: &Path) -> Result<DirLock, Error> {
             .create(true)
             .truncate(false),
     )
-    .map_err(|e| {
-        Error::output_claim(
-            out,
-            match e {
-                OpenRegular::NotRegular => not_regular(&lock),
-                OpenRegular::Io(e) => format!(
-                    "cannot open the shard directory's lock file {}: {e}",
-                    lock.display()
-                ),
-            },
-        )
-    })?;
+    .map_err(|e| Error::output_claim(out, e.message(WHAT, &lock)))?;
     match file.try_lock_shared() {
         Ok(()) => Ok(DirLock { _file: file }),
         Err(TryLockError::WouldBlock) => Err(Error::Busy {
@@ -86,18 +78,7 @@ pub fn lock_for_reading(dir: &Path) -> Result<Option<DirLock>, Error> {
     let file = match open_regular(&lock, OpenOptions::new().read(true)) {
         Ok(f) => f,
         Err(OpenRegular::Io(e)) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-        Err(e) => {
-            return Err(Error::input(
-                dir,
-                match e {
-                    OpenRegular::NotRegular => not_regular(&lock),
-                    OpenRegular::Io(e) => format!(
-                        "cannot open the shard directory's lock file {}: {e}",
-                        lock.display()
-                    ),
-                },
-            ))
-        }
+        Err(e) => return Err(Error::input(dir, e.message(WHAT, &lock))),
     };
     match file.try_lock() {
         Ok(()) => Ok(Some(DirLock { _file: file })),
@@ -134,11 +115,4 @@ pub fn lock_dirs_for_reading(files: &[PathBuf]) -> Result<Vec<DirLock>, Error> {
         locks.extend(lock_for_reading(&d)?);
     }
     Ok(locks)
-}
-
-fn not_regular(lock: &Path) -> String {
-    format!(
-        "the shard directory's lock file {} is not a regular file (a directory, device, pipe or socket, or a link to one); remove it",
-        lock.display()
-    )
 }

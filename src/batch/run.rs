@@ -170,8 +170,6 @@ impl Drop for JournalLock {
     }
 }
 
-use crate::io::atomic::OpenRegular;
-
 fn lock_journal(out: &Path, jpath: &Path) -> Result<JournalLock, Error> {
     // Only a regular file is a journal: a link to a device would be written, and a disk's
     // first bytes replaced by the header.
@@ -183,18 +181,7 @@ fn lock_journal(out: &Path, jpath: &Path) -> Result<JournalLock, Error> {
             .create(true)
             .truncate(false),
     )
-    .map_err(|e| {
-        bad_output(
-            out,
-            match e {
-                OpenRegular::NotRegular => format!(
-                    "its journal {} is not a regular file (a directory, device, pipe or socket, or a link to one): only a regular file is used as a journal; remove it",
-                    jpath.display()
-                ),
-                OpenRegular::Io(e) => format!("cannot open its journal {}: {e}", jpath.display()),
-            },
-        )
-    })?;
+    .map_err(|e| bad_output(out, e.message("its journal", jpath)))?;
     match file.try_lock() {
         Ok(()) => Ok(JournalLock {
             _file: file,

@@ -1081,22 +1081,55 @@ impl LoadedConfig {
         if f.name() == formulation::ROOT || f.on_root() {
             self.validate_derived()?;
         }
-        if f.name() != formulation::ROOT {
-            f.build(&self.table_of(f.name()), self)
-                .map(drop)
-                .map_err(|e| {
-                    let key = match &e.key {
-                        Some(k) => format!("model.{}.{k}", f.name()),
-                        None => format!("model.{}", f.name()),
-                    };
-                    Error::config(
-                        self.origin(&key),
-                        Some(&key),
-                        format!("{key}: {}", e.message),
-                    )
-                })?;
-        }
+        let model = if f.name() == formulation::ROOT {
+            Box::new(self.build_root()?) as Box<dyn Model>
+        } else {
+            f.build(&self.table_of(f.name()), self).map_err(|e| {
+                let key = match &e.key {
+                    Some(k) => format!("model.{}.{k}", f.name()),
+                    None => format!("model.{}", f.name()),
+                };
+                Error::config(
+                    self.origin(&key),
+                    Some(&key),
+                    format!("{key}: {}", e.message),
+                )
+            })?
+        };
+        self.validate_tolerances(&*model)?;
         self.validate_excitation()
+    }
+
+    /// The absolute tolerances are atol times the model's natural scales (its states' and the
+    /// work's, as [`LoadedConfig::settings`] forms them): one that underflows is an error
+    /// weight CVODE refuses (or, subnormal, a tolerance without digits).
+    fn validate_tolerances(&self, model: &dyn Model) -> Result<(), Error> {
+        let atol = self.config.solver.atol;
+        let states = model.states().iter().map(|s| {
+            (
+                format!(
+                    "natural scale of {} ({})",
+                    s.quantity.name, s.quantity.units
+                ),
+                s.scale,
+            )
+        });
+        let work = std::iter::once(("work scale F0 l0".to_string(), model.work_scale()));
+        for (what, scale) in states.chain(work) {
+            let tol = atol * scale;
+            if !tol.is_normal() {
+                return Err(self.bad(
+                    "solver.atol",
+                    num(atol),
+                    &format!(
+                        "times the {what} = {} is {}, not a normal double (>= 2.2e-308): raise solver.atol, or bring the muscle's size and strength (muscle.l0, muscle.sigma0, muscle.aspect_ratio, muscle.strain_rate_max, scaling.lambda) into a usable range",
+                        num(scale),
+                        num(tol)
+                    ),
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// Every value may be in range while what is computed from them is not (l0 = 1e308 gives
@@ -1129,27 +1162,6 @@ impl LoadedConfig {
                     format!(
                         "the derived {what} = {}: must be finite, > 0 and a normal double (>= 2.2e-308) (it follows from {from}; one of them is out of a usable range)",
                         num(v)
-                    ),
-                ));
-            }
-        }
-        // The absolute tolerances are atol times the natural scales: one that underflows is
-        // an error weight CVODE refuses (or, subnormal, a tolerance without digits).
-        let scales = [
-            ("length scale l0", g.l0),
-            ("velocity scale l0 eps0", g.v_scale),
-            ("work scale F0 l0", g.f0 * g.l0),
-        ];
-        for (what, scale) in scales {
-            let tol = c.solver.atol * scale;
-            if !tol.is_normal() {
-                return Err(self.bad(
-                    "solver.atol",
-                    num(c.solver.atol),
-                    &format!(
-                        "times the {what} = {} is {}, not a normal double (>= 2.2e-308): raise solver.atol, or bring {from_muscle} into a usable range",
-                        num(scale),
-                        num(tol)
                     ),
                 ));
             }

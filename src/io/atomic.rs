@@ -325,18 +325,31 @@ pub enum OpenRegular {
     Io(std::io::Error),
 }
 
+impl OpenRegular {
+    /// The error as the end of a line about `what` at `path` ("its journal", "the shard
+    /// directory's lock file").
+    pub fn message(&self, what: &str, path: &Path) -> String {
+        match self {
+            OpenRegular::NotRegular => format!(
+                "{what} {} is not a regular file (a directory, device, pipe or socket, or a link to one): only a regular file is used; remove it",
+                path.display()
+            ),
+            OpenRegular::Io(e) => format!("cannot open {what} {}: {e}", path.display()),
+        }
+    }
+}
+
 /// Opens `path` with `options` only if it is a regular file (or does not exist and is
 /// created): checked before the open, so a device is never opened (opening some has effects),
 /// and on the open file, so a swap in between is caught. For the files written in place
 /// (a sweep's journal, a shard directory's lock file), held to the outputs' rule that only a
 /// regular file is ever written.
 pub fn open_regular(path: &Path, options: &fs::OpenOptions) -> Result<fs::File, OpenRegular> {
-    let regular = |m: fs::Metadata| m.is_file();
-    if fs::metadata(path).is_ok_and(|m| !regular(m)) {
+    if fs::metadata(path).is_ok_and(|m| !m.is_file()) {
         return Err(OpenRegular::NotRegular);
     }
     let file = options.open(path).map_err(OpenRegular::Io)?;
-    if file.metadata().is_ok_and(|m| !regular(m)) {
+    if file.metadata().is_ok_and(|m| !m.is_file()) {
         return Err(OpenRegular::NotRegular);
     }
     Ok(file)
