@@ -94,8 +94,10 @@ pub enum NumericalError {
     /// The muscle's normalised length l/l0 (the work loop's length) reached zero or below, or
     /// stopped being a number: the model has left its physical domain, and what it computes
     /// there (zero force, a P* of zero) is not an answer.
-    #[error("the muscle length l/l0 reached {lh} at t = {t:e} s (cycle {cycle}): it must stay > 0; the load (oscillator c1, c2, c3, f_d) or the drive takes the muscle through zero length")]
+    #[error("the {what} reached {lh} at t = {t:e} s (cycle {cycle}): it must stay > 0; the load (oscillator c1, c2, c3, f_d) or the drive takes the muscle through zero length")]
     MuscleLengthNotPositive {
+        /// Which length ([`crate::model::Model::shortest_length`]'s long name).
+        what: &'static str,
         /// The length reached (l/l0), rendered.
         lh: String,
         /// When (s).
@@ -114,7 +116,7 @@ pub enum NumericalError {
         detail: String,
     },
     /// The reference's explicit Runge-Kutta integrator failed.
-    #[error("the explicit Runge-Kutta integrator failed at t = {t} s: {reason}")]
+    #[error("the explicit Runge-Kutta integrator failed at t = {t:e} s: {reason}")]
     ErkFailed {
         /// Where (s).
         t: f64,
@@ -137,7 +139,7 @@ pub enum NumericalError {
         first: Option<String>,
     },
     /// The continuation of the steady cycle failed at a parameter value.
-    #[error("continuation in {key} failed at {key} = {value}: {reason}")]
+    #[error("continuation in {key} failed at {key} = {}: {reason}", crate::model::param::fmt_value(*value))]
     ContinuationFailed {
         /// The parameter's config key.
         key: String,

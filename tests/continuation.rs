@@ -451,8 +451,8 @@ impl Model for Duffing {
         out[3] = self.power(y, u);
     }
     // The length axis is a displacement about zero, not a muscle's l/l0.
-    fn length_is_muscle_length(&self) -> bool {
-        false
+    fn shortest_length(&self) -> Option<usize> {
+        None
     }
     fn work_loop(&self) -> WorkLoopAxes {
         WorkLoopAxes {
@@ -848,7 +848,7 @@ fn bad_input_is_one_line_and_exit_2_with_no_output() {
     let ex = common::example();
     let ex = ex.to_str().unwrap();
     let o = out.to_str().unwrap();
-    let cases: [(&[&str], &str); 6] = [
+    let cases: [(&[&str], &str); 8] = [
         (
             &["--param", "excitation.frequence", "--to", "2"],
             "allowed: muscle.l0",
@@ -879,6 +879,30 @@ fn bad_input_is_one_line_and_exit_2_with_no_output() {
                 "0",
             ],
             "--max-step",
+        ),
+        // Below the smallest step (1e-7) the run would only crawl to the point limit; a
+        // relative difference step of 1e-300 leaves p unchanged.
+        (
+            &[
+                "--param",
+                "excitation.duty",
+                "--to",
+                "0.7",
+                "--step",
+                "1e-300",
+            ],
+            "--step",
+        ),
+        (
+            &[
+                "--param",
+                "excitation.frequency",
+                "--to",
+                "1.2",
+                "--fd-step",
+                "1e-300",
+            ],
+            "--fd-step",
         ),
     ];
     for (args, expect) in cases {

@@ -196,8 +196,8 @@ impl Model for DrivenOscillator {
         out[3] = self.power(y, u);
     }
     // The length axis is a displacement about zero, not a muscle's l/l0.
-    fn length_is_muscle_length(&self) -> bool {
-        false
+    fn shortest_length(&self) -> Option<usize> {
+        None
     }
     fn work_loop(&self) -> WorkLoopAxes {
         WorkLoopAxes {

@@ -52,6 +52,22 @@ fn every_formulation_has_a_steady_example_and_a_readme_row() {
             "{name}: {}",
             r.p_star()
         );
+        // The length checked to stay > 0 is a normalised length no longer than the work
+        // loop's (a fibre is shorter than its MTU, a chain's shortest segment than the mean),
+        // at every sample of the steady cycle: naming a longer one would let the shortest
+        // element through zero unseen.
+        let k = model.shortest_length().expect("a muscle length");
+        let q = model.observables()[k];
+        assert_eq!(q.units, "1", "{name}: {}", q.name);
+        let shortest = r.steady_series.column(q.name).unwrap();
+        let whole = &r.steady_series.columns[r.axes.length];
+        for (s, w) in shortest.iter().zip(whole) {
+            assert!(
+                *s > 0.0 && *s <= w + 1e-12,
+                "{name}: {} = {s}, length {w}",
+                q.name
+            );
+        }
     }
 }
 

@@ -875,7 +875,7 @@ fn a_load_that_takes_the_muscle_through_zero_length_is_refused_not_answered() {
         assert_eq!(o.status.code(), Some(1), "{set}: {}", text(&o.stderr));
         let e = one_line(&o.stderr);
         assert!(
-            e.contains("muscle length l/l0 reached -") && e.contains("must stay > 0"),
+            e.contains("normalised muscle length l_m/l0 reached -") && e.contains("must stay > 0"),
             "{e}"
         );
     }
@@ -886,4 +886,36 @@ fn a_load_that_takes_the_muscle_through_zero_length_is_refused_not_answered() {
         &["simulate", cfg, "--set", "oscillator.c3=1.99", "--json"],
     );
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+}
+
+#[test]
+fn a_chain_segment_through_zero_length_is_refused_though_the_muscle_stays_long() {
+    // A 6 m muscle of four massive segments at 2 Hz: the chain rings and one segment is
+    // pulled through zero length while the whole muscle stays above 0.55 l0. Before, only the
+    // whole muscle's length was checked: this ran 500 cycles (l_i/(l0/N) down to -0.004)
+    // and wrote a P*. The shortest element is what must stay > 0.
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = common::repo("examples/formulations/muscle_mass.toml");
+    let mut args = vec!["simulate", cfg.to_str().unwrap(), "-o", "o.h5"];
+    for set in [
+        "scaling.lambda=300",
+        "model.muscle_mass.segments=4",
+        "oscillator.c3=1.0",
+        "excitation.frequency=2",
+        "solver.rtol=1e-7",
+        "solver.atol=1e-7",
+        "solver.steady_tol=1e-5",
+        "solver.periodic=\"cycling\"",
+    ] {
+        args.extend(["--set", set]);
+    }
+    let o = run(dir.path(), &args);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o.stderr));
+    let e = one_line(&o.stderr);
+    assert!(
+        e.contains("shortest segment's normalised length min l_i/(l0/N) reached -")
+            && e.contains("must stay > 0"),
+        "{e}"
+    );
+    assert!(entries(dir.path()).is_empty(), "{:?}", entries(dir.path()));
 }

@@ -52,11 +52,16 @@ pub struct Args {
     fd_step: f64,
 }
 
-fn positive(flag: &str, v: f64, hi: f64) -> Result<(), Error> {
-    if !(v > 0.0 && v <= hi) {
+/// A flag's number must lie in [lo, hi]: below lo a step is one the continuation would
+/// refuse at once (the smallest step), or a difference lost to rounding.
+fn within(flag: &str, v: f64, lo: f64, hi: f64) -> Result<(), Error> {
+    if !(v >= lo && v <= hi) {
         return Err(Error::flag(
             flag,
-            format!("{v} is not allowed: must be a number in (0, {hi}]"),
+            format!(
+                "{} is not allowed: must be a number in [{lo:e}, {hi}]",
+                fmt_value(v)
+            ),
         ));
     }
     Ok(())
@@ -109,9 +114,11 @@ pub fn run(a: Args) -> Result<(), Error> {
             ),
         ));
     }
-    positive("--step", a.step, 1.0)?;
-    positive("--max-step", a.max_step, 1.0)?;
-    positive("--fd-step", a.fd_step, 0.1)?;
+    let mut opts = ContinuationOptions::new(a.to);
+    within("--step", a.step, opts.min_step, 1.0)?;
+    within("--max-step", a.max_step, opts.min_step, 1.0)?;
+    // A relative step of 1e-12 still moves p by thousands of ulps.
+    within("--fd-step", a.fd_step, 1e-12, 0.1)?;
     if a.step > a.max_step {
         return Err(Error::flag(
             "--step",
@@ -144,7 +151,6 @@ pub fn run(a: Args) -> Result<(), Error> {
         .as_deref()
         .map(|s| plot::claim(s, a.force))
         .transpose()?;
-    let mut opts = ContinuationOptions::new(a.to);
     opts.step = a.step;
     opts.max_step = a.max_step;
     opts.max_points = a.max_points;

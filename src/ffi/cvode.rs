@@ -933,7 +933,7 @@ impl<S: OdeSystem> Cvode<S> {
             if self.calls >= max && self.steps_in_segment()? >= max {
                 let t = self.t;
                 self.data.errors().message = Some(format!(
-                    "At t = {t}, mxstep steps taken before reaching tout (max_steps = {max} per restart segment)."
+                    "At t = {t:e}, mxstep steps taken before reaching tout (max_steps = {max} per restart segment)."
                 ));
                 self.ck(FlagKind::Cvode, "CVode", sys::CV_TOO_MUCH_WORK, t)?;
             }

@@ -172,12 +172,14 @@ pub trait Model: Send + Sync {
     fn observe(&self, y: &[f64], u: f64, out: &mut [f64]);
     /// Which observables the work loop is measured on.
     fn work_loop(&self) -> WorkLoopAxes;
-    /// Whether the work loop's length is a muscle's l/l0, which must stay > 0: the muscle
-    /// only pulls, and at zero length the model has left its domain (the simulation stops
-    /// there with an error). True by default; a formulation whose length axis is not a
-    /// muscle length (a displacement about zero) says false.
-    fn length_is_muscle_length(&self) -> bool {
-        true
+    /// The observable that is the shortest contractile element's normalised length (the
+    /// muscle's l/l0, a fibre's beside a tendon, a chain's shortest segment), which must stay
+    /// > 0: the muscle only pulls, and at zero length the model has left its domain (the
+    /// simulation stops there with an error). By default the work loop's length; a
+    /// formulation whose work-loop length is not that element's names its own, and one with
+    /// no muscle length (a displacement about zero) says None.
+    fn shortest_length(&self) -> Option<usize> {
+        Some(self.work_loop().length)
     }
 
     /// The formulation's name, as written to outputs.

@@ -509,6 +509,12 @@ impl Model for MuscleMass {
         out[..vals.len()].copy_from_slice(&vals);
     }
 
+    /// The shortest segment, not the whole muscle: one segment can collapse while the
+    /// chain's length stays positive.
+    fn shortest_length(&self) -> Option<usize> {
+        OBSERVABLES.iter().position(|q| q.name == "lh_min")
+    }
+
     fn work_loop(&self) -> WorkLoopAxes {
         // lh, vh, F_norm at the root model's indices.
         self.root.work_loop()

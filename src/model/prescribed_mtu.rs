@@ -376,6 +376,11 @@ impl Model for PrescribedMtu {
         ];
         out[..vals.len()].copy_from_slice(&vals);
     }
+    /// The fibre, not the MTU of the work loop (as for `series_elastic`).
+    fn shortest_length(&self) -> Option<usize> {
+        OBSERVABLES.iter().position(|q| q.name == "lh")
+    }
+
     fn work_loop(&self) -> WorkLoopAxes {
         // lh_mtu, vh_mtu and F_norm.
         WorkLoopAxes {

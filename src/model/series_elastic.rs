@@ -663,6 +663,12 @@ impl Model for SeriesElastic {
         out[..vals.len()].copy_from_slice(&vals);
     }
 
+    /// The fibre, not the MTU of the work loop: the tendon can hold the unit long while the
+    /// fibre goes through zero.
+    fn shortest_length(&self) -> Option<usize> {
+        OBSERVABLES.iter().position(|q| q.name == "lh")
+    }
+
     fn work_loop(&self) -> WorkLoopAxes {
         // lh_mtu, vh_mtu and F_norm.
         WorkLoopAxes {

@@ -79,8 +79,8 @@ struct Run<'a, M: Model + ?Sized> {
     obs: Vec<f64>,
     y_tmp: Vec<f64>,
     axes: WorkLoopAxes,
-    /// [`Model::length_is_muscle_length`]: the length is checked to stay > 0.
-    muscle_length: bool,
+    /// [`Model::shortest_length`]: the observable checked to stay > 0.
+    shortest: Option<usize>,
     root_restarts: u64,
 }
 
@@ -88,12 +88,20 @@ struct Run<'a, M: Model + ?Sized> {
 /// (a load that pulls the muscle through zero length) the model computes zero force and a
 /// P* of zero, which is not an answer. The turns are the length's extrema, so its minimum is
 /// checked where it is reached.
-fn positive_length(lh: f64, t: f64, cycle: u32) -> Result<(), Error> {
+fn positive_length(
+    model: &(impl Model + ?Sized),
+    k: usize,
+    obs: &[f64],
+    t: f64,
+    cycle: u32,
+) -> Result<(), Error> {
+    let lh = obs[k];
     if lh > 0.0 && lh.is_finite() {
         return Ok(());
     }
     Err(Error::Numerical(
         crate::error::NumericalError::MuscleLengthNotPositive {
+            what: model.observables()[k].long_name,
             lh: crate::model::param::fmt_value(lh),
             t,
             cycle,
@@ -117,8 +125,8 @@ impl<M: Model + ?Sized> Run<'_, M> {
         }
         self.model.observe(&self.y_tmp, u, &mut self.obs);
         let (l, v) = (self.obs[self.axes.length], self.obs[self.axes.velocity]);
-        if self.muscle_length {
-            positive_length(l, t, n)?;
+        if let Some(k) = self.shortest {
+            positive_length(self.model, k, &self.obs, t, n)?;
         }
         log.length = (log.length.0.min(l), log.length.1.max(l));
         log.velocity = (log.velocity.0.min(v), log.velocity.1.max(v));
@@ -170,8 +178,8 @@ impl<M: Model + ?Sized> Run<'_, M> {
                             };
                             self.model.observe(&y, u, &mut self.obs);
                             let length = self.obs[self.axes.length];
-                            if self.muscle_length {
-                                positive_length(length, out.t, n)?;
+                            if let Some(k) = self.shortest {
+                                positive_length(self.model, k, &self.obs, out.t, n)?;
                             }
                             if length.is_finite() {
                                 log.length = (log.length.0.min(length), log.length.1.max(length));
@@ -268,7 +276,7 @@ pub(crate) fn cycle_from<M: Model + ?Sized>(
         obs: vec![0.0; quantities.len()],
         y_tmp: vec![0.0; y0.len()],
         axes: model.work_loop(),
-        muscle_length: model.length_is_muscle_length(),
+        shortest: model.shortest_length(),
         root_restarts: 0,
     };
 

@@ -89,10 +89,16 @@ pub fn read_table(path: &Path, f: f64) -> Result<PeriodicSpline, String> {
             return Err(bad("not two numbers t,lh"));
         };
         if !t.is_finite() || !(0.0..period).contains(&t) {
-            return Err(bad(&format!("t = {t} must be in [0, 1/f) = [0, {period})")));
+            return Err(bad(&format!(
+                "t = {} must be in [0, 1/f) = [0, {period})",
+                crate::model::param::fmt_value(t)
+            )));
         }
         if !(l.is_finite() && l > 0.0) {
-            return Err(bad(&format!("lh = {l} must be > 0")));
+            return Err(bad(&format!(
+                "lh = {} must be > 0",
+                crate::model::param::fmt_value(l)
+            )));
         }
         if let Some(last) = q.last() {
             if !(t * f > *last) {
