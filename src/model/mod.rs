@@ -174,7 +174,7 @@ pub trait Model: Send + Sync {
     fn work_loop(&self) -> WorkLoopAxes;
     /// The observable that is the shortest contractile element's normalised length (the
     /// muscle's l/l0, a fibre's beside a tendon, a chain's shortest segment), which must stay
-    /// > 0: the muscle only pulls, and at zero length the model has left its domain (the
+    /// positive: the muscle only pulls, and at zero length the model has left its domain (the
     /// simulation stops there with an error). By default the work loop's length; a
     /// formulation whose work-loop length is not that element's names its own, and one with
     /// no muscle length (a displacement about zero) says None.
