@@ -91,14 +91,15 @@ pub enum NumericalError {
         /// The bound (solver.max_steps, or CVODE's default 500 for 0).
         max_steps: i64,
     },
-    /// The muscle's normalised length l/l0 (the work loop's length) reached zero or below, or
+    /// The shortest contractile element's normalised length (the muscle's l/l0, a fibre's, a
+    /// chain segment's: [`crate::model::Model::shortest_length`]) reached zero or below, or
     /// stopped being a number: the model has left its physical domain, and what it computes
     /// there (zero force, a P* of zero) is not an answer.
     #[error("the {what} reached {lh} at t = {t:e} s (cycle {cycle}): it must stay > 0; the load (oscillator c1, c2, c3, f_d) or the drive takes the muscle through zero length")]
     MuscleLengthNotPositive {
         /// Which length ([`crate::model::Model::shortest_length`]'s long name).
         what: &'static str,
-        /// The length reached (l/l0), rendered.
+        /// The normalised length reached, rendered.
         lh: String,
         /// When (s).
         t: f64,

@@ -84,10 +84,12 @@ struct Run<'a, M: Model + ?Sized> {
     root_restarts: u64,
 }
 
-/// The muscle's length l/l0 at a sample or a turn must be a positive number: below zero
-/// (a load that pulls the muscle through zero length) the model computes zero force and a
-/// P* of zero, which is not an answer. The turns are the length's extrema, so its minimum is
-/// checked where it is reached.
+/// The shortest element's normalised length (observable k, [`Model::shortest_length`]) at a
+/// sample or a turn must be a positive number: below zero (a load that pulls the muscle
+/// through zero length) the model computes zero force and a P* of zero, which is not an
+/// answer. The turns are the whole muscle's length extrema, so where the shortest element is
+/// the muscle its minimum is checked where it is reached; a fibre's or a segment's is checked
+/// at the samples and turns.
 fn positive_length(
     model: &(impl Model + ?Sized),
     k: usize,
