@@ -682,8 +682,9 @@ exit $code"#;
 }
 
 /// `unshare` arguments for a private mount namespace in which a tmpfs can be mounted on
-/// `probe`, if this machine gives one: root has the capability itself (and a user namespace
-/// is refused inside a chroot); anyone else may get it in a new user namespace.
+/// `probe`, if this machine gives one: root has the capability itself; anyone else may get it
+/// in a new user namespace. Inside a chroot neither works: `unshare --mount`'s default
+/// private propagation needs `/` to be a mount point, and a user namespace is refused.
 fn private_mount_namespace(probe: &Path) -> Option<&'static [&'static str]> {
     let options: [&'static [&'static str]; 2] = [&["--mount"], &["--mount", "--map-root-user"]];
     options.into_iter().find(|args| {
