@@ -892,9 +892,10 @@ fn a_load_that_takes_the_muscle_through_zero_length_is_refused_not_answered() {
 #[test]
 fn a_chain_segment_through_zero_length_is_refused_though_the_muscle_stays_long() {
     // A 6 m muscle of four massive segments at 2 Hz: the chain rings and one segment is
-    // pulled through zero length while the whole muscle stays above 0.55 l0. Before, only the
-    // whole muscle's length was checked: this ran 500 cycles (l_i/(l0/N) down to -0.004)
-    // and wrote a P*. The shortest element is what must stay > 0.
+    // pulled through zero length (-0.0044 at t = 0.63 s) while the whole muscle stays above
+    // 0.26 l0. Before, only the whole muscle's length was checked: this ran 500 cycles, the
+    // shortest segment down to l_i/(l0/N) = -0.73, and wrote a P* (exit 3, not steady). The
+    // shortest element is what must stay > 0.
     let dir = tempfile::tempdir().unwrap();
     let cfg = common::repo("examples/formulations/muscle_mass.toml");
     let mut args = vec!["simulate", cfg.to_str().unwrap(), "-o", "o.h5"];
