@@ -58,6 +58,7 @@ fn every_formulation_has_a_steady_example_and_a_readme_row() {
         // element through zero unseen.
         let k = model.shortest_length().expect("a muscle length");
         let q = model.observables()[k];
+        assert!(matches!(q.name, "lh" | "lh_min"), "{name}: {}", q.name);
         assert_eq!(q.units, "1", "{name}: {}", q.name);
         let shortest = r.steady_series.column(q.name).unwrap();
         let whole = &r.steady_series.columns[r.axes.length];

@@ -165,6 +165,9 @@ pub const OBSERVABLES: [Quantity; 14] = [
     ),
 ];
 
+/// Index of `lh_min`, the shortest segment's normalised length, in [`OBSERVABLES`].
+pub const LH_MIN: usize = 12;
+
 const fn q(name: &'static str, units: &'static str, long_name: &'static str) -> Quantity {
     Quantity {
         name,
@@ -512,7 +515,7 @@ impl Model for MuscleMass {
     /// The shortest segment, not the whole muscle: one segment can collapse while the
     /// chain's length stays positive.
     fn shortest_length(&self) -> Option<usize> {
-        OBSERVABLES.iter().position(|q| q.name == "lh_min")
+        Some(LH_MIN)
     }
 
     fn work_loop(&self) -> WorkLoopAxes {

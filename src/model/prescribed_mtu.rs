@@ -129,6 +129,8 @@ pub const OBSERVABLES: [Quantity; 22] = {
     ]
 };
 
+/// Index of `lh`, the fibre's normalised length, in [`OBSERVABLES`].
+pub const LH: usize = se::LH;
 /// Index of `power_ce` in [`OBSERVABLES`] (then `power_pe`, `power_tendon`, `power_damper`).
 pub const POWER_CE: usize = se::POWER_CE;
 /// Index of `power_tendon` in [`OBSERVABLES`].
@@ -378,7 +380,7 @@ impl Model for PrescribedMtu {
     }
     /// The fibre, not the MTU of the work loop (as for `series_elastic`).
     fn shortest_length(&self) -> Option<usize> {
-        OBSERVABLES.iter().position(|q| q.name == "lh")
+        Some(LH)
     }
 
     fn work_loop(&self) -> WorkLoopAxes {

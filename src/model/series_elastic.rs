@@ -165,6 +165,8 @@ pub const OBSERVABLES: [Quantity; 21] = [
     ),
 ];
 
+/// Index of `lh`, the fibre's normalised length, in [`OBSERVABLES`].
+pub const LH: usize = 8;
 /// Index of `power_ce` in [`OBSERVABLES`].
 pub const POWER_CE: usize = 17;
 /// Index of `power_pe` in [`OBSERVABLES`].
@@ -666,7 +668,7 @@ impl Model for SeriesElastic {
     /// The fibre, not the MTU of the work loop: the tendon can hold the unit long while the
     /// fibre goes through zero.
     fn shortest_length(&self) -> Option<usize> {
-        OBSERVABLES.iter().position(|q| q.name == "lh")
+        Some(LH)
     }
 
     fn work_loop(&self) -> WorkLoopAxes {
