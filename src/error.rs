@@ -286,6 +286,11 @@ impl Error {
         }
     }
 
+    /// A panic in a callback is a bug, not a numerical failure: nothing is retried after one.
+    pub fn is_panic(&self) -> bool {
+        matches!(self, Error::Solver(CvodeError::CallbackPanic { .. }))
+    }
+
     /// Process exit status. The README's exit-status table is this function:
     /// - 1: the computation or the writing failed (solver, numerical method, output);
     /// - 2: bad input (config, command line, input file, an output path refused up front), or

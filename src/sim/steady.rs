@@ -153,7 +153,7 @@ pub fn simulate_accelerated<M: Model + ?Sized>(
                     model.initial_state_description()
                 );
             }
-            Err(e) if is_panic(&e) => return Err(e),
+            Err(e) if e.is_panic() => return Err(e),
             Err(e) => failed = Some((format!("the loose phase failed: {e}"), e)),
         }
     }
@@ -170,7 +170,7 @@ pub fn simulate_accelerated<M: Model + ?Sized>(
         other => {
             let (why, first) = match (other, failed) {
                 (_, Some((why, e))) => (why, Some(e)),
-                (Some(Err(e)), None) if is_panic(&e) => return Err(e),
+                (Some(Err(e)), None) if e.is_panic() => return Err(e),
                 (Some(Err(e)), None) => (format!("the accelerated cycles failed: {e}"), Some(e)),
                 (Some(Ok((run, _))), None) => (
                     format!(
@@ -205,12 +205,4 @@ pub fn simulate_accelerated<M: Model + ?Sized>(
     result.acceleration = Some(report);
     result.wall_time_s = started.elapsed().as_secs_f64();
     Ok(result)
-}
-
-/// A panic in a callback is a bug, not a numerical failure: nothing is retried after one.
-fn is_panic(e: &Error) -> bool {
-    matches!(
-        e,
-        Error::Solver(crate::ffi::error::CvodeError::CallbackPanic { .. })
-    )
 }
