@@ -56,6 +56,39 @@ fn to_bounds(z: &[f64], bounds: &[Bound]) -> Vec<f64> {
         .collect()
 }
 
+/// The bound (0 or 1) that a unit-cube coordinate `u` is within 1e-6 of, if any.
+fn near_bound(u: f64) -> Option<f64> {
+    if u < 1e-6 {
+        Some(0.0)
+    } else if u > 1.0 - 1e-6 {
+        Some(1.0)
+    } else {
+        None
+    }
+}
+
+/// `z` (in the unit cube of the bounds) with every coordinate within 1e-6 of a bound put on
+/// it, or None when none is that close.
+fn snap_to_bounds(z: &[f64]) -> Option<Vec<f64>> {
+    let snapped: Vec<f64> = z.iter().map(|&v| near_bound(v).unwrap_or(v)).collect();
+    (snapped != z).then_some(snapped)
+}
+
+/// `x` (in the bounds' own coordinates) with every coordinate within 1e-6 of the range from
+/// a bound put on it (the others kept to the bit), or None when none is that close.
+pub fn snap_into(x: &[f64], bounds: &[Bound]) -> Option<Vec<f64>> {
+    let snapped: Vec<f64> = x
+        .iter()
+        .zip(bounds)
+        .map(|(&v, b)| match near_bound((v - b.lo) / (b.hi - b.lo)) {
+            Some(0.0) => b.lo,
+            Some(_) => b.hi,
+            None => v,
+        })
+        .collect();
+    (snapped != x).then_some(snapped)
+}
+
 /// Maximises `f` over the box `bounds` from `start` (inside the box). `scale` sets the size of
 /// a penalty unit (about the spread of f expected). With `parallel`, each generation is
 /// evaluated on the rayon pool. `on_generation` sees (evaluations, best so far).
@@ -116,21 +149,8 @@ where
     };
     drop(state);
     let (mut value, mut z, mut evaluations) = best.into_inner().unwrap();
-    // A coordinate the search drove to within 1e-6 of a bound is put on the bound, when
-    // that is no worse: an optimum on a bound is then reported as exactly there.
-    let snapped: Vec<f64> = z
-        .iter()
-        .map(|&v| {
-            if v < 1e-6 {
-                0.0
-            } else if v > 1.0 - 1e-6 {
-                1.0
-            } else {
-                v
-            }
-        })
-        .collect();
-    if snapped != z {
+    // An optimum on a bound is reported as exactly there, when that is no worse.
+    if let Some(snapped) = snap_to_bounds(&z) {
         let v = f(&to_bounds(&snapped, bounds));
         evaluations += 1;
         if v >= value {
