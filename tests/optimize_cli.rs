@@ -76,6 +76,11 @@ fn a_short_search_improves_and_is_not_confirmed() {
         .expect(&stdout);
     let best = number_after(best_line, "best P* = ");
     assert!(best_line.contains("after 64 simulations"), "{best_line}");
+    // Every simulation after the first generation (8) starts warm.
+    assert!(
+        stdout.contains("warm starts: 56 of 64 simulations started"),
+        "{stdout}"
+    );
     // Loose: another build may take other last digits, and CMA-ES follows them. (62.45794128
     // before a run that drives the muscle through zero length counted as failed: one of the
     // first generation's samples is such a run, and the path changed with its rank.)

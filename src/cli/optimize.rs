@@ -40,6 +40,11 @@ pub struct Args {
     /// `oscillator.c3=0.05:1.5`, which keeps the spring's resting length x0 > 0).
     #[arg(long = "bound", value_name = "KEY=LO:HI")]
     bound: Vec<String>,
+    /// Start every simulation from rest instead of from the state predicted from the earlier
+    /// generations' steady cycles (slower; the search's path before warm starts, which found
+    /// the shipped defaults).
+    #[arg(long)]
+    from_rest: bool,
 }
 
 /// `--bound KEY=LO:HI` as (key, lo, hi); the error names the flag and the value.
@@ -153,7 +158,14 @@ pub fn run(a: Args) -> Result<(), Error> {
             eprintln!("optimize: {n} simulations, best P* {best:.6} W/kg");
         }
     };
-    let mut opt = oscillator::optimize(&search, &bounds, a.seed, a.max_evals, &progress);
+    let mut opt = oscillator::optimize(
+        &search,
+        &bounds,
+        a.seed,
+        a.max_evals,
+        !a.from_rest,
+        &progress,
+    );
     bar.finish_and_clear();
     if !opt.p_star.is_finite() {
         // Nothing to write: every output is still a temporary file, removed on return.
@@ -182,6 +194,25 @@ pub fn run(a: Args) -> Result<(), Error> {
         opt.evaluations.len() as f64 / secs,
         a.seed
     );
+    let count = |k: oscillator::Start| opt.evaluations.iter().filter(|e| e.start == k).count();
+    let (warm, fell) = (
+        count(oscillator::Start::Warm),
+        count(oscillator::Start::WarmFellBack),
+    );
+    if a.from_rest {
+        outln!("starts: every simulation from rest (--from-rest)");
+    } else {
+        outln!(
+            "warm starts: {} of {} simulations started from the state predicted from earlier generations' steady cycles ({fell} of them repeated from rest)",
+            warm + fell,
+            opt.evaluations.len()
+        );
+    }
+    if let Some(why) = &opt.rest_failure {
+        eprintln!(
+            "workloop: warning: P* at the optimum is the warm-started evaluation's: from rest, {why}"
+        );
+    }
     outln!("stopped: {:?}", opt.stopped);
     for (p, v) in params.iter().zip(&opt.values) {
         outln!("  {} = {v:.10}", p.key);
@@ -210,14 +241,18 @@ pub fn run(a: Args) -> Result<(), Error> {
         .as_ref()
         .map(|c| format!(" {}", c.display()))
         .unwrap_or_default();
+    // The flags that change the result (the --set values are in the config below).
+    let flags: String = a
+        .bound
+        .iter()
+        .map(|b| format!(" --bound {b}"))
+        .chain(a.polish.then(|| " --polish".to_string()))
+        .chain(a.from_rest.then(|| " --from-rest".to_string()))
+        .collect();
     let text = format!(
-        "# workloop optimize{from} --seed {} --max-evals {}{}: P* = {:.8} W/kg\n{}",
+        "# workloop optimize{from} --seed {} --max-evals {}{flags}: P* = {:.8} W/kg\n{}",
         a.seed,
         a.max_evals,
-        a.bound
-            .iter()
-            .map(|b| format!(" --bound {b}"))
-            .collect::<String>(),
         opt.p_star,
         best.reusable_toml()
     );

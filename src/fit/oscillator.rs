@@ -1,13 +1,13 @@
 //! Optimising the oscillator and the duty cycle for the largest P*, as the paper did (c1, c2,
 //! c3, f_d and D; eps0 = 10 1/s, u_max = 1).
 
-use super::optimizer::{maximize, Bound};
+use super::optimizer::{maximize, snap_into, Bound};
 use crate::config::LoadedConfig;
 use crate::error::Error;
 use crate::model::oscillator::{C1, C2, C3, F_D};
 use crate::model::Param;
 use crate::sim::excitation::DUTY;
-use std::sync::Mutex;
+use std::sync::{Mutex, RwLock};
 
 /// An optimised parameter with its search box [lo, hi].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -35,9 +35,11 @@ pub fn bounds() -> [ParamBound; 5] {
 
 /// What the optimisation holds fixed, on top of the base config: the paper's fast muscle at
 /// full excitation, and tolerances loose enough to be quick but far below the changes of P*
-/// the search looks at. Plain cycling from rest: the shipped optimum and the search's
-/// figures were found with it, and the accelerated default's P* at these tolerances differs
-/// by up to the steady tolerance (3.7e-7 at the optimum), which moves the search's path.
+/// the search looks at. Plain cycling: the shipped optimum was found with it (from rest),
+/// and the accelerated default's P* at these tolerances differs by up to the steady
+/// tolerance (3.7e-7 at the optimum), noise that CMA-ES would rank by. The search's
+/// simulations start warm ([`optimize`]), which plain cycling turns into 2 cycles near the
+/// optimum.
 pub const FIXED: [&str; 7] = [
     "muscle.strain_rate_max=10",
     "excitation.u_max=1",
@@ -69,14 +71,83 @@ pub fn configure(base: &LoadedConfig, values: &[f64]) -> Result<LoadedConfig, Er
 
 /// P* at `values` (W/kg; -inf for a run that is not steady), or why the run failed.
 pub fn evaluate(base: &LoadedConfig, values: &[f64]) -> Result<f64, Error> {
+    evaluate_from(base, values, None).map(|s| s.p_star)
+}
+
+/// The most cycles a warm-started evaluation runs before it is repeated from rest.
+pub const WARM_MAX_CYCLES: u32 = 20;
+
+/// One simulation of the search ([`evaluate_from`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Simulated {
+    /// P* (W/kg; -inf for a run that is not steady).
+    pub p_star: f64,
+    /// The steady cycle's end state (None when not steady): a warm start for a later
+    /// evaluation nearby.
+    pub state: Option<Vec<f64>>,
+    /// How the cycles started.
+    pub start: Start,
+}
+
+/// Where an evaluation's cycles started (`/evaluations/start` in optimize.h5, by the values).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Start {
+    /// From the model's initial state (rest), as `simulate` does.
+    Rest = 0,
+    /// From the state predicted from earlier evaluations' steady cycles (see [`optimize`]).
+    Warm = 1,
+    /// Warm, but that run failed or was not steady, so it was repeated from rest (whose
+    /// verdict and P* count).
+    WarmFellBack = 2,
+}
+
+/// P* at `values`, the cycles started from `warm` (a state of the same model, say the steady
+/// cycle of a nearby evaluation) when given, else from rest. The steady cycle is the answer,
+/// not the path: from either start it meets the same steady test. A warm run that fails or is
+/// not steady is repeated from rest, whose verdict counts: a warm start never turns a failure
+/// from rest into a value, except where the muscle's length from rest goes through zero
+/// during the transient only, which the warm run skips.
+pub fn evaluate_from(
+    base: &LoadedConfig,
+    values: &[f64],
+    warm: Option<&[f64]>,
+) -> Result<Simulated, Error> {
     let lc = configure(base, values)?;
     let model = lc.build_model()?;
-    let r = crate::sim::simulate(&*model, &lc.settings(&*model))?;
-    Ok(if r.steady {
-        r.p_star()
-    } else {
-        f64::NEG_INFINITY
-    })
+    let settings = lc.settings(&*model);
+    let done = |r: crate::sim::RunResult, start: Start| Simulated {
+        p_star: if r.steady {
+            r.p_star()
+        } else {
+            f64::NEG_INFINITY
+        },
+        state: r.steady.then(|| r.last().state_end.clone()),
+        start,
+    };
+    if let Some(w) = warm.filter(|w| w.len() == model.states().len()) {
+        // A prescribed drive's clock starts at its exact value, not the neighbour's.
+        let mut y0 = w.to_vec();
+        let rest = model.initial_state();
+        for &i in model.clock_states() {
+            y0[i] = rest[i];
+        }
+        let desc =
+            "the steady cycle-start state of the nearest evaluation of an earlier generation"
+                .to_string();
+        // A warm run takes 2 to 4 cycles; one that takes many more has started near another
+        // orbit, or on a slow one, and the run from rest decides.
+        let mut warm_settings = settings.clone();
+        warm_settings.max_cycles = warm_settings.max_cycles.min(WARM_MAX_CYCLES);
+        match crate::sim::simulate_from(&*model, &warm_settings, &y0, desc) {
+            Ok(r) if r.steady => return Ok(done(r, Start::Warm)),
+            Err(e) if e.is_panic() => return Err(e),
+            _ => {
+                let r = crate::sim::simulate(&*model, &settings)?;
+                return Ok(done(r, Start::WarmFellBack));
+            }
+        }
+    }
+    Ok(done(crate::sim::simulate(&*model, &settings)?, Start::Rest))
 }
 
 /// P* at `values`; a run that fails or is not steady counts as -inf.
@@ -93,6 +164,8 @@ pub struct Evaluation {
     pub values: Vec<f64>,
     /// P* there (W/kg; -inf for a failed or unsteady run).
     pub p_star: f64,
+    /// Where its cycles started.
+    pub start: Start,
 }
 
 /// The result of [`optimize`].
@@ -100,8 +173,11 @@ pub struct Evaluation {
 pub struct Optimum {
     /// The best values found, in the order of [`bounds`].
     pub values: Vec<f64>,
-    /// P* at `values` (W/kg).
+    /// P* at `values` (W/kg), from rest (the search's own evaluation there started warm).
     pub p_star: f64,
+    /// Why P* at `values` could not be had from rest, if it could not: `p_star` is then the
+    /// warm-started evaluation's.
+    pub rest_failure: Option<String>,
     /// Every evaluation, generation by generation (sorted by values within a generation, so
     /// that the order does not depend on the threads).
     pub evaluations: Vec<Evaluation>,
@@ -138,12 +214,17 @@ pub fn bounds_with(changes: &[(String, f64, f64)]) -> Result<[ParamBound; 5], St
 
 /// Maximises P* over `bounds` (in the order of [`bounds`]) from the base config's values
 /// (`base` as made by [`with_fixed`]; clamped into the boxes) by CMA-ES with `seed`,
-/// evaluating each generation in parallel.
+/// evaluating each generation in parallel. With `warm`, each simulation from the second
+/// generation on starts from the cycle-start state predicted from the steady cycles of the
+/// earlier generations (a least-squares fit, linear in the box-scaled parameters, to the 12
+/// nearest; [`evaluate_from`]); without, every one starts from rest (the search's
+/// path before warm starts, which found the shipped defaults).
 pub fn optimize(
     base: &LoadedConfig,
     bounds: &[ParamBound; 5],
     seed: u64,
     max_evals: usize,
+    warm: bool,
     progress: &(dyn Fn(usize, f64) + Sync),
 ) -> Optimum {
     let start: Vec<f64> = bounds
@@ -162,18 +243,41 @@ pub fn optimize(
             hi: b.hi,
         })
         .collect();
-    let pending = Mutex::new(Vec::<(Vec<f64>, f64)>::new());
+    // Every evaluation starts from the steady cycle of the nearest evaluation of an earlier
+    // generation (in the box-scaled parameters): those are all finished when a generation
+    // starts, so the start, and with it the result, does not depend on the order in which
+    // the threads finish.
+    let unit = |v: &[f64]| -> Vec<f64> {
+        v.iter()
+            .zip(bounds)
+            .map(|(x, b)| (x - b.lo) / (b.hi - b.lo))
+            .collect()
+    };
+    let archive = RwLock::new(Vec::<(Vec<f64>, Vec<f64>)>::new());
+    let pending = Mutex::new(Vec::<(Vec<f64>, Simulated)>::new());
     let done = Mutex::new(Vec::<Evaluation>::new());
     let first_failure = Mutex::new(None::<String>);
     let f = |v: &[f64]| {
-        let p = evaluate(base, v).unwrap_or_else(|e| {
+        let warm = warm
+            .then(|| predict(&archive.read().unwrap(), &unit(v)))
+            .flatten();
+        let out = evaluate_from(base, v, warm.as_deref()).unwrap_or_else(|e| {
             first_failure
                 .lock()
                 .unwrap()
                 .get_or_insert_with(|| format!("at {v:?}: {}", e.render()));
-            f64::NEG_INFINITY
+            Simulated {
+                p_star: f64::NEG_INFINITY,
+                state: None,
+                start: if warm.is_some() {
+                    Start::WarmFellBack
+                } else {
+                    Start::Rest
+                },
+            }
         });
-        pending.lock().unwrap().push((v.to_vec(), p));
+        let p = out.p_star;
+        pending.lock().unwrap().push((v.to_vec(), out));
         p
     };
     let on_generation = |n: usize, best: f64| {
@@ -181,11 +285,18 @@ pub fn optimize(
         batch.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap_or(std::cmp::Ordering::Equal));
         let mut d = done.lock().unwrap();
         let generation = d.last().map_or(0, |e| e.generation + 1);
-        d.extend(batch.into_iter().map(|(values, p_star)| Evaluation {
-            generation,
-            values,
-            p_star,
-        }));
+        let mut a = archive.write().unwrap();
+        for (values, out) in batch {
+            if let Some(state) = &out.state {
+                a.push((unit(&values), state.clone()));
+            }
+            d.push(Evaluation {
+                generation,
+                values,
+                p_star: out.p_star,
+                start: out.start,
+            });
+        }
         progress(n, best);
     };
     // P* is O(10-100) W/kg here; a penalty unit of 10 keeps the search inside the box.
@@ -199,14 +310,76 @@ pub fn optimize(
         true,
         &on_generation,
     );
+    // The search's values started warm, and the best of them is, by selection, a little
+    // above its own P* from rest. The optimum, and whether it is on a bound, is judged by
+    // the runs from rest, which `simulate` at the search's settings gives.
+    let (mut values, mut best_p, mut rest_failure) = (best.x, best.value, None);
+    if best_p.is_finite() {
+        match evaluate(base, &values) {
+            Ok(p) if p.is_finite() => best_p = p,
+            Ok(_) => {
+                rest_failure =
+                    Some("the run from rest is not steady within solver.max_cycles".to_string())
+            }
+            Err(e) => rest_failure = Some(e.render()),
+        }
+        if let Some(on) = snap_into(&values, &boxes) {
+            let p = p_star(base, &on);
+            if p >= best_p {
+                (values, best_p, rest_failure) = (on, p, None);
+            }
+        }
+    }
     Optimum {
-        values: best.x,
-        p_star: best.value,
+        values,
+        p_star: best_p,
+        rest_failure,
         evaluations: done.into_inner().unwrap(),
         history: best.history,
         stopped: best.stopped,
         first_failure: first_failure.into_inner().unwrap(),
     }
+}
+
+/// The cycle-start state predicted at `at` (box-scaled coordinates) from the archived
+/// evaluations: the intercept of a least-squares fit, linear in the parameters, to the
+/// `2 (d + 1)` nearest (d parameters), which is exact to first order; the nearest one's
+/// state while there are fewer.
+fn predict(archive: &[(Vec<f64>, Vec<f64>)], at: &[f64]) -> Option<Vec<f64>> {
+    let d2 = |u: &[f64]| -> f64 { u.iter().zip(at).map(|(a, b)| (a - b) * (a - b)).sum() };
+    // (distance, index): a total order, so the neighbours chosen are the same every time.
+    let mut order: Vec<(f64, usize)> = archive
+        .iter()
+        .enumerate()
+        .map(|(i, (u, _))| (d2(u), i))
+        .collect();
+    let by = |a: &(f64, usize), b: &(f64, usize)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
+    let d = at.len();
+    let k = 2 * (d + 1);
+    if order.len() < k {
+        return order
+            .iter()
+            .min_by(|a, b| by(a, b))
+            .map(|&(_, i)| archive[i].1.clone());
+    }
+    // The k nearest, nearest first (the rows' order moves the fit by rounding).
+    order.select_nth_unstable_by(k - 1, by);
+    let near = &mut order[..k];
+    near.sort_by(by);
+    let first = near[0].1;
+    let a = nalgebra::DMatrix::from_fn(k, d + 1, |r, c| {
+        let u = &archive[near[r].1].0;
+        if c == 0 {
+            1.0
+        } else {
+            u[c - 1] - at[c - 1]
+        }
+    });
+    let n = archive[first].1.len();
+    let b = nalgebra::DMatrix::from_fn(k, n, |r, c| archive[near[r].1].1[c]);
+    let svd = a.svd(true, true);
+    let x = svd.solve(&b, 1e-10 * svd.singular_values.max()).ok()?;
+    Some((0..n).map(|c| x[(0, c)]).collect())
 }
 
 /// One parameter's neighbours of an optimum.
@@ -263,4 +436,53 @@ pub fn neighbours(base: &LoadedConfig, bounds: &[ParamBound; 5], values: &[f64])
             }
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::predict;
+
+    /// States linear in the parameters are predicted exactly (to rounding) from scattered
+    /// neighbours, also where the query is outside their hull and one coordinate is the same
+    /// for all of them (c3 on its bound: a rank-deficient fit); with fewer than 2 (d + 1)
+    /// neighbours the nearest one's state is taken.
+    #[test]
+    fn predict_is_exact_for_states_linear_in_the_parameters() {
+        let state = |u: &[f64]| vec![0.3 + u[0] - 2.0 * u[1], 1e-3 * (u[3] + u[4]) - 0.5 * u[0]];
+        let mut archive = Vec::new();
+        let mut x = 0.37f64;
+        for _ in 0..40 {
+            let u: Vec<f64> = (0..5)
+                .map(|i| {
+                    x = (x * 997.0 + 0.123).fract();
+                    if i == 2 {
+                        0.0
+                    } else {
+                        0.4 + 0.1 * x
+                    }
+                })
+                .collect();
+            archive.push((u.clone(), state(&u)));
+        }
+        for at in [[0.45, 0.45, 0.0, 0.45, 0.45], [0.6, 0.3, 0.0, 0.52, 0.41]] {
+            let p = predict(&archive, &at).unwrap();
+            for (a, b) in p.iter().zip(state(&at)) {
+                assert!((a - b).abs() <= 1e-12, "{p:?}");
+            }
+        }
+        let few = &archive[..5];
+        let at = [0.5; 5];
+        let d2 = |u: &[f64]| {
+            u.iter()
+                .zip(&at)
+                .map(|(a, b)| (a - b) * (a - b))
+                .sum::<f64>()
+        };
+        let nearest = few
+            .iter()
+            .min_by(|a, b| d2(&a.0).total_cmp(&d2(&b.0)))
+            .unwrap();
+        assert_eq!(predict(few, &at), Some(nearest.1.clone()));
+        assert_eq!(predict(&[], &at), None);
+    }
 }

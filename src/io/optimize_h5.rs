@@ -3,9 +3,10 @@
 //! ```text
 //! /                  attributes: Conventions, title, software, sundials_version, model,
 //!                      history, seed (i64),
-//!                      p_star (best, W kg-1), and one
+//!                      p_star (best, from rest, W kg-1), and one
 //!                      attribute per optimised key (named by the key) with its best value
-//! /evaluations       evaluation(evaluation) i64 scale; generation (i64), p_star (W kg-1,
+//! /evaluations       evaluation(evaluation) i64 scale; generation (i64), start (i8, CF
+//!                      flag_values 0 1 2: rest, warm, warm_repeated_from_rest), p_star (W kg-1,
 //!                      -inf for a failed or unsteady run, declared: _FillValue = -inf), and one variable per key,
 //!                      named by the key (oscillator.c1, ...), as a sweep names it
 //! /history           generation(generation) i64 scale; simulations (i64, so far),
@@ -13,7 +14,8 @@
 //! ```
 
 use super::h5::{
-    create_file, dimension, fill_value, group, num_attr, provenance_attrs, str_attr, variable,
+    array_attr, create_file, dimension, fill_value, group, num_attr, provenance_attrs, str_attr,
+    variable,
 };
 use crate::error::Error;
 use crate::fit::oscillator::Optimum;
@@ -47,6 +49,17 @@ pub fn write_optimization(
             .map(|e| e.generation as i64)
             .collect();
         variable(&g, &dim, "generation", &gen, "1", "CMA-ES generation")?;
+        let start: Vec<i8> = opt.evaluations.iter().map(|e| e.start as i8).collect();
+        let ds = variable(
+            &g,
+            &dim,
+            "start",
+            &start,
+            "1",
+            "where the cycles started: from rest, warm (from the state predicted from earlier generations), or warm and repeated from rest",
+        )?;
+        array_attr(&ds, "flag_values", &[0i8, 1, 2])?;
+        str_attr(&ds, "flag_meanings", "rest warm warm_repeated_from_rest")?;
         let p: Vec<f64> = opt.evaluations.iter().map(|e| e.p_star).collect();
         // A failed or unsteady run's P* stays -inf (what the optimiser ranked it as),
         // declared as the missing value.
