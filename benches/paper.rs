@@ -1,5 +1,5 @@
 //! The paper's commands end to end, as a user runs them: `table3` (16 runs, the HDF5 file,
-//! Figs 3 and 4) and a short `optimize` (simulations per second).
+//! Figs 3 and 4) and `optimize` (simulations per second), with warm starts and from rest.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::process::Command;
@@ -31,25 +31,44 @@ fn paper(c: &mut Criterion) {
         b.iter(|| workloop(&["table3", "-o", t3, "--force", "--json"], &[0]))
     });
     const EVALS: usize = 200;
-    g.bench_function("optimize 200 simulations", |b| {
-        // Exit 1 says the short search has not reached a strict maximum yet: expected here.
-        b.iter(|| {
-            workloop(
-                &[
-                    "optimize",
-                    "--max-evals",
-                    &EVALS.to_string(),
-                    "-o",
-                    opt,
-                    "--force",
-                    "--quiet",
-                ],
-                &[0, 1],
-            )
-        })
-    });
+    // Exit 1 or 5: a short search has not reached a strict maximum yet, expected here.
+    for (name, rest) in [("", false), (" --from-rest", true)] {
+        g.bench_function(format!("optimize 200 simulations{name}"), |b| {
+            let evals = EVALS.to_string();
+            let mut args = vec![
+                "optimize",
+                "--max-evals",
+                &evals,
+                "-o",
+                opt,
+                "--force",
+                "--quiet",
+            ];
+            if rest {
+                args.push("--from-rest");
+            }
+            b.iter(|| workloop(&args, &[0, 1, 5]))
+        });
+    }
+    // The README's whole search (3000 simulations from examples/optimize-start.toml), warm
+    // starts against every simulation from rest, in the same run.
+    let start = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/optimize-start.toml");
+    for (name, rest) in [("", false), (" --from-rest", true)] {
+        g.bench_function(
+            format!("optimize 3000 simulations from the start{name}"),
+            |b| {
+                let mut args = vec![
+                    "optimize", start, "--seed", "1", "-o", opt, "--force", "--quiet",
+                ];
+                if rest {
+                    args.push("--from-rest");
+                }
+                b.iter(|| workloop(&args, &[0]))
+            },
+        );
+    }
     g.finish();
-    eprintln!("(optimize: simulations per second = {EVALS} / the time above, plus the 10 neighbour checks)");
+    eprintln!("(optimize: simulations per second = {EVALS} or 3000 / the time above, plus the 10 neighbour checks and 1 or 2 runs from rest at the optimum)");
 }
 
 criterion_group! {
