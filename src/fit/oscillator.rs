@@ -132,10 +132,9 @@ pub fn evaluate_from(
             y0[i] = rest[i];
         }
         let desc =
-            "the steady cycle-start state of the nearest evaluation of an earlier generation"
-                .to_string();
-        // A warm run takes 2 to 4 cycles; one that takes many more has started near another
-        // orbit, or on a slow one, and the run from rest decides.
+            "a warm start: a cycle-start state predicted from nearby steady cycles".to_string();
+        // Most warm runs take 2 to 4 cycles; one that takes many more has started near
+        // another orbit, or on a slow one, and the run from rest decides.
         let mut warm_settings = settings.clone();
         warm_settings.max_cycles = warm_settings.max_cycles.min(WARM_MAX_CYCLES);
         match crate::sim::simulate_from(&*model, &warm_settings, &y0, desc) {
@@ -243,10 +242,10 @@ pub fn optimize(
             hi: b.hi,
         })
         .collect();
-    // Every evaluation starts from the steady cycle of the nearest evaluation of an earlier
-    // generation (in the box-scaled parameters): those are all finished when a generation
-    // starts, so the start, and with it the result, does not depend on the order in which
-    // the threads finish.
+    // With `warm`, an evaluation starts from the state predicted from the steady cycles of
+    // the earlier generations (in the box-scaled parameters): those have all finished when a
+    // generation starts, so the start, and with it the result, does not depend on the order
+    // in which the threads finish.
     let unit = |v: &[f64]| -> Vec<f64> {
         v.iter()
             .zip(bounds)
@@ -344,7 +343,7 @@ pub fn optimize(
 /// The cycle-start state predicted at `at` (box-scaled coordinates) from the archived
 /// evaluations: the intercept of a least-squares fit, linear in the parameters, to the
 /// `2 (d + 1)` nearest (d parameters), which is exact to first order; the nearest one's
-/// state while there are fewer.
+/// state while there are fewer, or where the fit gives a number that is not finite.
 fn predict(archive: &[(Vec<f64>, Vec<f64>)], at: &[f64]) -> Option<Vec<f64>> {
     let d2 = |u: &[f64]| -> f64 { u.iter().zip(at).map(|(a, b)| (a - b) * (a - b)).sum() };
     // (distance, index): a total order, so the neighbours chosen are the same every time.
@@ -378,8 +377,15 @@ fn predict(archive: &[(Vec<f64>, Vec<f64>)], at: &[f64]) -> Option<Vec<f64>> {
     let n = archive[first].1.len();
     let b = nalgebra::DMatrix::from_fn(k, n, |r, c| archive[near[r].1].1[c]);
     let svd = a.svd(true, true);
-    let x = svd.solve(&b, 1e-10 * svd.singular_values.max()).ok()?;
-    Some((0..n).map(|c| x[(0, c)]).collect())
+    let fit: Option<Vec<f64>> = svd
+        .solve(&b, 1e-10 * svd.singular_values.max())
+        .ok()
+        .map(|x| (0..n).map(|c| x[(0, c)]).collect());
+    // A fit that did not give numbers is no prediction: the nearest state is.
+    match fit {
+        Some(y) if y.iter().all(|v| v.is_finite()) => Some(y),
+        _ => Some(archive[first].1.clone()),
+    }
 }
 
 /// One parameter's neighbours of an optimum.
