@@ -6,6 +6,9 @@
 use workloop::config::LoadedConfig;
 use workloop::fit::oscillator::{self, Start, FIXED};
 
+mod common;
+use common::{repo, run, text};
+
 /// The search's config (the defaults with its fixed settings).
 fn search() -> LoadedConfig {
     let fixed: Vec<String> = FIXED.iter().map(|s| s.to_string()).collect();
@@ -103,4 +106,61 @@ fn the_search_does_not_depend_on_the_order_runs_finish() {
     let rest = a.evaluations.iter().filter(|e| e.start == Start::Rest);
     assert!(rest.clone().all(|e| e.generation == 0));
     assert_eq!(rest.count(), 8);
+}
+
+/// The command: optimize.h5's `/evaluations/start` (CF flags) says where each simulation
+/// started, the summary counts them, and `--from-rest` starts all from rest and is named in
+/// optimized.toml's first line, which repeats the command.
+#[test]
+fn the_files_say_where_each_simulation_started() {
+    let d = tempfile::tempdir().unwrap();
+    let start = repo("examples/optimize-start.toml");
+    for rest in [false, true] {
+        let mut args = vec![
+            "optimize",
+            start.to_str().unwrap(),
+            "--max-evals",
+            "24",
+            "-o",
+            "opt",
+            "--force",
+            "--quiet",
+        ];
+        if rest {
+            args.push("--from-rest");
+        }
+        let o = run(d.path(), &args);
+        let stdout = text(&o.stdout);
+        assert!(
+            matches!(o.status.code(), Some(0 | 5)),
+            "{}",
+            text(&o.stderr)
+        );
+        let f = hdf5::File::open(d.path().join("opt/optimize.h5")).unwrap();
+        let ds = f.dataset("evaluations/start").unwrap();
+        let starts: Vec<i8> = ds.read_raw().unwrap();
+        let flags: Vec<i8> = ds.attr("flag_values").unwrap().read_raw().unwrap();
+        assert_eq!(flags, [0, 1, 2]);
+        let meanings: hdf5::types::VarLenUnicode =
+            ds.attr("flag_meanings").unwrap().read_scalar().unwrap();
+        assert_eq!(meanings.as_str(), "rest warm warm_repeated_from_rest");
+        let toml = std::fs::read_to_string(d.path().join("opt/optimized.toml")).unwrap();
+        let first = toml.lines().next().unwrap();
+        assert_eq!(starts.len(), 24);
+        if rest {
+            assert!(starts.iter().all(|&s| s == 0), "{starts:?}");
+            assert!(
+                stdout.contains("starts: every simulation from rest"),
+                "{stdout}"
+            );
+            assert!(first.contains(" --from-rest: P* = "), "{first}");
+        } else {
+            assert!(starts[..8].iter().all(|&s| s == 0), "{starts:?}");
+            assert!(starts[8..].iter().all(|&s| s == 1 || s == 2), "{starts:?}");
+            let fell = starts.iter().filter(|&&s| s == 2).count();
+            let line = format!("warm starts: 16 of 24 simulations started from the state predicted from earlier generations' steady cycles ({fell} of them repeated from rest)");
+            assert!(stdout.contains(&line), "{stdout}");
+            assert!(!first.contains("--from-rest"), "{first}");
+        }
+    }
 }
