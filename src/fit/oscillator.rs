@@ -2,12 +2,14 @@
 //! c3, f_d and D; eps0 = 10 1/s, u_max = 1).
 
 use super::optimizer::{maximize, snap_into, Bound};
+use super::warm::Archive;
+pub use super::warm::{simulate_warm, Start, WARM_MAX_CYCLES};
 use crate::config::LoadedConfig;
 use crate::error::Error;
 use crate::model::oscillator::{C1, C2, C3, F_D};
 use crate::model::Param;
 use crate::sim::excitation::DUTY;
-use std::sync::{Mutex, RwLock};
+use std::sync::Mutex;
 
 /// An optimised parameter with its search box [lo, hi].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -74,9 +76,6 @@ pub fn evaluate(base: &LoadedConfig, values: &[f64]) -> Result<f64, Error> {
     evaluate_from(base, values, None).map(|s| s.p_star)
 }
 
-/// The most cycles a warm-started evaluation runs before it is repeated from rest.
-pub const WARM_MAX_CYCLES: u32 = 20;
-
 /// One simulation of the search ([`evaluate_from`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Simulated {
@@ -89,24 +88,8 @@ pub struct Simulated {
     pub start: Start,
 }
 
-/// Where an evaluation's cycles started (`/evaluations/start` in optimize.h5, by the values).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Start {
-    /// From the model's initial state (rest), as `simulate` does.
-    Rest = 0,
-    /// From the state predicted from earlier evaluations' steady cycles (see [`optimize`]).
-    Warm = 1,
-    /// Warm, but that run failed or was not steady, so it was repeated from rest (whose
-    /// verdict and P* count).
-    WarmFellBack = 2,
-}
-
-/// P* at `values`, the cycles started from `warm` (a state of the same model, say the steady
-/// cycle of a nearby evaluation) when given, else from rest. The steady cycle is the answer,
-/// not the path: from either start it meets the same steady test. A warm run that fails or is
-/// not steady is repeated from rest, whose verdict counts: a warm start never turns a failure
-/// from rest into a value, except where the muscle's length from rest goes through zero
-/// during the transient only, which the warm run skips.
+/// P* at `values`, the cycles started from `warm` (a state of the same model, say one
+/// predicted from nearby steady cycles) when given, else from rest ([`simulate_warm`]).
 pub fn evaluate_from(
     base: &LoadedConfig,
     values: &[f64],
@@ -114,8 +97,8 @@ pub fn evaluate_from(
 ) -> Result<Simulated, Error> {
     let lc = configure(base, values)?;
     let model = lc.build_model()?;
-    let settings = lc.settings(&*model);
-    let done = |r: crate::sim::RunResult, start: Start| Simulated {
+    let (r, start) = simulate_warm(&*model, &lc.settings(&*model), warm)?;
+    Ok(Simulated {
         p_star: if r.steady {
             r.p_star()
         } else {
@@ -123,30 +106,7 @@ pub fn evaluate_from(
         },
         state: r.steady.then(|| r.last().state_end.clone()),
         start,
-    };
-    if let Some(w) = warm.filter(|w| w.len() == model.states().len()) {
-        // A prescribed drive's clock starts at its exact value, not the neighbour's.
-        let mut y0 = w.to_vec();
-        let rest = model.initial_state();
-        for &i in model.clock_states() {
-            y0[i] = rest[i];
-        }
-        let desc =
-            "a warm start: a cycle-start state predicted from nearby steady cycles".to_string();
-        // Most warm runs take 2 to 4 cycles; one that takes many more has started near
-        // another orbit, or on a slow one, and the run from rest decides.
-        let mut warm_settings = settings.clone();
-        warm_settings.max_cycles = warm_settings.max_cycles.min(WARM_MAX_CYCLES);
-        match crate::sim::simulate_from(&*model, &warm_settings, &y0, desc) {
-            Ok(r) if r.steady => return Ok(done(r, Start::Warm)),
-            Err(e) if e.is_panic() => return Err(e),
-            _ => {
-                let r = crate::sim::simulate(&*model, &settings)?;
-                return Ok(done(r, Start::WarmFellBack));
-            }
-        }
-    }
-    Ok(done(crate::sim::simulate(&*model, &settings)?, Start::Rest))
+    })
 }
 
 /// P* at `values`; a run that fails or is not steady counts as -inf.
@@ -252,14 +212,12 @@ pub fn optimize(
             .map(|(x, b)| (x - b.lo) / (b.hi - b.lo))
             .collect()
     };
-    let archive = RwLock::new(Vec::<(Vec<f64>, Vec<f64>)>::new());
+    let archive = Archive::new();
     let pending = Mutex::new(Vec::<(Vec<f64>, Simulated)>::new());
     let done = Mutex::new(Vec::<Evaluation>::new());
     let first_failure = Mutex::new(None::<String>);
     let f = |v: &[f64]| {
-        let warm = warm
-            .then(|| predict(&archive.read().unwrap(), &unit(v)))
-            .flatten();
+        let warm = warm.then(|| archive.predict(&unit(v))).flatten();
         let out = evaluate_from(base, v, warm.as_deref()).unwrap_or_else(|e| {
             first_failure
                 .lock()
@@ -284,10 +242,9 @@ pub fn optimize(
         batch.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap_or(std::cmp::Ordering::Equal));
         let mut d = done.lock().unwrap();
         let generation = d.last().map_or(0, |e| e.generation + 1);
-        let mut a = archive.write().unwrap();
         for (values, out) in batch {
             if let Some(state) = &out.state {
-                a.push((unit(&values), state.clone()));
+                archive.record(unit(&values), state.clone());
             }
             d.push(Evaluation {
                 generation,
@@ -296,6 +253,7 @@ pub fn optimize(
                 start: out.start,
             });
         }
+        archive.end_generation();
         progress(n, best);
     };
     // P* is O(10-100) W/kg here; a penalty unit of 10 keeps the search inside the box.
@@ -337,54 +295,6 @@ pub fn optimize(
         history: best.history,
         stopped: best.stopped,
         first_failure: first_failure.into_inner().unwrap(),
-    }
-}
-
-/// The cycle-start state predicted at `at` (box-scaled coordinates) from the archived
-/// evaluations: the intercept of a least-squares fit, linear in the parameters, to the
-/// `2 (d + 1)` nearest (d parameters), which is exact to first order; the nearest one's
-/// state while there are fewer, or where the fit gives a number that is not finite.
-fn predict(archive: &[(Vec<f64>, Vec<f64>)], at: &[f64]) -> Option<Vec<f64>> {
-    let d2 = |u: &[f64]| -> f64 { u.iter().zip(at).map(|(a, b)| (a - b) * (a - b)).sum() };
-    // (distance, index): a total order, so the neighbours chosen are the same every time.
-    let mut order: Vec<(f64, usize)> = archive
-        .iter()
-        .enumerate()
-        .map(|(i, (u, _))| (d2(u), i))
-        .collect();
-    let by = |a: &(f64, usize), b: &(f64, usize)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
-    let d = at.len();
-    let k = 2 * (d + 1);
-    if order.len() < k {
-        return order
-            .iter()
-            .min_by(|a, b| by(a, b))
-            .map(|&(_, i)| archive[i].1.clone());
-    }
-    // The k nearest, nearest first (the rows' order moves the fit by rounding).
-    order.select_nth_unstable_by(k - 1, by);
-    let near = &mut order[..k];
-    near.sort_by(by);
-    let first = near[0].1;
-    let a = nalgebra::DMatrix::from_fn(k, d + 1, |r, c| {
-        let u = &archive[near[r].1].0;
-        if c == 0 {
-            1.0
-        } else {
-            u[c - 1] - at[c - 1]
-        }
-    });
-    let n = archive[first].1.len();
-    let b = nalgebra::DMatrix::from_fn(k, n, |r, c| archive[near[r].1].1[c]);
-    let svd = a.svd(true, true);
-    let fit: Option<Vec<f64>> = svd
-        .solve(&b, 1e-10 * svd.singular_values.max())
-        .ok()
-        .map(|x| (0..n).map(|c| x[(0, c)]).collect());
-    // A fit that did not give numbers is no prediction: the nearest state is.
-    match fit {
-        Some(y) if y.iter().all(|v| v.is_finite()) => Some(y),
-        _ => Some(archive[first].1.clone()),
     }
 }
 
@@ -442,53 +352,4 @@ pub fn neighbours(base: &LoadedConfig, bounds: &[ParamBound; 5], values: &[f64])
             }
         })
         .collect()
-}
-
-#[cfg(test)]
-mod tests {
-    use super::predict;
-
-    /// States linear in the parameters are predicted exactly (to rounding) from scattered
-    /// neighbours, also where the query is outside their hull and one coordinate is the same
-    /// for all of them (c3 on its bound: a rank-deficient fit); with fewer than 2 (d + 1)
-    /// neighbours the nearest one's state is taken.
-    #[test]
-    fn predict_is_exact_for_states_linear_in_the_parameters() {
-        let state = |u: &[f64]| vec![0.3 + u[0] - 2.0 * u[1], 1e-3 * (u[3] + u[4]) - 0.5 * u[0]];
-        let mut archive = Vec::new();
-        let mut x = 0.37f64;
-        for _ in 0..40 {
-            let u: Vec<f64> = (0..5)
-                .map(|i| {
-                    x = (x * 997.0 + 0.123).fract();
-                    if i == 2 {
-                        0.0
-                    } else {
-                        0.4 + 0.1 * x
-                    }
-                })
-                .collect();
-            archive.push((u.clone(), state(&u)));
-        }
-        for at in [[0.45, 0.45, 0.0, 0.45, 0.45], [0.6, 0.3, 0.0, 0.52, 0.41]] {
-            let p = predict(&archive, &at).unwrap();
-            for (a, b) in p.iter().zip(state(&at)) {
-                assert!((a - b).abs() <= 1e-12, "{p:?}");
-            }
-        }
-        let few = &archive[..5];
-        let at = [0.5; 5];
-        let d2 = |u: &[f64]| {
-            u.iter()
-                .zip(&at)
-                .map(|(a, b)| (a - b) * (a - b))
-                .sum::<f64>()
-        };
-        let nearest = few
-            .iter()
-            .min_by(|a, b| d2(&a.0).total_cmp(&d2(&b.0)))
-            .unwrap();
-        assert_eq!(predict(few, &at), Some(nearest.1.clone()));
-        assert_eq!(predict(&[], &at), None);
-    }
 }

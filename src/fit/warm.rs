@@ -1,0 +1,193 @@
+//! Warm starts for a search that runs in generations (CMA-ES in `optimize`; `calibrate`,
+//! measured with them, was not faster, see the README):
+//! each simulation of a generation starts from the cycle-start state predicted from the
+//! steady cycles of the earlier generations. Those have all finished when a generation
+//! starts, so the starts, and with them the search, do not depend on the order in which the
+//! threads finish. The steady cycle is the answer, not the path: a warm run meets the same
+//! steady test as a run from rest, and one that fails or is slow is repeated from rest.
+
+use crate::error::Error;
+use crate::model::Model;
+use crate::sim::{RunResult, Settings};
+use std::sync::{Mutex, RwLock};
+
+/// The most cycles a warm-started run takes before it is repeated from rest (most take 2 to
+/// 4; one that takes many more has started near another orbit, or on a slow one).
+pub const WARM_MAX_CYCLES: u32 = 20;
+
+/// Where a simulation's cycles started (`/evaluations/start` in optimize.h5, by the values).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Start {
+    /// From the model's initial state (rest), as `simulate` does.
+    Rest = 0,
+    /// From a state predicted from earlier simulations' steady cycles.
+    Warm = 1,
+    /// Warm, but that run failed or was not steady, so it was repeated from rest (whose
+    /// verdict and results count).
+    WarmFellBack = 2,
+}
+
+/// Simulates `model` under `settings` with its cycles started from `warm` (a state of the
+/// same model; a prescribed drive's clock is reset to its exact start) when given, else from
+/// rest. A warm run is plain cycling; one that fails or is not steady within
+/// [`WARM_MAX_CYCLES`] is repeated from rest, whose verdict counts: a warm start never turns
+/// a failure from rest into a value, except where the muscle's length from rest goes through
+/// zero during the transient only, which the warm run skips.
+pub fn simulate_warm(
+    model: &dyn Model,
+    settings: &Settings,
+    warm: Option<&[f64]>,
+) -> Result<(RunResult, Start), Error> {
+    if let Some(w) = warm.filter(|w| w.len() == model.states().len()) {
+        let mut y0 = w.to_vec();
+        let rest = model.initial_state();
+        for &i in model.clock_states() {
+            y0[i] = rest[i];
+        }
+        let desc = "a warm start: a cycle-start state predicted from nearby steady cycles";
+        let mut plain = settings.clone();
+        plain.periodic = crate::sim::Periodic::Cycling;
+        plain.max_cycles = plain.max_cycles.min(WARM_MAX_CYCLES);
+        match crate::sim::simulate_from(model, &plain, &y0, desc.to_string()) {
+            Ok(r) if r.steady => return Ok((r, Start::Warm)),
+            Err(e) if e.is_panic() => return Err(e),
+            _ => return Ok((crate::sim::simulate(model, settings)?, Start::WarmFellBack)),
+        }
+    }
+    Ok((crate::sim::simulate(model, settings)?, Start::Rest))
+}
+
+/// The steady cycles of a search's finished generations: for each simulated point (in
+/// box-scaled coordinates), its steady cycle-start state.
+#[derive(Debug, Default)]
+pub struct Archive {
+    done: RwLock<Vec<(Vec<f64>, Vec<f64>)>>,
+    pending: Mutex<Vec<(Vec<f64>, Vec<f64>)>>,
+}
+
+impl Archive {
+    /// An empty archive.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Records the steady state of a point of the running generation (used from the next
+    /// generation on, after [`Archive::end_generation`]).
+    pub fn record(&self, at: Vec<f64>, state: Vec<f64>) {
+        self.pending.lock().unwrap().push((at, state));
+    }
+
+    /// Makes the running generation's states available, in the order of their points (not
+    /// of the threads that finished them).
+    pub fn end_generation(&self) {
+        let mut batch = std::mem::take(&mut *self.pending.lock().unwrap());
+        batch.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap_or(std::cmp::Ordering::Equal));
+        self.done.write().unwrap().extend(batch);
+    }
+
+    /// The cycle-start state predicted at `at` (box-scaled coordinates) from the finished
+    /// generations: the intercept of a least-squares fit, linear in the coordinates, to the
+    /// 2 (d + 1) nearest points (d coordinates); the nearest one's state while there are
+    /// fewer. None while the archive is empty.
+    pub fn predict(&self, at: &[f64]) -> Option<Vec<f64>> {
+        predict(&self.done.read().unwrap(), at)
+    }
+}
+
+/// The cycle-start state predicted at `at` from the archived points: the
+/// intercept of a least-squares fit, linear in the coordinates, to the `2 (d + 1)` nearest (d
+/// coordinates), which is exact to first order; the nearest one's state while there are
+/// fewer, or where the fit gives a number that is not finite.
+fn predict(archive: &[(Vec<f64>, Vec<f64>)], at: &[f64]) -> Option<Vec<f64>> {
+    let d2 = |u: &[f64]| -> f64 { u.iter().zip(at).map(|(a, b)| (a - b) * (a - b)).sum() };
+    // (distance, index): a total order, so the neighbours chosen are the same every time.
+    let mut order: Vec<(f64, usize)> = archive
+        .iter()
+        .enumerate()
+        .map(|(i, (u, _))| (d2(u), i))
+        .collect();
+    let by = |a: &(f64, usize), b: &(f64, usize)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
+    let d = at.len();
+    let m = 2 * (d + 1);
+    if order.len() < m {
+        return order
+            .iter()
+            .min_by(|a, b| by(a, b))
+            .map(|&(_, i)| archive[i].1.clone());
+    }
+    // The m nearest, nearest first (the rows' order moves the fit by rounding).
+    order.select_nth_unstable_by(m - 1, by);
+    let near = &mut order[..m];
+    near.sort_by(by);
+    let nearest = &archive[near[0].1].1;
+    let n = nearest.len();
+    let a = nalgebra::DMatrix::from_fn(m, d + 1, |r, c| {
+        let u = &archive[near[r].1].0;
+        if c == 0 {
+            1.0
+        } else {
+            u[c - 1] - at[c - 1]
+        }
+    });
+    let b = nalgebra::DMatrix::from_fn(m, n, |r, c| archive[near[r].1].1[c]);
+    let svd = a.svd(true, true);
+    let fit: Option<Vec<f64>> = svd
+        .solve(&b, 1e-10 * svd.singular_values.max())
+        .ok()
+        .map(|x| (0..n).map(|c| x[(0, c)]).collect());
+    // A fit that did not give numbers is no prediction: the nearest state is.
+    match fit {
+        Some(y) if y.iter().all(|v| v.is_finite()) => Some(y),
+        _ => Some(nearest.clone()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::predict;
+
+    /// States linear in the coordinates are predicted exactly (to rounding) from scattered
+    /// neighbours, also where the query is outside their hull and one coordinate is the same
+    /// for all of them (c3 on its bound: a rank-deficient fit); with fewer than 2 (d + 1)
+    /// neighbours the nearest one's state is taken.
+    #[test]
+    fn predict_is_exact_for_states_linear_in_the_parameters() {
+        let state = |u: &[f64]| vec![0.3 + u[0] - 2.0 * u[1], 1e-3 * (u[3] + u[4]) - 0.5 * u[0]];
+        let mut archive = Vec::new();
+        let mut x = 0.37f64;
+        for _ in 0..40 {
+            let u: Vec<f64> = (0..5)
+                .map(|i| {
+                    x = (x * 997.0 + 0.123).fract();
+                    if i == 2 {
+                        0.0
+                    } else {
+                        0.4 + 0.1 * x
+                    }
+                })
+                .collect();
+            let s = state(&u);
+            archive.push((u, s));
+        }
+        for at in [[0.45, 0.45, 0.0, 0.45, 0.45], [0.6, 0.3, 0.0, 0.52, 0.41]] {
+            let p = predict(&archive, &at).unwrap();
+            for (a, b) in p.iter().zip(state(&at)) {
+                assert!((a - b).abs() <= 1e-12, "{p:?}");
+            }
+        }
+        let few = &archive[..5];
+        let at = [0.5; 5];
+        let d2 = |u: &[f64]| {
+            u.iter()
+                .zip(&at)
+                .map(|(a, b)| (a - b) * (a - b))
+                .sum::<f64>()
+        };
+        let nearest = few
+            .iter()
+            .min_by(|a, b| d2(&a.0).total_cmp(&d2(&b.0)))
+            .unwrap();
+        assert_eq!(predict(few, &at), Some(nearest.1.clone()));
+        assert_eq!(predict(&[], &at), None);
+    }
+}
