@@ -2,8 +2,8 @@
 //! c3, f_d and D; eps0 = 10 1/s, u_max = 1).
 
 use super::optimizer::{maximize, snap_into, Bound};
-use super::warm::Archive;
-pub use super::warm::{simulate_warm, Start, WARM_MAX_CYCLES};
+pub use super::warm::Start;
+use super::warm::{simulate_warm, Archive};
 use crate::config::LoadedConfig;
 use crate::error::Error;
 use crate::model::oscillator::{C1, C2, C3, F_D};
