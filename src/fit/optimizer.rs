@@ -49,6 +49,14 @@ fn project(z: &DVector<f64>) -> (Vec<f64>, f64) {
     (zc, penalty)
 }
 
+/// `x` in the unit cube of `bounds` (0 at lo, 1 at hi): the coordinates the search runs in.
+pub fn to_unit(x: &[f64], bounds: &[Bound]) -> Vec<f64> {
+    x.iter()
+        .zip(bounds)
+        .map(|(v, b)| (v - b.lo) / (b.hi - b.lo))
+        .collect()
+}
+
 fn to_bounds(z: &[f64], bounds: &[Bound]) -> Vec<f64> {
     z.iter()
         .zip(bounds)
@@ -80,7 +88,8 @@ pub fn snap_into(x: &[f64], bounds: &[Bound]) -> Option<Vec<f64>> {
     let snapped: Vec<f64> = x
         .iter()
         .zip(bounds)
-        .map(|(&v, b)| match near_bound((v - b.lo) / (b.hi - b.lo)) {
+        .zip(to_unit(x, bounds))
+        .map(|((&v, b), u)| match near_bound(u) {
             Some(0.0) => b.lo,
             Some(_) => b.hi,
             None => v,
@@ -107,11 +116,7 @@ pub fn maximize<F>(
 where
     F: Fn(&[f64]) -> f64 + Sync,
 {
-    let z0: Vec<f64> = start
-        .iter()
-        .zip(bounds)
-        .map(|(x, b)| (x - b.lo) / (b.hi - b.lo))
-        .collect();
+    let z0 = to_unit(start, bounds);
     let best = Mutex::new((f64::NEG_INFINITY, z0.clone(), 0usize));
     // CMA-ES minimises; failures (NaN) count as very bad rather than stopping the search.
     let objective = |z: &DVector<f64>| {

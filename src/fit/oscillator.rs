@@ -1,7 +1,7 @@
 //! Optimising the oscillator and the duty cycle for the largest P*, as the paper did (c1, c2,
 //! c3, f_d and D; eps0 = 10 1/s, u_max = 1).
 
-use super::optimizer::{maximize, snap_into, Bound};
+use super::optimizer::{maximize, snap_into, to_unit, Bound};
 pub use super::warm::Start;
 use super::warm::{simulate_warm, Archive};
 use crate::config::LoadedConfig;
@@ -206,12 +206,7 @@ pub fn optimize(
     // the earlier generations (in the box-scaled parameters): those have all finished when a
     // generation starts, so the start, and with it the result, does not depend on the order
     // in which the threads finish.
-    let unit = |v: &[f64]| -> Vec<f64> {
-        v.iter()
-            .zip(bounds)
-            .map(|(x, b)| (x - b.lo) / (b.hi - b.lo))
-            .collect()
-    };
+    let unit = |v: &[f64]| to_unit(v, &boxes);
     let archive = Archive::new();
     let pending = Mutex::new(Vec::<(Vec<f64>, Simulated)>::new());
     let done = Mutex::new(Vec::<Evaluation>::new());
@@ -242,18 +237,18 @@ pub fn optimize(
         batch.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap_or(std::cmp::Ordering::Equal));
         let mut d = done.lock().unwrap();
         let generation = d.last().map_or(0, |e| e.generation + 1);
-        for (values, out) in batch {
-            if let Some(state) = &out.state {
-                archive.record(unit(&values), state.clone());
-            }
-            d.push(Evaluation {
-                generation,
-                values,
-                p_star: out.p_star,
-                start: out.start,
-            });
-        }
-        archive.end_generation();
+        // Sorted by the points above: the archive's order is theirs, not the threads'.
+        archive.add_generation(
+            batch
+                .iter()
+                .filter_map(|(v, out)| Some((unit(v), out.state.clone()?))),
+        );
+        d.extend(batch.into_iter().map(|(values, out)| Evaluation {
+            generation,
+            values,
+            p_star: out.p_star,
+            start: out.start,
+        }));
         progress(n, best);
     };
     // P* is O(10-100) W/kg here; a penalty unit of 10 keeps the search inside the box.

@@ -9,7 +9,7 @@
 use crate::error::Error;
 use crate::model::Model;
 use crate::sim::{RunResult, Settings};
-use std::sync::{Mutex, RwLock};
+use std::sync::RwLock;
 
 /// The most cycles a warm-started run takes before it is repeated from rest (most take 2 to
 /// 4; one that takes many more has started near another orbit, or on a slow one).
@@ -62,7 +62,6 @@ pub fn simulate_warm(
 #[derive(Debug, Default)]
 pub struct Archive {
     done: RwLock<Vec<(Vec<f64>, Vec<f64>)>>,
-    pending: Mutex<Vec<(Vec<f64>, Vec<f64>)>>,
 }
 
 impl Archive {
@@ -71,18 +70,10 @@ impl Archive {
         Self::default()
     }
 
-    /// Records the steady state of a point of the running generation (used from the next
-    /// generation on, after [`Archive::end_generation`]).
-    pub fn record(&self, at: Vec<f64>, state: Vec<f64>) {
-        self.pending.lock().unwrap().push((at, state));
-    }
-
-    /// Makes the running generation's states available, in the order of their points (not
-    /// of the threads that finished them).
-    pub fn end_generation(&self) {
-        let mut batch = std::mem::take(&mut *self.pending.lock().unwrap());
-        batch.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap_or(std::cmp::Ordering::Equal));
-        self.done.write().unwrap().extend(batch);
+    /// Adds a finished generation's points and steady states, for the generations after it.
+    /// The caller gives them in an order of its own (the points', say), not the threads'.
+    pub fn add_generation(&self, points: impl IntoIterator<Item = (Vec<f64>, Vec<f64>)>) {
+        self.done.write().unwrap().extend(points);
     }
 
     /// The cycle-start state predicted at `at` (box-scaled coordinates) from the finished
