@@ -22,7 +22,8 @@ lines = [
     "| " + " | ".join(["---"] * (5 + len(names))) + " |",
 ]
 for i, r in enumerate(first):
-    cells = [f"{r['f']:g}", f"{r['strain_rate_max']:g}", f"{r['u_max']:g}", f"{r['lambda']:g}",
+    cells = [f"{r['excitation.frequency']:g}", f"{r['muscle.strain_rate_max']:g}",
+             f"{r['excitation.u_max']:g}", f"{r['scaling.lambda']:g}",
              f"{r['paper_p_star']:.2f}"]
     cells += [f"{rows[n][i]['p_star']:.4g}" + ("" if rows[n][i]["steady"] else " (not steady)")
               for n in names]

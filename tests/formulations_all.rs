@@ -193,3 +193,66 @@ fn hostile_values_of_every_formulation_parameter() {
         }
     }
 }
+
+/// `scripts/compare_formulations.py`, which writes the README's side-by-side table, reads
+/// `table3 --json` as it is now: on two configs' Table 3 it writes one row per run with each
+/// config's P* in the printed form (the script once read keys that `table3 --json` had
+/// renamed, and failed).
+#[test]
+fn the_comparison_script_reads_table3_json() {
+    let d = tempfile::tempdir().unwrap();
+    let names = ["root", "activation_shift"];
+    let configs = [
+        common::repo("examples/root.toml"),
+        common::repo("examples/formulations/activation_shift.toml"),
+    ];
+    let mut p_star = vec![];
+    for (name, config) in names.iter().zip(&configs) {
+        let out = d.path().join(name);
+        let o = common::run(
+            d.path(),
+            &[
+                "table3",
+                config.to_str().unwrap(),
+                "-o",
+                out.to_str().unwrap(),
+                "--json",
+            ],
+        );
+        assert!(o.status.success(), "{}", common::text(&o.stderr));
+        std::fs::write(d.path().join(format!("{name}.json")), &o.stdout).unwrap();
+        let rows: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        let p: Vec<f64> = rows
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|r| r["p_star"].as_f64().unwrap())
+            .collect();
+        p_star.push(p);
+    }
+    let o = std::process::Command::new("/usr/bin/python3")
+        .arg(common::repo("scripts/compare_formulations.py"))
+        .arg(d.path())
+        .args(names)
+        .output()
+        .expect("python3 with h5py and matplotlib (scripts/install-deps)");
+    assert!(o.status.success(), "{}", common::text(&o.stderr));
+    let md = std::fs::read_to_string(d.path().join("comparison.md")).unwrap();
+    let rows: Vec<&str> = md.lines().filter(|l| l.starts_with("| ")).collect();
+    assert_eq!(rows.len(), 2 + 16, "{md}");
+    assert!(rows[0].contains("`root` | `activation_shift`"), "{md}");
+    // Run 11: f = 1 Hz, eps0 = 10, u_max = 1, lambda = 1, as `table3` lists it.
+    let cells: Vec<&str> = rows[2 + 10].split(" | ").collect();
+    assert_eq!(&cells[..4], ["| 1", "10", "1", "1"], "{}", rows[12]);
+    for (k, p) in p_star.iter().enumerate() {
+        let printed: f64 = cells[5 + k].trim_end_matches(" |").parse().unwrap();
+        assert!(
+            (printed / p[10] - 1.0).abs() < 5e-4,
+            "{printed} vs {}",
+            p[10]
+        );
+    }
+    for ext in ["png", "svg"] {
+        assert!(d.path().join(format!("comparison.{ext}")).is_file());
+    }
+}
