@@ -87,8 +87,9 @@ fn recovers_parameters_from_its_own_targets() {
     for ((k, v), got) in TRUTH.iter().zip(&c.theta) {
         let rel = (got / v - 1.0).abs();
         eprintln!("{k}: {got} (true {v}), relative error {rel:.1e}");
-        // The issue asks for 1e-6; the bound is a few times what is measured (3.0e-8).
-        assert!(rel <= 1e-7, "{k}: {got} against {v}: {rel:e}");
+        // The issue asks for 1e-6; the bound is a few times what is measured (9.4e-8 for c2;
+        // 3.0e-8 with the hand-made force-velocity curve, the default until 2026-12-20).
+        assert!(rel <= 3e-7, "{k}: {got} against {v}: {rel:e}");
     }
     eprintln!(
         "RMS log error {:.1e}, {} polish iterations ({})",
@@ -96,7 +97,7 @@ fn recovers_parameters_from_its_own_targets() {
     );
     // The targets' own steady-state error (cycling to steady_tol 1e-8) against the polish's
     // Newton-converged orbits.
-    assert!(c.rms_log_error <= 5e-8, "{}", c.rms_log_error); // measured 1.3e-8
+    assert!(c.rms_log_error <= 5e-8, "{}", c.rms_log_error); // measured 2.2e-8
     assert!(c.identifiability.unidentifiable.is_empty());
 }
 
@@ -127,7 +128,7 @@ fn recovers_parameters_within_their_standard_errors_with_noise() {
             se[k],
             se[k] * sigma / s
         );
-        assert!(z.abs() <= 3.0, "{name}: {z} standard errors off"); // measured |z| <= 2.2
+        assert!(z.abs() <= 3.0, "{name}: {z} standard errors off"); // measured |z| <= 1.8
     }
     // The residual RMS estimates the noise: sqrt((n - p) / n) sigma on average.
     eprintln!("RMS log error {:.4} (noise {sigma})", c.rms_log_error);
@@ -166,7 +167,7 @@ fn identifiability_finds_the_c1_f_d_ridge() {
         0.9 * 1.2
     );
     assert_eq!(id.unidentifiable, vec![1]);
-    assert!(ratio <= 1e-13, "{ratio:e}"); // measured 8.6e-15
+    assert!(ratio <= 1e-13, "{ratio:e}"); // measured 8.5e-15
     let v = &id.directions[1];
     assert!(
         (v[0] + v[1]).abs() <= 1e-6 && (v[0].abs() - 0.5f64.sqrt()).abs() <= 1e-6,
@@ -179,7 +180,7 @@ fn identifiability_finds_the_c1_f_d_ridge() {
 }
 
 /// `table3 examples/paper-calibrated.toml` gives the README's calibrated column, and the
-/// shipped calibration's RMS log error against the paper is the README's 0.0338.
+/// shipped calibration's RMS log error against the paper is the README's 0.0294.
 #[test]
 fn table3_of_the_shipped_calibration_is_the_readme_column() {
     let dir = tempfile::tempdir().unwrap();
@@ -197,7 +198,7 @@ fn table3_of_the_shipped_calibration_is_the_readme_column() {
     assert!(out.status.success(), "{}", text(&out.stderr));
     let rows: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let readme = [
-        1.2322, 20.8318, 1.4859, 25.9553, 1.9171, 38.5542, 1.1575, 26.1288,
+        1.2482, 20.6196, 1.4631, 25.4139, 1.9260, 38.8518, 1.1532, 26.4614,
     ];
     let one: Vec<&serde_json::Value> = rows
         .as_array()
@@ -212,7 +213,7 @@ fn table3_of_the_shipped_calibration_is_the_readme_column() {
         s += (p / r["paper_p_star"].as_f64().unwrap()).ln().powi(2);
     }
     let rms = (s / 8.0).sqrt();
-    assert_eq!(format!("{rms:.4}"), "0.0338");
+    assert_eq!(format!("{rms:.4}"), "0.0294");
 }
 
 #[test]
@@ -383,7 +384,7 @@ fn recovers_parameters_from_operating_lengths() {
     for ((k, v), got) in truth.iter().zip(&c.theta) {
         let rel = (got / v - 1.0).abs();
         eprintln!("{k}: {got} (true {v}), relative error {rel:.1e}");
-        assert!(rel <= 1e-11, "{k}: {got} against {v}"); // measured <= 2.3e-12
+        assert!(rel <= 1e-11, "{k}: {got} against {v}"); // measured <= 7.1e-14
     }
     assert_eq!(c.fitted.len(), 6);
 }

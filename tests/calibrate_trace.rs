@@ -75,7 +75,7 @@ fn recovers_muscle_parameters_from_a_loop_it_made() {
     for ((k, v), got) in TRUTH.iter().zip(&c.theta) {
         let rel = (got / v - 1.0).abs();
         eprintln!("{k}: {got} (true {v}), relative error {rel:.1e}");
-        assert!(rel <= 2e-10, "{k}: {got} against {v}"); // measured <= 3.7e-11
+        assert!(rel <= 2e-10, "{k}: {got} against {v}"); // measured <= 6.4e-11
     }
     let tf = &c.traces[0];
     eprintln!(
@@ -164,14 +164,14 @@ fn recovers_them_within_their_standard_errors_with_noise() {
         let z = (got - v) / se[k];
         eprintln!("{name}: {got} (true {v}) +- {:.2e}: {z:+.2}", se[k]);
         assert!(se[k].is_finite() && se[k] > 0.0);
-        assert!(z.abs() <= 3.0, "{name}: {z} standard errors off"); // measured |z| <= 0.88
+        assert!(z.abs() <= 3.0, "{name}: {z} standard errors off"); // measured |z| <= 0.62
     }
     let tf = &c.traces[0];
     eprintln!(
         "r^2 {:.5}, RMS error {:.3e} N (noise {sigma:.3e} N)",
         tf.r_squared, tf.rms_error
     );
-    // The residual is the noise: the RMS within 1% of it (measured 0.17%; 199 samples,
+    // The residual is the noise: the RMS within 1% of it (measured 0.06%; 199 samples,
     // 3 parameters fitted).
     assert!(
         (tf.rms_error / sigma - 1.0).abs() <= 0.01,

@@ -185,7 +185,7 @@ fn one_physiological_curve_parameter_can_be_set_alone() {
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
     let eff = text(&o.stdout);
     assert!(
-        eff.contains("f_max = 1.6") && eff.contains("slope_isometric = 4.0"),
+        eff.contains("f_max = 1.6") && eff.contains("slope_isometric = 4.960858012952982"),
         "{eff}"
     );
     // A value out of range is named.
@@ -195,12 +195,21 @@ fn one_physiological_curve_parameter_can_be_set_alone() {
     );
     assert_eq!(o.status.code(), Some(2));
     assert!(text(&o.stderr).contains("f_max = 0.9"));
-    // The default force-velocity parameters give the hand-made default points back.
-    use workloop::model::curves::{CurveKind, DEFAULT_FORCE_VELOCITY};
-    let from_params = DEFAULT_FORCE_VELOCITY.control_points().unwrap();
-    for (p, q) in from_params
+    // The parameters (slope 4, curvature 0.75, F_max 1.5, eccentric [0.6, 0.225/0.925]) give
+    // the hand-made curve (the default until 2026-12-20) back.
+    use workloop::model::curves::HAND_MADE_FORCE_VELOCITY;
+    use workloop::model::physio::ForceVelocityParams;
+    let hand_made = ForceVelocityParams {
+        slope_isometric: 4.0,
+        curvature: 0.75,
+        f_max: 1.5,
+        eccentric_shape: [0.6, 0.225 / 0.925],
+    };
+    for (p, q) in hand_made
+        .control_points()
+        .unwrap()
         .iter()
-        .zip(CurveKind::ForceVelocity.default_points())
+        .zip(HAND_MADE_FORCE_VELOCITY)
     {
         for k in 0..2 {
             assert!((p[k] - q[k]).abs() <= 4.0 * f64::EPSILON, "{p:?} vs {q:?}");

@@ -479,8 +479,8 @@ fn check_example_summary(v: &serde_json::Value) {
     };
     let p_star = num(&["p_star"]);
     eprintln!("example: P* = {p_star}");
-    close("P*", p_star, 68.2814668003, 5e-11);
-    close("work", num(&["work"]), 4.5476661549e-5, 5e-16);
+    close("P*", p_star, 63.0526991939, 5e-11);
+    close("work", num(&["work"]), 4.1994210074e-5, 5e-16);
     assert_eq!(v["steady"], serde_json::Value::Bool(true));
     assert_eq!((num(&["cycles"]), num(&["steady_cycle"])), (3.0, 2.0));
     // The default strategy: 3 loose cycles, then the 3 recorded ones.
@@ -490,20 +490,20 @@ fn check_example_summary(v: &serde_json::Value) {
         (Some(3), Some(3))
     );
     assert!(acc["fallback"].is_null(), "{acc}");
-    close("lh min", v["lh_range"][0].as_f64().unwrap(), 0.679314, 5e-7);
-    close("lh max", v["lh_range"][1].as_f64().unwrap(), 1.508761, 5e-7);
+    close("lh min", v["lh_range"][0].as_f64().unwrap(), 0.684832, 5e-7);
+    close("lh max", v["lh_range"][1].as_f64().unwrap(), 1.504764, 5e-7);
     close(
         "vh min",
         v["vh_range"][0].as_f64().unwrap(),
-        -0.180005,
+        -0.169735,
         5e-7,
     );
-    close("vh max", v["vh_range"][1].as_f64().unwrap(), 0.346883, 5e-7);
+    close("vh max", v["vh_range"][1].as_f64().unwrap(), 0.360537, 5e-7);
     let turns = v["turns"].as_array().unwrap();
     assert_eq!(turns.len(), 2, "{turns:?}");
     for (turn, (kind, t, lh)) in turns.iter().zip([
-        ("shortening_start", 2.036575228, 1.508761),
-        ("lengthening_start", 2.683638974, 0.679314),
+        ("shortening_start", 2.034553900, 1.504764),
+        ("lengthening_start", 2.697191327, 0.684832),
     ]) {
         assert_eq!(turn["kind"], kind);
         close("turn t", turn["t"].as_f64().unwrap(), t, 5e-10);
@@ -511,9 +511,9 @@ fn check_example_summary(v: &serde_json::Value) {
     }
     let stats = &v["solver"]["stats"];
     for (name, want) in [
-        ("steps", 2660.0),
-        ("rhs_evals", 3295.0),
-        ("jac_evals", 63.0),
+        ("steps", 2679.0),
+        ("rhs_evals", 3297.0),
+        ("jac_evals", 60.0),
     ] {
         let got = stats[name].as_f64().unwrap();
         assert!(
@@ -524,17 +524,18 @@ fn check_example_summary(v: &serde_json::Value) {
     assert_eq!(stats["rhs_evals_jac"], 0);
     assert_eq!(v["solver"]["edge_restarts"], 5);
     assert_eq!(v["solver"]["root_restarts"], 18);
-    // Against the certified reference, 68.28146753 +- 6.6e-8 W/kg (tests/reference_cli.rs
-    // holds it): the default run is 1.07e-8 below it (the README's "1.1e-8 below").
-    let below = (68.28146753 - p_star) / 68.28146753;
+    // Against the certified reference, 63.05269984055 +- 9.6e-13 W/kg (tests/reference_cli.rs
+    // holds it): the default run is 1.03e-8 below it (the README's "1.0e-8 below").
+    let below = (63.05269984055 - p_star) / 63.05269984055;
     assert!(
         below > 0.0 && below <= 3.9e-8,
         "{below:e} below the reference"
     );
 }
 
-/// Adams at the default tolerances: P* 3.0e-9 below the certified reference (the README's
-/// "3e-9 with Adams").
+/// Adams at the default tolerances: P* within 9e-9 of the certified reference (measured
+/// 1.7e-10 above it, the README's "2e-10 with Adams"; with the hand-made curve it was 3.0e-9
+/// below).
 #[test]
 fn example_with_adams_against_the_reference() {
     let dir = tempfile::tempdir().unwrap();
@@ -555,9 +556,9 @@ fn example_with_adams_against_the_reference() {
     );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let p = v["p_star"].as_f64().unwrap();
-    let below = (68.28146753 - p) / 68.28146753;
+    let below = (63.05269984055 - p) / 63.05269984055;
     eprintln!("Adams: P* {p}, {below:e} below the reference");
-    assert!(below > 0.0 && below <= 9e-9, "{below:e}"); // measured 2.98e-9
+    assert!(below.abs() <= 9e-9, "{below:e}"); // measured -1.73e-10 (above)
 }
 
 #[test]

@@ -757,7 +757,7 @@ fn command_writes_the_branch_and_the_figure() {
             "--param",
             "excitation.duty",
             "--to",
-            "0.7",
+            "0.6",
             "-o",
             out.to_str().unwrap(),
             "--json",
@@ -768,11 +768,12 @@ fn command_writes_the_branch_and_the_figure() {
     assert_eq!(v["parameter"], "excitation.duty");
     assert_eq!(v["reached"], true);
     assert_eq!(v["derivative"]["kind"], "sensitivity");
-    // The shipped D is the optimiser's: an extremum of P* right at the start.
+    // The shipped D is the optimiser's: an extremum of P* right at the start (5.2e-6 below it
+    // at these tolerances, so the branch goes down in D).
     let sp = v["special"].as_array().unwrap();
     assert!(
         sp.iter().any(|s| s["kind"] == "extremum"
-            && (s["p"].as_f64().unwrap() - 0.654824520639661).abs() < 1e-5),
+            && (s["p"].as_f64().unwrap() - 0.6686561136616741).abs() < 1e-5),
         "{sp:?}"
     );
     for ext in ["png", "svg", "pdf"] {

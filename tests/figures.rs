@@ -454,7 +454,9 @@ fn curves_figure_is_print_ready() {
 /// Issue 12: the shipped data on the curves plot. With the default curves, run from a
 /// directory without `data/` (the data are embedded): panel B carries the 24 Tomalka 2017
 /// points and panel C the 27 Stephenson & Williams 1982 points, as filled circles with a
-/// legend entry naming the source. With the active curve changed, only C's data remain.
+/// legend entry naming the source, and panel A the 61 points on the Hill and Katz relations
+/// the default force-velocity curve was fitted to, as open circles labelled a relation (not
+/// data). With the active curve changed, only A's and C's points remain.
 #[test]
 fn curves_figure_shows_the_fitted_data() {
     let d = tempfile::tempdir().unwrap();
@@ -466,17 +468,32 @@ fn curves_figure_shows_the_fitted_data() {
     let labels: Vec<&str> = texts.iter().map(|t| t.0.as_str()).collect();
     assert!(labels.contains(&"data: Tomalka 2017"), "{labels:?}");
     assert!(labels.contains(&"data: Stephenson 1982"), "{labels:?}");
-    // 24 + 27 points and the two legend marks.
-    assert_eq!(svg.matches("<circle").count(), 24 + 27 + 2);
+    assert!(labels.contains(&"relation: Hill, Katz"), "{labels:?}");
+    // 61 + 24 + 27 points and the three legend marks; the relation's open.
+    assert_eq!(svg.matches("<circle").count(), 61 + 24 + 27 + 3);
+    let open = svg
+        .split("<circle ")
+        .skip(1)
+        .filter(|c| c[..c.find('>').unwrap()].contains("fill=\"none\""))
+        .count();
+    assert_eq!(
+        open,
+        61 + 1,
+        "the relation's points and its legend mark are open"
+    );
     check_pdf(
         &d.path().join("curves.pdf"),
         size,
-        &["data: Tomalka 2017", "data: Stephenson 1982"],
+        &[
+            "data: Tomalka 2017",
+            "data: Stephenson 1982",
+            "relation: Hill, Katz",
+        ],
     );
     // Panel C's last x tick (1.8) was clipped at the page's right edge.
     check_words_inside(&d.path().join("curves.pdf"), 3, 1);
     // Each legend covers no data: the only dots inside a legend box are its own marks (one
-    // in each of B and C).
+    // in each of A, B and C).
     let boxes = legend_boxes(&svg);
     assert_eq!(boxes.len(), 3);
     let dots: Vec<(f64, f64)> = svg
@@ -497,7 +514,7 @@ fn curves_figure_shows_the_fitted_data() {
             .iter()
             .any(|b| p.0 >= b.0 && p.0 <= b.2 && p.1 >= b.1 && p.1 <= b.3)
     };
-    assert_eq!(dots.iter().filter(|p| inside(p)).count(), 2);
+    assert_eq!(dots.iter().filter(|p| inside(p)).count(), 3);
 
     let o = run(
         d.path(),
@@ -515,7 +532,7 @@ fn curves_figure_shows_the_fitted_data() {
     let labels: Vec<&str> = texts.iter().map(|t| t.0.as_str()).collect();
     assert!(!labels.contains(&"data: Tomalka 2017"), "{labels:?}");
     assert!(labels.contains(&"data: Stephenson 1982"), "{labels:?}");
-    assert_eq!(svg.matches("<circle").count(), 27 + 1);
+    assert_eq!(svg.matches("<circle").count(), 61 + 27 + 2);
 }
 
 /// The PDF is claimed with the PNG and SVG, before any work: an existing `fig4.pdf` makes

@@ -108,11 +108,12 @@ fn turns_are_where_the_waveform_puts_them() {
 fn replayed_root_cycle_gives_the_root_force_and_power() {
     for n in [4000, 16000, 32000, 64000] {
         let (rel, df) = replay(n);
-        // P* to 1e-8 at every N (measured: 2e-10 to 3e-10).
+        // P* to 1e-8 at every N (measured: 1.7e-10 to 3.3e-10).
         assert!(rel.abs() < 1e-8, "N = {n}: P* relative difference {rel:e}");
-        // The force: O(h^2) near the excitation's falling edge (5e-7 F0 at N = 4000, 3e-8
-        // at 16000), then a floor near 1e-8 F0 where the samples' own error (rtol 1e-12)
-        // is amplified by N in the spline's derivative. 1e-8 is not reached at any N.
+        // The force: O(h^2) near the excitation's falling edge (7.2e-7 F0 at N = 4000,
+        // 4.4e-8 at 16000), then a floor near 1e-8 F0 (9.3e-9 at 32000, 1.8e-8 at 64000)
+        // where the samples' own error (rtol 1e-12) is amplified by N in the spline's
+        // derivative.
         if n >= 16000 {
             assert!(df < 5e-8, "N = {n}: force difference {df:e} F0");
         }
@@ -549,7 +550,7 @@ fn shooting_and_gradient(waveform: &[&str]) {
     assert_eq!(g.params.len(), 5);
     for (k, p) in g.params.iter().enumerate() {
         let v = match p.name {
-            "duty" => 0.654824520639661,
+            "duty" => 0.6686561136616741,
             "u_max" => 0.8,
             "mean_length" => 1.0,
             "amplitude" => 0.2,

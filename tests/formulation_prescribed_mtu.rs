@@ -23,6 +23,14 @@ const TIGHT: [&str; 3] = [
     "solver.steady_tol=1e-8",
 ];
 
+/// Newton to 1e-11 needs these: at rtol 1e-10 it stalls near 3e-10 for some orbits (the
+/// unexcited sawtooth at damping 0.01).
+const TIGHTER: [&str; 3] = [
+    "solver.rtol=1e-11",
+    "solver.atol=1e-11",
+    "solver.steady_tol=1e-9",
+];
+
 /// A sine drive with force through most of the cycle (as prescribed_length's shooting test).
 const SINE: [&str; 3] = ["excitation.u_max=0.8", "amplitude=0.2", "phase=0.1"];
 
@@ -98,7 +106,7 @@ fn stiff_tendon_converges_to_prescribed_length() {
             "{drive:?}: prescribed_length P* {p_rigid}; relative P* change at kT = 1e2 .. 1e5: \
              {errors:?}; orders {orders:?}"
         );
-        // From kT = 1e3 on, the asymptotic first order (kT = 1e2 to 1e3 is not yet: 0.88
+        // From kT = 1e3 on, the asymptotic first order (kT = 1e2 to 1e3 is not yet: 0.83
         // for the sine).
         for o in &orders[1..] {
             assert!((o - 1.0).abs() < 0.05, "order {o} ({errors:?})");
@@ -136,9 +144,9 @@ fn element_works(
 
 /// Over the Newton-converged steady cycle the tendon spring and the parallel elastic element
 /// return what they store; the contractile element's work is the unit's plus the damper's
-/// dissipation; the four add up to the unit's. At rtol = atol = 1e-11: at 1e-10 the
-/// sawtooth's works (whose integrands jump at the corners) add up to the unit's only to
-/// 2.3e-8, at 1e-12 to 1.3e-11 (the quadratures' own error).
+/// dissipation; the four add up to the unit's. At rtol = atol = 1e-11 (measured: the
+/// sawtooth's works, whose integrands jump at the corners, add up to the unit's to 3.3e-9,
+/// at 1e-10 to 3.3e-9 too, at 1e-12 to 1.9e-10).
 #[test]
 fn tendon_does_no_net_work_over_the_steady_cycle() {
     let tighter = [
@@ -187,7 +195,7 @@ fn no_excitation_no_net_work_but_the_dampers() {
             let b = format!("damping={beta}");
             let mut d = drive.to_vec();
             d.push(&b);
-            let (model, settings, y, _) = steady(&sets("prescribed_mtu", &d, &TIGHT), 1e-11);
+            let (model, settings, y, _) = steady(&sets("prescribed_mtu", &d, &TIGHTER), 1e-11);
             let (w, [ce, pe, tendon, damper]) = element_works(&*model, &settings, &y);
             let scale = model.work_scale();
             eprintln!(
@@ -200,7 +208,7 @@ fn no_excitation_no_net_work_but_the_dampers() {
                 (w - damper) / scale
             );
             // The passive force does work: the control that the loop is not trivially zero.
-            let lc = load(&sets("prescribed_mtu", &d, &TIGHT));
+            let lc = load(&sets("prescribed_mtu", &d, &TIGHTER));
             let r = simulate(&*model, &lc.settings(&*model)).unwrap();
             let fp = r.steady_series.column("FP").unwrap();
             assert!(fp.iter().cloned().fold(0.0, f64::max) > 0.01);
@@ -259,10 +267,10 @@ fn shooting_and_gradient_match_cycling_and_differences() {
                 steady(&s, 1e-11).3
             };
             // Central differences at steps 3h and h, Richardson-extrapolated (error O(h^4)):
-            // the sawtooth's P* scatters by about 3e-9 relative between Newton-converged
-            // orbits at rtol 1e-11, which a plain difference at step 1e-4 would amplify to
-            // 1e-4 relative (dP*/dD: -19.87330 at step 1e-4, -19.87800 at 1e-3, -19.90823 at
-            // 3e-3, extrapolated -19.87422, the sensitivities' -19.87420).
+            // the sawtooth's P* scatters between Newton-converged orbits at rtol 1e-11, which
+            // a plain difference at a small step amplifies (dP*/dD: -62.42839 at step 1e-4,
+            // 2.9e-6 relative off, -62.43281 at 1e-3, -62.46967 at 3e-3, extrapolated
+            // -62.42820, the sensitivities' -62.42821).
             let h = 1e-3 * v.abs();
             let diff = |h: f64| (at(v + h) - at(v - h)) / (2.0 * h);
             let fd = (9.0 * diff(h) - diff(3.0 * h)) / 8.0;
@@ -428,7 +436,7 @@ fn sweep_over_the_tendon_stiffness() {
         eprintln!("kT = {v}: sweep P* {} vs simulate {}", p[k], r.p_star());
         assert_eq!(p[k], r.p_star(), "kT = {v}");
     }
-    // Stiffer tendon, nearer prescribed_length's 64.081 W/kg: P* is monotone here.
+    // Stiffer tendon, nearer prescribed_length's 58.088 W/kg: P* is monotone here.
     assert!(p[0] != p[1] && p[1] != p[2]);
 }
 
@@ -493,9 +501,9 @@ fn a_table_has_no_frequency_derivative() {
 /// (l_mtu - l_s)/l0, the same tendon and muscle), gives the oscillator model's force and
 /// P*: the two share one muscle-tendon unit. P* and the force at the samples are asserted to
 /// 1e-8 (relative, and of F0; as for the root model's replay in
-/// `formulation_prescribed_length.rs`). Measured: N = 16,000: P* 2.5e-10 relative, force
-/// 5.6e-10 F0; N = 32,000: 1.8e-10 and 5.3e-10 (the tendon smooths the force, which the
-/// root model's replay gets only to 1e-8 F0).
+/// `formulation_prescribed_length.rs`). Measured: N = 16,000: P* 2.9e-10 relative, force
+/// 6.6e-10 F0; N = 32,000: 2.1e-10 and 6.4e-10 (the tendon smooths the force, which the
+/// root model's replay gets only to 9.3e-9 F0).
 #[test]
 fn replayed_series_elastic_cycle_gives_its_force_and_power() {
     let tight = [

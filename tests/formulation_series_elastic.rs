@@ -41,8 +41,8 @@ const TIGHT: [&str; 3] = [
 
 /// As kT grows the tendon's strain, and with it everything the tendon changes, falls as
 /// 1/kT: the relative change of P* from the root model's is first order in 1/kT. Measured
-/// (default config, slack_ratio 1, rtol = atol = 1e-10): 5.11e-3, 4.75e-4, 4.71e-5,
-/// 4.70e-6 at kT = 1e2 ... 1e5, local orders 1.03, 1.003, 1.001. The geometry (the wall moved out by l_s) makes the limit the root model for
+/// (default config, slack_ratio 1, rtol = atol = 1e-10): 4.74e-3, 4.43e-4, 4.40e-5,
+/// 4.39e-6 at kT = 1e2 ... 1e5, local orders 1.03, 1.003, 1.0003. The geometry (the wall moved out by l_s) makes the limit the root model for
 /// any slack ratio; slack_ratio = 0.5 is checked to approach it too.
 #[test]
 fn stiff_tendon_converges_to_the_root_model_at_first_order() {
@@ -78,8 +78,8 @@ fn stiff_tendon_converges_to_the_root_model_at_first_order() {
 /// contractile element's work is the MTU's plus the tendon damper's dissipation, and the
 /// four elements' works add up to the MTU's. Each work is CVODE's quadrature of that
 /// element's power over one period (rtol = atol = 1e-10). Measured (default config):
-/// W_tendon / W = -9.5e-10, W_pe / W = 1.1e-9, the damper dissipates 0.053 % of W, the sum
-/// of the four against W: 2.3e-9.
+/// W_tendon / W = -1.4e-9, W_pe / W = -1.1e-9, the damper dissipates 0.058 % of W, the sum
+/// of the four against W: 5.9e-9.
 #[test]
 fn tendon_does_no_net_work_over_the_steady_cycle() {
     // Newton at 1e-12 starts from plain cycling's last cycle, as when these figures were
@@ -127,8 +127,8 @@ fn tendon_does_no_net_work_over_the_steady_cycle() {
 /// The same equations integrated by scipy (tests/peers/series_elastic.py: its own Bézier
 /// evaluation, brentq for the fibre velocity, Radau at rtol 1e-11, the work as a state),
 /// from the same initial state for as many cycles as the Rust run took: the last cycle's
-/// work agrees to 1e-7 relative (measured: 4.7e-9; P* 67.136173718 against 67.136174035
-/// W/kg), the end state to 1e-6 of each scale. The peer takes about 10 s.
+/// work agrees to 1e-7 relative (measured: 7.6e-9; P* 62.074097756 against 62.074098228
+/// W/kg), the end state to 1e-6 of each scale. The peer takes about 18 s.
 /// Fails (does not skip) without /usr/bin/python3 and scipy: scripts/install-deps installs
 /// python3-scipy.
 #[test]

@@ -1,11 +1,12 @@
 //! The force-velocity curve from published relations (issue 15, item 4): the relation points
-//! shipped in `data/` are the formulas they name, recomputed here; `examples/hill-fv.toml`'s
-//! curve is the fit of those points (r^2 as the README states); the hand-made default's r^2
-//! against the same relation, as the README states it.
+//! shipped in `data/` are the formulas they name, recomputed here; the default curve is the
+//! fit of those points (re-run here: the shipped parameters bit for bit, r^2 as the README
+//! states); the hand-made curve (the default until 2026-12-20, `examples/hand-made-fv.toml`)
+//! against the same relation, and both curves' P* on the example, as the README states them.
 
 use workloop::config::LoadedConfig;
-use workloop::fit::curve_fit::{fit_curve, r_squared};
-use workloop::model::curves::{build_curve, CurveKind};
+use workloop::fit::curve_fit::{fit_curve, r_squared, CurveParams};
+use workloop::model::curves::{build_curve, CurveKind, DEFAULT_FORCE_VELOCITY};
 
 /// The relation's points from the shipped file.
 fn points() -> Vec<[f64; 2]> {
@@ -54,15 +55,19 @@ fn the_shipped_points_are_the_published_relations() {
 }
 
 #[test]
-fn the_example_curve_is_the_fit_of_the_relation() {
+fn the_default_curve_is_the_fit_of_the_relation() {
     let pts = points();
-    let shipped = curve_of("examples/hill-fv.toml");
+    let shipped = curve_of("examples/root.toml");
     let r2 = r_squared(&shipped, &pts);
-    eprintln!("examples/hill-fv.toml against the relation: r^2 = {r2:.7}");
+    eprintln!("the default curve against the relation: r^2 = {r2:.7}");
     assert_eq!(format!("{r2:.6}"), "0.999993");
-    // The fit itself, re-run: the same r^2 (seed 1, as the README says).
+    // The fit itself, re-run (seed 1, as the README says): the shipped parameters, bit for bit.
     let fit = fit_curve(CurveKind::ForceVelocity, &pts, 1, 20_000).unwrap();
-    assert!((fit.r_squared - r2).abs() <= 1e-9, "{} {r2}", fit.r_squared);
+    assert_eq!(
+        fit.params,
+        CurveParams::ForceVelocity(DEFAULT_FORCE_VELOCITY)
+    );
+    assert_eq!(fit.r_squared.to_bits(), r2.to_bits());
     // Over the whole range, within 0.01 F0 of the relation (measured 0.0063).
     let worst = (0..=400)
         .map(|i| -1.0 + 2.0 * i as f64 / 400.0)
@@ -73,20 +78,33 @@ fn the_example_curve_is_the_fit_of_the_relation() {
 }
 
 #[test]
-fn the_hand_made_default_against_the_relation() {
-    let default = curve_of("examples/root.toml");
-    let r2 = r_squared(&default, &points());
-    eprintln!("the default curve against the relation: r^2 = {r2:.4}");
+fn the_hand_made_curve_against_the_relation() {
+    let hand_made = curve_of("examples/hand-made-fv.toml");
+    let r2 = r_squared(&hand_made, &points());
+    eprintln!("the hand-made curve against the relation: r^2 = {r2:.4}");
     assert_eq!(format!("{r2:.4}"), "0.9966");
 }
 
-/// The README's first row of the curves' comparison: P* of `examples/hill-fv.toml` (the
-/// shipped example with this curve), by a plain simulation.
+/// The README's first row of the curves' comparison: P* of the shipped example with each
+/// curve (the hand-made one with the oscillator optimised for it), by a plain simulation;
+/// and the hand-made curve with the default oscillator (the README's 8.6% drop).
 #[test]
-fn the_example_with_the_relation_curve_gives_the_readmes_p_star() {
-    let lc = LoadedConfig::from_file(std::path::Path::new("examples/hill-fv.toml"), &[]).unwrap();
-    let model = lc.build_model().unwrap();
-    let r = workloop::sim::simulate(&*model, &lc.settings(&*model)).unwrap();
-    assert!(r.steady);
-    assert_eq!(format!("{:.4}", r.p_star()), "62.4364");
+fn both_curves_give_the_readmes_p_star() {
+    let p = |config: &str, sets: &[&str]| {
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        let lc = LoadedConfig::from_file(std::path::Path::new(config), &sets).unwrap();
+        let model = lc.build_model().unwrap();
+        let r = workloop::sim::simulate(&*model, &lc.settings(&*model)).unwrap();
+        assert!(r.steady);
+        format!("{:.4}", r.p_star())
+    };
+    assert_eq!(p("examples/root.toml", &[]), "63.0527");
+    assert_eq!(p("examples/hand-made-fv.toml", &[]), "68.2815");
+    let own_oscillator = [
+        "oscillator.c1=0.8861533714309515",
+        "oscillator.c2=0.29382371534417545",
+        "oscillator.f_d=1.4056371856640464",
+        "excitation.duty=0.654824520639661",
+    ];
+    assert_eq!(p("examples/root.toml", &own_oscillator), "62.4364");
 }

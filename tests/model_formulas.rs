@@ -258,7 +258,7 @@ fn only_the_product_c1_f_d_matters() {
             .p_star()
     };
     let (c1, f_d) = (lc.get(&C1).unwrap(), lc.get(&F_D).unwrap());
-    assert_eq!(format!("{:.4}", c1 * f_d), "1.2456");
+    assert_eq!(format!("{:.4}", c1 * f_d), "1.3109");
     let moved = lc.with_values(&[(C1, 2.0 * c1), (F_D, 0.5 * f_d)]).unwrap();
     assert_eq!(p(&moved).to_bits(), p(&lc).to_bits());
 }

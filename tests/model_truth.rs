@@ -79,17 +79,19 @@ fn activation_error(method: &str, rtol: &str) -> f64 {
 }
 
 /// The global error of a multistep method accumulates over the ~10^3 steps of a run: at
-/// rtol 1e-11 Adams stays near 1.7e-10, BDF (lower order per step) at 1.9e-9; BDF needs
-/// rtol 1e-12 for 2.1e-10. The README quotes these three figures; each bound is about 3x
-/// the measured value.
+/// rtol 1e-11 Adams stays near 1.1e-10, BDF (lower order per step) at 1.3e-9; BDF needs
+/// rtol 1e-12 for 2.8e-10. The README quotes these three figures; each bound is about 3x
+/// the measured value (re-measured 2026-12-20 with the force-velocity curve fitted to
+/// published relations; the hand-made one gave 1.7e-10, 1.9e-9 and 2.1e-10: the activation
+/// does not depend on the mechanics, but CVODE's step sizes do).
 #[test]
 fn activation_matches_piecewise_exponential() {
     let adams = activation_error("adams", "1e-11");
-    assert!(adams <= 5e-10, "{adams:e}"); // measured 1.72e-10
+    assert!(adams <= 3.4e-10, "{adams:e}"); // measured 1.13e-10
     let bdf = activation_error("bdf", "1e-11");
-    assert!(bdf <= 5e-9, "{bdf:e}"); // measured 1.85e-9
+    assert!(bdf <= 4e-9, "{bdf:e}"); // measured 1.34e-9
     let bdf_tight = activation_error("bdf", "1e-12");
-    assert!(bdf_tight <= 6e-10, "{bdf_tight:e}"); // measured 2.10e-10
+    assert!(bdf_tight <= 8.4e-10, "{bdf_tight:e}"); // measured 2.78e-10
 }
 
 /// With the muscle switched off (u_max = 0, FP = 0) the oscillator is free and critically damped.
@@ -118,7 +120,8 @@ fn free_oscillator_matches_critically_damped_response() {
         worst_v = worst_v.max((-vm[k] - v).abs() / g.v_scale);
     }
     eprintln!("free oscillator: worst |dx|/l0 {worst_x:e}, |dv|/(l0 eps0) {worst_v:e}");
-    // Measured 4.43e-11 of l0 (the README's figure) and 6.23e-11 of l0 eps0.
+    // Measured 4.20e-11 of l0 (the README's figure) and 6.88e-11 of l0 eps0 with the default
+    // oscillator of 2026-12-20 (4.43e-11 and 6.23e-11 with the one before); bounds about 3x.
     assert!(worst_x <= 1.3e-10, "{worst_x:e}");
     assert!(worst_v <= 1.9e-10, "{worst_v:e}");
     // No muscle force, no work.
@@ -169,7 +172,7 @@ fn jacobian_matches_finite_differences() {
                     let err = (e_fd - e_an).abs();
                     worst = worst.max(err / (1.0 + e_an.abs()));
                     assert!(
-                        err <= 5e-9 * (1.0 + e_an.abs()), // worst measured 1.57e-9
+                        err <= 5e-9 * (1.0 + e_an.abs()), // worst measured 2.12e-9 (1.57e-9 with the hand-made FV curve)
                         "J[{i},{j}] at a={a} lh={lh} vh={vh} u={u}: analytic {e_an:e}, FD {e_fd:e}"
                     );
                 }
@@ -181,6 +184,12 @@ fn jacobian_matches_finite_differences() {
 }
 
 /// Bézier evaluation inverts x(t): y(x(t)) = y(t) and dy/dx = y'(t)/x'(t) for random t.
+/// y to 2 ulps of the problem, as tests/curve_inversion.rs counts them: eps (max(1, |y|) +
+/// |dy/dx| max(1, |x|)), since x(t) is itself rounded and a steep curve turns that into an
+/// error in y. Measured 1.48 at worst (the force-velocity curve's shortening segment near the
+/// isometric point, slope 4.96); every other segment 1.0 or less. (The bound was 4 eps
+/// (1 + |y|), without the slope term: the hand-made curve, isometric slope 4, reached 3.16
+/// of that, the fitted one, slope 4.96, 4.32, on the same segment.)
 #[test]
 fn bezier_round_trips() {
     let mut rng = rand::rngs::StdRng::seed_from_u64(11);
@@ -192,13 +201,15 @@ fn bezier_round_trips() {
                 let t: f64 = rng.random_range(0.0..=1.0);
                 let (p, d) = seg.at(t);
                 let (y, s) = c.eval(p[0]);
-                assert!(
-                    (y - p[1]).abs() <= 4.0 * f64::EPSILON * (1.0 + p[1].abs()),
-                    "{} t={t}: {y} vs {}",
-                    c.name(),
-                    p[1]
-                );
                 let slope = d[1] / d[0];
+                let ulp = f64::EPSILON * (p[1].abs().max(1.0) + slope.abs() * p[0].abs().max(1.0));
+                assert!(
+                    (y - p[1]).abs() <= 2.0 * ulp,
+                    "{} t={t}: {y} vs {} ({:.2} ulp)",
+                    c.name(),
+                    p[1],
+                    (y - p[1]).abs() / ulp
+                );
                 assert!(
                     (s - slope).abs() <= 1e-9 * (1.0 + slope.abs()),
                     "{} t={t}: slope {s} vs {slope}",
@@ -284,7 +295,7 @@ fn curves_are_rejected_with_their_name_and_points() {
 /// run is the same bit for bit. At lambda = 10 the scaled quantities round differently, CVODE's
 /// step-size choices (from local error estimates far below the state, so carrying its
 /// rounding) differ slightly, and the outputs agree to rounding amplified by the integrator:
-/// P* to 2.3e-14 here (the README's figure); see tests/paper_table3.rs for the rows of Table 3.
+/// P* to 2.4e-14 here (the README's figure); see tests/paper_table3.rs for the rows of Table 3.
 #[test]
 fn lambda_scaling_is_exact() {
     let (_, r1) = run(&[]);
@@ -309,12 +320,15 @@ fn lambda_scaling_is_exact() {
         r1.p_star(),
         r10.p_star()
     );
-    assert!(d <= 7e-14, "{d:e}"); // measured 2.29e-14
-    assert!(dw <= 7e-14, "{dw:e}");
-    // Measured: lh 1.06e-13, vh 5.4e-14, F_norm 1.01e-13, a 2.38e-13.
+    assert!(d <= 7e-14, "{d:e}"); // measured 2.43e-14 (2.29e-14 with the hand-made FV curve)
+    assert!(dw <= 7e-14, "{dw:e}"); // measured 2.43e-14
+                                    // Measured: lh 1.22e-13, vh 1.19e-13, F_norm 1.03e-13, a 1.54e-13 (with the hand-made FV
+                                    // curve and its oscillator: 1.06e-13, 5.4e-14, 1.01e-13, 2.38e-13). The bounds were about
+                                    // 3x those; vh's is raised from 1.6e-13 to 3x its new value, the others still hold 2.5x
+                                    // to 4.5x.
     for (name, bound) in [
         ("lh", 3.2e-13),
-        ("vh", 1.6e-13),
+        ("vh", 3.6e-13),
         ("F_norm", 3e-13),
         ("a", 7e-13),
     ] {
@@ -335,7 +349,7 @@ fn lambda_scaling_is_exact() {
         .map(|(a, b)| (b - 100.0 * a).abs() / (100.0 * f0))
         .fold(0.0, f64::max);
     eprintln!("lambda 10: F_m / (100 F0) differs by {worst:e} at most");
-    assert!(worst <= 3e-13, "F_m: {worst:e}"); // measured 1.01e-13
+    assert!(worst <= 3e-13, "F_m: {worst:e}"); // measured 1.03e-13
 }
 
 /// BDF and Adams (Newton and fixed point) agree on P* to the tolerance.
@@ -353,10 +367,16 @@ fn bdf_and_adams_agree() {
     let adams = p(&["solver.method=adams"]);
     let adams_fp = p(&["solver.method=adams", "solver.nonlinear=fixed_point"]);
     eprintln!("BDF {bdf:.12}, Adams {adams:.12}, Adams fixed-point {adams_fp:.12}");
-    // Measured 9.69e-9 (the README's 9.7e-9) and 9.55e-9: each method's own error at rtol
-    // 1e-10 (BDF 1.3e-8 below the certified reference, Adams 3.0e-9; see cli_errors.rs).
-    assert!(rel(adams, bdf) <= 1e-8, "{:e}", rel(adams, bdf));
-    assert!(rel(adams_fp, bdf) <= 1e-8, "{:e}", rel(adams_fp, bdf));
+    // Measured 1.04e-8 (the README's 1.0e-8) and 7.8e-9: each method's own error at rtol
+    // 1e-10, almost all of it BDF's (BDF 63.052699193933 is 1.03e-8 below the certified
+    // 63.05269984055, Adams 63.052699851481 1.7e-10 above it and Adams with fixed-point
+    // iteration 63.052699688416 2.4e-9 below; see cli_errors.rs). The bound was 1e-8 against
+    // 9.7e-9 measured with the hand-made force-velocity curve, where BDF was 1.3e-8 below and
+    // Adams 3.0e-9 below (the same side, so their difference was smaller than BDF's error).
+    // It is now 3e-8: 3x the measured difference, and 3x the "about 1e-8" that the README
+    // states for BDF at the default tolerances.
+    assert!(rel(adams, bdf) <= 3e-8, "{:e}", rel(adams, bdf));
+    assert!(rel(adams_fp, bdf) <= 3e-8, "{:e}", rel(adams_fp, bdf));
 }
 
 /// P* converges as rtol goes from 1e-6 to 1e-12: the error against a 1e-13 run shrinks.
@@ -382,8 +402,10 @@ fn p_star_converges_with_rtol() {
     for w in errors.windows(2) {
         assert!(w[1] < w[0], "{errors:?}");
     }
-    // The README's figures: measured 2.93e-5, 1.79e-7, 1.28e-8 and 1.77e-10; bounds 3x.
-    let bounds = [9e-5, 5.4e-7, 3.9e-8, 5.4e-10];
+    // The README's figures: measured 4.56e-5, 3.91e-7, 1.11e-8 and 9.75e-11; bounds 3x (with
+    // the hand-made force-velocity curve and its oscillator, until 2026-12-20: 2.93e-5,
+    // 1.79e-7, 1.28e-8 and 1.77e-10).
+    let bounds = [1.4e-4, 1.2e-6, 3.3e-8, 2.9e-10];
     for (k, (e, b)) in errors.iter().zip(bounds).enumerate() {
         assert!(*e <= b, "rung {k}: {e:e} > {b:e} ({errors:?})");
     }
@@ -451,8 +473,8 @@ fn turns_are_located_without_restarting_there() {
 /// The stiff, slow muscle (eps0 = 0.05 1/s) lengthens past vh = 1, the end of the FV curve:
 /// the crossings are located and restarted at, and P* converges as on smooth problems.
 /// The oscillator is pinned (c1 = c2 = 1, c3 = 0.5, f_d = 1 Hz, D = 0.5): on it, stepping
-/// through the kinks instead leaves a 2.6x larger error at rtol 1e-10. (With
-/// the shipped oscillator P* of this muscle is a small difference of large works, 0.087 W/kg,
+/// through the kinks instead leaves a 1.5x larger error at rtol 1e-10. (With
+/// the shipped oscillator P* of this muscle is a small difference of large works, 0.080 W/kg,
 /// and its relative error is dominated by that cancellation, with or without restarts.)
 #[test]
 fn kinks_are_located_and_accuracy_kept() {
@@ -487,9 +509,16 @@ fn kinks_are_located_and_accuracy_kept() {
     eprintln!(
         "eps0 = 0.05: P* error at rtol 1e-10 with restarts {with:e}, stepping through {without:e}"
     );
-    // The README's figures: measured 8.84e-10 with restarts, 2.26e-9 without.
+    // The README's figures: measured 1.33e-9 with restarts, 2.01e-9 without (with the
+    // hand-made force-velocity curve, the default until 2026-12-20: 8.84e-10 and 2.26e-9).
     assert!(with <= 2.5e-9, "{with:e}");
     assert!(without <= 6.5e-9, "{without:e}");
-    // The restarts' benefit: measured 2.56x.
-    assert!(without >= 2.0 * with, "with {with:e}, without {without:e}");
+    // The restarts' benefit at this tolerance: measured 1.51x. This asserted 2x, against the
+    // 2.56x measured with the hand-made curve; but the ratio at one tolerance scatters (the
+    // README's restart table): on this config, against the rtol 1e-12 run, at rtol 1e-9,
+    // 3e-10, 1e-10, 3e-11 and 1e-11 it is 3.04, 0.09, 1.51, 1.91 and 1.44 with the fitted
+    // curve, and 2.19, 1.13, 2.85, 0.87 and 0.01 with the hand-made one (2026-12-20), so a
+    // 2x at rtol 1e-10 was the old curve's number, not a property. What is held: restarting
+    // is not worse here.
+    assert!(without > with, "with {with:e}, without {without:e}");
 }

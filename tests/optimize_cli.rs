@@ -29,9 +29,9 @@ fn number_after(line: &str, prefix: &str) -> f64 {
 }
 
 /// 60 evaluations from examples/optimize-start.toml with seed 1 (the README's search, cut
-/// short): from P* = 50.8586 W/kg at the start to 55.39337800 W/kg after 64 simulations (the
-/// last generation completes), not yet a maximum, so every parameter has a higher neighbour
-/// and the command exits 5 after writing its files.
+/// short): from P* = 44.8436 W/kg at the start to 55.16116991 W/kg after 64 simulations (the
+/// last generation completes), not yet a maximum, so a parameter has a higher neighbour and
+/// the command exits 5 after writing its files.
 #[test]
 fn a_short_search_improves_and_is_not_confirmed() {
     let dir = tempfile::tempdir().unwrap();
@@ -69,7 +69,7 @@ fn a_short_search_improves_and_is_not_confirmed() {
 
     let p_start = p_star(&start, &[]);
     eprintln!("start: P* {p_start}");
-    assert!((p_start - 50.8586).abs() <= 5e-5, "{p_start}");
+    assert!((p_start - 44.8436).abs() <= 5e-5, "{p_start}");
     let best_line = stdout
         .lines()
         .find(|l| l.starts_with("best P* = "))
@@ -81,10 +81,8 @@ fn a_short_search_improves_and_is_not_confirmed() {
         stdout.contains("warm starts: 56 of 64 simulations started"),
         "{stdout}"
     );
-    // Loose: another build may take other last digits, and CMA-ES follows them. (62.45794128
-    // before a run that drives the muscle through zero length counted as failed: one of the
-    // first generation's samples is such a run, and the path changed with its rank.)
-    assert!((best - 55.39337800).abs() <= 1e-3, "{best_line}");
+    // Loose: another build may take other last digits, and CMA-ES follows them.
+    assert!((best - 55.16116991).abs() <= 1e-3, "{best_line}");
     assert!(best > p_start + 4.0);
 
     // The files: the optimised config reproduces the printed P* by a plain simulation.
@@ -104,7 +102,9 @@ fn a_short_search_improves_and_is_not_confirmed() {
     assert!(pdf.starts_with(b"%PDF-"));
 
     // Each neighbour line (the README's rule: 1% of each oscillator parameter, 0.01 for D),
-    // recomputed here, and each "NOT LOWER" really has a side at least as high as the best.
+    // recomputed here: a line says "NOT LOWER" exactly when a side is at least as high as the
+    // best. Here c1, c2, c3 and f_d have a higher neighbour, D does not (the README's "every
+    // parameter but D").
     let lc = LoadedConfig::from_file(&toml_path, &[]).unwrap();
     let lines: Vec<&str> = stdout
         .lines()
@@ -112,6 +112,7 @@ fn a_short_search_improves_and_is_not_confirmed() {
         .skip(1)
         .collect();
     assert_eq!(lines.len(), 5, "{stdout}");
+    let mut not_lower = vec![];
     for (line, b) in lines.iter().zip(oscillator::bounds()) {
         let key = b.param.key;
         let value = lc.get(&b.param).unwrap();
@@ -139,8 +140,21 @@ fn a_short_search_improves_and_is_not_confirmed() {
             assert!((p - side).abs() <= 5e-9, "{line}: recomputed {p}");
             higher |= p >= best;
         }
-        assert!(higher && line.ends_with("NOT LOWER"), "{line}");
+        assert_eq!(higher, line.ends_with("NOT LOWER"), "{line}");
+        if higher {
+            not_lower.push(key);
+        }
     }
+    assert_eq!(
+        not_lower,
+        [
+            "oscillator.c1",
+            "oscillator.c2",
+            "oscillator.c3",
+            "oscillator.f_d"
+        ],
+        "{stdout}"
+    );
 }
 
 /// At the shipped optimum every neighbour (1% of each oscillator parameter, 1% of the range
@@ -155,8 +169,8 @@ fn the_shipped_optimum_is_confirmed_by_its_neighbours() {
         .collect();
     let p = oscillator::p_star(&search, &values);
     eprintln!("shipped optimum at the search's tolerances: P* {p}");
-    // The README's "P* = 68.28145444 W/kg (at the search's own tolerances)".
-    assert_eq!(format!("{p:.8}"), "68.28145444");
+    // The README's "P* = 63.05267523 W/kg (at the search's own tolerances)".
+    assert_eq!(format!("{p:.8}"), "63.05267523");
     let n = oscillator::neighbours(&search, &oscillator::bounds(), &values);
     for nb in &n {
         eprintln!("{}: {:?} {:?}", nb.param.key, nb.below, nb.above);

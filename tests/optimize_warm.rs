@@ -26,9 +26,10 @@ fn shipped(lc: &LoadedConfig) -> Vec<f64> {
 /// From the steady cycle of a neighbour (each parameter 2% away, D 0.02), at the optimum and
 /// away from it: the same steady cycle as from rest. The steady test stops each run once P*
 /// changes by less than steady_tol = 1e-6 (relative) in a cycle, so the two paths' P* may
-/// differ by about that times the cycle map's contraction. Measured: 1.8e-10 relative at the
-/// shipped optimum, 1.7e-14 to 7.0e-8 at the other points (the largest at the search's start,
-/// where the cycle contracts most slowly).
+/// differ by about that times the cycle map's contraction, and at most by about steady_tol.
+/// Measured: 3.2e-9 relative at the shipped optimum, 2.3e-9 to 1.6e-7 at the other points (the
+/// largest at the search's start, where the cycle contracts most slowly). With the hand-made
+/// force-velocity curve (the default until 2026-12-20): 1.8e-10 and 1.7e-14 to 7.0e-8.
 #[test]
 fn a_warm_start_reaches_the_orbit_the_run_from_rest_reaches() {
     let lc = search();
@@ -58,11 +59,13 @@ fn a_warm_start_reaches_the_orbit_the_run_from_rest_reaches() {
             warm.p_star, cold.p_star
         );
         if k == 0 {
-            assert!(rel <= 1e-9, "at the optimum: {rel:e}");
+            // 1e-9 with the hand-made force-velocity curve (measured 1.8e-10 there); the
+            // fitted default contracts more slowly at its optimum (measured 3.2e-9).
+            assert!(rel <= 1e-8, "at the optimum: {rel:e}");
         }
         worst = worst.max(rel);
     }
-    assert!(worst <= 1e-7, "worst {worst:e}");
+    assert!(worst <= 1e-6, "worst {worst:e}");
 }
 
 /// A warm start from a state where the run fails (the load pulls the muscle through zero

@@ -82,25 +82,25 @@ fn table3_has_the_papers_pattern_and_the_readmes_values() {
     check_column(
         &rows,
         [
-            "0.0647", "27.1746", "0.1321", "35.2566", "0.1775", "68.2815", "0.4044", "56.0223",
+            "0.0651", "25.3462", "0.1325", "31.4334", "0.1820", "63.0527", "0.4028", "49.4680",
         ],
     );
     check_pattern(&rows);
     let p = |f, eps0, u| find(&rows, f, eps0, u, 1.0).p_star();
-    // "u_max = 1 gives far more than u_max = 0.1: 139x to 420x here" (measured 138.5 to
-    // 419.9; the README rounds them).
+    // "u_max = 1 gives far more than u_max = 0.1: 123x to 390x here" (measured 122.8 to
+    // 389.6; the README rounds them).
     let (lo, hi) = u_max_ratios(&rows);
-    assert_eq!((lo.round(), hi.round()), (139.0, 420.0), "{lo} {hi}");
-    // "at u_max = 1 our P* is 35% to 117% above the paper's; at u_max = 0.1 it is 3 to 19
-    // times below it" (measured 34.7% to 116.7%, 2.8 to 18.9 times).
+    assert_eq!((lo.round(), hi.round()), (123.0, 390.0), "{lo} {hi}");
+    // "at u_max = 1 our P* is 23% to 91% above the paper's; at u_max = 0.1 it is 3 to 19
+    // times below it" (measured 23.0% to 91.4%, 2.8 to 18.8 times).
     let dev = deviations(&rows);
     let strong: Vec<f64> = dev.iter().skip(1).step_by(2).copied().collect();
     let weak: Vec<f64> = dev.iter().step_by(2).map(|d| 1.0 / (1.0 + d)).collect();
     eprintln!("u_max = 1: {strong:?} above the paper; u_max = 0.1: {weak:?} times below");
     let pct =
         |v: &[f64], f: fn(f64, f64) -> f64, init| (v.iter().copied().fold(init, f) * 100.0).round();
-    assert_eq!(pct(&strong, f64::min, f64::INFINITY), 35.0);
-    assert_eq!(pct(&strong, f64::max, 0.0), 117.0);
+    assert_eq!(pct(&strong, f64::min, f64::INFINITY), 23.0);
+    assert_eq!(pct(&strong, f64::max, 0.0), 91.0);
     assert_eq!(
         weak.iter().copied().fold(f64::INFINITY, f64::min).round(),
         3.0
@@ -126,9 +126,9 @@ fn table3_has_the_papers_pattern_and_the_readmes_values() {
         ratios.iter().copied().fold(0.0, f64::max),
     );
     assert_eq!((plo.round(), phi.round()), (17.0, 23.0), "{ratios:?}");
-    // Operating lengths: at u_max = 0.1 only the end of the descending limb, lh 1.44 to 1.47,
-    // where FA is 0.24 to 0.29 and the active force a FA FV at most 0.046 F0, on a passive
-    // force of 0.15 to 0.20 F0; at u_max = 1 down into the ascending limb, to lh 0.64 to 0.86.
+    // Operating lengths: at u_max = 0.1 only the end of the descending limb, lh 1.43 to 1.47,
+    // where FA is 0.25 to 0.30 and the active force a FA FV at most 0.047 F0, on a passive
+    // force of 0.15 to 0.19 F0; at u_max = 1 down into the ascending limb, to lh 0.64 to 0.87.
     let (mut weak_lo, mut weak_hi, mut strong_lo) = (f64::INFINITY, 0.0_f64, vec![]);
     let (mut fa, mut fp) = ((f64::INFINITY, 0.0_f64), (f64::INFINITY, 0.0_f64));
     let mut active_max = 0.0_f64;
@@ -158,15 +158,15 @@ fn table3_has_the_papers_pattern_and_the_readmes_values() {
         "u_max = 0.1: lh {weak_lo} to {weak_hi}, FA {fa:?}, FP {fp:?}, active force at most {active_max}; u_max = 1: lh down to {strong_lo:?}"
     );
     let r2 = |x: f64| (x * 100.0).round() / 100.0;
-    assert_eq!((r2(weak_lo), r2(weak_hi)), (1.44, 1.47));
+    assert_eq!((r2(weak_lo), r2(weak_hi)), (1.43, 1.47));
     let (slo, shi) = (
         strong_lo.iter().copied().fold(f64::INFINITY, f64::min),
         strong_lo.iter().copied().fold(0.0, f64::max),
     );
-    assert_eq!((r2(slo), r2(shi)), (0.64, 0.86));
-    assert_eq!((r2(fa.0), r2(fa.1)), (0.24, 0.29), "FA {fa:?}");
-    assert_eq!((r2(fp.0), r2(fp.1)), (0.15, 0.2), "FP {fp:?}");
-    assert_eq!((active_max * 1000.0).round(), 46.0, "{active_max}");
+    assert_eq!((r2(slo), r2(shi)), (0.64, 0.87));
+    assert_eq!((r2(fa.0), r2(fa.1)), (0.25, 0.3), "FA {fa:?}");
+    assert_eq!((r2(fp.0), r2(fp.1)), (0.15, 0.19), "FP {fp:?}");
+    assert_eq!((active_max * 1000.0).round(), 47.0, "{active_max}");
 }
 
 /// The README's last column, `workloop table3 --set oscillator.c3=0.5`, and what it says of it.
@@ -178,25 +178,23 @@ fn table3_with_c3_one_half_comes_close_to_the_paper() {
     check_column(
         &rows,
         [
-            "1.0286", "20.6997", "1.4899", "25.9757", "2.2089", "46.8952", "1.7926", "32.3536",
+            "1.0486", "18.9813", "1.4442", "22.9673", "2.2491", "42.8587", "1.8216", "28.3463",
         ],
     );
     check_pattern(&rows);
     // "including 1 Hz over 2 Hz for the fast muscle at u_max = 0.1".
     let p = |f, eps0, u| find(&rows, f, eps0, u, 1.0).p_star();
     assert!(p(1.0, 10.0, 0.1) > p(2.0, 10.0, 0.1));
-    // "six of the eight values within 16% (three within 5%), and 2 Hz 57% and 25% above it".
+    // "seven of the eight values within 15% (three within 6%), and 2 Hz, u_max = 0.1 60% above
+    // it".
     let dev = deviations(&rows);
     eprintln!("c3 = 0.5: deviations from the paper {dev:?}");
-    assert_eq!(dev.iter().filter(|d| d.abs() <= 0.16).count(), 6, "{dev:?}");
-    assert_eq!(dev.iter().filter(|d| d.abs() <= 0.05).count(), 3, "{dev:?}");
-    assert_eq!(
-        ((dev[6] * 100.0).round(), (dev[7] * 100.0).round()),
-        (57.0, 25.0)
-    );
-    // "the u_max ratio becomes 17x to 21x" (measured 17.4 to 21.2).
+    assert_eq!(dev.iter().filter(|d| d.abs() <= 0.15).count(), 7, "{dev:?}");
+    assert_eq!(dev.iter().filter(|d| d.abs() <= 0.06).count(), 3, "{dev:?}");
+    assert_eq!((dev[6] * 100.0).round(), 60.0, "{dev:?}");
+    // "the u_max ratio becomes 16x to 19x" (measured 15.6 to 19.1).
     let (lo, hi) = u_max_ratios(&rows);
-    assert_eq!((lo.round(), hi.round()), (17.0, 21.0), "{lo} {hi}");
+    assert_eq!((lo.round(), hi.round()), (16.0, 19.0), "{lo} {hi}");
 }
 
 /// Lambda-invariance. The Table 2 laws make the scaled system a change of units, and the
@@ -205,17 +203,19 @@ fn table3_with_c3_one_half_comes_close_to_the_paper() {
 /// of the root model's: CVODE makes the same decisions and every row is the same bit for bit.
 /// At lambda = 10 the scaled numbers round differently; CVODE's step sizes come from local
 /// error estimates (a difference of predictor and corrector far below the state) in which that
-/// rounding is relatively large, so the step sizes differ (from the 25th step on, by up to
-/// 2.3e-4 relative in the 2 Hz, u_max = 0.1 row) and the two runs sample the rtol 1e-10
-/// truncation error on slightly different step grids.
-/// Seven rows agree to 5.1e-13 (measured), the 2 Hz, eps0 = 10, u_max = 0.1 row to 5.9e-11,
-/// 0.6% of its own integration error at rtol 1e-10 (9.8e-9 against rtol 1e-12); both runs of
-/// that row take 2586 steps and the same number of every counted event except root-function
-/// evaluations (2735 and 2732), and at rtol 1e-12 they agree to 4.6e-13.
+/// rounding is relatively large, so the two runs step on different grids and sample the
+/// rtol 1e-10 truncation error differently. Measured: seven rows agree to 6.8e-13, the
+/// 0.5 Hz, eps0 = 5, u_max = 0.1 row to 3.8e-12, 0.2% of its own error at rtol 1e-10
+/// (1.6e-9 against rtol 1e-12; both runs take 2771 steps, with the same count of every solver
+/// event except root-function evaluations, 3031 and 3043), and at rtol 1e-12 they agree to
+/// 9.3e-13.
+/// (With the hand-made force-velocity curve, the default until 2026-12-20, the largest was
+/// the 2 Hz, eps0 = 10, u_max = 0.1 row, 5.9e-11.)
 #[test]
 fn table3_is_lambda_invariant() {
     let rows = paper::run(&LoadedConfig::defaults()).unwrap();
     let base = LoadedConfig::defaults();
+    let widest = (0.5, 5.0, 0.1);
     for (f, eps0, u, _) in grid() {
         let one = find(&rows, f, eps0, u, 1.0);
         let ten = find(&rows, f, eps0, u, 10.0);
@@ -229,7 +229,9 @@ fn table3_is_lambda_invariant() {
         let eight = workloop::sim::simulate(&model, &lc.settings(&model)).unwrap();
         let d10 = rel(ten.p_star(), one.p_star());
         eprintln!(
-            "f {f} eps0 {eps0} u_max {u}: lambda 10 differs by {d10:.1e}, lambda 8 by {:.1e}",
+            "f {f} eps0 {eps0} u_max {u}: lambda 10 differs by {d10:.1e} ({} and {} steps), lambda 8 by {:.1e}",
+            one.stats.steps,
+            ten.stats.steps,
             rel(eight.p_star(), one.p_star())
         );
         assert_eq!(
@@ -241,38 +243,28 @@ fn table3_is_lambda_invariant() {
         assert_eq!(eight.cycles.len(), one.cycles.len());
         // Both lambdas stop at the same cycle: the steady-state test is not the cause.
         assert_eq!(ten.cycles.len(), one.cycles.len());
-        let bound = if (f, eps0, u) == (2.0, 10.0, 0.1) {
-            1.8e-10 // measured 5.9e-11
+        let bound = if (f, eps0, u) == widest {
+            1.2e-11 // measured 3.8e-12
         } else {
-            1.5e-12 // measured 2.3e-14 to 5.1e-13
+            1.5e-12 // measured 5.8e-14 to 6.8e-13
         };
         assert!(
             d10 <= bound,
             "f {f} eps0 {eps0} u_max {u}: lambda 1 vs 10 differ by {d10:e}"
         );
     }
-    // The 2 Hz, u_max = 0.1 row in detail: the same counters but for root-function evaluations,
-    // a difference that is a small part of the row's own integration error, and that shrinks
-    // with it at rtol 1e-12.
-    let (one, ten) = (
-        find(&rows, 2.0, 10.0, 0.1, 1.0),
-        find(&rows, 2.0, 10.0, 0.1, 10.0),
-    );
-    assert_eq!((one.stats.steps, one.cycles.len()), (2586, 7));
-    assert_eq!((one.stats.root_evals, ten.stats.root_evals), (2735, 2732));
+    // The widest row in detail: a difference that is a small part of the row's own
+    // integration error, and that shrinks with it at rtol 1e-12.
+    let (f, eps0, u) = widest;
+    let (one, ten) = (find(&rows, f, eps0, u, 1.0), find(&rows, f, eps0, u, 10.0));
+    assert_eq!((one.stats.steps, one.cycles.len()), (2771, 4));
+    assert_eq!((one.stats.root_evals, ten.stats.root_evals), (3031, 3043));
     let mut ten_stats = ten.stats;
     ten_stats.root_evals = one.stats.root_evals;
     assert_eq!(ten_stats, one.stats);
     let tight = |lambda: f64| {
-        let mut sets = paper::overrides(2.0, 10.0, 0.1, lambda);
-        sets.extend(
-            [
-                "solver.rtol=1e-12",
-                "solver.atol=1e-12",
-                "solver.steady_tol=1e-10",
-            ]
-            .map(String::from),
-        );
+        let mut sets = paper::overrides(f, eps0, u, lambda);
+        sets.extend(["solver.rtol=1e-12", "solver.atol=1e-12"].map(String::from));
         let lc = LoadedConfig::from_text("", "defaults", &sets).unwrap();
         let model = lc.build_root().unwrap();
         workloop::sim::simulate(&model, &lc.settings(&model))
@@ -282,10 +274,12 @@ fn table3_is_lambda_invariant() {
     let (t1, t10) = (tight(1.0), tight(10.0));
     let error = rel(one.p_star(), t1);
     let d_tight = rel(t10, t1);
-    eprintln!("2 Hz, u_max 0.1: integration error at rtol 1e-10 {error:e}; lambda 1 vs 10 at rtol 1e-12 {d_tight:e}");
-    assert!((3e-9..=3e-8).contains(&error), "{error:e}"); // measured 9.85e-9
-    assert!(rel(ten.p_star(), one.p_star()) <= 0.02 * error); // measured 0.6%
-    assert!(d_tight <= 1.4e-12, "{d_tight:e}"); // measured 4.6e-13
+    eprintln!(
+        "{widest:?}: error at rtol 1e-10 {error:e}; lambda 1 vs 10 at rtol 1e-12 {d_tight:e}"
+    );
+    assert!((5e-10..=5e-9).contains(&error), "{error:e}"); // measured 1.55e-9
+    assert!(rel(ten.p_star(), one.p_star()) <= 0.01 * error); // measured 0.24%
+    assert!(d_tight <= 3e-12, "{d_tight:e}"); // measured 9.3e-13
 }
 
 #[test]
@@ -409,10 +403,10 @@ fn table3_command_writes_json_hdf5_and_figures() {
 }
 
 /// `table3 --certify`'s column: each row's P* certified by the reference ladders. The lambda
-/// = 1 and 10 rows agree to 3e-13 relative in every row (measured 1.3e-13 at most; the
-/// cycling column's 5.9e-11 is its rtol 1e-10 integration error on different step grids),
+/// = 1 and 10 rows agree to 3e-13 relative in every row (measured 9.1e-14 at most; the
+/// cycling column's 3.8e-12 is its rtol 1e-10 integration error on different step grids),
 /// each pair within the sum of its bounds, and each cycling run's P* is within its own
-/// steady-state and integration error of the certified value (measured 1.0e-7 at most).
+/// steady-state and integration error of the certified value (measured 1.6e-7 at most).
 #[test]
 fn certified_rows_are_lambda_invariant_to_3e_13() {
     let rows = paper::run(&LoadedConfig::defaults()).unwrap();
@@ -440,13 +434,12 @@ fn certified_rows_are_lambda_invariant_to_3e_13() {
     eprintln!(
         "certified lambda 1 vs 10: worst relative difference {worst:.1e}; cycling against certified: {worst_cycling:.1e}"
     );
-    // Measured 1.3e-13 with DOP853 as the order-8 method (2.4e-14 with Fehlberg's 7(8));
-    // the issue asks for 1e-12.
+    // Measured 9.1e-14 with DOP853 as the order-8 method; the issue asks for 1e-12.
     assert!(worst <= 3e-13, "{worst:e}");
-    assert!(worst_cycling <= 3e-7, "{worst_cycling:e}"); // measured 1.0e-7
+    assert!(worst_cycling <= 3e-7, "{worst_cycling:e}"); // measured 1.6e-7
 }
 
-/// The README's Table 3 RMS log error of the shipped defaults against the paper (1.67; the
+/// The README's Table 3 RMS log error of the shipped defaults against the paper (1.65; the
 /// paper-domain and force-velocity comparisons start from it).
 #[test]
 fn the_shipped_defaults_table3_rms_log_error_is_the_readmes() {
@@ -456,5 +449,5 @@ fn the_shipped_defaults_table3_rms_log_error_is_the_readmes() {
         .iter()
         .map(|r| (r.result.p_star() / r.paper_p_star).ln().powi(2))
         .sum();
-    assert_eq!(format!("{:.2}", (s / one.len() as f64).sqrt()), "1.67");
+    assert_eq!(format!("{:.2}", (s / one.len() as f64).sqrt()), "1.65");
 }

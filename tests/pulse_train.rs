@@ -61,7 +61,7 @@ fn exact_in_cycle(act: &Activation, a0: f64, u: f64, p: &[(f64, f64)], tc: f64) 
 /// (a) w = 1/f_p: the pulses touch and the train is the square wave. With a window of a
 /// whole number of pulses (D T f_p = 5) and without (D T f_p = 13.1), P* is bit-identical
 /// (the schedule has no gaps: the same two pieces per cycle). Just below fusion, with gaps of
-/// 1e-6/f_p (1e-7 s), P* moves continuously (measured: 9.1e-7 relative).
+/// 1e-6/f_p (1e-7 s), P* moves continuously (measured: 9.3e-7 relative).
 #[test]
 fn fused_pulses_are_the_square_wave() {
     for (duty, fp, w) in [("0.5", "10", "0.1"), ("0.655", "20", "0.05")] {
@@ -380,7 +380,8 @@ fn reference_certifies_a_pulse_train() {
 /// and dP*/df (the drive's clock runs at f: `Model::depends_on_frequency`) against central
 /// differences.
 /// Measured: |W| <= 1.6e-11 F0 l0 at u_max = 0; the example steady at cycle 1 with P* =
-/// 32.560 W/kg; shooting against cycling 7.3e-9; dP*/df_p 3.6e-6 and dP*/dw 1.5e-6 relative.
+/// 29.588 W/kg; shooting against cycling 1.2e-8; dP*/df_p 1.0e-6, dP*/dw 1.6e-6 and dP*/df
+/// 1.4e-6 relative.
 #[test]
 fn prescribed_length_with_a_pulse_train() {
     let pl = [

@@ -223,8 +223,8 @@ fn reference_of_the_example_has_the_readmes_digits() {
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["converged"], true);
     for (key, value, error) in [
-        ("p_star", 6.828146755177174e1, 9.2e-13),
-        ("work", 4.547666204943889e-5, 6.1e-19),
+        ("p_star", 6.305269984055008e1, 9.6e-13),
+        ("work", 4.199421050491178e-5, 6.4e-19),
     ] {
         let e = &v[key];
         let (got, err) = (e["value"].as_f64().unwrap(), e["error"].as_f64().unwrap());

@@ -133,9 +133,9 @@ fn activation_exact(sets: &[&str]) -> f64 {
 
 #[test]
 fn activation_certificate_is_honest_on_the_example() {
-    // Measured: at rtol 1e-15, start a within 1.0e-14 (true error 3.5e-17), the series of a
-    // within 2.0e-14 (true error 9.0e-15); the worst bound / true error ratio 17.9 (asserted
-    // <= 100 at every certified number, in `check`).
+    // Measured: at rtol 1e-15, start a within 1.0e-14 (true error 2.0e-17), the series of a
+    // within 1.0e-13, the rounding band (true error 1.8e-14); the worst bound / true error
+    // ratio 9.3 (asserted <= 100 at every certified number, in `check`).
     let worst = activation_exact(&[]);
     eprintln!("example: worst bound / true error {worst:.1}");
     assert!(worst >= 1.0, "{worst}");
@@ -143,8 +143,8 @@ fn activation_certificate_is_honest_on_the_example() {
 
 #[test]
 fn activation_certificate_is_honest_on_the_stiff_muscle() {
-    // Measured: the series of a within 7.5e-14 (true error 3.7e-14) at rtol 1e-15; the worst
-    // bound / true error ratio 14.1.
+    // Measured: the series of a within 1.0e-13 (true error 1.8e-14) at rtol 1e-15; the worst
+    // bound / true error ratio 5.6.
     let worst = activation_exact(&["muscle.strain_rate_max=0.05", "muscle.tau_act=0.025"]);
     eprintln!("stiff: worst bound / true error {worst:.1}");
     assert!(worst >= 1.0, "{worst}");
@@ -184,13 +184,25 @@ fn free_oscillator_certificate_is_honest() {
 }
 
 /// Lambda-invariance of the certified P* (issue 18, item 2): the Table 3 row whose simulate
-/// runs at lambda 1 and 10 differ most (2 Hz, eps0 = 10, u_max = 0.1: 5.9e-11 at rtol 1e-10,
+/// runs at lambda 1 and 10 differ most (0.5 Hz, eps0 = 5, u_max = 0.1: 3.8e-12 at rtol 1e-10,
 /// from CVODE's step grids) agrees to 1e-12 once certified, and within the two bounds.
+///
+/// Until 2026-12-20 (the hand-made force-velocity curve and its oscillator) that row was 2 Hz,
+/// eps0 = 10, u_max = 0.1 (5.9e-11). With the fitted curve that row is refused at both
+/// lambdas, P* itself certified (0.4028156209424945 +- 5.1e-14 at lambda 1) but not the
+/// cycle-start xdot, where rk8 and CVODES differ by 1.1e-12 m/s against their estimates' sum
+/// 8.8e-13 (1.1e-11 against 8.8e-12 at lambda 10, the same in units of l0 eps0). The fault
+/// is the CVODES ladder's own estimate, not rk8's value (rk8 and rk6 agree to 6.8e-17 m/s):
+/// against rk8, CVODES' xdot is off by 2.0e-11, 9.9e-12 and 5.5e-12 of l0 eps0 at rtol
+/// 1e-10, 1e-11 and 1e-12, halving per rung instead of falling tenfold, so the last
+/// difference (4.4e-12) is below the error it should bound. About 1.2e-12 of the 5.5e-12 is
+/// Newton's stopping residual (tolerance 10 rtol; one more Newton step leaves 4.4e-12), the
+/// rest CVODES' integration error.
 #[test]
 fn certified_p_star_is_lambda_invariant() {
     let row = [
-        "excitation.frequency=2.0",
-        "muscle.strain_rate_max=10",
+        "excitation.frequency=0.5",
+        "muscle.strain_rate_max=5",
         "excitation.u_max=0.1",
     ];
     let p = |lambda: &str| {
@@ -211,8 +223,9 @@ fn certified_p_star_is_lambda_invariant() {
         d / p1.value.abs()
     );
     assert!(d <= p1.error + p10.error, "{d:e}");
-    // Measured 5.6e-14 relative with DOP853 as the order-8 method (bounds 5.1e-14 each; with
-    // Fehlberg's 7(8) it was 2.6e-15); the issue asks for 1e-12.
+    // Measured 9.1e-14 relative (0.06505984269254031 +- 2.4e-14 and 0.06505984269254622
+    // +- 3.2e-14) with DOP853 as the order-8 method; on the row before, 5.6e-14 (bounds
+    // 5.1e-14 each; with Fehlberg's 7(8) 2.6e-15). The issue asks for 1e-12.
     assert!(d <= 1e-13 * p1.value.abs(), "{:e}", d / p1.value);
 }
 
@@ -318,9 +331,9 @@ fn dop853_is_an_order_8_method_whose_estimate_sees_quadratures() {
 /// At least 12 certified digits of every number (issue 17), with the CLI's defaults: P* and W
 /// relative to themselves, the cycle-start state relative to max(|value|, the state's scale),
 /// the time series relative to the component's largest |value| over the 600 times.
-/// Measured, as bound / magnitude, example then stiff muscle: P* 1.3e-14 and 2.4e-13 (the
-/// gross-work rounding floor), W the same, cycle start at most 1.4e-14 and 3.8e-13, series at
-/// most 9.2e-14 and 3.7e-13.
+/// Measured, as bound / magnitude, example then stiff muscle: P* 1.5e-14 and 2.5e-13 (the
+/// stiff muscle's is the gross-work rounding floor), W the same, cycle start at most 1.0e-14
+/// and 1.0e-13, series at most 1.0e-13 and 1.0e-13.
 #[test]
 fn twelve_certified_digits_on_the_example_and_the_stiff_muscle() {
     for sets in [
@@ -363,7 +376,7 @@ fn twelve_certified_digits_on_the_example_and_the_stiff_muscle() {
 /// Methods that disagree certify nothing: the example's own rungs with every P* of the
 /// order-6 ladder moved by 1e-10 relative (a bias its own differences cannot see; above both
 /// Runge-Kutta estimates) and, separately, every P* of the CVODES ladder by 1e-6 relative
-/// (above its estimate, 9.7e-10 relative).
+/// (above its estimate, 5.4e-10 relative).
 #[test]
 fn disagreeing_methods_certify_nothing() {
     let (model, s) = load(&[]);
@@ -407,7 +420,7 @@ fn disagreeing_methods_certify_nothing() {
 /// with the Runge-Kutta stepper) on a ladder down to rtol 1e-14, the CLI's
 /// `--set solver.method=adams --rtols 1e-8,...,1e-14`. Its tightest rung must agree with the
 /// certified value within the two estimates (the certificate's rule) and to 1e-11 relative on
-/// the example and 3e-11 on the stiff muscle. Measured: 1.2e-12 and 7.0e-12.
+/// the example and 3e-11 on the stiff muscle. Measured: 1.5e-12 and 4.1e-12.
 #[test]
 fn cvodes_adams_confirms_the_certified_p_star_near_1e_12() {
     let rtols = [1e-8, 1e-9, 1e-10, 1e-11, 1e-12, 1e-13, 1e-14];

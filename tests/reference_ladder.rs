@@ -93,24 +93,29 @@ fn honest(sets: &[&str]) -> (f64, f64, f64, f64) {
 
 #[test]
 fn estimate_is_honest_default() {
-    // The README's figures: an estimate of 3.8e-5 (asserted to its 2 digits), a true error of
-    // 9.4e-6 (measured 9.43e-6 against the certified reference), at most 0.1 of the bound over the series (measured 0.093).
+    // The README's figures: an estimate of 2.7e-5 (asserted to its 2 digits), a true error of
+    // 7.6e-6 against the certified reference, at most 0.1 of the bound over the series
+    // (measured 0.062). With the hand-made force-velocity curve and its oscillator (the
+    // defaults until 2026-12-20) they were 3.8e-5, 9.4e-6 and 0.093.
     let (_, estimate, true_error, ratio) = honest(&[]);
-    assert_eq!(format!("{estimate:.1e}"), "3.8e-5");
-    assert!(true_error <= 2.8e-5, "{true_error:e}");
+    assert_eq!(format!("{estimate:.1e}"), "2.7e-5");
+    assert!(true_error <= 2.3e-5, "{true_error:e}");
     assert!(ratio <= 0.1, "{ratio}");
 }
 
 #[test]
 fn estimate_is_honest_stiff() {
-    // The README's figures: P* 0.087 W/kg, an estimate of 3.4e-8, a true error of 7.2e-11
-    // (measured 7.2e-11 against the certified reference; 6.6e-11 against the rtol 1e-12 run
-    // used before), at most 0.1 of the bound over the series (measured 0.057).
+    // The README's figures: P* 0.080 W/kg, an estimate of 3.1e-8, a true error of 6.7e-9
+    // against the certified reference, at most 0.1 of the bound over the series (measured
+    // 0.087). With the hand-made force-velocity curve and its oscillator (the defaults until
+    // 2026-12-20) they were 0.087 W/kg, 3.4e-8, 7.2e-11 and 0.057: the true error of this
+    // rung is now 90 times larger, still 4.6 times below the estimate, which is what the test
+    // is for; the held bound on it is 3x the new measurement.
     let (p, estimate, true_error, ratio) =
         honest(&["muscle.strain_rate_max=0.05", "muscle.tau_act=0.025"]);
-    assert_eq!(format!("{p:.3}"), "0.087");
-    assert_eq!(format!("{estimate:.1e}"), "3.4e-8");
-    assert!(true_error <= 2e-10, "{true_error:e}");
+    assert_eq!(format!("{p:.3}"), "0.080");
+    assert_eq!(format!("{estimate:.1e}"), "3.1e-8");
+    assert!(true_error <= 2e-8, "{true_error:e}");
     assert!(ratio <= 0.1, "{ratio}");
 }
 

@@ -34,13 +34,20 @@ fn p_star(lc: &LoadedConfig, values: &[(workloop::model::Param, f64)]) -> f64 {
     r.p_star()
 }
 
-/// Every parameter started away from the shipped optimum (c1 0.75 against 0.886, c2 0.35
-/// against 0.294, c3 0.2 against 0, D 0.6 against 0.655). The polish must land on the
+/// Every parameter started away from the shipped optimum (c1 0.75 against 1.237, c2 0.35
+/// against 0.258, c3 0.2 against 0, D 0.6 against 0.669). The polish must land on the
 /// shipped c1, c2, c3 and D (the CMA-ES optimum of `workloop optimize`, a different method):
-/// measured 2.0e-6, 4.1e-6, exactly (0) and 9.2e-7 relative, asserted to 1.5e-5. The point
+/// measured 1.9e-5, 3.2e-5, exactly (0) and 3.4e-6 relative, asserted to 3x each (6e-5,
+/// 1e-4, 0, 1.1e-5). With the hand-made force-velocity curve and its optimum (until
+/// 2026-12-20) they were 2.0e-6, 4.1e-6, 0 and 9.2e-7, asserted to 1.5e-5 for all. The
+/// larger gaps are the CMA-ES optimum's, not the polish's: P* is that flat about this
+/// optimum (the README: the same search from rest ends 3.4e-5 away in c2 and 4.4e-6 in D,
+/// with P* 6e-10 relative apart), and the polished c1 f_d = 1.3108868 Hz (f_d is not
+/// polished) is 1.4e-6 from that from-rest search's 1.3108887, 1.9e-5 from the shipped
+/// 1.3108618. The point
 /// it lands on is checked here as a maximum on its own: P* by plain simulation is lower 1%
 /// away in every direction it may move (c3 on its bound 0 from inside only), and the
-/// gradient there is zero in c1, c2 and D (scaled, below 1e-6; measured 3.6e-7 at most)
+/// gradient there is zero in c1, c2 and D (scaled, below 1e-6; measured 4.4e-7 at most)
 /// and points out of the box in c3.
 #[test]
 fn polish_four_oscillator_parameters_from_away() {
@@ -77,10 +84,15 @@ fn polish_four_oscillator_parameters_from_away() {
         d.oscillator.c3,
         d.excitation.duty,
     ];
+    let allowed = [6e-5, 1e-4, 0.0, 1.1e-5];
     for (k, (got, want)) in r.theta.iter().zip(shipped).enumerate() {
-        eprintln!("{}: polished {got}, shipped {want}", params[k].key);
+        eprintln!(
+            "{}: polished {got}, shipped {want} ({:.1e} relative)",
+            params[k].key,
+            (got - want).abs() / want.abs().max(f64::MIN_POSITIVE)
+        );
         assert!(
-            (got - want).abs() <= 1.5e-5 * want.abs(),
+            (got - want).abs() <= allowed[k] * want.abs(),
             "{}: {got} vs {want}",
             params[k].key
         );

@@ -47,8 +47,13 @@ fn with(extra: &[&'static str]) -> Vec<&'static str> {
 
 /// Shooting against cycling on a pinned config: the fixed point agrees to `state_bound`
 /// (worst scaled component) and P* to `p_bound` relative, each about 3x the value measured
-/// (the README's "3e-10 (P*) and 8e-11 (state)" are the worst of the four configs), and Newton
-/// takes `periods` periods where cycling takes `cycled` (the README's "3 to 5" and "5 to 13").
+/// (the README's "1.6e-10 (P*) and 2.8e-11 (state)" are the worst of the four configs), and
+/// Newton takes `periods` periods where cycling takes `cycled` (the README's "3 to 5" and "4 to
+/// 14"). Re-measured 2026-12-20 with the force-velocity curve fitted to published relations
+/// (the pinned oscillator is the same; the curve is not). Both P* are at rtol 1e-12 and
+/// differ from the certified P* (`workloop reference`) by more than from each other: shooting
+/// and cycling by 3.1e-10 and 1.5e-10 on the fast drive, -3.8e-10 and -3.2e-10 on the
+/// default, 5.0e-10 and 4.5e-10 on the slow muscle.
 fn shooting_matches_cycling(
     extra: &[&'static str],
     (periods, cycled): (u32, usize),
@@ -92,8 +97,8 @@ fn shooting_matches_cycling(
 
 #[test]
 fn shooting_matches_cycling_default() {
-    // Measured: state 7.2e-12, P* 4.6e-11.
-    shooting_matches_cycling(&[], (4, 10), (2.2e-11, 1.4e-10));
+    // Measured: state 2.0e-11, P* 6.2e-11 (hand-made FV curve: 7.2e-12, 4.6e-11).
+    shooting_matches_cycling(&[], (4, 10), (5.9e-11, 1.9e-10));
 }
 
 #[test]
@@ -104,15 +109,15 @@ fn shooting_matches_cycling_slow_muscle_low_excitation() {
             "excitation.u_max=0.1",
             "excitation.frequency=0.5",
         ],
-        (3, 5),
-        (3.4e-11, 9.2e-10),
-    ); // measured: state 1.1e-11, P* 3.05e-10
+        (3, 4),
+        (3.1e-11, 1.3e-10),
+    ); // measured: state 1.03e-11, P* 4.29e-11 (hand-made FV curve: 1.1e-11, 3.05e-10, and 5 cycles)
 }
 
 #[test]
 fn shooting_matches_cycling_stiff() {
-    // Measured: state 7.6e-11, P* 4.1e-11.
-    shooting_matches_cycling(&STIFF, (5, 8), (2.3e-10, 1.3e-10));
+    // Measured: state 2.8e-11, P* 2.8e-11 (hand-made FV curve: 7.6e-11, 4.1e-11, and 8 cycles).
+    shooting_matches_cycling(&STIFF, (5, 9), (8.4e-11, 8.4e-11));
 }
 
 #[test]
@@ -123,15 +128,23 @@ fn shooting_matches_cycling_fast_drive() {
             "excitation.duty=0.3",
             "oscillator.c3=0.8",
         ],
-        (4, 13),
-        (5.7e-12, 4.4e-11),
-    ); // measured: state 1.9e-12, P* 1.46e-11
+        (4, 14),
+        (1.1e-11, 4.8e-10),
+    ); // measured: state 3.6e-12, P* 1.59e-10 (hand-made FV curve: 1.9e-12, 1.46e-11, and 13 cycles)
 }
 
 /// The README's counts on the shipped example and the stiff muscle with the shipped
 /// oscillator, at the default tolerances: shooting 4 periods against cycling 5, and 5 against
-/// 11; and the example's Floquet multipliers, -5.3e-4, -6.3e-11 and about 1e-15 (that one is
-/// rounding: a multiplier below 1e-13 is zero to the monodromy matrix's accuracy).
+/// 11; and the example's Floquet multipliers, -2.55e-3, -8.9e-14 and 8.5e-16. The last is not
+/// rounding (as this said before, of the 1.1e-15 it was with the hand-made force-velocity
+/// curve and its oscillator, whose first two were -5.3e-4 and -6.3e-11): the activation does
+/// not depend on the mechanics, so the monodromy matrix is block triangular and one multiplier
+/// is the activation's own, the slope of its affine cycle map, exp(-(D + (1 - D) beta) T /
+/// tau_act) = 8.55e-16 in closed form; held to 1% of it. The middle one is not resolved: the
+/// mechanical 2x2 block is nearly of rank one, its determinant (2.3e-16) a cancellation of
+/// two products of 4.2e-6, and its entries are good to about 4e-8 scaled even at rtol 1e-12
+/// (`monodromy_matches_finite_differences`, pinned oscillator), so any |multiplier| below
+/// about 1e-7 is consistent with it: held only to that.
 #[test]
 fn shooting_and_cycling_periods_on_the_shipped_configs() {
     for (extra, periods, cycled) in [(&[][..], 4, 5), (&STIFF[..], 5, 11)] {
@@ -158,9 +171,16 @@ fn shooting_and_cycling_periods_on_the_shipped_configs() {
         if extra.is_empty() {
             let mu: Vec<f64> = sh.floquet.iter().map(|m| m.0).collect();
             assert!(sh.floquet.iter().all(|m| m.1 == 0.0), "{:?}", sh.floquet);
-            assert!((mu[0] + 5.3e-4).abs() <= 0.05e-4, "{mu:?}");
-            assert!((mu[1] + 6.3e-11).abs() <= 0.05e-11, "{mu:?}");
-            assert!(mu[2].abs() <= 1e-13, "{mu:?}");
+            assert!((mu[0] + 2.55e-3).abs() <= 0.05e-3, "{mu:?}");
+            assert!(mu[1].abs() <= 1e-7, "{mu:?}");
+            let act = model.muscle.activation;
+            let (d, period) = (settings.wave.duty, settings.wave.period());
+            let activation = (-(d + (1.0 - d) * act.beta) * period / act.tau_act).exp();
+            eprintln!("the activation's multiplier in closed form: {activation:e}");
+            assert!(
+                (mu[2] / activation - 1.0).abs() <= 0.01,
+                "{mu:?} vs {activation:e}"
+            );
         }
     }
 }
@@ -204,16 +224,18 @@ fn monodromy_vs_fd(extra: &[&'static str], err_con: bool, bound: f64) {
 
 #[test]
 fn monodromy_matches_finite_differences() {
-    // Measured 6.5e-10 (sensitivities under error control) and 1.26e-8 (not).
-    monodromy_vs_fd(&[], true, 2e-9);
-    monodromy_vs_fd(&[], false, 3.8e-8);
+    // Measured 1.08e-9 (sensitivities under error control) and 4.36e-8 (not); bounds 3x. With
+    // the hand-made force-velocity curve, 6.5e-10 and 1.26e-8 (bounds 2e-9 and 3.8e-8).
+    monodromy_vs_fd(&[], true, 3.3e-9);
+    monodromy_vs_fd(&[], false, 1.3e-7);
 }
 
 #[test]
 fn monodromy_matches_finite_differences_stiff() {
-    // Measured 2.0e-7 (under error control) and 3.5e-8 (not).
+    // Measured 2.03e-7 (under error control) and 6.5e-9 (not); bounds 3x (hand-made FV curve:
+    // 2.0e-7 and 3.5e-8).
     monodromy_vs_fd(&STIFF, true, 6e-7);
-    monodromy_vs_fd(&STIFF, false, 1.1e-7);
+    monodromy_vs_fd(&STIFF, false, 2e-8);
 }
 
 fn p_star_at(sets: &[String], y_guess: &[f64]) -> f64 {
@@ -293,7 +315,8 @@ fn gradient_vs_fd(extra: &[&'static str], bound: f64, exception: Option<(&str, f
 #[test]
 fn gradient_matches_finite_differences() {
     // u_max = 1 is the upper bound: a central difference needs room on both sides.
-    // Measured: 5.3e-7 at worst (f), 8.7e-8 to 4.5e-7 for the others.
+    // Measured: 5.2e-7 at worst (f), 2.4e-8 to 1.2e-7 for the others (hand-made FV curve: 5.3e-7
+    // and 8.7e-8 to 4.5e-7).
     gradient_vs_fd(&["excitation.u_max=0.9"], 1.6e-6, None);
 }
 
@@ -305,19 +328,33 @@ fn gradient_matches_finite_differences_retuned() {
             "excitation.frequency=1.5",
             "excitation.u_max=0.5",
         ],
-        9e-8,
+        5e-7,
         None,
-    ); // measured 3.0e-8 at worst (f)
+    );
+    // Measured 1.6e-7 at worst (c1), 1.4e-7 (D), 1.9e-8 to 4.3e-8 for the others. With the
+    // hand-made force-velocity curve it was 3.0e-8 at worst (f), and the bound 9e-8. The
+    // difference is the central difference's noise, not the gradient's error: d/dc1 by
+    // central differences with step h (relative) is off the gradient by 1.4e-4, 1.3e-5,
+    // 1.4e-6 at h = 1e-2, 3e-3, 1e-3 (falling as h^2), then 1.1e-7, 1.6e-7, 7e-8, 2.0e-7 at
+    // h = 3e-4 to 1e-5: the floor, P*'s noise at rtol 1e-12 (a few 1e-11 relative) over h,
+    // divided by the elasticity (2.4 for c1).
+    // d/dD alike (1.8e-6 at h = 1e-3, 1.4e-7 to 9e-7 from 3e-4 down). Bound 3x the floor.
 }
 
 #[test]
 fn gradient_matches_finite_differences_stiff() {
-    // Measured: 8.8e-7 (c1, f_d) and 7.5e-7 (c3) at worst; dP*/df, nearly zero (2.5e-3 P* per
-    // Hz), 5.2e-6 relative and 1.3e-8 as an elasticity.
+    // Measured: 1.9e-7 (u_max) and 1.5e-7 (D) at worst, c1, c3 and f_d 5.6e-8, 5.1e-8 and
+    // 5.6e-8; dP*/df, nearly zero (-1.07e-3 W/kg per Hz at P* = 0.0998 W/kg), 1.8e-5 relative
+    // and 1.9e-7 as an elasticity. With the hand-made force-velocity curve: 8.8e-7 (c1, f_d)
+    // at worst, and dP*/df 5.2e-6 relative, 1.3e-8 as an elasticity, held to 1.6e-5 and 4e-8.
+    // That exception is the central difference's noise: against the gradient, d/df by central
+    // differences is off by 1.1e-2, 1.0e-3, 1.2e-4 at h = 1e-2, 3e-3, 1e-3 (as h^2), then
+    // 2.2e-5, 1.8e-5, 2.8e-5 and 4.7e-4 at h = 3e-4, 1e-4, 3e-5 and 1e-5 (the floor: P*'s noise,
+    // about 2e-11 relative, over h, divided by the small elasticity). Bounds 3x the measured.
     gradient_vs_fd(
         &[STIFF[0], STIFF[1], "excitation.u_max=0.9"],
         2.6e-6,
-        Some(("f", 1.6e-5, 4e-8)),
+        Some(("f", 5.5e-5, 6e-7)),
     );
 }
 

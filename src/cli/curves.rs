@@ -1,5 +1,6 @@
 //! `workloop curves`: the control points in use, as TOML, and a plot like the paper's Fig 2,
-//! with the data the default force-length curves were fitted to (when those are in use).
+//! with the points each default curve was fitted to (when that curve is in use): data for
+//! force-length, points on published relations (not data) for force-velocity.
 
 use crate::config::{points_toml, LoadedConfig};
 use crate::io::plot::{self, Figure, Mark, Panel, Series};
@@ -7,20 +8,31 @@ use crate::model::curves::CurveKind;
 use crate::Error;
 use std::path::{Path, PathBuf};
 
-/// The data the default force-length curves were fitted to (`data/README.md`), embedded so
-/// that `curves` finds them from any directory: (curve, file, legend entry, CSV text).
-const FITTED_DATA: [(CurveKind, &str, &str, &str); 2] = [
+/// The points the default curves were fitted to (`data/README.md`), embedded so that
+/// `curves` finds them from any directory: (curve, file, legend entry, CSV text, mark).
+/// Measured data are filled circles; the force-velocity relation's points, which are not
+/// measurements, are open circles and say "relation".
+const FITTED_DATA: [(CurveKind, &str, &str, &str, Mark); 3] = [
+    (
+        CurveKind::ForceVelocity,
+        "data/force_velocity_hill_katz_relation.csv",
+        "relation: Hill, Katz",
+        include_str!("../../data/force_velocity_hill_katz_relation.csv"),
+        Mark::Rings,
+    ),
     (
         CurveKind::ActiveForceLength,
         "data/active_force_length_tomalka_2017.csv",
         "data: Tomalka 2017",
         include_str!("../../data/active_force_length_tomalka_2017.csv"),
+        Mark::Dots,
     ),
     (
         CurveKind::PassiveForceLength,
         "data/passive_force_length_stephenson_williams_1982.csv",
         "data: Stephenson 1982",
         include_str!("../../data/passive_force_length_stephenson_williams_1982.csv"),
+        Mark::Dots,
     ),
 ];
 
@@ -65,17 +77,17 @@ pub fn run(a: Args) -> Result<(), Error> {
             CurveKind::ActiveForceLength => ("B", "active force-length"),
             CurveKind::PassiveForceLength => ("C", "passive force-length"),
         };
-        // The data a default curve was fitted to (only then: other curves were not).
+        // The points a default curve was fitted to (only then: other curves were not).
         let default = c.points() == defaults.muscle.curves.get(kind).points();
         let mut data = Vec::new();
-        for (_, file, label, text) in FITTED_DATA.iter().filter(|d| d.0 == kind && default) {
+        for (_, file, label, text, mark) in FITTED_DATA.iter().filter(|d| d.0 == kind && default) {
             data.push(Series {
                 label: (*label).into(),
                 points: super::fit::parse_csv(Path::new(file), text.as_bytes(), None, None)?
                     .iter()
                     .map(|p| (p[0], p[1]))
                     .collect(),
-                mark: Mark::Dots,
+                mark: *mark,
                 color: 2,
                 ..Default::default()
             });

@@ -135,14 +135,14 @@ pub fn points_toml(points: &[Point]) -> String {
 
 /// The default oscillator and duty cycle are the output of `workloop optimize
 /// examples/optimize-start.toml --seed 1 --max-evals 3000` with the default curves (README,
-/// "The default oscillator, and how to reproduce it"): P* = 68.28145444 W/kg.
-pub const DEFAULT_F_D: f64 = 1.4056371856640464;
+/// "The default oscillator, and how to reproduce it"): P* = 63.05267523 W/kg.
+pub const DEFAULT_F_D: f64 = 1.059297317856954;
 
 impl Default for OscillatorSection {
     fn default() -> Self {
         OscillatorSection {
-            c1: 0.8861533714309515,
-            c2: 0.29382371534417545,
+            c1: 1.237482432147517,
+            c2: 0.2578146038250979,
             c3: 0.0,
             f_d: None,
             retune: false,
@@ -174,7 +174,7 @@ impl Default for ExcitationSection {
     fn default() -> Self {
         ExcitationSection {
             frequency: 1.0,
-            duty: 0.654824520639661,
+            duty: 0.6686561136616741,
             u_max: 1.0,
             pulse_frequency: None,
             pulse_width: None,

@@ -30,19 +30,21 @@ use super::physio::{ActiveForceLengthParams, ForceVelocityParams, PassiveForceLe
 ///
 /// let fv = build_curve(kind, &points)?;
 /// assert_eq!(fv.name(), "force_velocity");
-/// // FV = 0 at the maximum shortening velocity vh = -1, where the slope is 1/4 (the
+/// // The default curve's isometric slope s and plateau F_max (DEFAULT_FORCE_VELOCITY).
+/// let (s, f_max) = (4.960858012952982, 1.4482581449557488);
+/// // FV = 0 at the maximum shortening velocity vh = -1, where the slope is 1/s (the
 /// // reciprocal of the isometric one), and constant 0 below it ...
 /// let (f, slope) = fv.eval(-1.0);
-/// assert!(f == 0.0 && (slope - 0.25).abs() < 1e-12);
+/// assert!(f == 0.0 && (slope - 1.0 / s).abs() < 1e-12);
 /// assert_eq!(fv.eval(-2.0), (0.0, 0.0));
-/// // ... F = F0 at the isometric point, where the default curve's slope is 4 (from both
-/// // sides: the joint is C1) ...
+/// // ... F = F0 at the isometric point, where the slope is s (from both sides: the joint
+/// // is C1) ...
 /// let (f, slope) = fv.eval(0.0);
-/// assert!((f - 1.0).abs() < 1e-15 && (slope - 4.0).abs() < 1e-12);
-/// assert!((fv.eval(1e-12).1 - 4.0).abs() < 1e-9);
-/// // ... and the eccentric plateau F_max = 1.5 from vh = 1 on.
-/// assert_eq!(fv.eval(1.0).0, 1.5);
-/// assert_eq!(fv.eval(3.0), (1.5, 0.0));
+/// assert!((f - 1.0).abs() < 1e-15 && (slope - s).abs() < 1e-12);
+/// assert!((fv.eval(1e-12).1 - s).abs() < 1e-9);
+/// // ... and the eccentric plateau F_max from vh = 1 on.
+/// assert_eq!(fv.eval(1.0).0, f_max);
+/// assert_eq!(fv.eval(3.0), (f_max, 0.0));
 ///
 /// // A structural point moved off its place is refused, naming curve and point.
 /// let mut moved = points.clone();
@@ -91,22 +93,13 @@ impl CurveKind {
 
     /// Default control points (see README, "Curves"). Force-length: the fits of the shipped
     /// data ([`DEFAULT_ACTIVE_FORCE_LENGTH`], [`DEFAULT_PASSIVE_FORCE_LENGTH`]). Force-velocity:
-    /// provisional, made by hand (no data with a usable licence was found), shaped like the
-    /// paper's Fig 2 and satisfying its constraints (concentric part symmetric about F = -v,
-    /// C1 join, zero slope at the eccentric end).
+    /// the fit of points on published relations ([`DEFAULT_FORCE_VELOCITY`]; no data with a
+    /// usable licence was found).
     pub fn default_points(self) -> Vec<Point> {
         match self {
-            // Concentric: P1 = (-0.4, 0.15), P2 = its mirror image (-0.15, 0.4) about F = -v;
-            // isometric slope (1 - 0.4)/0.15 = 4 on both sides of the joint.
-            CurveKind::ForceVelocity => vec![
-                [-1.0, 0.0],
-                [-0.4, 0.15],
-                [-0.15, 0.4],
-                [0.0, 1.0],
-                [0.075, 1.3],
-                [0.3, 1.5],
-                [1.0, 1.5],
-            ],
+            CurveKind::ForceVelocity => DEFAULT_FORCE_VELOCITY
+                .control_points()
+                .expect("the default force-velocity parameters are valid"),
             CurveKind::ActiveForceLength => DEFAULT_ACTIVE_FORCE_LENGTH
                 .control_points()
                 .expect("the default active force-length parameters are valid"),
@@ -116,6 +109,31 @@ impl CurveKind {
         }
     }
 }
+
+/// The default force-velocity curve: `workloop fit --curve force-velocity
+/// data/force_velocity_hill_katz_relation.csv` (seed 1), r^2 = 0.999993 on 61 points of
+/// Hill's (1938) hyperbola with a/F0 = 0.25 (shortening) and an eccentric hyperbola to the
+/// plateau 1.5 F0 (Katz 1939) joined C1 (lengthening): relations, not data
+/// (`scripts/fv-relation`). tests/fv_relation.rs re-runs the fit.
+pub const DEFAULT_FORCE_VELOCITY: ForceVelocityParams = ForceVelocityParams {
+    slope_isometric: 4.960858012952982,
+    curvature: 0.7664197135454698,
+    f_max: 1.4482581449557488,
+    eccentric_shape: [0.628961325763915, 0.0880889808785782],
+};
+
+/// The hand-made force-velocity curve that was the default until 2026-12-20 (shaped like the
+/// paper's Fig 2, isometric slope 4, F_max = 1.5; r^2 = 0.9966 against the relation above).
+/// Kept for comparison (`examples/hand-made-fv.toml`).
+pub const HAND_MADE_FORCE_VELOCITY: [Point; 7] = [
+    [-1.0, 0.0],
+    [-0.4, 0.15],
+    [-0.15, 0.4],
+    [0.0, 1.0],
+    [0.075, 1.3],
+    [0.3, 1.5],
+    [1.0, 1.5],
+];
 
 /// The default active force-length curve: `workloop fit --curve active-force-length
 /// data/active_force_length_tomalka_2017.csv` (seed 1), r^2 = 0.9829 on 24 points (rat EDL
@@ -136,17 +154,6 @@ pub const DEFAULT_PASSIVE_FORCE_LENGTH: PassiveForceLengthParams = PassiveForceL
     f_end: 0.3703741300463278,
     stiffness: 1.84401856627767,
     shape: [0.6916307239401748, 0.01],
-};
-
-/// The physiological parameters of the default force-velocity curve: the hand-made control
-/// points of [`CurveKind::default_points`] (isometric slope 4, F_max 1.5), which these give
-/// back to rounding (tests/physio_curves.rs). A parameter not given in a config takes its
-/// value from here.
-pub const DEFAULT_FORCE_VELOCITY: ForceVelocityParams = ForceVelocityParams {
-    slope_isometric: 4.0,
-    curvature: 0.75,
-    f_max: 1.5,
-    eccentric_shape: [0.6, 0.225 / 0.925],
 };
 
 /// The default curve's parameters.

@@ -121,7 +121,7 @@ pub struct RootSpec {
 /// assert_eq!(ydot[1], 0.0);
 /// // m xddot = F_m - k (x - x0) - b xdot with F_m = F0 (a FA FV + FP(1)) = 0 and x0 = c3 l0 = 0:
 /// // xddot = -omega_n^2 l0, omega_n = 2 pi c1 f_d (the default c1 and f_d).
-/// let omega_n = 2.0 * std::f64::consts::PI * 0.8861533714309515 * 1.4056371856640464;
+/// let omega_n = 2.0 * std::f64::consts::PI * 1.237482432147517 * 1.059297317856954;
 /// let xddot = -omega_n * omega_n * 0.02;
 /// assert!((ydot[2] / xddot - 1.0).abs() < 1e-12, "{} vs {xddot}", ydot[2]);
 /// ```

@@ -101,9 +101,10 @@ pub fn estimate_with_floor(values: &[f64], magnitude: f64, floor: f64) -> Estima
     // A quantity at the rounding level from the loosest rung on (a prescribed drive's clock,
     // which every rung integrates to rounding): its differences are noise about the floor,
     // which cannot shrink. Converged, and known to the band, not to its largest difference:
-    // an error common to the rungs at that level is invisible to the ladder (measured: the
-    // example's series of a at rtol 1e-10, 1e-11 and 1e-12 within 2.3e-14 of each other,
-    // all 6e-14 from the exact solution).
+    // an error common to the rungs at that level is invisible to the ladder (measured with
+    // the hand-made force-velocity curve, the default until 2026-12-20: the example's series
+    // of a at rtol 1e-10, 1e-11 and 1e-12 within 2.3e-14 of each other, all 6e-14 from the
+    // exact solution).
     let largest = earlier.max(last);
     let at_rounding = largest <= ROUNDING_BAND * floor;
     let error = if at_rounding {

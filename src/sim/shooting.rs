@@ -17,7 +17,7 @@ pub struct ShootingOptions {
     /// Sensitivities in the error test during the iteration. Off (the default of
     /// [`ShootingOptions::new`]) a Newton period costs about one plain period instead of
     /// two; the monodromy matrix (and so the Floquet multipliers reported) is not guaranteed
-    /// by the error test then, but measured as accurate (1.3e-8 on the example, 3.5e-8 on the
+    /// by the error test then, but measured as accurate (4.4e-8 on the example, 6.5e-9 on the
     /// stiff muscle, scaled, against central differences at rtol 1e-12:
     /// tests/reference_shooting.rs); the fixed point does not depend on it.
     pub sens_err_con: bool,

@@ -22,7 +22,7 @@ use std::time::Instant;
 /// # Example
 ///
 /// The shipped model at loose tolerances (the `--set` overrides of the CLI) finds the steady
-/// cycle and its mass-specific power P* (certified at tight tolerance: 68.2814675 W/kg):
+/// cycle and its mass-specific power P* (certified at tight tolerance: 63.0526998 W/kg):
 ///
 /// ```
 /// use workloop::config::LoadedConfig;
@@ -38,7 +38,7 @@ use std::time::Instant;
 /// let run = simulate(&*model, &lc.settings(&*model)).unwrap();
 /// assert!(run.steady);
 /// let p_star = run.p_star(); // W/kg
-/// assert!((p_star / 68.28146666 - 1.0).abs() < 1e-3, "P* = {p_star}");
+/// assert!((p_star / 63.0526998 - 1.0).abs() < 1e-3, "P* = {p_star}");
 /// ```
 pub fn simulate<M: Model + ?Sized>(model: &M, settings: &Settings) -> Result<RunResult, Error> {
     let y0 = model.initial_state();
