@@ -114,7 +114,9 @@ impl CurveKind {
 /// data/force_velocity_hill_katz_relation.csv` (seed 1), r^2 = 0.999993 on 61 points of
 /// Hill's (1938) hyperbola with a/F0 = 0.25 (shortening) and an eccentric hyperbola to the
 /// plateau 1.5 F0 (Katz 1939) joined C1 (lengthening): relations, not data
-/// (`scripts/fv-relation`). tests/fv_relation.rs re-runs the fit.
+/// (`scripts/fv-relation`). tests/fv_relation.rs re-runs the fit. A physiological parameter
+/// not given in a config (`--set curves.force_velocity.f_max=1.6` alone) takes its value from
+/// here.
 pub const DEFAULT_FORCE_VELOCITY: ForceVelocityParams = ForceVelocityParams {
     slope_isometric: 4.960858012952982,
     curvature: 0.7664197135454698,
