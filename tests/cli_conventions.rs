@@ -196,9 +196,17 @@ fn one_physiological_curve_parameter_can_be_set_alone() {
     assert_eq!(o.status.code(), Some(2));
     assert!(text(&o.stderr).contains("f_max = 0.9"));
     // The parameters (slope 4, curvature 0.75, F_max 1.5, eccentric [0.6, 0.225/0.925]) give
-    // the hand-made curve (the default until 2026-12-20) back.
-    use workloop::model::curves::HAND_MADE_FORCE_VELOCITY;
+    // the hand-made curve (the default until 2026-12-20, examples/hand-made-fv.toml) back.
+    use workloop::config::LoadedConfig;
+    use workloop::model::curves::CurveKind;
     use workloop::model::physio::ForceVelocityParams;
+    let hand_made_points =
+        LoadedConfig::from_file(&common::repo("examples/hand-made-fv.toml"), &[])
+            .unwrap()
+            .config
+            .curves
+            .points(CurveKind::ForceVelocity)
+            .unwrap();
     let hand_made = ForceVelocityParams {
         slope_isometric: 4.0,
         curvature: 0.75,
@@ -209,7 +217,7 @@ fn one_physiological_curve_parameter_can_be_set_alone() {
         .control_points()
         .unwrap()
         .iter()
-        .zip(HAND_MADE_FORCE_VELOCITY)
+        .zip(hand_made_points)
     {
         for k in 0..2 {
             assert!((p[k] - q[k]).abs() <= 4.0 * f64::EPSILON, "{p:?} vs {q:?}");

@@ -90,21 +90,25 @@ fn the_hand_made_curve_against_the_relation() {
 /// and the hand-made curve with the default oscillator (the README's 8.6% drop).
 #[test]
 fn both_curves_give_the_readmes_p_star() {
-    let p = |config: &str, sets: &[&str]| {
-        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
-        let lc = LoadedConfig::from_file(std::path::Path::new(config), &sets).unwrap();
+    use workloop::model::oscillator::{C1, C2, C3, F_D};
+    use workloop::sim::excitation::DUTY;
+    let load = |config: &str| LoadedConfig::from_file(std::path::Path::new(config), &[]).unwrap();
+    let p = |lc: &LoadedConfig| {
         let model = lc.build_model().unwrap();
         let r = workloop::sim::simulate(&*model, &lc.settings(&*model)).unwrap();
         assert!(r.steady);
         format!("{:.4}", r.p_star())
     };
-    assert_eq!(p("examples/root.toml", &[]), "63.0527");
-    assert_eq!(p("examples/hand-made-fv.toml", &[]), "68.2815");
-    let own_oscillator = [
-        "oscillator.c1=0.8861533714309515",
-        "oscillator.c2=0.29382371534417545",
-        "oscillator.f_d=1.4056371856640464",
-        "excitation.duty=0.654824520639661",
-    ];
-    assert_eq!(p("examples/root.toml", &own_oscillator), "62.4364");
+    let (root, hand_made) = (
+        load("examples/root.toml"),
+        load("examples/hand-made-fv.toml"),
+    );
+    assert_eq!(p(&root), "63.0527");
+    assert_eq!(p(&hand_made), "68.2815");
+    // The default curve with the hand-made curve's oscillator and duty cycle.
+    let its_oscillator: Vec<_> = [C1, C2, C3, F_D, DUTY]
+        .into_iter()
+        .map(|k| (k, hand_made.get(&k).unwrap()))
+        .collect();
+    assert_eq!(p(&root.with_values(&its_oscillator).unwrap()), "62.4364");
 }

@@ -124,19 +124,6 @@ pub const DEFAULT_FORCE_VELOCITY: ForceVelocityParams = ForceVelocityParams {
     eccentric_shape: [0.628961325763915, 0.0880889808785782],
 };
 
-/// The hand-made force-velocity curve that was the default until 2026-12-20 (shaped like the
-/// paper's Fig 2, isometric slope 4, F_max = 1.5; r^2 = 0.9966 against the relation above).
-/// Kept for comparison (`examples/hand-made-fv.toml`).
-pub const HAND_MADE_FORCE_VELOCITY: [Point; 7] = [
-    [-1.0, 0.0],
-    [-0.4, 0.15],
-    [-0.15, 0.4],
-    [0.0, 1.0],
-    [0.075, 1.3],
-    [0.3, 1.5],
-    [1.0, 1.5],
-];
-
 /// The default active force-length curve: `workloop fit --curve active-force-length
 /// data/active_force_length_tomalka_2017.csv` (seed 1), r^2 = 0.9829 on 24 points (rat EDL
 /// skinned fibres, Tomalka et al. 2017, Fig 2). tests/curve_fit.rs re-runs the fit.
