@@ -51,10 +51,10 @@ fn paper(c: &mut Criterion) {
         });
     }
     // The README's whole search (3000 simulations from examples/optimize-start.toml), warm
-    // starts against every simulation from rest and against warm starts with the predicted
-    // P*, in the same run.
+    // starts with the predicted P* (the default) against every simulation from rest and
+    // against warm starts without the predicted P*, in the same run.
     let start = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/optimize-start.toml");
-    for flag in ["", " --from-rest", " --predict-p-star"] {
+    for flag in ["", " --from-rest", " --no-predict-p-star"] {
         g.bench_function(
             format!("optimize 3000 simulations from the start{flag}"),
             |b| {

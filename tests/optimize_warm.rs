@@ -52,7 +52,7 @@ fn a_warm_start_reaches_the_orbit_the_run_from_rest_reaches() {
         let state = from.state.as_deref().unwrap();
         let warm = oscillator::evaluate_from(&lc, v, Some((state, None))).unwrap();
         let cold = oscillator::evaluate_from(&lc, v, None).unwrap();
-        // With a predicted P* (`--predict-p-star`), the neighbour's or the exact one: from a
+        // With a predicted P* (the default; not with `--no-predict-p-star`), the neighbour's or the exact one: from a
         // state this far the first cycle is not steady, and the run cycles on to the same
         // orbit (measured: the same P* as without, to the bit).
         for p in [from.p_star, cold.p_star] {
@@ -97,8 +97,8 @@ fn a_failed_warm_start_gives_the_value_from_rest() {
 
 /// Two short searches give the same evaluations to the bit, whatever the threads did: each
 /// generation starts from the steady cycles of the earlier ones only, which are all finished.
-/// From the second generation on every simulation starts warm. The same with the predicted
-/// P* (`--predict-p-star`).
+/// From the second generation on every simulation starts warm. Both with the predicted P* (the
+/// default) and without (`--no-predict-p-star`).
 #[test]
 fn the_search_does_not_depend_on_the_order_runs_finish() {
     let start = LoadedConfig::from_file(
@@ -130,12 +130,12 @@ fn the_search_does_not_depend_on_the_order_runs_finish() {
 
 /// The command: optimize.h5's `/evaluations/start` (CF flags) says where each simulation
 /// started, the summary counts them, and `--from-rest` starts all from rest and is named in
-/// optimized.toml's first line, which repeats the command, as `--predict-p-star` is.
+/// optimized.toml's first line, which repeats the command, as `--no-predict-p-star` is.
 #[test]
 fn the_files_say_where_each_simulation_started() {
     let d = tempfile::tempdir().unwrap();
     let start = repo("examples/optimize-start.toml");
-    for (rest, predict) in [(false, false), (true, false), (false, true)] {
+    for (rest, state_only) in [(false, false), (true, false), (false, true)] {
         let mut args = vec![
             "optimize",
             start.to_str().unwrap(),
@@ -149,8 +149,8 @@ fn the_files_say_where_each_simulation_started() {
         if rest {
             args.push("--from-rest");
         }
-        if predict {
-            args.push("--predict-p-star");
+        if state_only {
+            args.push("--no-predict-p-star");
         }
         let o = run(d.path(), &args);
         let stdout = text(&o.stdout);
@@ -185,8 +185,8 @@ fn the_files_say_where_each_simulation_started() {
             assert!(stdout.contains(&line), "{stdout}");
             assert!(!first.contains("--from-rest"), "{first}");
             assert_eq!(
-                first.contains(" --predict-p-star: P* = "),
-                predict,
+                first.contains(" --no-predict-p-star: P* = "),
+                state_only,
                 "{first}"
             );
         }

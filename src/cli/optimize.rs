@@ -41,15 +41,14 @@ pub struct Args {
     #[arg(long = "bound", value_name = "KEY=LO:HI")]
     bound: Vec<String>,
     /// Start every simulation from rest instead of from the state predicted from the earlier
-    /// generations' steady cycles (slower; the search's path before warm starts, which found
-    /// the shipped defaults).
+    /// generations' steady cycles (slowest; the search's path before warm starts).
     #[arg(long)]
     from_rest: bool,
-    /// Compare each warm simulation's first cycle with the P* predicted from the earlier
-    /// generations too, so that it can be steady at its first cycle (faster; a different
-    /// path to the optimum than the one that found the shipped defaults).
+    /// Predict each warm simulation's start state only, not its P*, so that its first cycle
+    /// is compared with nothing and it is steady at its second cycle at the earliest (slower;
+    /// the default search until 2026-12-21, whose path found the shipped defaults).
     #[arg(long, conflicts_with = "from_rest")]
-    predict_p_star: bool,
+    no_predict_p_star: bool,
 }
 
 /// `--bound KEY=LO:HI` as (key, lo, hi); the error names the flag and the value.
@@ -168,10 +167,10 @@ pub fn run(a: Args) -> Result<(), Error> {
         &bounds,
         a.seed,
         a.max_evals,
-        match (a.from_rest, a.predict_p_star) {
+        match (a.from_rest, a.no_predict_p_star) {
             (true, _) => oscillator::WarmStarts::FromRest,
-            (false, false) => oscillator::WarmStarts::State,
-            (false, true) => oscillator::WarmStarts::WithPStar,
+            (false, true) => oscillator::WarmStarts::State,
+            (false, false) => oscillator::WarmStarts::WithPStar,
         },
         &progress,
     );
@@ -257,7 +256,10 @@ pub fn run(a: Args) -> Result<(), Error> {
         .map(|b| format!(" --bound {b}"))
         .chain(a.polish.then(|| " --polish".to_string()))
         .chain(a.from_rest.then(|| " --from-rest".to_string()))
-        .chain(a.predict_p_star.then(|| " --predict-p-star".to_string()))
+        .chain(
+            a.no_predict_p_star
+                .then(|| " --no-predict-p-star".to_string()),
+        )
         .collect();
     let text = format!(
         "# workloop optimize{from} --seed {} --max-evals {}{flags}: P* = {:.8} W/kg\n{}",

@@ -134,7 +134,8 @@ pub fn points_toml(points: &[Point]) -> String {
 }
 
 /// The default oscillator and duty cycle are the output of `workloop optimize
-/// examples/optimize-start.toml --seed 1 --max-evals 3000` with the default curves (README,
+/// examples/optimize-start.toml --seed 1 --max-evals 3000 --no-predict-p-star` with the
+/// default curves (README,
 /// "The default oscillator, and how to reproduce it"): P* = 63.05267523 W/kg.
 pub const DEFAULT_F_D: f64 = 1.059297317856954;
 

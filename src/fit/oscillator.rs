@@ -183,11 +183,12 @@ pub enum WarmStarts {
     /// Every one from rest (`--from-rest`: the search's path before warm starts).
     FromRest,
     /// From the second generation on, from the predicted cycle-start state, by plain
-    /// cycling (the default: the path that found the shipped defaults).
+    /// cycling (`--no-predict-p-star`: the default until 2026-12-21, the path that found the
+    /// shipped defaults).
     State,
     /// As `State`, and the first cycle compared with the predicted P* too, so that a run
-    /// can be steady at its first cycle (`--predict-p-star`); a run not steady there cycles
-    /// on as with `State`. A different path to the optimum.
+    /// can be steady at its first cycle (the default); a run not steady there cycles on as
+    /// with `State`.
     WithPStar,
 }
 
