@@ -68,6 +68,7 @@ fn main() {
             "activation_shift",
             "fibre_types",
             "history",
+            "active_titin",
             "prescribed_length",
             "prescribed_mtu",
         ] {

@@ -209,6 +209,7 @@ pub const BUILT_IN: &[&dyn Formulation] = &[
     &super::formulations::activation_shift::ActivationShiftFormulation,
     &super::formulations::fibre_types::FibreTypesFormulation,
     &super::formulations::history::HistoryFormulation,
+    &super::formulations::active_titin::ActiveTitinFormulation,
     &super::formulations::prescribed_length::PrescribedLengthFormulation,
     &super::formulations::prescribed_mtu::PrescribedMtuFormulation,
 ];

@@ -3,6 +3,7 @@
 
 pub mod activation;
 pub mod activation_shift;
+pub mod active_titin;
 pub mod bezier;
 pub mod curves;
 pub mod fibre_types;

@@ -2,6 +2,7 @@
 //! reads `[model.NAME]`, checks it, and builds the model from its file in `crate::model`.
 
 pub mod activation_shift;
+pub mod active_titin;
 pub mod fibre_types;
 pub mod history;
 pub mod muscle_mass;

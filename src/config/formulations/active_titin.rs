@@ -1,0 +1,99 @@
+//! `[model.active_titin]`: the root model with the VEXAT model's active titin element
+//! ([`crate::model::active_titin`]), on the root model's sections.
+//!
+//! ```toml
+//! [model]
+//! formulation = "active_titin"
+//! [model.active_titin]
+//! titin_fraction = 0.44      # phi: titin's share of the passive force, in [0, 1] (0: none)
+//! proximal_fraction = 0.6195 # q: the proximal segment's share of titin, in (0, 1)
+//! beta_active = 77.7         # beta_A: the bond's damping at full activation (F0 s/l0), >= 0
+//! beta_passive = 0.1         # beta_P: passive damping at the binding point (F0 s/l0), > 0
+//! bond_activation = 0.05     # A0: the activation at which the bond saturates, > 0
+//! ```
+
+use crate::config::formulation::{read_params, root_of, Formulation, TableError};
+use crate::config::LoadedConfig;
+use crate::model::active_titin::{
+    ActiveTitin, Titin, DEFAULT_BETA_ACTIVE, DEFAULT_BETA_PASSIVE, DEFAULT_BOND_ACTIVATION,
+    DEFAULT_PROXIMAL_FRACTION, DEFAULT_TITIN_FRACTION, NAME, PARAMS,
+};
+use crate::model::{Model, Param};
+
+/// The formulation.
+pub struct ActiveTitinFormulation;
+
+/// The largest beta_A and beta_P accepted (F0 s/l0; the defaults are 77.7 and 0.1).
+pub const MAX_DAMPING: f64 = 1e6;
+/// The range of A0 accepted.
+pub const BOND_ACTIVATION_RANGE: (f64, f64) = (1e-3, 1.0);
+
+fn values(table: &toml::Table) -> Result<Titin, TableError> {
+    let v = read_params(
+        table,
+        &PARAMS,
+        &[
+            DEFAULT_TITIN_FRACTION,
+            DEFAULT_PROXIMAL_FRACTION,
+            DEFAULT_BETA_ACTIVE,
+            DEFAULT_BETA_PASSIVE,
+            DEFAULT_BOND_ACTIVATION,
+        ],
+        &[],
+    )?;
+    for (i, key) in [(2, "beta_active"), (3, "beta_passive")] {
+        if v[i] > MAX_DAMPING {
+            return Err(TableError::at(
+                key,
+                format!(
+                    "{}: must be at most {MAX_DAMPING:e} F0 s/l0",
+                    crate::config::num(v[i])
+                ),
+            ));
+        }
+    }
+    let (lo, hi) = BOND_ACTIVATION_RANGE;
+    if !(lo..=hi).contains(&v[4]) {
+        return Err(TableError::at(
+            "bond_activation",
+            format!("{}: must be in [{lo:e}, {hi}]", crate::config::num(v[4])),
+        ));
+    }
+    Ok(Titin {
+        titin_fraction: v[0],
+        proximal_fraction: v[1],
+        beta_active: v[2],
+        beta_passive: v[3],
+        bond_activation: v[4],
+    })
+}
+
+impl Formulation for ActiveTitinFormulation {
+    fn name(&self) -> &'static str {
+        NAME
+    }
+    fn summary(&self) -> &'static str {
+        "the root model with an active titin element (VEXAT's titin-actin bond): force enhancement after active stretch"
+    }
+    fn params(&self) -> &'static [Param] {
+        &PARAMS
+    }
+    fn build(
+        &self,
+        table: &toml::Table,
+        config: &LoadedConfig,
+    ) -> Result<Box<dyn Model>, TableError> {
+        let t = values(table)?;
+        let root = root_of(config)?;
+        ActiveTitin::new(root, t)
+            .map(|m| Box::new(m) as Box<dyn Model>)
+            .ok_or_else(|| TableError::at("titin_fraction", "the coefficients must be finite"))
+    }
+    fn get(&self, table: &toml::Table, p: &Param) -> Option<f64> {
+        let v = values(table).ok()?.values();
+        PARAMS.iter().position(|q| q == p).map(|i| v[i])
+    }
+    fn on_root(&self) -> bool {
+        true
+    }
+}
