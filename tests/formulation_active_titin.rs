@@ -276,3 +276,30 @@ fn enhancement_against_herzog_and_leonard_2002() {
 
 /// The pooled r^2 measured at the published constants (see the README).
 const MEASURED_R2: f64 = 0.3875;
+
+/// The independent peer `tests/peers/active_titin.py` (scipy Radau at rtol 1e-11, written
+/// from the README's equations) integrates the example from rest for as many cycles as
+/// plain cycling took here at rtol 1e-11 (8): the last cycle's work agrees to 1e-7 relative
+/// and the end state to 1e-6 of each scale (measured: 1.8e-10; P* 60.392259224 against
+/// 60.392259213 W/kg; with the peer's factor 2 in dz/dt made 1, 9.4e-3). The peer takes about
+/// 12 s. Fails (does not skip) without /usr/bin/python3 and scipy.
+#[test]
+fn scipy_peer_agrees() {
+    let lc = load(&[
+        "solver.rtol=1e-11",
+        "solver.atol=1e-11",
+        "solver.steady_tol=1e-9",
+        "solver.periodic=cycling",
+    ]);
+    let model = lc.build_model().unwrap();
+    let settings = lc.settings(&*model);
+    let r = simulate(&*model, &settings).unwrap();
+    let p = |n: &str| common::formulation::parameter(&*model, n);
+    let extra = serde_json::json!({
+        "l_tot": common::formulation::derived(&*model, "l_tot"),
+        "titin_fraction": p("titin_fraction"), "proximal_fraction": p("proximal_fraction"),
+        "beta_active": p("beta_active"), "beta_passive": p("beta_passive"),
+        "bond_activation": p("bond_activation"),
+    });
+    common::peer::check_run("active_titin.py", &*model, &settings, &r, extra, 1e-7);
+}
