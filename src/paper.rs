@@ -4,7 +4,8 @@
 use crate::config::LoadedConfig;
 use crate::error::Error;
 use crate::model::Model;
-use crate::sim::{RunResult, Settings};
+use crate::sim::warm::{simulate_warm, Start, WarmStart};
+use crate::sim::{Prediction, RunResult, Settings};
 use rayon::prelude::*;
 
 /// (f, eps0, u_max, paper's P*) for lambda = 1; the paper's P* is the same at lambda = 10.
@@ -39,6 +40,8 @@ pub struct Row {
     pub settings: Settings,
     /// The simulation's result.
     pub result: RunResult,
+    /// Where its cycles started (rest unless `table3 --warm`).
+    pub start: Start,
 }
 
 /// Each row's P* certified by the reference machinery ([`crate::reference::ladder`]: the
@@ -63,34 +66,85 @@ pub fn overrides(f: f64, eps0: f64, u_max: f64, lambda: f64) -> Vec<String> {
     ]
 }
 
+/// The run of Fig 3 at lambda = 10 (u_max = 1, f = 1 Hz, eps0 = 5): from rest, warm or not,
+/// since the figure shows its transient from rest.
+fn in_fig3(f: f64, eps0: f64, u_max: f64) -> bool {
+    u_max == 1.0 && f == 1.0 && eps0 == 5.0
+}
+
 /// Runs the 16 simulations in parallel, in the order (f, eps0, u_max) as in the paper's
-/// table, lambda varying fastest.
-pub fn run(base: &LoadedConfig) -> Result<Vec<Row>, Error> {
+/// table, lambda varying fastest. With `warm`, each lambda = 10 run but Fig 3's starts from
+/// its lambda = 1 partner's steady cycle (run first): the end state with every component
+/// scaled as its natural scale scales (lengths and velocities by lambda, time unscaled), and
+/// the partner's P* as the prediction (exact for a formulation whose P* does not depend on
+/// lambda, a start for one whose P* does). The pairs are fixed, so the result does not
+/// depend on which run finishes first.
+pub fn run(base: &LoadedConfig, warm: bool) -> Result<Vec<Row>, Error> {
     let mut grid = Vec::new();
     for &(f, eps0, u_max, paper) in &PAPER {
         for lambda in [1.0, 10.0] {
             grid.push((f, eps0, u_max, lambda, paper));
         }
     }
-    grid.par_iter()
-        .map(|&(f, eps0, u_max, lambda, paper)| {
-            let mut sets = base.overrides.clone();
-            sets.extend(overrides(f, eps0, u_max, lambda));
-            let config = LoadedConfig::from_text(&base.source_text, &base.source_name, &sets)?;
-            let model = config.build_model()?;
-            let settings = config.settings(&*model);
-            let result = crate::sim::simulate(&*model, &settings)?;
-            Ok(Row {
-                frequency: f,
-                strain_rate_max: eps0,
-                u_max,
-                lambda,
-                paper_p_star: paper,
-                config,
-                model,
-                settings,
-                result,
-            })
+    let one = |&(f, eps0, u_max, lambda, paper): &(f64, f64, f64, f64, f64),
+               partner: Option<&Row>|
+     -> Result<Row, Error> {
+        let mut sets = base.overrides.clone();
+        sets.extend(overrides(f, eps0, u_max, lambda));
+        let config = LoadedConfig::from_text(&base.source_text, &base.source_name, &sets)?;
+        let model = config.build_model()?;
+        let settings = config.settings(&*model);
+        let start = partner.filter(|p| p.result.steady).map(|p| {
+            let scaled: Vec<f64> = p
+                .result
+                .last()
+                .state_end
+                .iter()
+                .zip(p.model.states().iter().zip(model.states()))
+                .map(|(y, (from, to))| y * (to.scale / from.scale))
+                .collect();
+            (scaled, p.result.p_star())
+        });
+        let (result, start) = simulate_warm(
+            &*model,
+            &settings,
+            start.as_ref().map(|(y, p_star)| WarmStart {
+                state: y,
+                prediction: Some(Prediction { p_star: *p_star }),
+            }),
+        )?;
+        Ok(Row {
+            frequency: f,
+            strain_rate_max: eps0,
+            u_max,
+            lambda,
+            paper_p_star: paper,
+            config,
+            model,
+            settings,
+            result,
+            start,
         })
-        .collect()
+    };
+    if !warm {
+        return grid.par_iter().map(|g| one(g, None)).collect();
+    }
+    // lambda varies fastest: run 2k is at lambda = 1, run 2k + 1 its partner at 10.
+    let first: Vec<Row> = grid
+        .par_iter()
+        .step_by(2)
+        .map(|g| one(g, None))
+        .collect::<Result<_, _>>()?;
+    let second: Vec<Row> = grid
+        .par_iter()
+        .skip(1)
+        .step_by(2)
+        .zip(&first)
+        .map(|(g, p)| one(g, (!in_fig3(g.0, g.1, g.2)).then_some(p)))
+        .collect::<Result<_, _>>()?;
+    Ok(first
+        .into_iter()
+        .zip(second)
+        .flat_map(|(a, b)| [a, b])
+        .collect())
 }

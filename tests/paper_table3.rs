@@ -76,7 +76,7 @@ fn deviations(rows: &[Row]) -> Vec<f64> {
 
 #[test]
 fn table3_has_the_papers_pattern_and_the_readmes_values() {
-    let rows = paper::run(&LoadedConfig::defaults()).unwrap();
+    let rows = paper::run(&LoadedConfig::defaults(), false).unwrap();
     assert_eq!(rows.len(), 16);
     assert!(rows.iter().all(|r| r.result.steady));
     check_column(
@@ -173,7 +173,7 @@ fn table3_has_the_papers_pattern_and_the_readmes_values() {
 #[test]
 fn table3_with_c3_one_half_comes_close_to_the_paper() {
     let base = LoadedConfig::from_text("", "defaults", &["oscillator.c3=0.5".into()]).unwrap();
-    let rows = paper::run(&base).unwrap();
+    let rows = paper::run(&base, false).unwrap();
     assert!(rows.iter().all(|r| r.result.steady));
     check_column(
         &rows,
@@ -213,7 +213,7 @@ fn table3_with_c3_one_half_comes_close_to_the_paper() {
 /// the 2 Hz, eps0 = 10, u_max = 0.1 row, 5.9e-11.)
 #[test]
 fn table3_is_lambda_invariant() {
-    let rows = paper::run(&LoadedConfig::defaults()).unwrap();
+    let rows = paper::run(&LoadedConfig::defaults(), false).unwrap();
     let base = LoadedConfig::defaults();
     let widest = (0.5, 5.0, 0.1);
     for (f, eps0, u, _) in grid() {
@@ -314,11 +314,13 @@ fn table3_command_writes_json_hdf5_and_figures() {
                 "p_star",
                 "paper_p_star",
                 "scaling.lambda",
+                "start",
                 "steady",
             ],
             "{r}"
         );
         assert_eq!(r["steady"], true);
+        assert_eq!(r["start"], "rest");
     }
     // The grid, in the table's order (f, eps0, u_max), lambda fastest; the same values as
     // /table3 holds.
@@ -409,7 +411,7 @@ fn table3_command_writes_json_hdf5_and_figures() {
 /// steady-state and integration error of the certified value (measured 1.6e-7 at most).
 #[test]
 fn certified_rows_are_lambda_invariant_to_3e_13() {
-    let rows = paper::run(&LoadedConfig::defaults()).unwrap();
+    let rows = paper::run(&LoadedConfig::defaults(), false).unwrap();
     let cert = paper::certify(&rows).unwrap();
     let (mut worst, mut worst_cycling): (f64, f64) = (0.0, 0.0);
     for (i, r) in rows.iter().enumerate() {
@@ -443,11 +445,68 @@ fn certified_rows_are_lambda_invariant_to_3e_13() {
 /// paper-domain and force-velocity comparisons start from it).
 #[test]
 fn the_shipped_defaults_table3_rms_log_error_is_the_readmes() {
-    let rows = paper::run(&LoadedConfig::defaults()).unwrap();
+    let rows = paper::run(&LoadedConfig::defaults(), false).unwrap();
     let one: Vec<&Row> = rows.iter().filter(|r| r.lambda == 1.0).collect();
     let s: f64 = one
         .iter()
         .map(|r| (r.result.p_star() / r.paper_p_star).ln().powi(2))
         .sum();
     assert_eq!(format!("{:.2}", (s / one.len() as f64).sqrt()), "1.65");
+}
+
+/// `table3 --warm`: each lambda = 10 run but Fig 3's starts from its lambda = 1 partner's
+/// steady cycle scaled to lambda = 10, with the partner's P* as the prediction. At rtol 1e-13
+/// and steady_tol 2e-11 every row agrees with the run from rest to 1e-9 relative in P*
+/// (measured: 1.9e-10 at most, in the slowly contracting u_max = 0.1 rows), with 84 cycles
+/// against 116; the pairs are fixed, so two warm runs are the same to the bit.
+#[test]
+fn warm_table3_agrees_with_runs_from_rest() {
+    let base = LoadedConfig::from_text(
+        "",
+        "test",
+        &[
+            "solver.rtol=1e-13".to_string(),
+            "solver.atol=1e-13".to_string(),
+            "solver.steady_tol=2e-11".to_string(),
+        ],
+    )
+    .unwrap();
+    let cold = paper::run(&base, false).unwrap();
+    let warm = paper::run(&base, true).unwrap();
+    let cycles = |rows: &[Row]| rows.iter().map(|r| r.result.cycles.len()).sum::<usize>();
+    eprintln!(
+        "cycles: from rest {}, warm {}",
+        cycles(&cold),
+        cycles(&warm)
+    );
+    assert!(cycles(&warm) < cycles(&cold));
+    use workloop::sim::warm::Start;
+    for (c, w) in cold.iter().zip(&warm) {
+        assert_eq!(c.start, Start::Rest);
+        let fig3 = w.u_max == 1.0 && w.frequency == 1.0 && w.strain_rate_max == 5.0;
+        let expect = if w.lambda == 10.0 && !fig3 {
+            Start::Warm
+        } else {
+            Start::Rest
+        };
+        assert_eq!(
+            w.start, expect,
+            "f {} eps0 {} u_max {}",
+            w.frequency, w.strain_rate_max, w.u_max
+        );
+        let r = rel(w.result.p_star(), c.result.p_star());
+        assert!(
+            r < 1e-9,
+            "f {} eps0 {} u_max {} lambda {}: {r:e}",
+            w.frequency,
+            w.strain_rate_max,
+            w.u_max,
+            w.lambda
+        );
+    }
+    let again = paper::run(&base, true).unwrap();
+    for (a, b) in warm.iter().zip(&again) {
+        assert_eq!(a.result.p_star().to_bits(), b.result.p_star().to_bits());
+        assert_eq!(a.result.cycles.len(), b.result.cycles.len());
+    }
 }

@@ -30,6 +30,21 @@ pub struct Args {
     /// value and its error bound, in the table, the JSON and table3.h5 (a few seconds).
     #[arg(long)]
     certify: bool,
+    /// Start each lambda = 10 run but Fig 3's from its lambda = 1 partner's steady cycle,
+    /// scaled to lambda = 10, with the partner's P* as the prediction (the same steady test;
+    /// a warm run that is not steady is repeated from rest).
+    #[arg(long)]
+    warm: bool,
+}
+
+/// A start as in the HDF5 file's flag meanings.
+fn start_name(s: crate::sim::warm::Start) -> &'static str {
+    use crate::sim::warm::Start;
+    match s {
+        Start::Rest => "rest",
+        Start::Warm => "warm",
+        Start::WarmFellBack => "warm_repeated_from_rest",
+    }
 }
 
 fn col(r: &Row, name: &str) -> Vec<f64> {
@@ -213,7 +228,7 @@ pub fn run(a: Args) -> Result<(), Error> {
     let fig3_out = plot::claim(&a.output.join("fig3"), a.force)?;
     let fig4_out = plot::claim(&a.output.join("fig4"), a.force)?;
     let started = std::time::Instant::now();
-    let rows = paper::run(&base)?;
+    let rows = paper::run(&base, a.warm)?;
     let certified = if a.certify {
         Some(paper::certify(&rows)?)
     } else {
@@ -243,6 +258,7 @@ pub fn run(a: Args) -> Result<(), Error> {
                     "paper_p_star": r.paper_p_star,
                     "steady": r.result.steady,
                     "cycles": r.result.cycles.len(),
+                    "start": start_name(r.start),
                 });
                 if let Some(c) = &certified {
                     v["p_star_certified"] = json!(c[i].value);

@@ -5,7 +5,8 @@
 //! /table3            run(run) i64 scale; excitation.frequency (Hz),
 //!                      muscle.strain_rate_max (s-1), excitation.u_max, scaling.lambda (named
 //!                      by their config keys, as in a sweep),
-//!                      p_star (W kg-1), paper_p_star (W kg-1), steady (u8), cycles (i64)
+//!                      p_star (W kg-1), paper_p_star (W kg-1), steady (u8), cycles (i64),
+//!                      start (i8, flag_values 0 1 2: rest, warm, warm_repeated_from_rest)
 //! /runs/run_NN       run NN (0..15, in the order of /table3) with the whole layout of a
 //!                      `workloop simulate` file (attributes, config, parameters, curves,
 //!                      solver, steady_cycle, whole_run, cycles, turns)
@@ -89,6 +90,17 @@ pub fn write_table3(
         )?;
         let cycles: Vec<i64> = rows.iter().map(|r| r.result.cycles.len() as i64).collect();
         variable(&t, &dim, "cycles", &cycles, "1", "cycles simulated")?;
+        let start: Vec<i8> = rows.iter().map(|r| r.start as i8).collect();
+        let ds = variable(
+            &t,
+            &dim,
+            "start",
+            &start,
+            "1",
+            "where the cycles started: from rest, warm (from the lambda = 1 run's steady cycle, table3 --warm), or warm and repeated from rest",
+        )?;
+        super::h5::array_attr(&ds, "flag_values", &[0i8, 1, 2])?;
+        super::h5::str_attr(&ds, "flag_meanings", "rest warm warm_repeated_from_rest")?;
         let runs = group(file, "runs")?;
         for (i, r) in rows.iter().enumerate() {
             let g = group(&runs, &format!("run_{i:02}"))?;
