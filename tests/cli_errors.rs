@@ -327,6 +327,27 @@ bad_config! {
 // ---------------------------------------------------------------------------------------------
 // Files.
 
+/// steady_tol equal to 100 rtol is allowed, though 100 * 1e-13 rounds to 1.0000000000000001e-11;
+/// just below it is refused, and the message shows the bound as 1e-11.
+#[test]
+fn steady_tol_of_exactly_100_rtol_is_accepted() {
+    let with = |tol: &str| {
+        workloop::config::LoadedConfig::from_text(
+            "",
+            "test",
+            &[
+                "solver.rtol=1e-13".to_string(),
+                format!("solver.steady_tol={tol}"),
+            ],
+        )
+        .map(|_| ())
+        .map_err(|e| e.to_string())
+    };
+    assert_eq!(with("1e-11"), Ok(()));
+    let e = with("9.9e-12").unwrap_err();
+    assert!(e.contains("100 * solver.rtol = 1e-11:"), "{e}");
+}
+
 #[test]
 fn config_file_missing() {
     let dir = tempfile::tempdir().unwrap();

@@ -984,13 +984,18 @@ impl LoadedConfig {
                 ));
             }
         }
-        if v.steady_tol < 100.0 * v.rtol {
+        // 100 * rtol rounded (1e-11 from 1e-13 is 1.0000000000000001e-11): equality within
+        // a few ulps is equality.
+        if v.steady_tol < 100.0 * v.rtol * (1.0 - 4.0 * f64::EPSILON) {
             return Err(self.bad(
                 "solver.steady_tol",
                 num(v.steady_tol),
                 &format!(
-                    "must be >= 100 * solver.rtol = {:e}: below that the cycle-to-cycle change is integration noise and steadiness is met only by chance",
-                    100.0 * v.rtol
+                    "must be >= 100 * solver.rtol = {}: below that the cycle-to-cycle change is integration noise and steadiness is met only by chance",
+                    // Shown to 12 digits: 1e-11, not 1.0000000000000001e-11.
+                    num(format!("{:.11e}", 100.0 * v.rtol)
+                        .parse()
+                        .unwrap_or(100.0 * v.rtol))
                 ),
             ));
         }
