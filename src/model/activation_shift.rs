@@ -12,7 +12,7 @@
 //! exactly: the same operations on the same numbers.
 
 use super::param::{Domain, Param};
-use super::system::{MuscleOscillator, OBSERVABLES as ROOT_OBSERVABLES};
+use super::system::{obs, MuscleOscillator, OBSERVABLES as ROOT_OBSERVABLES};
 use super::{CurveInfo, Model, Quantity, RootSpec, StateVar, WorkLoopAxes};
 use nalgebra::DMatrixViewMut;
 
@@ -71,6 +71,10 @@ pub const OBSERVABLES: [Quantity; 13] = {
         },
     ]
 };
+
+/// Indices of `l_opt` and `lh_active` in [`OBSERVABLES`].
+const L_OPT: usize = super::index_of(&OBSERVABLES, "l_opt");
+const LH_ACTIVE: usize = super::index_of(&OBSERVABLES, "lh_active");
 
 /// The root model with the shift.
 pub struct ActivationShift {
@@ -250,13 +254,13 @@ impl Model for ActivationShift {
         let p = self.parts(y);
         let g = &self.root.muscle.geometry;
         // The root's observables with this model's force.
-        out[3] = p.force;
-        out[4] = p.fa;
-        out[6] = p.fp;
-        out[7] = p.force * y[2];
-        out[10] = p.force / g.f0;
-        out[11] = g.l0 * p.s;
-        out[12] = p.lh_a;
+        out[obs::F_M] = p.force;
+        out[obs::FA] = p.fa;
+        out[obs::FP] = p.fp;
+        out[obs::POWER] = p.force * y[2];
+        out[obs::F_NORM] = p.force / g.f0;
+        out[L_OPT] = g.l0 * p.s;
+        out[LH_ACTIVE] = p.lh_a;
     }
     fn work_loop(&self) -> WorkLoopAxes {
         self.root.work_loop()

@@ -29,7 +29,7 @@
 //! model's to the bit.
 
 use super::param::{Domain, Param};
-use super::system::{MuscleOscillator, OBSERVABLES as ROOT_OBSERVABLES};
+use super::system::{obs, MuscleOscillator, OBSERVABLES as ROOT_OBSERVABLES};
 use super::{CurveInfo, Model, Quantity, RootSpec, StateVar, WorkLoopAxes};
 use nalgebra::DMatrixViewMut;
 
@@ -112,8 +112,8 @@ pub const DEFAULT_BOND_ACTIVATION: f64 = 0.05;
 /// R: the width of the smooth step uS, in half-sarcomere lengths of l0 (VEXAT Table 1H).
 pub const STEP_WIDTH: f64 = 0.01;
 
-/// Index of the titin force among the observables.
-const F_TITIN: usize = 11;
+/// Index of the titin force among the observables (the titin's follow it, in order).
+const F_TITIN: usize = super::index_of(&OBSERVABLES, "F_titin");
 
 /// The observables: the root model's (with this model's force), then the titin's state.
 pub const OBSERVABLES: [Quantity; 17] = {
@@ -472,9 +472,9 @@ impl Model for ActiveTitin {
         }
         let p = self.parts(y);
         let g = &self.root.muscle.geometry;
-        out[3] = p.force;
-        out[7] = p.force * y[2];
-        out[10] = p.force / g.f0;
+        out[obs::F_M] = p.force;
+        out[obs::POWER] = p.force * y[2];
+        out[obs::F_NORM] = p.force / g.f0;
         out[F_TITIN] = p.f2;
         out[F_TITIN + 1] = p.f1;
         out[F_TITIN + 2] = p.ua * p.us;

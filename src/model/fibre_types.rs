@@ -18,7 +18,7 @@
 
 use super::activation::Activation;
 use super::param::{Domain, Param};
-use super::system::{MuscleOscillator, OBSERVABLES as ROOT_OBSERVABLES};
+use super::system::{obs, MuscleOscillator, OBSERVABLES as ROOT_OBSERVABLES};
 use super::{CurveInfo, Model, Quantity, RootSpec, StateVar, WorkLoopAxes};
 use nalgebra::DMatrixViewMut;
 
@@ -119,6 +119,10 @@ pub const OBSERVABLES: [Quantity; 13] = {
         },
     ]
 };
+
+/// Indices of `a_f` and `FV_f` in [`OBSERVABLES`].
+const A_F: usize = super::index_of(&OBSERVABLES, "a_f");
+const FV_F: usize = super::index_of(&OBSERVABLES, "FV_f");
 
 /// The root model with two fibre populations.
 pub struct FibreTypes {
@@ -345,11 +349,11 @@ impl Model for FibreTypes {
         self.root.observe(&root_y, u, out);
         let p = self.parts(y);
         let g = &self.root.muscle.geometry;
-        out[3] = p.force;
-        out[7] = p.force * y[3];
-        out[10] = p.force / g.f0;
-        out[11] = y[1];
-        out[12] = p.fv_f;
+        out[obs::F_M] = p.force;
+        out[obs::POWER] = p.force * y[3];
+        out[obs::F_NORM] = p.force / g.f0;
+        out[A_F] = y[1];
+        out[FV_F] = p.fv_f;
     }
     fn work_loop(&self) -> WorkLoopAxes {
         self.root.work_loop()

@@ -25,7 +25,7 @@
 //! e and/or d, in that order, each only when its coefficient is nonzero.
 
 use super::param::{Domain, Param};
-use super::system::{MuscleOscillator, OBSERVABLES as ROOT_OBSERVABLES};
+use super::system::{obs, MuscleOscillator, OBSERVABLES as ROOT_OBSERVABLES};
 use super::{CurveInfo, Model, Quantity, RootSpec, StateVar, WorkLoopAxes};
 use nalgebra::DMatrixViewMut;
 
@@ -108,6 +108,11 @@ pub const OBSERVABLES: [Quantity; 14] = {
         },
     ]
 };
+
+/// Indices of `FE`, `FD` and `history_factor` in [`OBSERVABLES`].
+const FE: usize = super::index_of(&OBSERVABLES, "FE");
+const FD: usize = super::index_of(&OBSERVABLES, "FD");
+const HISTORY_FACTOR: usize = super::index_of(&OBSERVABLES, "history_factor");
 
 /// The root model with history dependence.
 pub struct History {
@@ -316,12 +321,12 @@ impl Model for History {
         self.root.observe(&y[..3], u, out);
         let p = self.parts(y);
         let g = &self.root.muscle.geometry;
-        out[3] = p.force;
-        out[7] = p.force * y[2];
-        out[10] = p.force / g.f0;
-        out[11] = p.e;
-        out[12] = p.d;
-        out[13] = p.h;
+        out[obs::F_M] = p.force;
+        out[obs::POWER] = p.force * y[2];
+        out[obs::F_NORM] = p.force / g.f0;
+        out[FE] = p.e;
+        out[FD] = p.d;
+        out[HISTORY_FACTOR] = p.h;
     }
     fn work_loop(&self) -> WorkLoopAxes {
         self.root.work_loop()

@@ -52,6 +52,35 @@ pub struct Quantity {
     pub long_name: &'static str,
 }
 
+/// The index of the quantity named `name` in `list`, evaluated at compile time where it is a
+/// const: an index written as `index_of(&OBSERVABLES, "power_ce")` follows the list, and a
+/// name that is not in it fails the build.
+pub const fn index_of(list: &[Quantity], name: &str) -> usize {
+    let mut i = 0;
+    while i < list.len() {
+        if str_eq(list[i].name, name) {
+            return i;
+        }
+        i += 1;
+    }
+    panic!("no quantity of that name in the list");
+}
+
+const fn str_eq(a: &str, b: &str) -> bool {
+    let (a, b) = (a.as_bytes(), b.as_bytes());
+    if a.len() != b.len() {
+        return false;
+    }
+    let mut i = 0;
+    while i < a.len() {
+        if a[i] != b[i] {
+            return false;
+        }
+        i += 1;
+    }
+    true
+}
+
 /// One state component with its natural scale (the unit in which tolerances are expressed).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StateVar {

@@ -213,14 +213,14 @@ pub const OBSERVABLES: [Quantity; 17] = [
 ];
 
 /// Indices of `power_ce`, `power_pe` and `power_damper` in [`OBSERVABLES`].
-pub const POWER_CE: usize = 14;
+pub const POWER_CE: usize = super::index_of(&OBSERVABLES, "power_ce");
 /// See [`POWER_CE`].
-pub const POWER_PE: usize = 15;
+pub const POWER_PE: usize = super::index_of(&OBSERVABLES, "power_pe");
 /// See [`POWER_CE`].
-pub const POWER_DAMPER: usize = 16;
+pub const POWER_DAMPER: usize = super::index_of(&OBSERVABLES, "power_damper");
 
 /// Index of `lh_min`, the shortest segment's normalised length, in [`OBSERVABLES`].
-pub const LH_MIN: usize = 12;
+pub const LH_MIN: usize = super::index_of(&OBSERVABLES, "lh_min");
 
 const fn q(name: &'static str, units: &'static str, long_name: &'static str) -> Quantity {
     Quantity {

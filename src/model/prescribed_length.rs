@@ -679,11 +679,12 @@ impl Model for PrescribedLength {
         out[..vals.len()].copy_from_slice(&vals);
     }
     fn work_loop(&self) -> WorkLoopAxes {
-        WorkLoopAxes {
-            length: 8,
-            velocity: 9,
-            force: 10,
-        }
+        const AXES: WorkLoopAxes = WorkLoopAxes {
+            length: super::index_of(&OBSERVABLES, "lh"),
+            velocity: super::index_of(&OBSERVABLES, "vh"),
+            force: super::index_of(&OBSERVABLES, "F_norm"),
+        };
+        AXES
     }
     fn name(&self) -> &'static str {
         NAME

@@ -384,12 +384,12 @@ impl Model for PrescribedMtu {
     }
 
     fn work_loop(&self) -> WorkLoopAxes {
-        // lh_mtu, vh_mtu and F_norm.
-        WorkLoopAxes {
-            length: 13,
-            velocity: 14,
-            force: 10,
-        }
+        const AXES: WorkLoopAxes = WorkLoopAxes {
+            length: super::index_of(&OBSERVABLES, "lh_mtu"),
+            velocity: super::index_of(&OBSERVABLES, "vh_mtu"),
+            force: super::index_of(&OBSERVABLES, "F_norm"),
+        };
+        AXES
     }
     fn name(&self) -> &'static str {
         NAME

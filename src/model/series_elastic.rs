@@ -166,15 +166,15 @@ pub const OBSERVABLES: [Quantity; 21] = [
 ];
 
 /// Index of `lh`, the fibre's normalised length, in [`OBSERVABLES`].
-pub const LH: usize = 8;
+pub const LH: usize = super::index_of(&OBSERVABLES, "lh");
 /// Index of `power_ce` in [`OBSERVABLES`].
-pub const POWER_CE: usize = 17;
+pub const POWER_CE: usize = super::index_of(&OBSERVABLES, "power_ce");
 /// Index of `power_pe` in [`OBSERVABLES`].
-pub const POWER_PE: usize = 18;
+pub const POWER_PE: usize = super::index_of(&OBSERVABLES, "power_pe");
 /// Index of `power_tendon` in [`OBSERVABLES`].
-pub const POWER_TENDON: usize = 19;
+pub const POWER_TENDON: usize = super::index_of(&OBSERVABLES, "power_tendon");
 /// Index of `power_damper` in [`OBSERVABLES`].
-pub const POWER_DAMPER: usize = 20;
+pub const POWER_DAMPER: usize = super::index_of(&OBSERVABLES, "power_damper");
 
 /// The fibre and tendon at one state: the solved velocity and what the force is made of.
 #[derive(Clone, Copy, Debug)]
@@ -672,12 +672,12 @@ impl Model for SeriesElastic {
     }
 
     fn work_loop(&self) -> WorkLoopAxes {
-        // lh_mtu, vh_mtu and F_norm.
-        WorkLoopAxes {
-            length: 13,
-            velocity: 14,
-            force: 10,
-        }
+        const AXES: WorkLoopAxes = WorkLoopAxes {
+            length: super::index_of(&OBSERVABLES, "lh_mtu"),
+            velocity: super::index_of(&OBSERVABLES, "vh_mtu"),
+            force: super::index_of(&OBSERVABLES, "F_norm"),
+        };
+        AXES
     }
 
     fn name(&self) -> &'static str {

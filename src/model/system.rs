@@ -107,6 +107,27 @@ pub const OBSERVABLES: [Quantity; 11] = [
 /// The formulation's name in outputs.
 pub const NAME: &str = "root";
 
+/// Indices into [`OBSERVABLES`], by name: the formulations built on the root model start
+/// their observables with the root model's, in its order, and overwrite these.
+pub mod obs {
+    use super::super::index_of;
+    use super::OBSERVABLES;
+    /// `F_m`, the muscle force (N).
+    pub const F_M: usize = index_of(&OBSERVABLES, "F_m");
+    /// `FA`, the active force-length factor.
+    pub const FA: usize = index_of(&OBSERVABLES, "FA");
+    /// `FP`, the passive force-length factor.
+    pub const FP: usize = index_of(&OBSERVABLES, "FP");
+    /// `power`, F_m xdot (W).
+    pub const POWER: usize = index_of(&OBSERVABLES, "power");
+    /// `lh`, l_m / l0.
+    pub const LH: usize = index_of(&OBSERVABLES, "lh");
+    /// `vh`, v_m / (l0 eps0).
+    pub const VH: usize = index_of(&OBSERVABLES, "vh");
+    /// `F_norm`, F_m / F0.
+    pub const F_NORM: usize = index_of(&OBSERVABLES, "F_norm");
+}
+
 const fn q(name: &'static str, units: &'static str, long_name: &'static str) -> Quantity {
     Quantity {
         name,
@@ -328,11 +349,10 @@ impl Model for MuscleOscillator {
     }
 
     fn work_loop(&self) -> WorkLoopAxes {
-        // lh, vh and F_norm in OBSERVABLES.
         WorkLoopAxes {
-            length: 8,
-            velocity: 9,
-            force: 10,
+            length: obs::LH,
+            velocity: obs::VH,
+            force: obs::F_NORM,
         }
     }
 
