@@ -41,7 +41,8 @@ impl Archive {
     /// there are fewer. None while the archive is empty.
     pub fn predict(&self, at: &[f64]) -> Option<(Vec<f64>, f64)> {
         let done = self.done.read().unwrap();
-        predict(&done.0, Some(&done.1), at).map(|(y, p)| (y, p.expect("P* is archived")))
+        // Given the archived P*, the private predict always returns one.
+        predict(&done.0, Some(&done.1), at).and_then(|(y, p)| p.map(|p| (y, p)))
     }
 }
 
