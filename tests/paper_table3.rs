@@ -457,8 +457,8 @@ fn the_shipped_defaults_table3_rms_log_error_is_the_readmes() {
 /// `table3 --warm`: each lambda = 10 run but Fig 3's starts from its lambda = 1 partner's
 /// steady cycle scaled to lambda = 10, with the partner's P* as the prediction. At rtol 1e-13
 /// and steady_tol 2e-11 every row agrees with the run from rest to 1e-9 relative in P*
-/// (measured: 1.9e-10 at most, in the slowly contracting u_max = 0.1 rows), with 84 cycles
-/// against 116; the pairs are fixed, so two warm runs are the same to the bit.
+/// (measured: 1.1e-10 at most, in the u_max = 0.1 rows), with 85 cycles against 116; the
+/// pairs are fixed, so two warm runs are the same to the bit.
 #[test]
 fn warm_table3_agrees_with_runs_from_rest() {
     let base = LoadedConfig::from_text(
@@ -494,6 +494,12 @@ fn warm_table3_agrees_with_runs_from_rest() {
             "f {} eps0 {} u_max {}",
             w.frequency, w.strain_rate_max, w.u_max
         );
+        // table3 keeps every run's whole trajectory, so a warm run is plain cycling (no
+        // accelerated jumps inside the stored whole run).
+        if w.start == Start::Warm {
+            assert!(w.result.acceleration.is_none());
+            assert!(w.result.whole_run.is_some());
+        }
         let r = rel(w.result.p_star(), c.result.p_star());
         assert!(
             r < 1e-9,
