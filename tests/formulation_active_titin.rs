@@ -6,7 +6,7 @@
 
 mod common;
 
-use common::herzog_leonard::{r_squared, Experiment};
+use common::herzog_leonard::{self, Experiment};
 use workloop::config::LoadedConfig;
 use workloop::model::active_titin::{DEFAULT_BETA_ACTIVE, OBSERVABLES};
 use workloop::sim::simulate;
@@ -224,27 +224,15 @@ fn fit_quality(passive: &str, sets: &[&str]) -> (f64, [f64; 3]) {
     let mut all = vec![passive];
     all.extend(sets);
     let lc = load(&all);
-    let model = lc.build_model().unwrap();
-    let ex = Experiment::new(&*model);
-    let (mut all_m, mut all_p) = (Vec::new(), Vec::new());
-    let mut each = [0.0; 3];
-    for (i, (f, l)) in [(3, 4), (5, 6), (7, 8), (11, 12)].into_iter().enumerate() {
-        let (m, p) = ex.trial(&*model, f, l, &|lh| lh);
-        if i > 0 {
-            each[i - 1] = r_squared(&m, &p);
-        }
-        all_m.extend(m);
-        all_p.extend(p);
-    }
-    (r_squared(&all_m, &all_p), each)
+    herzog_leonard::fit_quality(&*lc.build_model().unwrap(), &|lh| lh)
 }
 
 /// Herzog & Leonard 2002, Fig 7A: stretches of 3, 6 and 9 mm to the same final length at
 /// 3 mm/s. After the stretch the force stays above the isometric force at that length, the
 /// more the longer the stretch, and decays slowly. With the published constants (VEXAT's,
-/// fitted there with its own curves to the same experiment) the titin element predicts the
-/// enhancement and its decay from the root model's passive curve; the root model (no
-/// titin) predicts the isometric force.
+/// fitted there with its own curves to the same experiment) and the passive curve fitted to
+/// the experiment's passive stretch, the titin element predicts the enhancement and its
+/// decay; the root model (no titin) predicts the isometric force.
 #[test]
 fn enhancement_against_herzog_and_leonard_2002() {
     let passive = passive_override();

@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::herzog_leonard::{r_squared, Experiment};
+use common::herzog_leonard::{self, Experiment};
 use workloop::config::LoadedConfig;
 use workloop::model::history::DEFAULT_K_FE;
 use workloop::sim::simulate;
@@ -99,19 +99,7 @@ fn fit_quality(k_fe: f64) -> (f64, [f64; 3]) {
         &format!("model.history.k_fe={k_fe:e}"),
         "model.history.k_fd=0",
     ]);
-    let model = lc.build_model().unwrap();
-    let ex = Experiment::new(&*model);
-    let (mut all_m, mut all_p) = (Vec::new(), Vec::new());
-    let mut each = [0.0; 3];
-    for (i, (f, l)) in [(3, 4), (5, 6), (7, 8), (11, 12)].into_iter().enumerate() {
-        let (m, p) = ex.trial(&*model, f, l, &|_| 0.0);
-        if i > 0 {
-            each[i - 1] = r_squared(&m, &p);
-        }
-        all_m.extend(m);
-        all_p.extend(p);
-    }
-    (r_squared(&all_m, &all_p), each)
+    herzog_leonard::fit_quality(&*lc.build_model().unwrap(), &|_| 0.0)
 }
 
 /// Herzog & Leonard 2002, Fig 7A: stretches of 3, 6 and 9 mm to the same final length at

@@ -201,3 +201,21 @@ pub fn r_squared(m: &[f64], p: &[f64]) -> f64 {
     let ss_res: f64 = m.iter().zip(p).map(|(a, b)| (a - b).powi(2)).sum();
     1.0 - ss_res / ss_tot
 }
+
+/// r^2 of `model`'s prediction (a = 1 throughout) of the isometric trial at 9 mm and the
+/// three stretch trials to 9 mm pooled, and of each stretch trial (3, 6 and 9 mm); `init` as
+/// for [`Experiment::trial`].
+pub fn fit_quality(model: &dyn Model, init: &dyn Fn(f64) -> f64) -> (f64, [f64; 3]) {
+    let ex = Experiment::new(model);
+    let (mut all_m, mut all_p) = (Vec::new(), Vec::new());
+    let mut each = [0.0; 3];
+    for (i, (f, l)) in [(3, 4), (5, 6), (7, 8), (11, 12)].into_iter().enumerate() {
+        let (m, p) = ex.trial(model, f, l, init);
+        if i > 0 {
+            each[i - 1] = r_squared(&m, &p);
+        }
+        all_m.extend(m);
+        all_p.extend(p);
+    }
+    (r_squared(&all_m, &all_p), each)
+}
