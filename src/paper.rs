@@ -77,8 +77,8 @@ fn in_fig3(f: f64, eps0: f64, u_max: f64) -> bool {
 /// its lambda = 1 partner's steady cycle (run first): the end state with every component
 /// scaled as its natural scale scales (lengths and velocities by lambda, time unscaled), and
 /// the partner's P* as the prediction (exact for a formulation whose P* does not depend on
-/// lambda, a start for one whose P* does). The pairs are fixed, so the result does not
-/// depend on which run finishes first.
+/// lambda, a start for one whose P* does). Each pair runs in order on one thread, so the
+/// result does not depend on which run finishes first.
 pub fn run(base: &LoadedConfig, warm: bool) -> Result<Vec<Row>, Error> {
     let mut grid = Vec::new();
     for &(f, eps0, u_max, paper) in &PAPER {
@@ -129,22 +129,16 @@ pub fn run(base: &LoadedConfig, warm: bool) -> Result<Vec<Row>, Error> {
     if !warm {
         return grid.par_iter().map(|g| one(g, None)).collect();
     }
-    // lambda varies fastest: run 2k is at lambda = 1, run 2k + 1 its partner at 10.
-    let first: Vec<Row> = grid
-        .par_iter()
-        .step_by(2)
-        .map(|g| one(g, None))
-        .collect::<Result<_, _>>()?;
-    let second: Vec<Row> = grid
-        .par_iter()
-        .skip(1)
-        .step_by(2)
-        .zip(&first)
-        .map(|(g, p)| one(g, (!in_fig3(g.0, g.1, g.2)).then_some(p)))
-        .collect::<Result<_, _>>()?;
-    Ok(first
-        .into_iter()
-        .zip(second)
-        .flat_map(|(a, b)| [a, b])
-        .collect())
+    // lambda varies fastest: runs 2k and 2k + 1 are a pair (lambda = 1, then 10), each pair
+    // in order on one thread.
+    let pairs: Vec<[Row; 2]> = grid
+        .par_chunks(2)
+        .map(|pair| {
+            let first = one(&pair[0], None)?;
+            let g = &pair[1];
+            let second = one(g, (!in_fig3(g.0, g.1, g.2)).then_some(&first))?;
+            Ok([first, second])
+        })
+        .collect::<Result<_, Error>>()?;
+    Ok(pairs.into_iter().flatten().collect())
 }
