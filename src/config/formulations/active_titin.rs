@@ -6,7 +6,7 @@
 //! formulation = "active_titin"
 //! [model.active_titin]
 //! titin_fraction = 0.44      # phi: titin's share of the passive force, in [0, 1] (0: none)
-//! proximal_fraction = 0.6195 # q: the proximal segment's share of titin, in (0, 1)
+//! proximal_fraction = 0.6194 # q: the proximal segment's share of titin, in [0.001, 0.999]
 //! beta_active = 77.7         # beta_A: the bond's damping at full activation (F0 s/l0), >= 0
 //! beta_passive = 0.1         # beta_P: passive damping at the binding point (F0 s/l0), > 0
 //! bond_activation = 0.05     # A0: the activation at which the bond saturates, > 0
@@ -27,6 +27,10 @@ pub struct ActiveTitinFormulation;
 pub const MAX_DAMPING: f64 = 1e6;
 /// The range of A0 accepted.
 pub const BOND_ACTIVATION_RANGE: (f64, f64) = (1e-3, 1.0);
+/// The range of q accepted: nearer 0 or 1 one segment's rate 2 (f2 - f1) / (q c) or its
+/// share of the strain is so lopsided that the integrator fails (measured: q = 1e-8 and
+/// 1 - 1e-9 fail, 1e-3 and 0.999 are within 2e-5 and 0.8 % of 1e-6 and 0.99999).
+pub const PROXIMAL_FRACTION_RANGE: (f64, f64) = (1e-3, 0.999);
 
 fn values(table: &toml::Table) -> Result<Titin, TableError> {
     let v = read_params(
@@ -51,6 +55,13 @@ fn values(table: &toml::Table) -> Result<Titin, TableError> {
                 ),
             ));
         }
+    }
+    let (lo, hi) = PROXIMAL_FRACTION_RANGE;
+    if !(lo..=hi).contains(&v[1]) {
+        return Err(TableError::at(
+            "proximal_fraction",
+            format!("{}: must be in [{lo}, {hi}]", crate::config::num(v[1])),
+        ));
     }
     let (lo, hi) = BOND_ACTIVATION_RANGE;
     if !(lo..=hi).contains(&v[4]) {
