@@ -172,6 +172,7 @@ fn bad_tables_are_one_line_errors() {
         ("beta_active = -1", "model.active_titin.beta_active"),
         ("beta_active = 1e9", "model.active_titin.beta_active"),
         ("beta_passive = 0", "model.active_titin.beta_passive"),
+        ("beta_passive = 1e-5", "[1e-4, 1e6]"),
         ("bond_activation = 0", "model.active_titin.bond_activation"),
         ("bond_activation = 2", "model.active_titin.bond_activation"),
         ("beta_activ = 1", "did you mean"),

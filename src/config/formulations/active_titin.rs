@@ -8,7 +8,7 @@
 //! titin_fraction = 0.44      # phi: titin's share of the passive force, in [0, 1] (0: none)
 //! proximal_fraction = 0.6194 # q: the proximal segment's share of titin, in [0.001, 0.999]
 //! beta_active = 77.7         # beta_A: the bond's damping at full activation (F0 s/l0), >= 0
-//! beta_passive = 0.1         # beta_P: passive damping at the binding point (F0 s/l0), > 0
+//! beta_passive = 0.1         # beta_P: passive damping at the binding point (F0 s/l0), [1e-4, 1e6]
 //! bond_activation = 0.05     # A0: the activation at which the bond saturates, > 0
 //! ```
 
@@ -25,6 +25,10 @@ pub struct ActiveTitinFormulation;
 
 /// The largest beta_A and beta_P accepted (F0 s/l0; the defaults are 77.7 and 0.1).
 pub const MAX_DAMPING: f64 = 1e6;
+/// The smallest beta_P accepted (F0 s/l0): below it the free titin relaxes so fast that
+/// the integrator fails near the ends of q's range (measured: 1e-5 fails at q = 0.999 with a
+/// free bond, 1e-4 holds at q = 0.001 and 0.999, lambda = 1 and 100).
+pub const MIN_BETA_PASSIVE: f64 = 1e-4;
 /// The range of A0 accepted.
 pub const BOND_ACTIVATION_RANGE: (f64, f64) = (1e-3, 1.0);
 /// The range of q accepted: nearer 0 or 1 one segment's rate 2 (f2 - f1) / (q c) or its
@@ -55,6 +59,15 @@ fn values(table: &toml::Table) -> Result<Titin, TableError> {
                 ),
             ));
         }
+    }
+    if v[3] < MIN_BETA_PASSIVE {
+        return Err(TableError::at(
+            "beta_passive",
+            format!(
+                "{}: must be in [{MIN_BETA_PASSIVE:e}, {MAX_DAMPING:e}] F0 s/l0",
+                crate::config::num(v[3])
+            ),
+        ));
     }
     let (lo, hi) = PROXIMAL_FRACTION_RANGE;
     if !(lo..=hi).contains(&v[1]) {
