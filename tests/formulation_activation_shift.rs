@@ -15,26 +15,10 @@ fn load(sets: &[&str]) -> LoadedConfig {
 
 #[test]
 fn zero_shift_is_the_root_model_exactly() {
-    for extra in [
-        &[][..],
-        &["muscle.strain_rate_max=5", "excitation.u_max=0.1"][..],
-    ] {
-        let mut sets = vec!["model.activation_shift.gamma=0"];
-        sets.extend(extra);
-        let lc = load(&sets);
-        let model = lc.build_model().unwrap();
-        let r = simulate(&*model, &lc.settings(&*model)).unwrap();
-        let root = LoadedConfig::from_text(
-            "",
-            "test",
-            &extra.iter().map(|s| s.to_string()).collect::<Vec<_>>(),
-        )
-        .unwrap();
-        let rm = root.build_root().unwrap();
-        let rr = simulate(&rm, &root.settings(&rm)).unwrap();
-        assert_eq!(r.p_star(), rr.p_star(), "{extra:?}");
-        assert_eq!(r.last().state_start, rr.last().state_start);
-    }
+    common::formulation::check_is_root_exactly(&[
+        "model.formulation=activation_shift",
+        "model.activation_shift.gamma=0",
+    ]);
 }
 
 /// The force is the root model's with FA evaluated at l_m / (l0 (1 + gamma (1 - a))): at

@@ -41,28 +41,10 @@ fn observable(name: &str) -> usize {
 
 #[test]
 fn no_titin_is_the_root_model_exactly() {
-    for extra in [
-        &[][..],
-        &["muscle.strain_rate_max=5", "excitation.u_max=0.1"][..],
-    ] {
-        let mut sets = vec!["model.active_titin.titin_fraction=0"];
-        sets.extend(extra);
-        let lc = load(&sets);
-        let model = lc.build_model().unwrap();
-        assert_eq!(model.states().len(), 3);
-        let r = simulate(&*model, &lc.settings(&*model)).unwrap();
-        let root = LoadedConfig::from_text(
-            "",
-            "test",
-            &extra.iter().map(|s| s.to_string()).collect::<Vec<_>>(),
-        )
-        .unwrap();
-        let rm = root.build_root().unwrap();
-        let rr = simulate(&rm, &root.settings(&rm)).unwrap();
-        assert_eq!(r.p_star(), rr.p_star(), "{extra:?}");
-        assert_eq!(r.last().state_start, rr.last().state_start);
-        assert_eq!(r.stats.steps, rr.stats.steps);
-    }
+    common::formulation::check_is_root_exactly(&[
+        "model.formulation=active_titin",
+        "model.active_titin.titin_fraction=0",
+    ]);
     // Continuity: a tiny titin share (the state integrated) gives nearly the root's P*, and
     // the defaults change it (a control for the exact reduction).
     let root = root_p_star(&[]);

@@ -17,27 +17,11 @@ fn load(sets: &[&str]) -> LoadedConfig {
 
 #[test]
 fn zero_coefficients_are_the_root_model_exactly() {
-    for extra in [
-        &[][..],
-        &["muscle.strain_rate_max=5", "excitation.u_max=0.1"][..],
-    ] {
-        let mut sets = vec!["model.history.k_fe=0", "model.history.k_fd=0"];
-        sets.extend(extra);
-        let lc = load(&sets);
-        let model = lc.build_model().unwrap();
-        assert_eq!(model.states().len(), 3);
-        let r = simulate(&*model, &lc.settings(&*model)).unwrap();
-        let root = LoadedConfig::from_text(
-            "",
-            "test",
-            &extra.iter().map(|s| s.to_string()).collect::<Vec<_>>(),
-        )
-        .unwrap();
-        let rm = root.build_root().unwrap();
-        let rr = simulate(&rm, &root.settings(&rm)).unwrap();
-        assert_eq!(r.p_star(), rr.p_star(), "{extra:?}");
-        assert_eq!(r.last().state_start, rr.last().state_start);
-    }
+    common::formulation::check_is_root_exactly(&[
+        "model.formulation=history",
+        "model.history.k_fe=0",
+        "model.history.k_fd=0",
+    ]);
     // Continuity: tiny coefficients (the extra states integrated) give nearly the root's P*,
     // and the defaults change it (a control for the exact reduction).
     let root = LoadedConfig::defaults().build_root().unwrap();

@@ -210,6 +210,32 @@ pub mod formulation {
         assert!(checked >= 4 && checked == own.len(), "{checked} of {own:?}");
     }
 
+    /// The formulation configured by `sets` against the root model, at the defaults and at
+    /// eps0 = 5, u_max = 0.1: the same states, P*, steady cycle start and step count, to the
+    /// bit (a formulation whose extra effect is switched off must do the root model's
+    /// operations).
+    pub fn check_is_root_exactly(sets: &[&str]) {
+        for extra in [
+            &[][..],
+            &["muscle.strain_rate_max=5", "excitation.u_max=0.1"][..],
+        ] {
+            let with = |s: &[&str]| {
+                let all: Vec<String> = s.iter().chain(extra).map(|v| v.to_string()).collect();
+                LoadedConfig::from_text("", "test", &all).unwrap()
+            };
+            let lc = with(sets);
+            let model = lc.build_model().unwrap();
+            let r = simulate(&*model, &lc.settings(&*model)).unwrap();
+            let root = with(&[]);
+            let rm = root.build_root().unwrap();
+            let rr = simulate(&rm, &root.settings(&rm)).unwrap();
+            assert_eq!(model.states().len(), rm.states().len(), "{sets:?}");
+            assert_eq!(r.p_star(), rr.p_star(), "{sets:?} {extra:?}");
+            assert_eq!(r.last().state_start, rr.last().state_start);
+            assert_eq!(r.stats.steps, rr.stats.steps);
+        }
+    }
+
     /// A derived quantity of the model by name.
     pub fn derived(model: &dyn Model, name: &str) -> f64 {
         model
