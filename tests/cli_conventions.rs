@@ -57,6 +57,33 @@ fn version_help_completions_and_man_pages() {
     }
 }
 
+/// Every formulation's numeric parameters are in `config`'s output with their defaults
+/// (a parameter of another mode, a sawtooth's shortening fraction under a sine, stays out),
+/// and the output reads back to the same config: its own `config` output is the same text.
+#[test]
+fn config_fills_in_every_formulations_defaults() {
+    let dir = tempfile::tempdir().unwrap();
+    for f in workloop::config::formulation::names() {
+        let set = format!("model.formulation={f}");
+        let o = run(dir.path(), &["config", "--set", &set]);
+        assert_eq!(o.status.code(), Some(0), "{f}: {}", text(&o.stderr));
+        let eff = text(&o.stdout);
+        let lc = workloop::config::LoadedConfig::from_text(&eff, "eff", &[])
+            .unwrap_or_else(|e| panic!("{f}: {e:?}\n{eff}"));
+        assert_eq!(lc.effective_toml(), eff, "{f}");
+        let formulation = lc.formulation();
+        for p in formulation.params() {
+            let short = p.key.rsplit('.').next().unwrap();
+            let mode_only = short == "shortening_fraction";
+            assert_eq!(
+                eff.contains(&format!("\n{short} = ")),
+                !mode_only,
+                "{f}: {short}\n{eff}"
+            );
+        }
+    }
+}
+
 #[test]
 fn config_prints_the_effective_config_which_reads_back_to_the_same_run() {
     let dir = tempfile::tempdir().unwrap();

@@ -1462,12 +1462,41 @@ impl LoadedConfig {
         }
     }
 
-    /// The effective configuration (defaults filled in, overrides applied) as TOML.
+    /// The effective configuration (defaults filled in, overrides applied) as TOML: the
+    /// selected formulation's numeric parameters too, in its `[model.NAME]` table.
     pub fn effective_toml(&self) -> String {
         let mut c = self.config.clone();
         c.muscle.tau_act = self.tau_act().ok();
         if !c.oscillator.retune {
             c.oscillator.f_d = Some(self.f_d());
+        }
+        let f = self.formulation();
+        if !f.params().is_empty() {
+            let given = self.table_of(f.name());
+            let mut table = given.clone();
+            for p in f.params() {
+                let short = p.key.rsplit('.').next().unwrap_or(p.key);
+                if table.contains_key(short) {
+                    continue;
+                }
+                if let Some(v) = f.get(&given, p) {
+                    // A whole number as an integer (a segment count reads back as one).
+                    let value = if v.fract() == 0.0 && v.abs() < 9.0e15 {
+                        toml::Value::Integer(v as i64)
+                    } else {
+                        toml::Value::Float(v)
+                    };
+                    table.insert(short.to_string(), value);
+                    // A parameter that applies only in another mode (a sawtooth's shortening
+                    // fraction under a sine) stays out: the table must build as given.
+                    if f.build(&table, self).is_err() {
+                        table.remove(short);
+                    }
+                }
+            }
+            c.model
+                .tables
+                .insert(f.name().to_string(), toml::Value::Table(table));
         }
         toml::to_string(&c).expect("config serialises")
     }
