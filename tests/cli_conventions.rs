@@ -57,8 +57,9 @@ fn version_help_completions_and_man_pages() {
     }
 }
 
-/// Every formulation's numeric parameters are in `config`'s output with their defaults
-/// (a parameter of another mode, a sawtooth's shortening fraction under a sine, stays out),
+/// Every formulation's named choices and numeric parameters are in `config`'s output with
+/// their defaults (a parameter of another mode, a sawtooth's shortening fraction under a
+/// sine, stays out),
 /// and the output reads back to the same config: its own `config` output is the same text.
 #[test]
 fn config_fills_in_every_formulations_defaults() {
@@ -72,6 +73,12 @@ fn config_fills_in_every_formulations_defaults() {
             .unwrap_or_else(|e| panic!("{f}: {e:?}\n{eff}"));
         assert_eq!(lc.effective_toml(), eff, "{f}");
         let formulation = lc.formulation();
+        for (key, default) in formulation.choices() {
+            assert!(
+                eff.contains(&format!("\n{key} = \"{default}\"")),
+                "{f}: {key}\n{eff}"
+            );
+        }
         for p in formulation.params() {
             let short = p.key.rsplit('.').next().unwrap();
             let mode_only = short == "shortening_fraction";

@@ -56,6 +56,11 @@ pub trait Formulation: Send + Sync + 'static {
     fn on_root(&self) -> bool {
         false
     }
+    /// Its table's keys that take a name, each with its default (`waveform`, `"sine"`), for
+    /// the effective configuration. None by default.
+    fn choices(&self) -> &'static [(&'static str, &'static str)] {
+        &[]
+    }
 }
 
 /// The root model's muscle and oscillator from `config`'s sections, for a formulation built

@@ -1463,7 +1463,8 @@ impl LoadedConfig {
     }
 
     /// The effective configuration (defaults filled in, overrides applied) as TOML: the
-    /// selected formulation's numeric parameters too, in its `[model.NAME]` table.
+    /// selected formulation's named choices and numeric parameters too, in its
+    /// `[model.NAME]` table.
     pub fn effective_toml(&self) -> String {
         let mut c = self.config.clone();
         c.muscle.tau_act = self.tau_act().ok();
@@ -1471,9 +1472,14 @@ impl LoadedConfig {
             c.oscillator.f_d = Some(self.f_d());
         }
         let f = self.formulation();
-        if !f.params().is_empty() {
+        if !f.params().is_empty() || !f.choices().is_empty() {
             let given = self.table_of(f.name());
             let mut table = given.clone();
+            for (key, default) in f.choices() {
+                table
+                    .entry(key.to_string())
+                    .or_insert_with(|| toml::Value::String(default.to_string()));
+            }
             for p in f.params() {
                 let short = p.key.rsplit('.').next().unwrap_or(p.key);
                 if table.contains_key(short) {

@@ -20,6 +20,8 @@ use crate::model::{Model, Param};
 pub struct FibreTypesFormulation;
 
 const RECRUITMENT: &str = "recruitment";
+/// The table's named key and its default.
+const CHOICES: [(&str, &str); 1] = [(RECRUITMENT, "simultaneous")];
 
 fn values(table: &toml::Table) -> Result<([f64; 3], Recruitment), TableError> {
     let v = read_params(table, &PARAMS, &DEFAULTS, &[RECRUITMENT])?;
@@ -33,7 +35,7 @@ fn values(table: &toml::Table) -> Result<([f64; 3], Recruitment), TableError> {
             ),
         ));
     }
-    let r = read_choice(table, RECRUITMENT, &Recruitment::NAMES, "simultaneous")?;
+    let r = read_choice(table, RECRUITMENT, &Recruitment::NAMES, CHOICES[0].1)?;
     Ok((
         [v[0], v[1], v[2]],
         Recruitment::from_name(r).expect("one of NAMES"),
@@ -41,6 +43,9 @@ fn values(table: &toml::Table) -> Result<([f64; 3], Recruitment), TableError> {
 }
 
 impl Formulation for FibreTypesFormulation {
+    fn choices(&self) -> &'static [(&'static str, &'static str)] {
+        &CHOICES
+    }
     fn name(&self) -> &'static str {
         NAME
     }

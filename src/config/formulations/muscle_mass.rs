@@ -22,14 +22,19 @@ pub struct MuscleMassFormulation;
 
 const DEFAULTS: [f64; 3] = [1.0, 1.0, 0.0];
 const DISTRIBUTION: &str = "distribution";
+/// The table's named key and its default.
+const CHOICES: [(&str, &str); 1] = [(DISTRIBUTION, "lumped")];
 
 fn values(table: &toml::Table) -> Result<(Vec<f64>, Distribution), TableError> {
     let v = read_params(table, &PARAMS, &DEFAULTS, &[DISTRIBUTION])?;
-    let d = read_choice(table, DISTRIBUTION, &Distribution::NAMES, "lumped")?;
+    let d = read_choice(table, DISTRIBUTION, &Distribution::NAMES, CHOICES[0].1)?;
     Ok((v, Distribution::from_name(d).expect("one of NAMES")))
 }
 
 impl Formulation for MuscleMassFormulation {
+    fn choices(&self) -> &'static [(&'static str, &'static str)] {
+        &CHOICES
+    }
     fn name(&self) -> &'static str {
         NAME
     }

@@ -33,6 +33,8 @@ use std::path::{Path, PathBuf};
 pub struct PrescribedLengthFormulation;
 
 const WAVEFORMS: [&str; 3] = ["sine", "sawtooth", "table"];
+/// The drive's named key and its default (shared with `prescribed_mtu`).
+pub const CHOICES: [(&str, &str); 1] = [("waveform", "sine")];
 
 /// The table's string keys besides its numbers.
 pub const DRIVE_KEYS: [&str; 2] = ["waveform", "file"];
@@ -141,7 +143,7 @@ pub fn read_drive(
     let v = drive_values(table, params, other_keys)?;
     let (mean_length, amplitude, phase, sigma) = (v[0], v[1], v[2], v[3]);
     let frequency = config.config.excitation.frequency;
-    let kind = read_choice(table, "waveform", &WAVEFORMS, "sine")?;
+    let kind = read_choice(table, CHOICES[0].0, &WAVEFORMS, CHOICES[0].1)?;
     let given = |k: &str| table.contains_key(k);
     if kind != "sawtooth" && given("shortening_fraction") {
         return Err(TableError::at(
@@ -215,6 +217,9 @@ pub fn read_drive(
 }
 
 impl Formulation for PrescribedLengthFormulation {
+    fn choices(&self) -> &'static [(&'static str, &'static str)] {
+        &CHOICES
+    }
     fn name(&self) -> &'static str {
         NAME
     }

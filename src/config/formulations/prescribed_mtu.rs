@@ -43,6 +43,9 @@ fn tendon_values(table: &toml::Table) -> Result<Vec<f64>, TableError> {
 }
 
 impl Formulation for PrescribedMtuFormulation {
+    fn choices(&self) -> &'static [(&'static str, &'static str)] {
+        &super::prescribed_length::CHOICES
+    }
     fn name(&self) -> &'static str {
         NAME
     }
