@@ -28,6 +28,7 @@
 //! state z is not integrated and every operation is the root model's, so P* is the root
 //! model's to the bit.
 
+use super::muscle::ForceParts;
 use super::param::{Domain, Param};
 use super::system::{obs, MuscleOscillator, OBSERVABLES as ROOT_OBSERVABLES};
 use super::{CurveInfo, Model, Quantity, RootSpec, StateVar, WorkLoopAxes};
@@ -220,12 +221,8 @@ pub struct ActiveTitin {
 
 /// Everything the right-hand side and its derivatives need at one state.
 struct Parts {
-    fa: f64,
-    dfa: f64,
-    fv: f64,
-    dfv: f64,
-    fp: f64,
-    dfp: f64,
+    /// The root muscle's curves at (lh, vh) (its `force` is not this model's).
+    m: ForceParts,
     /// f1, df1/dz.
     f1: f64,
     df1: f64,
@@ -310,15 +307,12 @@ impl ActiveTitin {
     /// The parts at y (with the titin state: the model without it is the root model's).
     #[inline]
     fn parts(&self, y: &[f64]) -> Parts {
-        let m = &self.root.muscle;
-        let g = &m.geometry;
+        let muscle = &self.root.muscle;
+        let g = &muscle.geometry;
         let a = y[0];
-        let lh = (g.l_tot - y[1]) / g.l0;
-        let vh = -y[2] / g.v_scale;
-        let (fa, dfa) = m.curves.active_force_length().eval(lh);
-        let (fv, dfv) = m.curves.force_velocity().eval(vh);
-        let fpc = m.curves.passive_force_length();
-        let (fp, dfp) = fpc.eval(lh);
+        let m = muscle.force(a, g.l_tot - y[1], -y[2]);
+        let lh = m.lh;
+        let fpc = muscle.curves.passive_force_length();
         let phi = self.t.titin_fraction;
         let z = y[3];
         let (p1, dp1) = fpc.eval(z);
@@ -333,13 +327,9 @@ impl ActiveTitin {
         let us = 0.5 + 0.5 * th;
         let dus = 0.5 * (1.0 - th * th) / (2.0 * STEP_WIDTH);
         let c = ua * us * self.t.beta_active + self.t.beta_passive;
+        let force = g.f0 * (a * m.fa * m.fv + (1.0 - phi) * m.fp + f2);
         Parts {
-            fa,
-            dfa,
-            fv,
-            dfv,
-            fp,
-            dfp,
+            m,
             f1,
             df1,
             f2,
@@ -349,7 +339,7 @@ impl ActiveTitin {
             us,
             dus,
             c,
-            force: g.f0 * (a * fa * fv + (1.0 - phi) * fp + f2),
+            force,
         }
     }
 
@@ -360,11 +350,11 @@ impl ActiveTitin {
         let phi = self.t.titin_fraction;
         let q = self.t.proximal_fraction;
         // d(distal argument)/dlh = 1/(1 - q), /dz = -q/(1 - q).
-        let passive = (1.0 - phi) * p.dfp + p.df2 / (1.0 - q);
+        let passive = (1.0 - phi) * p.m.dfp + p.df2 / (1.0 - q);
         [
-            g.f0 * p.fa * p.fv,
-            -g.f0 * (a * p.dfa * p.fv + passive) / g.l0,
-            -g.f0 * a * p.fa * p.dfv / g.v_scale,
+            g.f0 * p.m.fa * p.m.fv,
+            -g.f0 * (a * p.m.dfa * p.m.fv + passive) / g.l0,
+            -g.f0 * a * p.m.fa * p.m.dfv / g.v_scale,
             -g.f0 * p.df2 * q / (1.0 - q),
         ]
     }
@@ -478,7 +468,7 @@ impl Model for ActiveTitin {
         out[F_TITIN] = p.f2;
         out[F_TITIN + 1] = p.f1;
         out[F_TITIN + 2] = p.ua * p.us;
-        out[F_TITIN + 3] = p.f2 - self.t.titin_fraction * p.fp;
+        out[F_TITIN + 3] = p.f2 - self.t.titin_fraction * p.m.fp;
         out[F_TITIN + 4] = g.f0 * p.f2 * y[2];
         // The bond's force F0 (f2 - f1) times the proximal segment's rate q dz/dt l0.
         out[F_TITIN + 5] = g.f0 * (p.f2 - p.f1) * self.t.proximal_fraction * self.z_rate(&p) * g.l0;
@@ -536,7 +526,7 @@ impl Model for ActiveTitin {
             // phi: F = F0 (... + (1 - phi) FP(lh) + phi FP(distal)), f1 and f2 linear in phi.
             let phi = self.t.titin_fraction;
             let (p1, p2) = (p.f1 / phi, p.f2 / phi);
-            out[2] = g.f0 * (p2 - p.fp) / o.m;
+            out[2] = g.f0 * (p2 - p.m.fp) / o.m;
             out[3] = 2.0 * (p2 - p1) / (q * p.c);
         }
     }
@@ -547,7 +537,7 @@ impl Model for ActiveTitin {
         }
         let p = self.parts(y);
         let g = &self.root.muscle.geometry;
-        g.f0 * (p.f2 / self.t.titin_fraction - p.fp) * y[2]
+        g.f0 * (p.f2 / self.t.titin_fraction - p.m.fp) * y[2]
     }
     fn d_power_dy(&self, y: &[f64], u: f64, out: &mut [f64]) {
         if !self.has_titin() {
