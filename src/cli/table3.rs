@@ -37,16 +37,6 @@ pub struct Args {
     warm: bool,
 }
 
-/// A start as in the HDF5 file's flag meanings.
-fn start_name(s: crate::sim::warm::Start) -> &'static str {
-    use crate::sim::warm::Start;
-    match s {
-        Start::Rest => "rest",
-        Start::Warm => "warm",
-        Start::WarmFellBack => "warm_repeated_from_rest",
-    }
-}
-
 fn col(r: &Row, name: &str) -> Vec<f64> {
     r.result
         .whole_run
@@ -258,7 +248,7 @@ pub fn run(a: Args) -> Result<(), Error> {
                     "paper_p_star": r.paper_p_star,
                     "steady": r.result.steady,
                     "cycles": r.result.cycles.len(),
-                    "start": start_name(r.start),
+                    "start": r.start.name(),
                 });
                 if let Some(c) = &certified {
                     v["p_star_certified"] = json!(c[i].value);

@@ -229,6 +229,21 @@ pub(crate) fn num_attr<T: H5Type>(loc: &Location, name: &str, value: T) -> H5Res
     context(attr.write_scalar(&value), what)
 }
 
+/// The CF flag attributes of a `start` variable ([`crate::sim::warm::Start`] as i8).
+pub(crate) fn start_flags(ds: &Location) -> H5Result<()> {
+    use crate::sim::warm::Start;
+    array_attr(
+        ds,
+        "flag_values",
+        &[
+            Start::Rest as i8,
+            Start::Warm as i8,
+            Start::WarmFellBack as i8,
+        ],
+    )?;
+    str_attr(ds, "flag_meanings", &Start::NAMES.join(" "))
+}
+
 pub(crate) fn array_attr<T: H5Type>(loc: &Location, name: &str, values: &[T]) -> H5Result<()> {
     context(
         loc.new_attr_builder().with_data(values).create(name),

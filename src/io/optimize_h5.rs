@@ -14,7 +14,7 @@
 //! ```
 
 use super::h5::{
-    array_attr, create_file, dimension, fill_value, group, num_attr, provenance_attrs, str_attr,
+    create_file, dimension, fill_value, group, num_attr, provenance_attrs, start_flags, str_attr,
     variable,
 };
 use crate::error::Error;
@@ -58,8 +58,7 @@ pub fn write_optimization(
             "1",
             "where the cycles started: from rest, warm (from the state predicted from earlier generations), or warm and repeated from rest",
         )?;
-        array_attr(&ds, "flag_values", &[0i8, 1, 2])?;
-        str_attr(&ds, "flag_meanings", "rest warm warm_repeated_from_rest")?;
+        start_flags(&ds)?;
         let p: Vec<f64> = opt.evaluations.iter().map(|e| e.p_star).collect();
         // A failed or unsteady run's P* stays -inf (what the optimiser ranked it as),
         // declared as the missing value.

@@ -99,8 +99,7 @@ pub fn write_table3(
             "1",
             "where the cycles started: from rest, warm (from the lambda = 1 run's steady cycle, table3 --warm), or warm and repeated from rest",
         )?;
-        super::h5::array_attr(&ds, "flag_values", &[0i8, 1, 2])?;
-        super::h5::str_attr(&ds, "flag_meanings", "rest warm warm_repeated_from_rest")?;
+        super::h5::start_flags(&ds)?;
         let runs = group(file, "runs")?;
         for (i, r) in rows.iter().enumerate() {
             let g = group(&runs, &format!("run_{i:02}"))?;

@@ -30,6 +30,16 @@ pub enum Start {
     WarmFellBack = 2,
 }
 
+impl Start {
+    /// The names, by value: the CF `flag_meanings` of a `start` variable and the JSON's.
+    pub const NAMES: [&'static str; 3] = ["rest", "warm", "warm_repeated_from_rest"];
+
+    /// Its name in [`Start::NAMES`].
+    pub fn name(self) -> &'static str {
+        Self::NAMES[self as usize]
+    }
+}
+
 /// A predicted steady cycle to start from: its start state (of the same model) and, when
 /// the predictor gives one, its P* (then the steady test can pass at the first cycle).
 #[derive(Clone, Copy, Debug)]
