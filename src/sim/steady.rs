@@ -97,7 +97,9 @@ impl Default for AccelOptions {
 /// start, see [`super::warm`]): Anderson-accelerated cycling from `y0` at the requested
 /// tolerances, its first cycle compared with `prediction` (see
 /// [`super::cycling::simulate_predicted`]). No loose phase, which a start this close does
-/// not need, and no fallback: the caller repeats a run that is not steady from rest.
+/// not need, and no fallback: the caller repeats a run that is not steady from rest. With
+/// `whole_run`, plain cycling, as [`simulate_accelerated`] does: the whole run is a
+/// trajectory, which acceleration's jumps would break.
 pub fn simulate_accelerated_from<M: Model + ?Sized>(
     model: &M,
     settings: &Settings,
@@ -105,6 +107,9 @@ pub fn simulate_accelerated_from<M: Model + ?Sized>(
     prediction: Option<Prediction>,
     description: String,
 ) -> Result<RunResult, Error> {
+    if settings.whole_run {
+        return cycle_from(model, settings, y0, description, None, prediction).map(|(run, _)| run);
+    }
     let scales: Vec<f64> = model.states().iter().map(|s| s.scale).collect();
     let opts = AccelOptions::default();
     let mut accel = Anderson::new(&scales, opts.memory, model.clock_states(), y0);

@@ -53,8 +53,8 @@ pub struct WarmStart<'a> {
 /// Simulates `model` under `settings` with its cycles started from `warm` (a prescribed
 /// drive's clock is reset to its exact start) when given, else from rest. A warm run with a
 /// predicted P* under the accelerated default is that strategy's tight phase, its first
-/// cycle compared with the prediction; otherwise (and with `whole_run`, whose trajectory
-/// acceleration would break) it is plain cycling. One that fails or is
+/// cycle compared with the prediction (plain cycling with `whole_run`, as from rest);
+/// otherwise it is plain cycling. One that fails or is
 /// not steady within [`WARM_MAX_CYCLES`] is repeated from rest, whose verdict counts: a warm start never turns a failure from rest into a
 /// value, except where the muscle's length from rest goes through zero during the transient
 /// only, which the warm run skips. A state of another length than the model's is no start.
@@ -75,10 +75,8 @@ pub fn simulate_warm(
         warm_settings.max_cycles = warm_settings.max_cycles.min(WARM_MAX_CYCLES);
         // Plain cycling without a predicted P*: optimize's warm runs, whose archive predicts
         // states only.
-        // A whole run is a physical trajectory, which acceleration's jumps would break: plain
-        // cycling then, as `simulate` does from rest.
         let run = match (w.prediction, settings.periodic) {
-            (Some(p), Periodic::Accelerated) if !settings.whole_run => {
+            (Some(p), Periodic::Accelerated) => {
                 simulate_accelerated_from(model, &warm_settings, &y0, Some(p), desc)
             }
             (Some(p), _) => {
