@@ -66,8 +66,15 @@ pub fn overrides(f: f64, eps0: f64, u_max: f64, lambda: f64) -> Vec<String> {
     ]
 }
 
-/// The run of Fig 3 at lambda = 10 (u_max = 1, f = 1 Hz, eps0 = 5): from rest, warm or not,
-/// since the figure shows its transient from rest.
+impl Row {
+    /// Whether the row is one of Fig 3's two runs (u_max = 1, f = 1 Hz, eps0 = 5, at lambda =
+    /// 1 and 10), whose transients from rest the figure shows.
+    pub fn in_fig3(&self) -> bool {
+        in_fig3(self.frequency, self.strain_rate_max, self.u_max)
+    }
+}
+
+/// (f, eps0, u_max) of Fig 3's runs: see [`Row::in_fig3`].
 fn in_fig3(f: f64, eps0: f64, u_max: f64) -> bool {
     u_max == 1.0 && f == 1.0 && eps0 == 5.0
 }

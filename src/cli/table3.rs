@@ -57,12 +57,7 @@ fn xy(x: &[f64], y: &[f64]) -> Vec<(f64, f64)> {
 fn fig3(rows: &[Row]) -> Figure {
     let pick = |lambda: f64| {
         rows.iter()
-            .find(|r| {
-                r.u_max == 1.0
-                    && r.frequency == 1.0
-                    && r.strain_rate_max == 5.0
-                    && r.lambda == lambda
-            })
+            .find(|r| r.in_fig3() && r.lambda == lambda)
             .expect("the grid has the representative runs")
     };
     let letters = ["A", "B", "C", "D", "E", "F", "G", "H", "I", "J"];
