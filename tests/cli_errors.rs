@@ -149,11 +149,18 @@ bad_config! {
     unknown_curve:
         "[curves.bogus]\npoints = []\n", [], ["curves.bogus", "force_velocity"];
     wrong_type_string_for_number:
-        "[muscle]\nl0 = \"a\"\n", [], ["muscle.l0", "\"a\"", "f64"];
+        "[muscle]\nl0 = \"a\"\n", [], ["muscle.l0", "\"a\"", "expected a number"];
     wrong_enum_value:
         "[solver]\nmethod = \"rk4\"\n", [], ["solver.method", "rk4", "bdf", "adams"];
     negative_unsigned:
-        "[solver]\nmax_cycles = -1\n", [], ["solver.max_cycles", "-1", "u32"];
+        "[solver]\nmax_cycles = -1\n", [], ["solver.max_cycles", "-1", "an integer from 0 to"];
+    // The type a key takes in words, not serde's Rust type name ("expected u32").
+    float_for_integer:
+        "[solver]\nmax_cycles = 500.0\n", [], ["solver.max_cycles", "500.0", "expected an integer from 0 to 4294967295"];
+    boolean_for_integer:
+        "[output]\nsamples_per_cycle = true\n", [], ["output.samples_per_cycle", "true", "expected an integer"];
+    string_for_boolean:
+        "[output]\nwhole_run = \"yes\"\n", [], ["output.whole_run", "\"yes\"", "expected true or false"];
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -188,8 +195,8 @@ fn nested(prefix: &str, open: &str, close: &str, depth: usize) -> String {
 bad_config! {
     nested_arrays_5000_deep: &nested("[muscle]\nl0 = ", "[", "]", 5000), [], ["line 2", "recursion depth"];
     nested_inline_tables_3000_deep: &nested("[muscle]\nl0 = ", "{a = ", "}", 3000), [], ["line 2", "recursion depth"];
-    nested_arrays_in_points: &nested("[curves.force_velocity]\npoints = ", "[", "]", 40), [], ["curves.force_velocity", "points[0][0]", "invalid type", "f64"];
-    nested_tables_in_a_number: &nested("[muscle]\nl0 = ", "{a = ", "}", 30), [], ["muscle.l0", "invalid type", "f64"];
+    nested_arrays_in_points: &nested("[curves.force_velocity]\npoints = ", "[", "]", 40), [], ["curves.force_velocity", "points[0][0]", "invalid type", "expected a number"];
+    nested_tables_in_a_number: &nested("[muscle]\nl0 = ", "{a = ", "}", 30), [], ["muscle.l0", "invalid type", "expected a number"];
     nested_table_headers: &format!("[{}]\nx = 1\n", vec!["a"; 2000].join(".")), [], ["line 1", "recursion depth"];
 }
 

@@ -445,3 +445,49 @@ fn a_derived_value_out_of_range_names_the_set_and_its_keys() {
         &["--set muscle.sigma0=1e-300", "derived", "muscle.sigma0"],
     );
 }
+
+/// A formulation without the oscillator (`prescribed_length`) was refused for what its
+/// unused `[oscillator]` values would give (the derived oscillator mass at sigma0 = 1e-305,
+/// an infinite stiffness at c1 = 1e300): the muscle's own derived values are what is
+/// checked there, and the oscillator's values change nothing. And an atol that underflows
+/// on the work scale named the file's atol where a --set of sigma0 was the cause.
+#[test]
+fn a_formulation_without_the_oscillator_is_checked_on_its_muscle_alone() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = repo("examples/formulations/prescribed_length.toml");
+    let cfg = cfg.to_str().unwrap();
+    let quick = ["solver.rtol=1e-6", "solver.steady_tol=1e-4"];
+    let sim = |extra: &[&str]| {
+        let mut args = vec!["simulate", cfg, "--json"];
+        for s in quick.iter().chain(extra) {
+            args.extend(["--set", s]);
+        }
+        run(dir.path(), &args)
+    };
+    let e = refused(
+        &sim(&["muscle.sigma0=1e-305"]),
+        &[
+            "--set muscle.sigma0=1e-305",
+            "isometric force F0",
+            "muscle.sigma0",
+        ],
+    );
+    assert!(!e.contains("oscillator"), "{e}");
+    // A tolerance that underflows on a scale the --set gave names that --set, not the file.
+    refused(
+        &sim(&["muscle.sigma0=1e-300"]),
+        &[
+            "--set muscle.sigma0=1e-300",
+            "solver.atol",
+            "work scale F0 l0",
+        ],
+    );
+    let p_star = |o: std::process::Output| {
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        v["p_star"].as_f64().unwrap()
+    };
+    let plain = p_star(sim(&[]));
+    let odd = p_star(sim(&["oscillator.c1=1e300", "oscillator.c3=3"]));
+    assert_eq!(plain.to_bits(), odd.to_bits(), "{plain} against {odd}");
+}

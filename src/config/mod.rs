@@ -220,7 +220,7 @@ impl<'de, P: serde::de::DeserializeOwned + Serialize + Default> Deserialize<'de>
         fn inner<T: serde::de::DeserializeOwned>(v: toml::Value) -> Result<T, String> {
             serde_path_to_error::deserialize(v).map_err(|e| {
                 let path = e.path().to_string();
-                let msg = with_suggestion(&e.into_inner().message().trim().replace('\n', " "));
+                let msg = serde_message(e.into_inner().message());
                 if path == "." {
                     msg
                 } else {
@@ -438,6 +438,34 @@ pub const LIMITS: Limits = Limits {
     curve_coordinate: 1e3,
 };
 
+/// A deserializer's message for the user: on one line, the Rust type names it expects in
+/// words (serde says "expected u32", "expected f64"), and the closest expected name
+/// suggested after an unknown one ([`with_suggestion`]).
+pub fn serde_message(message: &str) -> String {
+    const TYPES: [(&str, &str); 12] = [
+        ("u8", "an integer from 0 to 255"),
+        ("u16", "an integer from 0 to 65535"),
+        ("u32", "an integer from 0 to 4294967295"),
+        ("u64", "an integer from 0 to 18446744073709551615"),
+        ("usize", "an integer from 0 to 18446744073709551615"),
+        ("i8", "an integer from -128 to 127"),
+        ("i16", "an integer from -32768 to 32767"),
+        ("i32", "an integer from -2147483648 to 2147483647"),
+        ("i64", "an integer"),
+        ("f32", "a number"),
+        ("f64", "a number"),
+        ("a boolean", "true or false"),
+    ];
+    let mut text = message.trim().replace('\n', " ");
+    if let Some(at) = text.rfind(", expected ") {
+        let tail = &text[at + ", expected ".len()..];
+        if let Some((_, plain)) = TYPES.iter().find(|(t, _)| *t == tail) {
+            text = format!("{}, expected {plain}", &text[..at]);
+        }
+    }
+    with_suggestion(&text)
+}
+
 /// serde's "unknown field `x`, expected one of `a`, `b`" (or "unknown variant ...") with the
 /// closest expected name appended as a suggestion, when one is close.
 pub fn with_suggestion(message: &str) -> String {
@@ -480,7 +508,7 @@ pub fn parse_spec_file<T: serde::de::DeserializeOwned>(text: &str, name: &str) -
     })?;
     serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
         let path = e.path().to_string();
-        let inner = with_suggestion(&e.into_inner().message().trim().replace('\n', " "));
+        let inner = serde_message(e.into_inner().message());
         // Paths read like axis[2].linspace.num; count from 1 as in other messages.
         let path = renumber(&path);
         let key = (path != ".").then_some(path.as_str());
@@ -726,7 +754,7 @@ impl LoadedConfig {
         let config: Config =
             serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
                 let path = e.path().to_string();
-                let inner = with_suggestion(&e.into_inner().message().trim().replace('\n', " "));
+                let inner = serde_message(e.into_inner().message());
                 let key = (path != ".").then_some(path.as_str());
                 Error::config(
                     origin(source_name, overrides, &path),
@@ -783,6 +811,16 @@ impl LoadedConfig {
             return Origin::Set(format!("{key}={v:e}"));
         }
         origin(&self.source_name, &self.overrides, key)
+    }
+
+    /// Where a value that follows from `keys` came from: the `--set` of one of them (the last
+    /// in `keys` given by one), else the file (whose values alone were then at fault).
+    fn origin_of_any<'k>(&self, keys: impl IntoIterator<Item = &'k str>) -> Origin {
+        keys.into_iter()
+            .map(|k| self.origin(k))
+            .filter(|o| matches!(o, Origin::Set(_)))
+            .last()
+            .unwrap_or_else(|| Origin::File(self.source_name.clone()))
     }
 
     fn bad(&self, key: &str, value: impl std::fmt::Display, allowed: &str) -> Error {
@@ -1101,7 +1139,7 @@ impl LoadedConfig {
             }
         }
         if f.name() == formulation::ROOT || f.on_root() {
-            self.validate_derived()?;
+            self.validate_derived(f.uses_oscillator())?;
         }
         let model = if f.name() == formulation::ROOT {
             Box::new(self.build_root()?) as Box<dyn Model>
@@ -1137,14 +1175,25 @@ impl LoadedConfig {
             )
         });
         let work = std::iter::once(("work scale F0 l0".to_string(), model.work_scale()));
+        // The scales follow from the muscle's size and strength: a --set of one of those
+        // (or of atol) is named, not the file's atol.
+        let from = [
+            "muscle.l0",
+            "muscle.sigma0",
+            "muscle.aspect_ratio",
+            "muscle.strain_rate_max",
+            "scaling.lambda",
+            "solver.atol",
+        ];
         for (what, scale) in states.chain(work) {
             let tol = atol * scale;
             if !tol.is_normal() {
-                return Err(self.bad(
-                    "solver.atol",
-                    num(atol),
-                    &format!(
-                        "times the {what} = {} is {}, not a normal double (>= 2.2e-308): raise solver.atol, or bring the muscle's size and strength (muscle.l0, muscle.sigma0, muscle.aspect_ratio, muscle.strain_rate_max, scaling.lambda) into a usable range",
+                return Err(Error::config(
+                    self.origin_of_any(from),
+                    Some("solver.atol"),
+                    format!(
+                        "solver.atol = {}: times the {what} = {} is {}, not a normal double (>= 2.2e-308): raise solver.atol, or bring the muscle's size and strength (muscle.l0, muscle.sigma0, muscle.aspect_ratio, muscle.strain_rate_max, scaling.lambda) into a usable range",
+                        num(atol),
                         num(scale),
                         num(tol)
                     ),
@@ -1155,38 +1204,38 @@ impl LoadedConfig {
     }
 
     /// Every value may be in range while what is computed from them is not (l0 = 1e308 gives
-    /// an infinite area): the derived parameters must be finite and positive, and each phase
-    /// of the excitation must be long enough to tell its edges apart.
-    fn validate_derived(&self) -> Result<(), Error> {
+    /// an infinite area): the derived parameters must be finite, positive and normal. The
+    /// oscillator's only `with_oscillator`: a formulation that prescribes the length has
+    /// none, and its `[oscillator]` values, unused, are not refused for what they would give.
+    fn validate_derived(&self, with_oscillator: bool) -> Result<(), Error> {
         let c = &self.config;
         let model = self.root_parts()?;
         let g = model.muscle.geometry;
         let o = model.oscillator;
         let from_muscle = "muscle.l0, muscle.sigma0, muscle.rho, muscle.aspect_ratio, muscle.strain_rate_max, scaling.lambda";
         let from_oscillator = "oscillator.c1, oscillator.c2, oscillator.c3, oscillator.f_d, muscle.l0, muscle.sigma0, muscle.rho, muscle.aspect_ratio, muscle.strain_rate_max, scaling.lambda";
-        let derived = [
+        let muscle = [
             ("cross-sectional area A", g.area, from_muscle),
             ("isometric force F0", g.f0, from_muscle),
             ("muscle mass m_m", g.mass, from_muscle),
             ("velocity scale l0 eps0", g.v_scale, from_muscle),
+        ];
+        let oscillator = [
             ("oscillator mass m", o.m, from_oscillator),
             ("oscillator stiffness k", o.k, from_oscillator),
             ("oscillator damping b", o.b, from_oscillator),
         ];
+        let oscillator = if with_oscillator {
+            &oscillator[..]
+        } else {
+            &[]
+        };
         // Normal, not only > 0: a subnormal F0 or m_m (sigma0 or rho = 1e-308) has lost its
         // digits, and P* = f W / m_m overflows.
-        for (what, v, from) in derived {
+        for &(what, v, from) in muscle.iter().chain(oscillator) {
             if !(v.is_normal() && v > 0.0) {
-                // Where a key it follows from was given by --set, the message names that
-                // --set (the file's values alone are in range), else the file.
-                let origin = from
-                    .split(", ")
-                    .map(|k| self.origin(k))
-                    .filter(|o| matches!(o, Origin::Set(_)))
-                    .last()
-                    .unwrap_or_else(|| Origin::File(self.source_name.clone()));
                 return Err(Error::config(
-                    origin,
+                    self.origin_of_any(from.split(", ")),
                     None,
                     format!(
                         "the derived {what} = {}: must be finite, > 0 and a normal double (>= 2.2e-308) (it follows from {from}; one of them is out of a usable range)",
@@ -1194,6 +1243,9 @@ impl LoadedConfig {
                     ),
                 ));
             }
+        }
+        if !with_oscillator {
+            return Ok(());
         }
         if !o.x0.is_finite() {
             return Err(self.bad(
