@@ -24,7 +24,8 @@ fn one_line_exit_2(o: &std::process::Output, file: &str, says: &str) {
 
 /// `compare`'s CSV OTHER: the reference's own series with x moved by 1e-6 m, written with
 /// tabs and with semicolons (and a comment, a column order of its own and an extra column),
-/// gives exactly that error for x and none for a and xdot; a short row is refused.
+/// gives exactly that error for x and none for a and xdot; a short row is refused, and so is
+/// a file without a state column, unless `--states` leaves that state out.
 #[test]
 fn compare_csv_tab_and_semicolon() {
     let dir = tempfile::tempdir().unwrap();
@@ -92,6 +93,64 @@ fn compare_csv_tab_and_semicolon() {
     .unwrap();
     let o = run(dir.path(), &["compare", "ref.h5", "bad.csv"]);
     one_line_exit_2(&o, "bad.csv", "line 4: 4 fields, the header has 5");
+
+    // A state column missing (xdot) was compared as if the others were all: it is refused,
+    // naming it, unless --states chooses the states compared.
+    let partial: Vec<Vec<String>> = rows.iter().map(|r| r[1..].to_vec()).collect();
+    std::fs::write(dir.path().join("partial.csv"), join(&partial, ",")).unwrap();
+    let o = run(dir.path(), &["compare", "ref.h5", "partial.csv"]);
+    one_line_exit_2(
+        &o,
+        "partial.csv",
+        "no column for the reference's state xdot",
+    );
+    assert!(
+        text(&o.stderr).contains("--states a,x"),
+        "{}",
+        text(&o.stderr)
+    );
+    let o = run(
+        dir.path(),
+        &[
+            "compare",
+            "ref.h5",
+            "partial.csv",
+            "--states",
+            "x,a",
+            "--json",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let names: Vec<&str> = v
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["a", "x"]);
+    for (states, needle) in [
+        (
+            "a,v",
+            "`v` is not a state of the reference (its states: a, x, xdot)",
+        ),
+        ("a,a", "`a` is given twice"),
+        ("xdot", "none of the states compared (xdot) is a column"),
+    ] {
+        let o = run(
+            dir.path(),
+            &["compare", "ref.h5", "partial.csv", "--states", states],
+        );
+        one_line_exit_2(
+            &o,
+            if states == "xdot" {
+                "partial.csv"
+            } else {
+                "--states"
+            },
+            needle,
+        );
+    }
 }
 
 /// `fit`'s data: the shipped comma file, and the same points with tabs or semicolons, a

@@ -13,13 +13,17 @@ pub struct Args {
     /// HDF5 (.h5/.hdf5/.nc: datasets t or time and the states, at the root or in /series;
     /// another reference file; a simulate file with output.whole_run = true).
     other: PathBuf,
+    /// Compare these states only (comma-separated, e.g. `a,x`); by default every state of
+    /// the reference, each of which OTHER must hold.
+    #[arg(long, value_delimiter = ',')]
+    states: Option<Vec<String>>,
     /// Print JSON instead of a table.
     #[arg(long)]
     json: bool,
 }
 
 pub fn run(a: Args) -> Result<(), Error> {
-    let cols = compare_files(&a.reference, &a.other)?;
+    let cols = compare_files(&a.reference, &a.other, a.states.as_deref())?;
     if a.json {
         outln!("{}", serde_json::to_string(&cols).expect("serialises"));
     } else {

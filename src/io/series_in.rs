@@ -3,7 +3,7 @@
 
 use super::reference_h5::{read_other_h5, read_reference};
 use crate::error::Error;
-use crate::reference::compare::{compare_series, ColumnErrors, StateSeries};
+use crate::reference::compare::{chosen_states, compare_series, ColumnErrors, StateSeries};
 use std::path::Path;
 
 fn input_err(path: &Path, message: String) -> Error {
@@ -89,10 +89,16 @@ pub fn read_other(path: &Path, wanted: &[String]) -> Result<StateSeries, Error> 
     }
 }
 
-/// `workloop compare`: reads both files, checks them against their own sizes, and compares.
-pub fn compare_files(reference: &Path, other: &Path) -> Result<Vec<ColumnErrors>, Error> {
+/// `workloop compare`: reads both files, checks them against their own sizes, and compares
+/// the states `only` (all the reference's when None).
+pub fn compare_files(
+    reference: &Path,
+    other: &Path,
+    only: Option<&[String]>,
+) -> Result<Vec<ColumnErrors>, Error> {
     let r = read_reference(reference)?;
     r.check(reference)?;
-    let o = read_other(other, &r.names)?;
-    compare_series(&r, &o, other)
+    let states = chosen_states(&r, only).map_err(|m| Error::flag("--states", m))?;
+    let o = read_other(other, &states)?;
+    compare_series(&r, &o, other, &states)
 }

@@ -179,19 +179,82 @@ fn matching_times(
     Ok(at)
 }
 
-/// Compares two series at the reference's times (OTHER may hold more times).
+/// The reference's states to compare: `only` (each a state of the reference, once), or
+/// all of them. The error is the message for the flag `--states`.
+pub fn chosen_states(
+    reference: &StateSeries,
+    only: Option<&[String]>,
+) -> Result<Vec<String>, String> {
+    let Some(only) = only else {
+        return Ok(reference.names.clone());
+    };
+    if only.is_empty() {
+        return Err("give at least one state".into());
+    }
+    for (k, n) in only.iter().enumerate() {
+        if !reference.names.contains(n) {
+            return Err(format!(
+                "`{n}` is not a state of the reference (its states: {})",
+                reference.names.join(", ")
+            ));
+        }
+        if only[..k].contains(n) {
+            return Err(format!("`{n}` is given twice"));
+        }
+    }
+    Ok(only.to_vec())
+}
+
+/// Compares two series at the reference's times (OTHER may hold more times), on the states
+/// `states` (from [`chosen_states`]): each must be a column of OTHER, which a state left
+/// out silently would misreport as compared.
 pub fn compare_series(
     reference: &StateSeries,
     other: &StateSeries,
     other_path: &Path,
+    states: &[String],
 ) -> Result<Vec<ColumnErrors>, Error> {
     other.check(other_path)?;
+    let missing: Vec<&str> = states
+        .iter()
+        .filter(|n| !other.names.contains(n))
+        .map(String::as_str)
+        .collect();
+    if !missing.is_empty() {
+        let present: Vec<&str> = states
+            .iter()
+            .filter(|n| other.names.contains(n))
+            .map(String::as_str)
+            .collect();
+        return Err(input_err(
+            other_path,
+            if present.is_empty() {
+                format!(
+                    "none of the states compared ({}) is a column",
+                    states.join(", ")
+                )
+            } else {
+                format!(
+                    "no column for the reference's state{} {} (it has {}; compare those alone with --states {})",
+                    if missing.len() > 1 { "s" } else { "" },
+                    missing.join(", "),
+                    present.join(", "),
+                    present.join(",")
+                )
+            },
+        ));
+    }
     let at = matching_times(reference, other, other_path)?;
     let mut out = Vec::new();
     for (i, name) in reference.names.iter().enumerate() {
-        let Some(j) = other.names.iter().position(|n| n == name) else {
+        if !states.contains(name) {
             continue;
-        };
+        }
+        let j = other
+            .names
+            .iter()
+            .position(|n| n == name)
+            .expect("every state compared is a column (checked above)");
         let r = &reference.columns[i];
         let o: Vec<f64> = at.iter().map(|&k| other.columns[j][k]).collect();
         let mut max_abs = 0.0;
@@ -230,15 +293,6 @@ pub fn compare_series(
             digits: agree.min(limit),
             digits_at_reference_limit: limit <= agree,
         });
-    }
-    if out.is_empty() {
-        return Err(input_err(
-            other_path,
-            format!(
-                "none of the reference's states ({}) is a column",
-                reference.names.join(", ")
-            ),
-        ));
     }
     Ok(out)
 }
