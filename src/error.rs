@@ -240,6 +240,23 @@ impl Error {
         Error::config(Origin::Flag(flag.to_string()), None, message)
     }
 
+    /// This error with a value a flag gave (`continue --to`, which the config receives as
+    /// an assignment) named by that flag instead of as a `--set` the user never wrote.
+    pub fn given_by_flag(self, flag: &str) -> Self {
+        match self {
+            Error::Config {
+                origin: Origin::Set(_),
+                key,
+                message,
+            } => Error::Config {
+                origin: Origin::Flag(flag.to_string()),
+                key,
+                message,
+            },
+            other => other,
+        }
+    }
+
     /// An input file whose content is wrong.
     pub fn input(path: impl AsRef<Path>, message: impl Into<String>) -> Self {
         Error::Input {

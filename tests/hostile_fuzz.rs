@@ -491,3 +491,32 @@ fn a_formulation_without_the_oscillator_is_checked_on_its_muscle_alone() {
     let odd = p_star(sim(&["oscillator.c1=1e300", "oscillator.c3=3"]));
     assert_eq!(plain.to_bits(), odd.to_bits(), "{plain} against {odd}");
 }
+
+/// A sweep value quoted in a message was written by toml's Display, every digit: an axis
+/// value of 1e300 made a line of 700 characters. And `continue --to`'s value, refused where
+/// the config checks it, was named as a `--set` the user never gave.
+#[test]
+fn values_in_messages_are_written_as_a_user_would_and_named_by_their_flag() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = spec(
+        dir.path(),
+        "key = \"excitation.frequency\"\nvalues = [1.0, 1e300]",
+    );
+    let o = run(dir.path(), &["sweep", &spec, "-o", "s.h5"]);
+    let e = refused(&o, &["run 1 (excitation.frequency=1e300)", "shorter phase"]);
+    assert!(e.len() < 400, "{} characters: {e}", e.len());
+    assert!(!dir.path().join("s.h5").exists());
+    let o = run(
+        dir.path(),
+        &[
+            "continue",
+            example().to_str().unwrap(),
+            "--param",
+            "excitation.frequency",
+            "--to",
+            "1e300",
+        ],
+    );
+    let e = refused(&o, &["workloop: --to: excitation.frequency = 1e300"]);
+    assert!(!e.contains("--set"), "{e}");
+}

@@ -137,7 +137,7 @@ pub fn run(a: Args) -> Result<(), Error> {
     };
     // Both ends must be valid configurations before any work.
     let start = crate::sim::continuation::Family::at(&family, from)?;
-    crate::sim::continuation::Family::at(&family, a.to)?;
+    crate::sim::continuation::Family::at(&family, a.to).map_err(|e| e.given_by_flag("--to"))?;
     let out = a
         .output
         .as_deref()

@@ -232,8 +232,9 @@ pub fn check_ladder(rtols: &[f64]) -> Result<(), Error> {
     let bad = |m: String| Error::flag("--rtols", m);
     if rtols.len() < 3 {
         return Err(bad(format!(
-            "{} tolerances: give at least 3, loosest first",
-            rtols.len()
+            "{} tolerance{} given: give at least 3, loosest first",
+            rtols.len(),
+            if rtols.len() == 1 { "" } else { "s" }
         )));
     }
     if let Some(r) = rtols.iter().find(|r| !(**r >= 1e-14 && **r < 1.0)) {

@@ -169,6 +169,24 @@ fn as_f64(v: &toml::Value) -> f64 {
     }
 }
 
+/// An axis value as `KEY=VALUE` text: a float as a user would write it (1e300, not 301
+/// digits; toml's own Display writes every digit), still a TOML float (8.0, not 8), and
+/// the same double when read back (Rust's shortest round trip); anything else as toml
+/// writes it.
+fn toml_text(v: &toml::Value) -> String {
+    match v {
+        toml::Value::Float(x) if x.is_finite() => {
+            let s = crate::model::param::fmt_value(*x);
+            if s.contains(['.', 'e']) {
+                s
+            } else {
+                s + ".0"
+            }
+        }
+        other => other.to_string(),
+    }
+}
+
 /// FNV-1a, 64 bit: a stable identity of the inputs (not a security measure).
 fn fnv1a(parts: &[&str]) -> String {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
@@ -403,7 +421,7 @@ impl Sweep {
         let mut o = self.fixed.clone();
         for (a, &j) in self.axes.iter().zip(&self.indices(run)) {
             for d in &a.dims {
-                o.push(format!("{}={}", d.key, d.values[j]));
+                o.push(format!("{}={}", d.key, toml_text(&d.values[j])));
             }
         }
         o
