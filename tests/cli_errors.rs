@@ -159,6 +159,12 @@ bad_config! {
         "[solver]\nmax_cycles = 500.0\n", [], ["solver.max_cycles", "500.0", "expected an integer from 0 to 4294967295"];
     boolean_for_integer:
         "[output]\nsamples_per_cycle = true\n", [], ["output.samples_per_cycle", "true", "expected an integer"];
+    // serde wrote a float it refused with every digit (301 of them).
+    huge_float_for_integer:
+        "[solver]\nmax_cycles = 1e300\n", [], ["solver.max_cycles", "floating point `1e300`", "expected an integer"];
+    // The phase check named the file's frequency, and wrote the duty with 300 digits.
+    tiny_duty_named_by_its_set:
+        "", ["--set", "excitation.duty=1e-300"], ["excitation.frequency = 1: with duty 1e-300 the shorter phase lasts 1e-300 s"];
     string_for_boolean:
         "[output]\nwhole_run = \"yes\"\n", [], ["output.whole_run", "\"yes\"", "expected true or false"];
 }

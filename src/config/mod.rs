@@ -457,6 +457,21 @@ pub fn serde_message(message: &str) -> String {
         ("a boolean", "true or false"),
     ];
     let mut text = message.trim().replace('\n', " ");
+    // serde writes a float it refuses with every digit ("floating point `1000...0.0`").
+    const FLOAT: &str = "floating point `";
+    if let Some(at) = text.find(FLOAT) {
+        let start = at + FLOAT.len();
+        if let Some(len) = text[start..].find('`') {
+            if let Ok(v) = text[start..start + len].parse::<f64>() {
+                // Still a float as written (8.0, not 8).
+                let mut short = num(v);
+                if !short.contains(['.', 'e', 'i', 'N']) {
+                    short.push_str(".0");
+                }
+                text.replace_range(start..start + len, &short);
+            }
+        }
+    }
     if let Some(at) = text.rfind(", expected ") {
         let tail = &text[at + ", expected ".len()..];
         if let Some((_, plain)) = TYPES.iter().find(|(t, _)| *t == tail) {
@@ -1274,12 +1289,14 @@ impl LoadedConfig {
         let phase = e.duty.min(1.0 - e.duty) / e.frequency;
         let t_end = c.solver.max_cycles as f64 / e.frequency;
         if !(phase > 1e3 * f64::EPSILON * t_end.max(1.0)) || !(phase >= 1e-9) {
-            return Err(self.bad(
-                "excitation.frequency",
-                num(e.frequency),
-                &format!(
-                    "with duty {} the shorter phase lasts {} s; it must be at least 1e-9 s and resolvable at t = {} s",
-                    e.duty,
+            // Any of the three keys may be the one a --set made wrong.
+            return Err(Error::config(
+                self.origin_of_any(["solver.max_cycles", "excitation.frequency", "excitation.duty"]),
+                Some("excitation.frequency"),
+                format!(
+                    "excitation.frequency = {}: with duty {} the shorter phase lasts {} s; it must be at least 1e-9 s and resolvable at t = {} s",
+                    num(e.frequency),
+                    num(e.duty),
                     num(phase),
                     num(t_end)
                 ),
