@@ -519,4 +519,32 @@ fn values_in_messages_are_written_as_a_user_would_and_named_by_their_flag() {
     );
     let e = refused(&o, &["workloop: --to: excitation.frequency = 1e300"]);
     assert!(!e.contains("--set"), "{e}");
+    // The same class elsewhere: a flag's seconds, a logspace's ends, a fit's data point.
+    let o = run(
+        dir.path(),
+        &["sweep", &spec, "-o", "s.h5", "--progress-interval", "1e300"],
+    );
+    refused(&o, &["--progress-interval: 1e300: must be"]);
+    let spec = self::spec(
+        dir.path(),
+        "key = \"muscle.rho\"\nlogspace = { start = -1e300, stop = 2, num = 3 }",
+    );
+    let o = run(dir.path(), &["sweep", &spec, "-o", "s.h5"]);
+    refused(&o, &["logspace start = -1e300, stop = 2"]);
+    std::fs::write(dir.path().join("fit.csv"), "x,y\n1e300,1\n0.5,0.5\n1,1\n").unwrap();
+    let o = run(
+        dir.path(),
+        &[
+            "fit",
+            "--curve",
+            "active-force-length",
+            "fit.csv",
+            "-o",
+            "fit",
+        ],
+    );
+    refused(
+        &o,
+        &["fit.csv: line 2: (1e300, 1): every value must be finite"],
+    );
 }

@@ -137,7 +137,9 @@ pub fn parse_csv(
         let (x, y) = (v[xc], v[yc]);
         if !(x.abs() <= MAX_DATA && y.abs() <= MAX_DATA) {
             return Err(bad(format!(
-                "line {line}: ({x}, {y}): every value must be finite and within +-{MAX_DATA} (normalised lengths, velocities and forces)"
+                "line {line}: ({}, {}): every value must be finite and within +-{MAX_DATA} (normalised lengths, velocities and forces)",
+                crate::model::param::fmt_value(x),
+                crate::model::param::fmt_value(y)
             )));
         }
         data.push([x, y]);

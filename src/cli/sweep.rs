@@ -68,7 +68,10 @@ fn seconds(flag: &str, v: f64) -> Result<Duration, Error> {
     } else {
         Err(bad(
             flag,
-            format!("{v}: must be a number of seconds in [0, {MAX_INTERVAL}]"),
+            format!(
+                "{}: must be a number of seconds in [0, {MAX_INTERVAL}]",
+                crate::model::param::fmt_value(v)
+            ),
         ))
     }
 }

@@ -36,6 +36,7 @@
 //! muscle's length, so a strain needs `--l0`.
 
 use crate::error::Error;
+use crate::model::param::fmt_value;
 use std::path::{Path, PathBuf};
 
 /// The file formats read.
@@ -758,8 +759,11 @@ pub fn parse_ddf(text: &str, path: &Path, opts: &ReadOptions) -> Result<Recordin
                 Ok(v)
             } else {
                 Err(err(format!(
-                    "line {line}, channel `{}`: ({volts} V + offset {offset} V) * scale {scale} {unit}/V = {v}, not a finite value",
-                    names[c]
+                    "line {line}, channel `{}`: ({} V + offset {} V) * scale {} {unit}/V = {v}, not a finite value",
+                    names[c],
+                    fmt_value(volts),
+                    fmt_value(offset),
+                    fmt_value(scale)
                 )))
             }
         };

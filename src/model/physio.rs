@@ -95,7 +95,8 @@ fn fraction(name: &str, v: f64, closed_at_one: bool) -> Result<(), String> {
         Ok(())
     } else {
         Err(format!(
-            "{name} = {v}: must be in (0, {}",
+            "{name} = {}: must be in (0, {}",
+            super::param::fmt_value(v),
             if closed_at_one { "1]" } else { "1)" }
         ))
     }
@@ -105,7 +106,10 @@ fn positive(name: &str, v: f64) -> Result<(), String> {
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
-        Err(format!("{name} = {v}: must be a finite number > 0"))
+        Err(format!(
+            "{name} = {}: must be a finite number > 0",
+            super::param::fmt_value(v)
+        ))
     }
 }
 

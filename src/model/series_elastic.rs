@@ -437,7 +437,11 @@ pub enum TendonError {
 impl std::fmt::Display for TendonError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            TendonError::NotPositive(k, v) => write!(f, "{v}: {k} must be finite and > 0"),
+            TendonError::NotPositive(k, v) => write!(
+                f,
+                "{}: {k} must be finite and > 0",
+                super::param::fmt_value(*v)
+            ),
         }
     }
 }

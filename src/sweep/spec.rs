@@ -33,6 +33,7 @@
 
 use crate::config::LoadedConfig;
 use crate::error::{Error, Origin};
+use crate::model::param::fmt_value;
 use serde::Deserialize;
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
@@ -176,7 +177,7 @@ fn as_f64(v: &toml::Value) -> f64 {
 fn toml_text(v: &toml::Value) -> String {
     match v {
         toml::Value::Float(x) if x.is_finite() => {
-            let s = crate::model::param::fmt_value(*x);
+            let s = fmt_value(*x);
             if s.contains(['.', 'e']) {
                 s
             } else {
@@ -706,14 +707,16 @@ fn range_values(key: &str, r: Range, log: bool) -> Result<Vec<f64>, String> {
     if log && !(r.start > 0.0 && r.stop > 0.0) {
         return Err(format!(
             "{key}: logspace start = {}, stop = {}: both must be > 0 (they are the end values, not exponents)",
-            r.start, r.stop
+            fmt_value(r.start),
+            fmt_value(r.stop)
         ));
     }
     if r.num == 1 {
         if r.start != r.stop {
             return Err(format!(
                 "{key}: {which}.num = 1 needs start == stop (got {} and {})",
-                r.start, r.stop
+                fmt_value(r.start),
+                fmt_value(r.stop)
             ));
         }
         return Ok(vec![r.start]);
