@@ -122,13 +122,7 @@ fn compare_csv_tab_and_semicolon() {
     );
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    let names: Vec<&str> = v
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|c| c["name"].as_str().unwrap())
-        .collect();
-    assert_eq!(names, ["a", "x"]);
+    assert_eq!(common::compared_states(&v), ["a", "x"]);
     for (states, needle) in [
         (
             "a,v",

@@ -289,13 +289,7 @@ print(x)
         let o = run(dir, &["compare", "ref.h5", other, "--json"]);
         assert_eq!(o.status.code(), Some(0), "{other}: {}", text(&o.stderr));
         let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-        let names: Vec<&str> = v
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|c| c["name"].as_str().unwrap())
-            .collect();
-        assert_eq!(names, ["a", "x", "xdot"], "{other}");
+        assert_eq!(common::compared_states(&v), ["a", "x", "xdot"], "{other}");
         for c in v.as_array().unwrap() {
             assert_eq!(c["max_abs"].as_f64().unwrap(), 0.0, "{other}");
         }

@@ -247,14 +247,13 @@ pub fn compare_series(
     let at = matching_times(reference, other, other_path)?;
     let mut out = Vec::new();
     for (i, name) in reference.names.iter().enumerate() {
+        // Every state compared is a column (checked above).
+        let Some(j) = other.names.iter().position(|n| n == name) else {
+            continue;
+        };
         if !states.contains(name) {
             continue;
         }
-        let j = other
-            .names
-            .iter()
-            .position(|n| n == name)
-            .expect("every state compared is a column (checked above)");
         let r = &reference.columns[i];
         let o: Vec<f64> = at.iter().map(|&k| other.columns[j][k]).collect();
         let mut max_abs = 0.0;

@@ -31,6 +31,15 @@ pub fn text(b: &[u8]) -> String {
     String::from_utf8_lossy(b).into_owned()
 }
 
+/// The states `workloop compare --json` compared (its `name`s), in its order.
+pub fn compared_states(json: &serde_json::Value) -> Vec<&str> {
+    json.as_array()
+        .expect("compare --json is an array")
+        .iter()
+        .map(|c| c["name"].as_str().expect("name"))
+        .collect()
+}
+
 /// `workloop sweep` of `base` over one axis, `key` taking `values` (TOML array items, e.g.
 /// `0.5, 1.0` or `"root", "fibre_types"`): each run's P* from the file's `runs/p_star`, in
 /// run order. The sweep must succeed.
