@@ -134,6 +134,13 @@ fn fallback_is_announced() {
         "{err}"
     );
     assert!(text(&out.stdout).contains("plain cycling"));
+    // The run was accepted: the warning says so, not how to accept it.
+    assert!(
+        err.contains(
+            "warning: not steady after 2 cycles (solver.max_cycles); accepted (--allow-unsteady)"
+        ) && !err.contains("pass --allow-unsteady"),
+        "{err}"
+    );
     let py = std::process::Command::new("/usr/bin/python3")
         .arg("-c")
         .arg("import h5py,sys; s=h5py.File(sys.argv[1])['solver'].attrs; print(s['periodic'], '|', s['fallback'])")

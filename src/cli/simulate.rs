@@ -145,7 +145,11 @@ pub fn run(a: Args) -> Result<(), Error> {
         if !a.allow_unsteady {
             return Err(e.into());
         }
-        errln!("workloop: {e}");
+        // Accepted: the warning says so, not how to accept it.
+        errln!(
+            "workloop: warning: not steady after {} cycles (solver.max_cycles); accepted (--allow-unsteady): the results are the last cycle's",
+            result.cycles.len()
+        );
     }
     Ok(())
 }
