@@ -29,6 +29,7 @@ pub mod ffi;
 pub mod fit;
 pub mod io;
 pub mod lab;
+pub mod linalg;
 pub mod model;
 pub mod paper;
 pub mod reference;

@@ -88,15 +88,16 @@ fn predict(
         }
     });
     let b = nalgebra::DMatrix::from_fn(m, n, |r, c| archive[near[r].1].1[c]);
-    let svd = a.svd(true, true);
-    let fit: Option<Vec<f64>> = svd
-        .solve(&b, 1e-10 * svd.singular_values.max())
-        .ok()
-        .map(|x| (0..n).map(|c| x[(0, c)]).collect());
-    let p_fit = p_star.map(|p| {
-        let b = nalgebra::DVector::from_fn(m, |r, _| p[near[r].1]);
+    let svd = crate::linalg::svd(a, true, true);
+    let fit: Option<Vec<f64>> = svd.as_ref().and_then(|svd| {
         svd.solve(&b, 1e-10 * svd.singular_values.max())
             .ok()
+            .map(|x| (0..n).map(|c| x[(0, c)]).collect())
+    });
+    let p_fit = p_star.map(|p| {
+        let b = nalgebra::DVector::from_fn(m, |r, _| p[near[r].1]);
+        svd.as_ref()
+            .and_then(|svd| svd.solve(&b, 1e-10 * svd.singular_values.max()).ok())
             .map(|x| x[0])
             .filter(|v| v.is_finite())
             .unwrap_or(p[near[0].1])

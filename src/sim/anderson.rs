@@ -95,9 +95,13 @@ impl Anderson {
             let dg = DMatrix::from_columns(&self.dg.iter().cloned().collect::<Vec<_>>());
             // Least squares through the SVD, with the directions the history does not
             // resolve (relative singular value below 1e-10) left out.
-            let svd = df.svd(true, true);
-            let cut = 1e-10 * svd.singular_values.max();
-            if let Ok(gamma) = svd.solve(&fs, cut) {
+            // No decomposition (a non-finite difference): plain cycling's step.
+            let svd = crate::linalg::svd(df, true, true);
+            let solved = svd.and_then(|svd| {
+                let cut = 1e-10 * svd.singular_values.max();
+                svd.solve(&fs, cut).ok()
+            });
+            if let Some(gamma) = solved {
                 debug_assert_eq!(gamma.len(), cols);
                 let candidate = &gs - dg * gamma;
                 if candidate.iter().all(|v| v.is_finite()) {

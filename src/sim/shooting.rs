@@ -111,9 +111,14 @@ impl ShootingResult {
     }
 }
 
-/// Floquet multipliers of a monodromy matrix, largest modulus first.
+/// Floquet multipliers of a monodromy matrix, largest modulus first; NaN (each of them)
+/// where the eigenvalues could not be computed ([`crate::linalg::eigenvalues`]: a
+/// non-finite entry, or no convergence), so that no multiplier reads as inside or outside
+/// the unit circle.
 pub fn floquet_multipliers(m: &DMatrix<f64>) -> Vec<(f64, f64)> {
-    let ev = m.clone().complex_eigenvalues();
+    let Some(ev) = crate::linalg::eigenvalues(m) else {
+        return vec![(f64::NAN, f64::NAN); m.nrows()];
+    };
     let mut v: Vec<(f64, f64)> = ev.iter().map(|c| (c.re, c.im)).collect();
     v.sort_by(|a, b| b.0.hypot(b.1).total_cmp(&a.0.hypot(a.1)));
     v
