@@ -376,8 +376,16 @@ pub(crate) fn cycle_from<M: Model + ?Sized>(
         // P* changes relative to itself, with a floor where P* is rounding: 100 eps of its
         // natural unit f F0 l0 / m_m (else a P* of zero, u_max = 0, never becomes steady).
         let p_floor = 100.0 * f64::EPSILON * f * model.work_scale() / mass;
+        // A work below what the quadrature resolves, 100 times its absolute tolerance
+        // (atol F0 l0), is zero to the integration, and its relative change is noise: a
+        // passive muscle on a prescribed length does no net work, computed as about 20 atol
+        // F0 l0 and changing by 1 % per cycle. Two such cycles in a row pass the P* part.
+        let w_resolved = 100.0 * settings.solver.quad_atol.first().copied().unwrap_or(0.0);
         let is_steady = residual < settings.steady_tol
             && prev_p_star.is_some_and(|prev_p| {
+                if work.abs() <= w_resolved && (prev_p * mass / f).abs() <= w_resolved {
+                    return true;
+                }
                 let mut change = (p_star - prev_p).abs();
                 if let (Some(_), Some(prev)) = (accel.as_ref(), cycles.last()) {
                     // Accelerated iterates jump: the change from the previous iterate measures
