@@ -484,10 +484,7 @@ struct DuffingFormulation {
 fn parse(table: &toml::Table, params: &[Param; 4]) -> Result<Table, TableError> {
     let t: Table = toml::Value::Table(table.clone())
         .try_into()
-        .map_err(|e: toml::de::Error| TableError {
-            key: None,
-            message: e.message().to_string(),
-        })?;
+        .map_err(|e: toml::de::Error| TableError::whole(e.message()))?;
     for (p, v) in params.iter().zip(t.values()) {
         if !p.domain.contains(v) {
             return Err(TableError::at(

@@ -271,10 +271,7 @@ struct Driven;
 fn parse(table: &toml::Table) -> Result<Table, TableError> {
     let t: Table = toml::Value::Table(table.clone())
         .try_into()
-        .map_err(|e: toml::de::Error| TableError {
-            key: None,
-            message: e.message().to_string(),
-        })?;
+        .map_err(|e: toml::de::Error| TableError::whole(e.message()))?;
     for (p, v) in PARAMS.iter().zip(t.values()) {
         if !p.domain.contains(v) {
             return Err(TableError::at(

@@ -548,3 +548,107 @@ fn values_in_messages_are_written_as_a_user_would_and_named_by_their_flag() {
         &["fit.csv: line 2: (1e300, 1): every value must be finite"],
     );
 }
+
+/// A passive muscle on a prescribed length (`u_max = 0`) does no net work, computed as
+/// integration noise (about 20 atol F0 l0, changing by 1 % per cycle): its relative P*
+/// change never fell below steady_tol, and the run was not steady in 500 cycles (exit 3).
+/// A work below 100 atol F0 l0 in two cycles in a row now passes the P* part of the test.
+#[test]
+fn a_passive_muscle_on_a_prescribed_length_becomes_steady() {
+    let dir = tempfile::tempdir().unwrap();
+    for example in ["prescribed_length", "prescribed_length-pulses"] {
+        let cfg = repo(&format!("examples/formulations/{example}.toml"));
+        let o = run(
+            dir.path(),
+            &[
+                "simulate",
+                cfg.to_str().unwrap(),
+                "--set",
+                "excitation.u_max=0",
+                "--json",
+            ],
+        );
+        assert_eq!(o.status.code(), Some(0), "{example}: {}", text(&o.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(v["steady"], true, "{example}");
+        assert!(
+            v["cycles"].as_u64().unwrap() <= 3,
+            "{example}: {}",
+            v["cycles"]
+        );
+        // Zero to the quadrature: the unit f F0 l0 / m_m is 212 W/kg, 100 atol of it 2e-6.
+        let p = v["p_star"].as_f64().unwrap();
+        assert!(p.abs() < 2e-6, "{example}: P* = {p}");
+    }
+}
+
+/// A rule between two keys named the file's value of whichever key its message is about,
+/// where the user had changed the other one by --set (found by the property fuzz of
+/// 2026-12-21): the --set is named now, whichever side of the rule it is on.
+#[test]
+fn a_rule_between_two_keys_names_the_set_that_broke_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let formulation = |name: &str| {
+        repo(&format!("examples/formulations/{name}.toml"))
+            .to_str()
+            .unwrap()
+            .to_string()
+    };
+    let ex = example().to_str().unwrap().to_string();
+    for (cfg, set, needle) in [
+        (
+            formulation("prescribed_length"),
+            "model.prescribed_length.mean_length=0.3",
+            "amplitude: 0.41: must be below mean_length = 0.3",
+        ),
+        (
+            formulation("prescribed_mtu"),
+            "model.prescribed_mtu.mean_length=0.3",
+            "amplitude: 0.41: must be below mean_length = 0.3",
+        ),
+        (
+            formulation("prescribed_length-pulses"),
+            "excitation.pulse_frequency=200",
+            "excitation.pulse_width = 0.01: must be <= 1/excitation.pulse_frequency",
+        ),
+        (
+            ex.clone(),
+            "solver.rtol=1e-5",
+            "solver.steady_tol = 1e-8: must be >= 100 * solver.rtol",
+        ),
+        (
+            formulation("muscle_mass"),
+            "model.muscle_mass.segments=-1",
+            "segments: -1: must be an integer from 1 to 1000",
+        ),
+    ] {
+        let o = run(dir.path(), &["simulate", &cfg, "--set", set]);
+        refused(&o, &[&format!("workloop: --set {set}: "), needle]);
+    }
+    // A count is no parameter to follow continuously, nor to fit.
+    let o = run(
+        dir.path(),
+        &[
+            "continue",
+            &formulation("muscle_mass"),
+            "--param",
+            "model.muscle_mass.segments",
+            "--to",
+            "9",
+        ],
+    );
+    refused(
+        &o,
+        &["--param: model.muscle_mass.segments is an integer (a count)"],
+    );
+    std::fs::write(
+        dir.path().join("targets.toml"),
+        format!(
+            "base = {:?}\n[[parameter]]\nkey = \"model.muscle_mass.segments\"\nbounds = [1, 16]\n[[target]]\np_star = 60.0\n",
+            formulation("muscle_mass")
+        ),
+    )
+    .unwrap();
+    let o = run(dir.path(), &["calibrate", "targets.toml"]);
+    refused(&o, &["model.muscle_mass.segments", "an integer (a count)"]);
+}

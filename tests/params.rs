@@ -20,6 +20,13 @@ fn inside(p: &Param, default: f64) -> f64 {
                 0.625
             }
         }
+        Domain::Count(max) => {
+            if default < f64::from(max) {
+                default + 1.0
+            } else {
+                default - 1.0
+            }
+        }
     }
 }
 
@@ -76,12 +83,17 @@ fn domains_hold_what_they_say() {
     assert!(!Domain::UnitOpen.contains(0.0) && !Domain::UnitOpen.contains(1.0));
     assert!(Domain::UnitClosed.contains(0.0) && Domain::UnitClosed.contains(1.0));
     assert!(!Domain::UnitLeftOpen.contains(0.0) && Domain::UnitLeftOpen.contains(1.0));
+    let count = Domain::Count(1000);
+    assert!(count.contains(1.0) && count.contains(1000.0) && count.contains(8.0));
+    assert!(!count.contains(0.0) && !count.contains(1001.0) && !count.contains(7.5));
+    assert!(!count.is_continuous() && Domain::Positive.is_continuous());
     for d in [
         Domain::Positive,
         Domain::NonNegative,
         Domain::UnitOpen,
         Domain::UnitClosed,
         Domain::UnitLeftOpen,
+        count,
     ] {
         assert!(!d.contains(f64::NAN) && !d.contains(f64::INFINITY), "{d:?}");
     }

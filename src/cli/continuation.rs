@@ -81,6 +81,15 @@ pub fn run(a: Args) -> Result<(), Error> {
             ),
         ));
     };
+    if !param.domain.is_continuous() {
+        return Err(Error::flag(
+            "--param",
+            format!(
+                "{} is an integer (a count): no branch can follow it continuously; sweep over its values instead",
+                param.key
+            ),
+        ));
+    }
     let Some(from) = loaded.get(&param) else {
         return Err(Error::flag(
             "--param",

@@ -20,6 +20,9 @@ pub struct TableError {
     pub key: Option<String>,
     /// What is wrong, and what is allowed.
     pub message: String,
+    /// Other keys of the table the rule involves (`amplitude < mean_length`): a `--set` of
+    /// any of them is named as the value's origin when `key` was not set.
+    pub others: Vec<String>,
 }
 
 impl TableError {
@@ -28,7 +31,23 @@ impl TableError {
         TableError {
             key: Some(key.to_string()),
             message: message.into(),
+            others: Vec::new(),
         }
+    }
+
+    /// A problem with the table as a whole (no one key).
+    pub fn whole(message: impl Into<String>) -> Self {
+        TableError {
+            key: None,
+            message: message.into(),
+            others: Vec::new(),
+        }
+    }
+
+    /// The same problem, from a rule between its key and `others`.
+    pub fn between(mut self, others: &[&str]) -> Self {
+        self.others = others.iter().map(|k| k.to_string()).collect();
+        self
     }
 }
 
@@ -77,10 +96,9 @@ pub trait Formulation: Send + Sync + 'static {
 pub fn root_of(
     config: &LoadedConfig,
 ) -> Result<crate::model::system::MuscleOscillator, TableError> {
-    config.root_parts().map_err(|e| TableError {
-        key: None,
-        message: e.render(),
-    })
+    config
+        .root_parts()
+        .map_err(|e| TableError::whole(e.render()))
 }
 
 /// Reads a formulation's table of scalar parameters: every key must be one of `params` (or
@@ -205,10 +223,7 @@ impl Formulation for Root {
         config
             .root_parts()
             .map(|m| Box::new(m) as Box<dyn Model>)
-            .map_err(|e| TableError {
-                key: None,
-                message: e.render(),
-            })
+            .map_err(|e| TableError::whole(e.render()))
     }
     fn get(&self, _table: &toml::Table, _p: &Param) -> Option<f64> {
         None

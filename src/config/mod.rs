@@ -838,6 +838,23 @@ impl LoadedConfig {
             .unwrap_or_else(|| Origin::File(self.source_name.clone()))
     }
 
+    /// [`Self::bad`] for a rule between `key` and `others`: the origin is a `--set` of any of
+    /// them (of `key` first), so that the key the user changed is the one named as the
+    /// cause's source, whichever side of the rule its value is on.
+    fn bad_between(
+        &self,
+        key: &str,
+        others: &[&str],
+        value: impl std::fmt::Display,
+        allowed: &str,
+    ) -> Error {
+        Error::config(
+            self.origin_of_any(others.iter().copied().chain([key])),
+            Some(key),
+            format!("{key} = {value}: {allowed}"),
+        )
+    }
+
     fn bad(&self, key: &str, value: impl std::fmt::Display, allowed: &str) -> Error {
         Error::config(
             self.origin(key),
@@ -989,7 +1006,7 @@ impl LoadedConfig {
         for p in Self::declared_params() {
             if let Some(v) = c.value(&p) {
                 if !p.domain.contains(v) {
-                    return Err(self.bad(p.key, num(v), p.domain.describe()));
+                    return Err(self.bad(p.key, num(v), &p.domain.describe()));
                 }
             }
             if p == TAU_ACT {
@@ -1056,8 +1073,9 @@ impl LoadedConfig {
         // 100 * rtol rounded (1e-11 from 1e-13 is 1.0000000000000001e-11): equality within
         // a few ulps is equality.
         if v.steady_tol < 100.0 * v.rtol * (1.0 - 4.0 * f64::EPSILON) {
-            return Err(self.bad(
+            return Err(self.bad_between(
                 "solver.steady_tol",
+                &["solver.rtol"],
                 num(v.steady_tol),
                 &format!(
                     "must be >= 100 * solver.rtol = {}: below that the cycle-to-cycle change is integration noise and steadiness is met only by chance",
@@ -1076,8 +1094,9 @@ impl LoadedConfig {
             ));
         }
         if v.min_cycles > v.max_cycles {
-            return Err(self.bad(
+            return Err(self.bad_between(
                 "solver.min_cycles",
+                &["solver.max_cycles"],
                 v.min_cycles,
                 &format!("must be <= solver.max_cycles = {}", v.max_cycles),
             ));
@@ -1132,8 +1151,9 @@ impl LoadedConfig {
                 1
             };
         if stored > LIMITS.samples {
-            return Err(self.bad(
+            return Err(self.bad_between(
                 "output.whole_run",
+                &["output.samples_per_cycle", "solver.max_cycles"],
                 "true",
                 &format!(
                     "with output.samples_per_cycle = {} and solver.max_cycles = {} it may store {stored} samples; at most {} (about 1 GB) are allowed",
@@ -1164,8 +1184,13 @@ impl LoadedConfig {
                     Some(k) => format!("model.{}.{k}", f.name()),
                     None => format!("model.{}", f.name()),
                 };
+                let others: Vec<String> = e
+                    .others
+                    .iter()
+                    .map(|k| format!("model.{}.{k}", f.name()))
+                    .collect();
                 Error::config(
-                    self.origin(&key),
+                    self.origin_of_any(others.iter().map(String::as_str).chain([key.as_str()])),
                     Some(&key),
                     format!("{key}: {}", e.message),
                 )
@@ -1328,8 +1353,9 @@ impl LoadedConfig {
             }
         };
         if w > 1.0 / fp {
-            return Err(self.bad(
+            return Err(self.bad_between(
                 "excitation.pulse_width",
+                &["excitation.pulse_frequency"],
                 num(w),
                 &format!(
                     "must be <= 1/excitation.pulse_frequency = {} s (w = 1/f_p: the pulses touch, the square wave)",
@@ -1340,8 +1366,9 @@ impl LoadedConfig {
         let wave = self.wave();
         let k = wave.pulses_per_cycle();
         if k > LIMITS.pulses_per_cycle {
-            return Err(self.bad(
+            return Err(self.bad_between(
                 "excitation.pulse_frequency",
+                &["excitation.frequency", "excitation.duty"],
                 num(fp),
                 &format!(
                     "gives {k} pulses per on-window (D f_p / f); at most {} are allowed (a bound that keeps a run's time sane)",
@@ -1358,8 +1385,14 @@ impl LoadedConfig {
                 } else {
                     "a gap between pulses"
                 };
-                return Err(self.bad(
+                return Err(self.bad_between(
                     "excitation.pulse_width",
+                    &[
+                        "solver.max_cycles",
+                        "excitation.frequency",
+                        "excitation.duty",
+                        "excitation.pulse_frequency",
+                    ],
                     num(w),
                     &format!(
                         "with excitation.pulse_frequency = {} and the window D T = {} s, {what} ending at {} s lasts {} s; every pulse and gap must last at least 1e-9 s and be resolvable at t = {} s",

@@ -272,6 +272,14 @@ impl Targets {
             if params.iter().any(|q| q.param == param) {
                 return Err(bad(Some("key"), format!("{what}: fitted twice")));
             }
+            if !param.domain.is_continuous() {
+                return Err(bad(
+                    Some("key"),
+                    format!(
+                        "{what}: an integer (a count), which a continuous fit cannot move through; fix it in set = [...] and calibrate at each value"
+                    ),
+                ));
+            }
             if raw.set.iter().any(|s| set_key(s) == param.key) {
                 return Err(bad(
                     Some("set"),
@@ -966,7 +974,16 @@ fn identifiability(
         .map(|(fp, v)| if *v != 0.0 { v.abs() } else { fp.hi - fp.lo })
         .collect();
     let js = DMatrix::from_fn(n, p, |i, k| weights[i].sqrt() * j[(i, k)] * scale[k]);
-    let svd = js.clone().svd(false, true);
+    // Not decomposable (a non-finite sensitivity): nothing is known to be identifiable.
+    let unknown = || Identifiability {
+        singular_values: vec![f64::NAN; p],
+        directions: vec![vec![f64::NAN; p]; p],
+        unidentifiable: (0..p).collect(),
+        std_error: vec![f64::NAN; p],
+    };
+    let Some(svd) = crate::linalg::svd(js.clone(), false, true) else {
+        return unknown();
+    };
     let v_t = svd.v_t.expect("requested");
     let mut order: Vec<usize> = (0..svd.singular_values.len()).collect();
     order.sort_by(|&a, &b| svd.singular_values[b].total_cmp(&svd.singular_values[a]));
@@ -978,7 +995,9 @@ fn identifiability(
         .collect();
     if singular_values.len() < p {
         // The null space of an underdetermined fit, from the full SVD of J^T J.
-        let full = (js.transpose() * &js).svd(false, true);
+        let Some(full) = crate::linalg::svd(js.transpose() * &js, false, true) else {
+            return unknown();
+        };
         let vt = full.v_t.expect("requested");
         let mut o: Vec<usize> = (0..p).collect();
         o.sort_by(|&a, &b| full.singular_values[a].total_cmp(&full.singular_values[b]));

@@ -47,7 +47,7 @@ pub const SEGMENTS: Param = Param {
     key: "model.muscle_mass.segments",
     units: "1",
     long_name: "number of muscle segments N in series",
-    domain: Domain::Positive,
+    domain: Domain::Count(MAX_SEGMENTS as u32),
 };
 /// f_in: the fraction of the muscle mass m_m that is inertial (0: the massless root muscle).
 pub const INERTIAL_FRACTION: Param = Param {

@@ -16,6 +16,8 @@ pub enum Domain {
     UnitClosed,
     /// In (0, 1].
     UnitLeftOpen,
+    /// An integer from 1 to the bound (a count: `model.muscle_mass.segments`).
+    Count(u32),
 }
 
 impl Domain {
@@ -28,17 +30,25 @@ impl Domain {
                 Domain::UnitOpen => v > 0.0 && v < 1.0,
                 Domain::UnitClosed => (0.0..=1.0).contains(&v),
                 Domain::UnitLeftOpen => v > 0.0 && v <= 1.0,
+                Domain::Count(max) => v.fract() == 0.0 && v >= 1.0 && v <= f64::from(max),
             }
     }
 
+    /// Whether the values form a continuum, which a continuation, a calibration's search and
+    /// a derivative can move through (a count cannot).
+    pub fn is_continuous(self) -> bool {
+        !matches!(self, Domain::Count(_))
+    }
+
     /// What is allowed, as the end of an error message ("must be ...").
-    pub fn describe(self) -> &'static str {
+    pub fn describe(self) -> String {
         match self {
-            Domain::Positive => "must be a finite number > 0",
-            Domain::NonNegative => "must be a finite number >= 0",
-            Domain::UnitOpen => "must be in (0, 1)",
-            Domain::UnitClosed => "must be in [0, 1]",
-            Domain::UnitLeftOpen => "must be in (0, 1]",
+            Domain::Positive => "must be a finite number > 0".into(),
+            Domain::NonNegative => "must be a finite number >= 0".into(),
+            Domain::UnitOpen => "must be in (0, 1)".into(),
+            Domain::UnitClosed => "must be in [0, 1]".into(),
+            Domain::UnitLeftOpen => "must be in (0, 1]".into(),
+            Domain::Count(max) => format!("must be an integer from 1 to {max}"),
         }
     }
 }

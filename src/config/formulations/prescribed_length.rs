@@ -215,7 +215,8 @@ pub fn read_drive(
                         crate::config::num(amplitude),
                         crate::config::num(mean_length + amplitude)
                     ),
-                ));
+                )
+                .between(&["amplitude"]));
             }
             if amplitude >= mean_length {
                 return Err(TableError::at(
@@ -225,7 +226,8 @@ pub fn read_drive(
                         crate::config::num(amplitude),
                         crate::config::num(mean_length)
                     ),
-                ));
+                )
+                .between(&["mean_length"]));
             }
             if kind == "sawtooth" {
                 Waveform::Sawtooth { sigma }
