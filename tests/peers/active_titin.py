@@ -27,9 +27,7 @@ import peerlib  # tests/peers/peerlib.py, beside this script (exits 3 without sc
 def main():
     p = json.load(sys.stdin)
     fa, fp, fv = peerlib.curves(p)
-    f0, l0, vs, l_tot = p["f0"], p["l0"], p["v_scale"], p["l_tot"]
-    m, k, b, x0 = p["m"], p["k"], p["b"], p["x0"]
-    tau, beta = p["tau_act"], p["beta"]
+    f0, l0, vs, l_tot, m, k, b, x0, tau, beta = peerlib.root_quantities(p)
     phi, q = p["titin_fraction"], p["proximal_fraction"]
     beta_a, beta_p, a0 = p["beta_active"], p["beta_passive"], p["bond_activation"]
     radius = 0.01

@@ -73,6 +73,14 @@ def curves(p):
     return Curve(p["fa"]), Curve(p["fp"]), Curve(p["fv"])
 
 
+def root_quantities(p):
+    """The root model's quantities in the spec: f0, l0, v_scale, l_tot, m, k, b, x0, tau_act,
+    beta (the muscle, the oscillator, the activation; see the README's "The model as
+    solved")."""
+    return tuple(p[k] for k in ("f0", "l0", "v_scale", "l_tot", "m", "k", "b", "x0",
+                                "tau_act", "beta"))
+
+
 def run_cycles(rhs, y, scale, p):
     """p["cycles"] cycles of the square wave from the state y (its last component the work),
     each phase integrated on its own (an edge is never stepped across) by p["method"]
