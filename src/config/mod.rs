@@ -1315,12 +1315,12 @@ impl LoadedConfig {
         let t_end = c.solver.max_cycles as f64 / e.frequency;
         if !(phase > 1e3 * f64::EPSILON * t_end.max(1.0)) || !(phase >= 1e-9) {
             // Any of the three keys may be the one a --set made wrong.
-            return Err(Error::config(
-                self.origin_of_any(["solver.max_cycles", "excitation.frequency", "excitation.duty"]),
-                Some("excitation.frequency"),
-                format!(
-                    "excitation.frequency = {}: with duty {} the shorter phase lasts {} s; it must be at least 1e-9 s and resolvable at t = {} s",
-                    num(e.frequency),
+            return Err(self.bad_between(
+                "excitation.frequency",
+                &["solver.max_cycles", "excitation.duty"],
+                num(e.frequency),
+                &format!(
+                    "with duty {} the shorter phase lasts {} s; it must be at least 1e-9 s and resolvable at t = {} s",
                     num(e.duty),
                     num(phase),
                     num(t_end)
