@@ -50,7 +50,7 @@ fn the_muscle_mass_monodromy_has_its_eigenvalues() {
     assert!(f.iter().all(|(re, im)| re.is_finite() && im.is_finite()));
 }
 
-/// A non-finite monodromy gives NaN multipliers, which read as neither stable nor unstable,
+/// A non-finite monodromy gives NaN multipliers (the cycle is then not called stable),
 /// instead of a hang or a panic.
 #[test]
 fn a_non_finite_monodromy_gives_nan_multipliers() {

@@ -113,8 +113,8 @@ impl ShootingResult {
 
 /// Floquet multipliers of a monodromy matrix, largest modulus first; NaN (each of them)
 /// where the eigenvalues could not be computed ([`crate::linalg::eigenvalues`]: a
-/// non-finite entry, or no convergence), so that no multiplier reads as inside or outside
-/// the unit circle.
+/// non-finite entry, or no convergence): no multiplier then reads as inside the unit
+/// circle, so the cycle is not called stable.
 pub fn floquet_multipliers(m: &DMatrix<f64>) -> Vec<(f64, f64)> {
     let Some(ev) = crate::linalg::eigenvalues(m) else {
         return vec![(f64::NAN, f64::NAN); m.nrows()];
