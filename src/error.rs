@@ -24,10 +24,16 @@ impl Origin {
     /// The key a `--set KEY=VALUE` override sets (None for other origins).
     pub fn set_key(&self) -> Option<&str> {
         match self {
-            Origin::Set(o) => Some(o.split_once('=').map_or(o.as_str(), |(k, _)| k).trim()),
+            Origin::Set(o) => Some(override_key(o)),
             _ => None,
         }
     }
+}
+
+/// The key of a `KEY=VALUE` override (`--set`, a spec's or targets file's `set = [...]`),
+/// trimmed: the text before the first `=`, or all of it without one.
+pub fn override_key(spec: &str) -> &str {
+    spec.split_once('=').map_or(spec, |(k, _)| k).trim()
 }
 
 impl fmt::Display for Origin {

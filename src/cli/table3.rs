@@ -206,7 +206,7 @@ fn fig4(rows: &[Row]) -> Figure {
 
 pub fn run(a: Args) -> Result<(), Error> {
     for s in &a.set {
-        let key = s.split_once('=').map_or(s.as_str(), |(k, _)| k).trim();
+        let key = crate::error::override_key(s);
         if crate::paper::VARIED.contains(&key) {
             return Err(Error::flag(
                 "--set",

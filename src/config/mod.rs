@@ -463,12 +463,7 @@ pub fn serde_message(message: &str) -> String {
         let start = at + FLOAT.len();
         if let Some(len) = text[start..].find('`') {
             if let Ok(v) = text[start..start + len].parse::<f64>() {
-                // Still a float as written (8.0, not 8).
-                let mut short = num(v);
-                if !short.contains(['.', 'e', 'i', 'N']) {
-                    short.push_str(".0");
-                }
-                text.replace_range(start..start + len, &short);
+                text.replace_range(start..start + len, &crate::model::param::fmt_float(v));
             }
         }
     }
@@ -729,7 +724,7 @@ fn origin(source_name: &str, overrides: &[String], key: &str) -> Origin {
         .iter()
         .rev()
         .find(|o| {
-            let k = o.split_once('=').map_or(o.as_str(), |(k, _)| k).trim();
+            let k = crate::error::override_key(o);
             key == k || key.starts_with(&format!("{k}.")) || k.starts_with(&format!("{key}."))
         })
         .map_or_else(
@@ -1223,17 +1218,16 @@ impl LoadedConfig {
             "muscle.aspect_ratio",
             "muscle.strain_rate_max",
             "scaling.lambda",
-            "solver.atol",
         ];
         for (what, scale) in states.chain(work) {
             let tol = atol * scale;
             if !tol.is_normal() {
-                return Err(Error::config(
-                    self.origin_of_any(from),
-                    Some("solver.atol"),
-                    format!(
-                        "solver.atol = {}: times the {what} = {} is {}, not a normal double (>= 2.2e-308): raise solver.atol, or bring the muscle's size and strength (muscle.l0, muscle.sigma0, muscle.aspect_ratio, muscle.strain_rate_max, scaling.lambda) into a usable range",
-                        num(atol),
+                return Err(self.bad_between(
+                    "solver.atol",
+                    &from,
+                    num(atol),
+                    &format!(
+                        "times the {what} = {} is {}, not a normal double (>= 2.2e-308): raise solver.atol, or bring the muscle's size and strength (muscle.l0, muscle.sigma0, muscle.aspect_ratio, muscle.strain_rate_max, scaling.lambda) into a usable range",
                         num(scale),
                         num(tol)
                     ),

@@ -210,10 +210,6 @@ fn start_values(base: &LoadedConfig, params: &[FitParam]) -> Vec<f64> {
         .collect()
 }
 
-fn set_key(s: &str) -> &str {
-    s.split_once('=').map_or(s, |(k, _)| k).trim()
-}
-
 impl Targets {
     /// Reads a targets file and the base config it names (relative to the file's directory;
     /// the built-in defaults without `base`).
@@ -280,7 +276,11 @@ impl Targets {
                     ),
                 ));
             }
-            if raw.set.iter().any(|s| set_key(s) == param.key) {
+            if raw
+                .set
+                .iter()
+                .any(|s| crate::error::override_key(s) == param.key)
+            {
                 return Err(bad(
                     Some("set"),
                     format!("{what}: both fitted and fixed in set = [...]"),
@@ -383,10 +383,11 @@ impl Targets {
                     ),
                 ));
             }
-            if let Some(p) = params
-                .iter()
-                .find(|p| rt.set.iter().any(|s| set_key(s) == p.param.key))
-            {
+            if let Some(p) = params.iter().find(|p| {
+                rt.set
+                    .iter()
+                    .any(|s| crate::error::override_key(s) == p.param.key)
+            }) {
                 return Err(bad(
                     Some("set"),
                     format!(

@@ -69,6 +69,23 @@ pub fn fmt_value(v: f64) -> String {
     }
 }
 
+/// A float as [`fmt_value`] writes it, still reading as a float: `8.0`, not `8` (TOML
+/// would read `8` as an integer, and a message quoting a refused float would misquote it).
+///
+/// ```
+/// use workloop::model::param::fmt_float;
+/// assert_eq!(fmt_float(8.0), "8.0");
+/// assert_eq!(fmt_float(1e300), "1e300");
+/// assert_eq!(fmt_float(0.25), "0.25");
+/// ```
+pub fn fmt_float(v: f64) -> String {
+    let mut s = fmt_value(v);
+    if !s.contains(['.', 'e', 'i', 'N']) {
+        s.push_str(".0");
+    }
+    s
+}
+
 /// One scalar parameter.
 ///
 /// ```

@@ -215,17 +215,11 @@ pub fn compare_series(
     states: &[String],
 ) -> Result<Vec<ColumnErrors>, Error> {
     other.check(other_path)?;
-    let missing: Vec<&str> = states
+    let (present, missing): (Vec<&str>, Vec<&str>) = states
         .iter()
-        .filter(|n| !other.names.contains(n))
         .map(String::as_str)
-        .collect();
+        .partition(|n| other.names.iter().any(|m| m == n));
     if !missing.is_empty() {
-        let present: Vec<&str> = states
-            .iter()
-            .filter(|n| other.names.contains(n))
-            .map(String::as_str)
-            .collect();
         return Err(input_err(
             other_path,
             if present.is_empty() {

@@ -33,7 +33,7 @@
 
 use crate::config::LoadedConfig;
 use crate::error::{Error, Origin};
-use crate::model::param::fmt_value;
+use crate::model::param::{fmt_float, fmt_value};
 use serde::Deserialize;
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
@@ -176,14 +176,7 @@ fn as_f64(v: &toml::Value) -> f64 {
 /// writes it.
 fn toml_text(v: &toml::Value) -> String {
     match v {
-        toml::Value::Float(x) if x.is_finite() => {
-            let s = fmt_value(*x);
-            if s.contains(['.', 'e']) {
-                s
-            } else {
-                s + ".0"
-            }
-        }
+        toml::Value::Float(x) if x.is_finite() => fmt_float(*x),
         other => other.to_string(),
     }
 }
