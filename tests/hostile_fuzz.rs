@@ -519,7 +519,8 @@ fn values_in_messages_are_written_as_a_user_would_and_named_by_their_flag() {
     );
     let e = refused(&o, &["workloop: --to: excitation.frequency = 1e300"]);
     assert!(!e.contains("--set"), "{e}");
-    // The same class elsewhere: a flag's seconds, a logspace's ends, a fit's data point.
+    // The same class elsewhere: a flag's seconds, a logspace's ends, a fit's data point, a
+    // repeated output time.
     let o = run(
         dir.path(),
         &["sweep", &spec, "-o", "s.h5", "--progress-interval", "1e300"],
@@ -547,6 +548,17 @@ fn values_in_messages_are_written_as_a_user_would_and_named_by_their_flag() {
         &o,
         &["fit.csv: line 2: (1e300, 1): every value must be finite"],
     );
+    let o = run(
+        dir.path(),
+        &[
+            "reference",
+            example().to_str().unwrap(),
+            "-o",
+            "r.h5",
+            "--times=1e300,1e300",
+        ],
+    );
+    refused(&o, &["--times: time 1e300 is given twice"]);
 }
 
 /// A passive muscle on a prescribed length (`u_max = 0`) does no net work, computed as

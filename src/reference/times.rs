@@ -50,7 +50,7 @@ pub fn parse_times(arg: &str) -> Result<Vec<f64>, Error> {
     if let Some(w) = times.windows(2).find(|w| w[0] == w[1]) {
         return Err(bad(format!(
             "time {} is given twice: each output time once",
-            w[1]
+            crate::model::param::fmt_value(w[1])
         )));
     }
     Ok(times)
