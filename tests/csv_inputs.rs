@@ -15,11 +15,7 @@ fn join(rows: &[Vec<String>], sep: &str) -> String {
 }
 
 fn one_line_exit_2(o: &std::process::Output, file: &str, says: &str) {
-    let err = text(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{err}");
-    assert_eq!(err.lines().count(), 1, "{err}");
-    assert!(err.contains(file) && err.contains(says), "{err}");
-    assert!(o.stdout.is_empty(), "{}", text(&o.stdout));
+    common::refused(o, &[file, says]);
 }
 
 /// `compare`'s CSV OTHER: the reference's own series with x moved by 1e-6 m, written with

@@ -6,25 +6,8 @@
 
 mod common;
 
-use common::{entries, example, repo, run, text};
+use common::{entries, example, refused, repo, run, text};
 use std::path::Path;
-
-/// Exit 2, one line on stderr starting `workloop: ` and holding every needle, nothing on
-/// stdout.
-fn refused(o: &std::process::Output, needles: &[&str]) -> String {
-    let e = text(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{e}");
-    assert_eq!(e.trim_end().lines().count(), 1, "one line: {e}");
-    assert!(
-        e.starts_with("workloop: ") && !e.contains("panicked"),
-        "{e}"
-    );
-    for n in needles {
-        assert!(e.contains(n), "{n:?} not in {e}");
-    }
-    assert!(text(&o.stdout).trim().is_empty(), "{}", text(&o.stdout));
-    e
-}
 
 /// A two-run sweep spec over the example in `dir`, with `axis` as its one axis.
 fn spec(dir: &Path, axis: &str) -> String {

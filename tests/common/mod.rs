@@ -31,6 +31,23 @@ pub fn text(b: &[u8]) -> String {
     String::from_utf8_lossy(b).into_owned()
 }
 
+/// Bad input refused: exit 2, one line on stderr starting `workloop: ` and holding every
+/// needle, no panic, nothing on stdout. Returns the line.
+pub fn refused(o: &Output, needles: &[&str]) -> String {
+    let e = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert_eq!(e.trim_end().lines().count(), 1, "one line: {e}");
+    assert!(
+        e.starts_with("workloop: ") && !e.contains("panicked"),
+        "{e}"
+    );
+    for n in needles {
+        assert!(e.contains(n), "{n:?} not in {e}");
+    }
+    assert!(o.stdout.is_empty(), "{}", text(&o.stdout));
+    e
+}
+
 /// The states `workloop compare --json` compared (its `name`s), in its order.
 pub fn compared_states(json: &serde_json::Value) -> Vec<&str> {
     json.as_array()
