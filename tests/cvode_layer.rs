@@ -690,3 +690,77 @@ fn solver_is_send_and_options_serialise() {
     );
     assert!(workloop::ffi::SUNDIALS_VERSION.starts_with("6."));
 }
+
+/// y' = -1 / (2 sqrt(y)), y(0) = 1: y = (1 - 3t/4)^(2/3) reaches zero at t = 4/3 with an
+/// infinite slope, and a trial state y < 0 has a rate that is not a number.
+struct Collapse;
+
+impl OdeSystem for Collapse {
+    fn n_states(&self) -> usize {
+        1
+    }
+    fn n_quadratures(&self) -> usize {
+        0
+    }
+    fn n_roots(&self) -> usize {
+        0
+    }
+    fn state_name(&self, _i: usize) -> String {
+        "height".to_string()
+    }
+    fn rhs(&mut self, _t: f64, y: &[f64], ydot: &mut [f64]) {
+        ydot[0] = -0.5 / y[0].sqrt();
+    }
+    fn jacobian(&mut self, _t: f64, y: &[f64], jac: &mut nalgebra::DMatrixViewMut<'_, f64>) {
+        jac[(0, 0)] = 0.25 * y[0].powf(-1.5);
+    }
+    fn quadrature_rhs(&mut self, _t: f64, _y: &[f64], _qdot: &mut [f64]) {}
+    fn roots(&mut self, _t: f64, _y: &[f64], _g: &mut [f64]) {}
+}
+
+/// A step that fails after the right-hand side was not finite says so, naming the state
+/// (CVODE's own message, a corrector failure or an error test at h near zero, does not say
+/// that the system left its domain); before, the steps agree with the exact solution.
+#[test]
+fn a_non_finite_rhs_is_named_as_the_cause() {
+    for (method, nonlinear) in ALL {
+        let o = opts(1, 0, method, nonlinear);
+        let mut cv = Cvode::new(Collapse, 0.0, &[1.0], &[], &o).unwrap();
+        let err = loop {
+            match cv.step(2.0) {
+                Ok(out) => {
+                    assert!(
+                        out.t < 4.0 / 3.0,
+                        "{method:?}: past the collapse at {}",
+                        out.t
+                    );
+                    if out.t < 1.3 {
+                        let exact = (1.0 - 0.75 * out.t).powf(2.0 / 3.0);
+                        assert!((cv.y()[0] - exact).abs() < 1e-6, "{method:?} at {}", out.t);
+                    }
+                }
+                Err(e) => break e,
+            }
+        };
+        match &err {
+            CvodeError::NonFiniteRhs {
+                function,
+                component,
+                value,
+                at,
+                ..
+            } => {
+                assert_eq!(*function, "CVode");
+                assert_eq!(component, "height");
+                assert!(!value.is_finite());
+                assert!((1.3..=4.0 / 3.0 + 1e-9).contains(at), "{at}");
+            }
+            other => panic!("{method:?} {nonlinear:?}: expected NonFiniteRhs, got {other:?}"),
+        }
+        assert!(
+            err.to_string()
+                .contains("the right-hand side was not finite (height rate = NaN)"),
+            "{err}"
+        );
+    }
+}

@@ -137,28 +137,42 @@ fn a_panicking_rhs_inside_a_simulation_is_an_error_with_its_time() {
     assert_eq!(m.calls.load(Ordering::Relaxed), AFTER + 1);
 }
 
+/// NaN derivatives: CVODE fails (error-test or convergence failures, repeated until it
+/// gives up), and the error names the flag, the time, and the cause: the state component
+/// whose rate was not finite.
 #[test]
 fn a_nan_rhs_inside_a_simulation_reports_the_cvode_flag_and_time() {
     let (m, settings) = faulty(Fault::NaN);
     let err = simulate(&m, &settings).expect_err("NaN derivatives must fail the run");
     match &err {
-        Error::Solver(CvodeError::Flag {
+        Error::Solver(CvodeError::NonFiniteRhs {
             function,
             flag_name,
             t,
+            component,
+            value,
+            at,
             ..
         }) => {
             assert_eq!(*function, "CVode");
-            // Error-test or convergence failures, repeated until CVODE gives up.
             assert!(
                 ["CV_ERR_FAILURE", "CV_CONV_FAILURE"].contains(&flag_name.as_str()),
                 "{flag_name}"
             );
             assert!(*t > 0.0 && *t < 5.0, "t = {t}");
+            // The model's first state, by its name.
+            assert_eq!(component, m.states()[0].quantity.name);
+            assert!(value.is_nan());
+            assert!((*at - *t).abs() < 1.0, "evaluated at {at}, failed at {t}");
         }
-        other => panic!("expected a CVODE flag, got {other:?}"),
+        other => panic!("expected a CVODE flag with its cause, got {other:?}"),
     }
-    assert!(!err.to_string().contains('\n'));
+    let line = err.to_string();
+    assert!(!line.contains('\n'), "{line}");
+    assert!(
+        line.contains("the right-hand side was not finite (a rate = NaN)"),
+        "{line}"
+    );
 }
 
 #[test]

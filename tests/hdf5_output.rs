@@ -515,13 +515,14 @@ fn h5py_reads_the_exact_values_and_attributes() {
     assert_eq!(rep["parameter_units"]["b"], "N s m-1");
 
     let stats = rep["solver_stats"].as_object().unwrap();
-    assert_eq!(stats.len(), 13, "solver datasets: {stats:?}");
+    assert_eq!(stats.len(), 14, "solver datasets: {stats:?}");
     assert_eq!(
         stats["steps"],
         serde_json::json!([r.result.stats.steps, "int64"])
     );
     assert_eq!(stats["edge_restarts"][0], r.result.edge_restarts);
     assert_eq!(stats["root_restarts"][0], r.result.root_restarts);
+    assert_eq!(stats["lingering_roots"][0], r.result.lingering_roots);
 
     let cycle_vars: BTreeSet<String> = rep["cycles_vars"]
         .as_array()

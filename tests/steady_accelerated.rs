@@ -190,42 +190,100 @@ fn every_formulation_agrees_with_plain_cycling() {
 
 /// A root function that chatters at zero (a fast-fibre eps0 of 1e-308) restarts the
 /// integrator at every located root, and each restart reset the step limit: the run spent
-/// minutes in one segment. Now the restarts of a segment are bounded by solver.max_steps:
-/// one line naming the bound, exit 1.
+/// minutes in one segment. Now the restarts of a segment are bounded by solver.max_steps,
+/// and a function that lingers at zero is set aside (the next test), so the steps the
+/// segment then takes are bounded by CVODE's step limit: one line naming the bound, exit 1.
 #[test]
 fn chattering_roots_are_bounded_by_max_steps() {
     let dir = tempfile::tempdir().unwrap();
-    let simulate_chatter = |extra: &[&str]| {
+    for periodic in ["cycling", "accelerated"] {
+        let set = format!("solver.periodic=\"{periodic}\"");
+        let out = run(
+            dir.path(),
+            &[
+                "simulate",
+                "/dev/null",
+                "--set",
+                "model.formulation=\"fibre_types\"",
+                "--set",
+                "model.fibre_types.fast_strain_rate_max=1e-308",
+                "--set",
+                "solver.max_cycles=3",
+                "--set",
+                "solver.max_steps=20000",
+                "--set",
+                &set,
+            ],
+        );
+        let err = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{periodic}: {err}");
+        assert_eq!(err.lines().count(), 1, "{periodic}: {err}");
+        assert!(
+            (err.contains("20001 restarts at located roots within one smooth segment")
+                && err.contains("more than solver.max_steps = 20000"))
+                || err.contains("CV_TOO_MUCH_WORK") && err.contains("max_steps = 20000"),
+            "{periodic}: {err}"
+        );
+    }
+}
+
+/// A fibre velocity held at the force-velocity joint vh = 0 (`series_elastic` with a
+/// muscle-tendon unit that does not move: l0 = 0.27465 m, u_max = 0.80039) crosses it by
+/// rounding at every step. Every restart there was followed by another one a step later,
+/// 100 001 of them within 0.1 ms of one segment, and the run ended with exit 1. Now the
+/// function is set aside for the rest of its segment and counted; the run is steady, with
+/// the P* of stepping through every breakpoint (`kink_restart = false`, which never
+/// restarts at one), at the defaults and at loose tolerances, by cycling and accelerated.
+#[test]
+fn a_root_function_lingering_at_zero_is_set_aside() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = common::repo("examples/formulations/series_elastic.toml");
+    let cfg = cfg.to_str().unwrap();
+    let json = |extra: &[&str]| {
         let mut args = vec![
             "simulate",
-            "/dev/null",
+            cfg,
+            "--json",
             "--set",
-            "model.formulation=\"fibre_types\"",
+            "muscle.l0=0.27465",
             "--set",
-            "model.fibre_types.fast_strain_rate_max=1e-308",
-            "--set",
-            "solver.max_cycles=3",
-            "--set",
-            "solver.max_steps=20000",
+            "excitation.u_max=0.80039",
         ];
-        args.extend_from_slice(extra);
+        for e in extra {
+            args.extend_from_slice(&["--set", e]);
+        }
         let out = run(dir.path(), &args);
         let err = text(&out.stderr);
-        assert_eq!(out.status.code(), Some(1), "{err}");
-        assert_eq!(err.lines().count(), 1, "{err}");
-        err
+        assert_eq!(out.status.code(), Some(0), "{extra:?}: {err}");
+        let v: serde_json::Value = serde_json::from_str(&text(&out.stdout)).unwrap();
+        assert_eq!(v["steady"], true, "{extra:?}");
+        (
+            v["p_star"].as_f64().unwrap(),
+            v["solver"]["lingering_roots"].as_u64().unwrap(),
+        )
     };
-    let err = simulate_chatter(&["--set", "solver.periodic=cycling"]);
-    assert!(
-        err.contains("restarts at located roots within one smooth segment")
-            || err.contains("CV_TOO_MUCH_WORK"),
-        "{err}"
-    );
-    // The accelerated default's loose phase meets the chatter first.
-    let err = simulate_chatter(&[]);
-    assert!(
-        err.contains("20001 restarts at located roots within one smooth segment")
-            && err.contains("more than solver.max_steps = 20000"),
-        "{err}"
-    );
+    // P*'s natural unit f sigma0 / rho (W/kg): this muscle does no work, its P* is zero to
+    // the integration, a few 1e-12 of the unit here.
+    let unit = 225000.0 / 1060.0;
+    let quick = [
+        "solver.rtol=1e-6",
+        "solver.atol=1e-6",
+        "solver.steady_tol=1e-4",
+    ];
+    for tol in [&[][..], &quick[..]] {
+        // (The turn v_mtu = 0, watched either way, lingers too: the MTU does not move.)
+        let (p_through, _) = json(&[tol, &["solver.kink_restart=false"]].concat());
+        for periodic in [
+            "solver.periodic=\"cycling\"",
+            "solver.periodic=\"accelerated\"",
+        ] {
+            let (p, aside) = json(&[tol, &[periodic]].concat());
+            assert!(aside > 0, "{tol:?} {periodic}: nothing set aside");
+            let tol_w = if tol.is_empty() { 1e-10 } else { 1e-6 };
+            assert!(
+                (p - p_through).abs() <= tol_w * unit && p.abs() <= tol_w * unit,
+                "{tol:?} {periodic}: P* {p:e} against {p_through:e} stepping through"
+            );
+        }
+    }
 }

@@ -6,7 +6,9 @@ use std::ffi::{c_char, c_int, c_long, c_void, CStr};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::ptr::{self, NonNull};
 
-use super::error::{check, CvodeError, ErrorState, FlagKind, PanicRecord, MAX_WARNINGS};
+use super::error::{
+    check, CvodeError, ErrorState, FlagKind, NonFiniteRecord, PanicRecord, MAX_WARNINGS,
+};
 use super::sys;
 use crate::solver::{Method, Nonlinear, SensOptions, SolverOptions, SolverStats};
 
@@ -47,6 +49,10 @@ pub trait OdeSystem {
     fn quadrature_rhs(&mut self, t: f64, y: &[f64], qdot: &mut [f64]);
     /// The root functions g(t, y).
     fn roots(&mut self, t: f64, y: &[f64], g: &mut [f64]);
+    /// The name of state component `i`, for messages (e.g. `lh`); `y[i]` by default.
+    fn state_name(&self, i: usize) -> String {
+        format!("y[{i}]")
+    }
     /// Right-hand side of forward sensitivity `is`: sdot = J(t, y) s + df/dp_is (see
     /// [`Cvode::sens_init`]). The default is J s from [`OdeSystem::jacobian`], right for
     /// sensitivities with respect to the initial state (no parameter term); systems with
@@ -280,6 +286,30 @@ unsafe fn guarded<S: OdeSystem>(
     }
 }
 
+/// Keeps the first right-hand side since the last successful step that is not finite, as
+/// the cause should the step fail: CVODE's flag alone (a corrector that does not converge at
+/// h = 1e-77) does not say that the model was left.
+///
+/// # Safety
+/// `ud` is our user data and `ydot` a serial vector of length n; no borrow of either is live.
+unsafe fn note_nonfinite<S: OdeSystem>(ud: *mut c_void, t: f64, ydot: sys::N_Vector) {
+    let data = &mut *(ud as *mut UserData<S>);
+    let out = nv_slice(ydot, data.n);
+    let Some(k) = out.iter().position(|v| !v.is_finite()) else {
+        return;
+    };
+    if data.errors.nonfinite.is_none() {
+        let system = &data.system;
+        let component = catch_unwind(AssertUnwindSafe(|| system.state_name(k)))
+            .unwrap_or_else(|_| format!("y[{k}]"));
+        data.errors.nonfinite = Some(NonFiniteRecord {
+            component,
+            value: out[k],
+            t,
+        });
+    }
+}
+
 extern "C" fn rhs_trampoline<S: OdeSystem>(
     t: sys::realtype,
     y: sys::N_Vector,
@@ -288,9 +318,13 @@ extern "C" fn rhs_trampoline<S: OdeSystem>(
 ) -> c_int {
     // SAFETY: CVODE passes our user data and two distinct serial vectors of length n.
     unsafe {
-        guarded::<S>(ud, "rhs", t, |s, n, _, _| {
+        let flag = guarded::<S>(ud, "rhs", t, |s, n, _, _| {
             s.rhs(t, nv_slice(y, n), nv_slice_mut(ydot, n))
-        })
+        });
+        if flag == 0 {
+            note_nonfinite::<S>(ud, t, ydot);
+        }
+        flag
     }
 }
 
@@ -953,6 +987,12 @@ impl<S: OdeSystem> Cvode<S> {
             _ => StepKind::Step,
         };
         self.at_root = kind == StepKind::Root;
+        // A non-finite evaluation the step recovered from (a trial state, the step cut) is
+        // no cause of anything later.
+        let errors = self.data.errors();
+        if errors.nonfinite.is_some() {
+            errors.nonfinite = None;
+        }
         Ok(StepOutcome { t: tret, kind })
     }
 
@@ -999,7 +1039,7 @@ impl<S: OdeSystem> Cvode<S> {
     }
 
     /// Number of internal steps since the last (re)init.
-    fn steps_in_segment(&self) -> Result<i64> {
+    pub fn steps_in_segment(&self) -> Result<i64> {
         Ok(self.step_info()?.steps)
     }
 

@@ -21,6 +21,26 @@ pub enum CvodeError {
         /// The message SUNDIALS passed to the error handler for this failure.
         message: String,
     },
+    /// A SUNDIALS function failed after the right-hand side returned a value that is not a
+    /// number or infinite: the integrator tried a state outside the model's domain (a
+    /// length at zero, say), where no step size helps.
+    #[error("{function} failed with {flag_name} ({flag}) at t = {t:.6e}: the right-hand side was not finite ({component} rate = {value}) at a state tried at t = {at:.6e}, outside the model's domain")]
+    NonFiniteRhs {
+        /// The SUNDIALS function that failed.
+        function: &'static str,
+        /// Its return code.
+        flag: i32,
+        /// The return code's name.
+        flag_name: String,
+        /// The integrator's time when it failed.
+        t: f64,
+        /// The state component whose rate was not finite (its name).
+        component: String,
+        /// That rate.
+        value: f64,
+        /// The time of the evaluation.
+        at: f64,
+    },
     /// A user callback (rhs, jacobian, quadrature rhs, roots) panicked; the panic was caught.
     #[error("the {callback} callback panicked at t = {t:.6e}: {message}")]
     CallbackPanic {
@@ -81,10 +101,22 @@ pub(crate) struct PanicRecord {
     pub message: String,
 }
 
+/// A right-hand side evaluation that returned a value that is not finite, kept until the
+/// next successful step: the cause, should the step fail.
+#[derive(Debug, Clone)]
+pub(crate) struct NonFiniteRecord {
+    /// The state component's name ([`super::cvode::OdeSystem::state_name`]).
+    pub component: String,
+    pub value: f64,
+    pub t: f64,
+}
+
 /// Written by the trampolines and the SUNDIALS error handler, read by [`check`].
 #[derive(Debug, Default)]
 pub(crate) struct ErrorState {
     pub panic: Option<PanicRecord>,
+    /// The first non-finite right-hand side since the last successful step.
+    pub nonfinite: Option<NonFiniteRecord>,
     /// Last error message from the error handler (not yet attached to an error).
     pub message: Option<String>,
     /// CV_WARNING messages (e.g. "t + h = t"), capped at [`MAX_WARNINGS`].
@@ -156,6 +188,17 @@ fn check_stored(
     }
     if flag >= 0 {
         return Ok(flag);
+    }
+    if let Some(r) = state.nonfinite.take() {
+        return Err(CvodeError::NonFiniteRhs {
+            function,
+            flag,
+            flag_name: flag_name(kind, flag),
+            t,
+            component: r.component,
+            value: r.value,
+            at: r.t,
+        });
     }
     Err(CvodeError::Flag {
         function,

@@ -43,6 +43,7 @@ pub fn json_summary(model: &dyn Model, result: &RunResult) -> serde_json::Value 
             "stats": result.stats,
             "edge_restarts": result.edge_restarts,
             "root_restarts": result.root_restarts,
+            "lingering_roots": result.lingering_roots,
             "wall_time_s": result.wall_time_s,
         },
     });
@@ -111,6 +112,12 @@ pub fn human_summary(model: &dyn Model, result: &RunResult) -> String {
         "restarts  {} at excitation edges, {} at located roots; {:.3} s wall time\n",
         result.edge_restarts, result.root_restarts, result.wall_time_s
     );
+    if result.lingering_roots > 0 {
+        out += &format!(
+            "roots     {} set aside for the rest of a segment, lingering at zero (their later crossings there stepped through under error control)\n",
+            result.lingering_roots
+        );
+    }
     if let Some(a) = &result.acceleration {
         match &a.fallback {
             Some(why) => out += &format!("steady    {why}; the cycle was found by plain cycling\n"),

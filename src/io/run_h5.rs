@@ -54,7 +54,7 @@
 //!                           scalar i64 datasets, units "1": steps, rhs_evals, rhs_evals_jac,
 //!                             jac_evals, lin_setups, err_test_fails, nonlin_iters,
 //!                             nonlin_conv_fails, root_evals, quad_rhs_evals, reinits,
-//!                             edge_restarts, root_restarts
+//!                             edge_restarts, root_restarts, lingering_roots
 //! /steady_cycle             the last cycle's samples (the steady cycle when steady):
 //!                             t(t)        f64   s (dimension scale)
 //!                             u(t)        f64   excitation, 1
@@ -296,7 +296,7 @@ fn write_solver(
         reinits,
     } = result.stats;
     let to_i64 = |v: u64| i64::try_from(v).unwrap_or(i64::MAX);
-    let rows: [(&str, i64, &str); 13] = [
+    let rows: [(&str, i64, &str); 14] = [
         ("steps", steps, "internal steps taken"),
         ("rhs_evals", rhs_evals, "right-hand side evaluations"),
         (
@@ -337,6 +337,11 @@ fn write_solver(
             "root_restarts",
             to_i64(result.root_restarts),
             "integrator restarts at located roots (curve breakpoints and turns)",
+        ),
+        (
+            "lingering_roots",
+            to_i64(result.lingering_roots),
+            "root functions set aside for the rest of a segment, lingering at zero",
         ),
     ];
     for (name, value, long_name) in rows {

@@ -10,6 +10,7 @@
 
 use super::anderson::Anderson;
 use super::results::{CycleRecord, RunResult, TimeSeries, Turn, TurnKind};
+use super::roots::{SegmentRestarts, Watch};
 use super::settings::Settings;
 use crate::error::Error;
 use crate::ffi::cvode::{Cvode, OdeSystem, StepKind};
@@ -22,8 +23,7 @@ struct Driven<'a, M: Model + ?Sized> {
     model: &'a M,
     u: f64,
     /// The model's root functions CVODE watches: all, or only the turns.
-    watched: Vec<usize>,
-    g_all: Vec<f64>,
+    watch: Watch,
 }
 
 impl<M: Model + ?Sized> OdeSystem for Driven<'_, M> {
@@ -34,7 +34,10 @@ impl<M: Model + ?Sized> OdeSystem for Driven<'_, M> {
         1
     }
     fn n_roots(&self) -> usize {
-        self.watched.len()
+        self.watch.len()
+    }
+    fn state_name(&self, i: usize) -> String {
+        self.model.states()[i].quantity.name.to_string()
     }
     fn rhs(&mut self, _t: f64, y: &[f64], ydot: &mut [f64]) {
         self.model.rhs(y, self.u, ydot)
@@ -52,14 +55,7 @@ impl<M: Model + ?Sized> OdeSystem for Driven<'_, M> {
         qdot[0] = self.model.power(y, self.u)
     }
     fn roots(&mut self, _t: f64, y: &[f64], g: &mut [f64]) {
-        if g.len() == self.g_all.len() {
-            // Every root function is watched: no selection to copy.
-            return self.model.eval_roots(y, g);
-        }
-        self.model.eval_roots(y, &mut self.g_all);
-        for (gk, &i) in g.iter_mut().zip(&self.watched) {
-            *gk = self.g_all[i];
-        }
+        self.watch.eval(self.model, y, g)
     }
 }
 
@@ -82,6 +78,8 @@ struct Run<'a, M: Model + ?Sized> {
     /// [`Model::shortest_length`]: the observable checked to stay > 0.
     shortest: Option<usize>,
     root_restarts: u64,
+    /// Functions set aside for lingering at zero ([`super::roots`]).
+    lingering_roots: u64,
 }
 
 /// The shortest element's normalised length (observable k, [`Model::shortest_length`]) at a
@@ -155,7 +153,8 @@ impl<M: Model + ?Sized> Run<'_, M> {
         self.cv.set_stop_time(t_end)?;
         // A tout beyond the stop time: with tout == tstop, SUNDIALS 6.4.1 misreports the stop.
         let tout = t_end + self.settings.wave.period();
-        let mut restarts_here = 0u64;
+        self.cv.system_mut().watch.watch_all();
+        let mut restarts = SegmentRestarts::new(self.cv.system().watch.len());
         loop {
             let out = self.cv.step(tout)?;
             while next < sample_times.len() && sample_times[next] <= out.t {
@@ -172,7 +171,7 @@ impl<M: Model + ?Sized> Run<'_, M> {
                         if *dir == 0 {
                             continue;
                         }
-                        if self.model.roots()[self.cv.system().watched[k]].turn {
+                        if self.model.roots()[self.cv.system().watch.watched[k]].turn {
                             let kind = if *dir > 0 {
                                 TurnKind::LengtheningStart
                             } else {
@@ -200,15 +199,24 @@ impl<M: Model + ?Sized> Run<'_, M> {
                     // and very near t" failure when a watched function lingers at zero.
                     // Turns only with `turn_restart` (the work-precision benchmark measures
                     // what the restart there buys).
-                    if !self
-                        .settings
-                        .restarts_at(self.model, &self.cv.system().watched, &found)
-                    {
+                    if !self.settings.restarts_at(
+                        self.model,
+                        &self.cv.system().watch.watched,
+                        &found,
+                    ) {
                         continue;
                     }
                     let q = self.cv.quadrature()?.to_vec();
-                    restarts_here += 1;
-                    check_root_restarts(&self.settings.solver, restarts_here, out.t)?;
+                    let steps = self.cv.steps_in_segment()?;
+                    let model = self.model;
+                    self.lingering_roots += restarts.book(
+                        &self.settings.solver,
+                        model,
+                        &mut self.cv.system_mut().watch,
+                        &found,
+                        steps,
+                        out.t,
+                    )?;
                     self.cv.reinit(out.t, &y, &q)?;
                     self.cv.set_stop_time(t_end)?;
                     self.root_restarts += 1;
@@ -216,24 +224,6 @@ impl<M: Model + ?Sized> Run<'_, M> {
             }
         }
         Ok(())
-    }
-}
-
-/// [`crate::error::NumericalError::RootChatter`] once a segment's restarts at located roots
-/// exceed [`crate::solver::SolverOptions::max_root_restarts`].
-pub(crate) fn check_root_restarts(
-    solver: &crate::solver::SolverOptions,
-    restarts: u64,
-    t: f64,
-) -> Result<(), Error> {
-    match solver.max_root_restarts() {
-        Some(max) if restarts > max => Err(crate::error::NumericalError::RootChatter {
-            restarts,
-            t,
-            max_steps: solver.max_steps,
-        }
-        .into()),
-        _ => Ok(()),
     }
 }
 
@@ -289,12 +279,10 @@ pub(crate) fn cycle_from<M: Model + ?Sized>(
     let f = wave.frequency;
     let mass = model.muscle_mass();
     let quantities = model.observables();
-    let watched = settings.watched_roots(model);
     let driven = Driven {
         model,
         u: wave.u_max,
-        watched,
-        g_all: vec![0.0; model.roots().len()],
+        watch: Watch::new(model, settings.watched_roots(model)),
     };
     let cv = Cvode::new(driven, 0.0, &y0, &[0.0], &settings.solver)?;
     let mut run = Run {
@@ -306,6 +294,7 @@ pub(crate) fn cycle_from<M: Model + ?Sized>(
         axes: model.work_loop(),
         shortest: model.shortest_length(),
         root_restarts: 0,
+        lingering_roots: 0,
     };
 
     let nsamp = settings.samples_per_cycle;
@@ -442,6 +431,7 @@ pub(crate) fn cycle_from<M: Model + ?Sized>(
         stats: run.cv.stats()?,
         edge_restarts,
         root_restarts: run.root_restarts,
+        lingering_roots: run.lingering_roots,
         initial_state: y0,
         initial_state_description: description,
         shooting: None,

@@ -11,6 +11,7 @@
 //! - [`gradient`]: dP*/dtheta at the periodic orbit;
 //! - [`continuation`]: the steady cycle followed in one parameter, with its special points;
 //! - [`warm`]: runs started from a predicted steady cycle, and the chains that predict it;
+//! - `roots`: the watched root functions, and the restarts at located roots;
 //! - [`results`]: what a run produces.
 
 pub mod anderson;
@@ -20,6 +21,7 @@ pub mod excitation;
 pub mod gradient;
 pub mod period_map;
 pub mod results;
+pub(crate) mod roots;
 pub mod settings;
 pub mod shooting;
 pub mod steady;

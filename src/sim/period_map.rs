@@ -29,6 +29,7 @@
 //! at T whatever f).
 
 use super::excitation::{EdgeRates, SquareWave, DUTY, FREQUENCY, PULSE_PARAMS, U_MAX};
+use super::roots::{RootCounts, SegmentRestarts, Watch};
 use super::settings::Settings;
 use crate::error::Error;
 use crate::ffi::cvode::{Cvode, OdeSystem, StepKind};
@@ -83,8 +84,7 @@ struct Augmented<'a, M: Model + ?Sized> {
     /// Inside a piece with u = u_max, for d/du_max.
     on: bool,
     n: usize,
-    watched: Vec<usize>,
-    g_all: Vec<f64>,
+    watch: Watch,
     /// Per parameter sensitivity: the direct rhs derivatives that enter.
     direct: Vec<Vec<Direct>>,
     jac: DMatrix<f64>,
@@ -127,7 +127,13 @@ impl<M: Model + ?Sized> OdeSystem for Augmented<'_, M> {
         0
     }
     fn n_roots(&self) -> usize {
-        self.watched.len()
+        self.watch.len()
+    }
+    fn state_name(&self, i: usize) -> String {
+        match self.model.states().get(i) {
+            Some(v) => v.quantity.name.to_string(),
+            None => "work".to_string(),
+        }
     }
     fn rhs(&mut self, _t: f64, y: &[f64], ydot: &mut [f64]) {
         self.eval(y, self.u, ydot)
@@ -138,10 +144,7 @@ impl<M: Model + ?Sized> OdeSystem for Augmented<'_, M> {
     }
     fn quadrature_rhs(&mut self, _t: f64, _y: &[f64], _qdot: &mut [f64]) {}
     fn roots(&mut self, _t: f64, y: &[f64], g: &mut [f64]) {
-        self.model.eval_roots(&y[..self.n], &mut self.g_all);
-        for (gk, &i) in g.iter_mut().zip(&self.watched) {
-            *gk = self.g_all[i];
-        }
+        self.watch.eval(self.model, &y[..self.n], g)
     }
     fn sens_rhs(&mut self, _t: f64, y: &[f64], is: usize, s: &[f64], sdot: &mut [f64]) {
         self.full_jacobian(y);
@@ -210,6 +213,8 @@ pub struct PeriodMap {
     pub steps: i64,
     /// Restarts at located roots.
     pub root_restarts: u64,
+    /// Root functions set aside for lingering at zero (once per segment each).
+    pub lingering_roots: u64,
 }
 
 /// Integrates one smooth segment to `t_end` (a stop time), restarting at every located root
@@ -221,7 +226,7 @@ fn segment<M: Model + ?Sized>(
     settings: &Settings,
     times: &[f64],
     out: &mut Vec<Vec<f64>>,
-    root_restarts: &mut u64,
+    counts: &mut RootCounts,
 ) -> Result<(), Error> {
     let mut next = 0;
     let m = cv.n_states();
@@ -232,7 +237,8 @@ fn segment<M: Model + ?Sized>(
     }
     cv.set_stop_time(t_end)?;
     let period = settings.wave.period();
-    let mut restarts_here = 0u64;
+    cv.system_mut().watch.watch_all();
+    let mut restarts = SegmentRestarts::new(cv.system().watch.len());
     loop {
         let o = cv.step(t_end + period)?;
         while next < times.len() && times[next] <= o.t {
@@ -245,11 +251,19 @@ fn segment<M: Model + ?Sized>(
             StepKind::StopTime => break,
             StepKind::Root => {
                 let found = cv.roots_found()?;
-                if !settings.restarts_at(cv.system().model, &cv.system().watched, &found) {
+                if !settings.restarts_at(cv.system().model, &cv.system().watch.watched, &found) {
                     continue;
                 }
-                restarts_here += 1;
-                super::cycling::check_root_restarts(&settings.solver, restarts_here, o.t)?;
+                let steps = cv.steps_in_segment()?;
+                let sys = cv.system_mut();
+                counts.lingering += restarts.book(
+                    &settings.solver,
+                    sys.model,
+                    &mut sys.watch,
+                    &found,
+                    steps,
+                    o.t,
+                )?;
                 let y = cv.y().to_vec();
                 if cv.n_sens() > 0 {
                     let mut s = cv.sens()?;
@@ -259,7 +273,7 @@ fn segment<M: Model + ?Sized>(
                     cv.reinit(o.t, &y, &[])?;
                 }
                 cv.set_stop_time(t_end)?;
-                *root_restarts += 1;
+                counts.restarts += 1;
             }
         }
     }
@@ -312,7 +326,7 @@ fn jump_at_root<M: Model + ?Sized>(
     };
     let (before, after) = (side(-1.0), side(1.0));
     for (k, &flag) in found.iter().enumerate() {
-        let i = sys.watched[k];
+        let i = sys.watch.watched[k];
         if flag == 0 || !model.jump_roots().contains(&i) {
             continue;
         }
@@ -365,14 +379,12 @@ fn new_solver<'a, M: Model + ?Sized>(
         }
     }
     let direct_len = direct.len();
-    let watched = settings.watched_roots(model);
     let aug = Augmented {
         model,
         u: settings.wave.u_max,
         on: true,
         n,
-        watched,
-        g_all: vec![0.0; model.roots().len()],
+        watch: Watch::new(model, settings.watched_roots(model)),
         direct,
         jac: DMatrix::zeros(n + 1, n + 1),
         jac_key: None,
@@ -440,21 +452,14 @@ pub fn period_map_with<M: Model + ?Sized>(
     let mut z0 = y0.to_vec();
     z0.push(0.0);
     let mut cv = new_solver(model, settings, &z0, params, true, sens_err_con)?;
-    let mut restarts = 0u64;
+    let mut counts = RootCounts::default();
     let mut none = Vec::new();
     let pieces = wave.pieces(0);
     let np = model.sensitivity_params().len();
     // The first excitation parameter's sensitivity (D), then u_max, f, f_p, w.
     let i_e = n + np;
     for (i, piece) in pieces.iter().enumerate() {
-        segment(
-            &mut cv,
-            piece.t_end,
-            settings,
-            &[],
-            &mut none,
-            &mut restarts,
-        )?;
+        segment(&mut cv, piece.t_end, settings, &[], &mut none, &mut counts)?;
         let Some(next) = pieces.get(i + 1) else {
             break;
         };
@@ -518,7 +523,8 @@ pub fn period_map_with<M: Model + ?Sized>(
         dy_dtheta,
         dw_dtheta,
         steps: cv.stats()?.steps,
-        root_restarts: restarts,
+        root_restarts: counts.restarts,
+        lingering_roots: counts.lingering,
     })
 }
 
@@ -538,7 +544,7 @@ pub fn trajectory<M: Model + ?Sized>(
     z0.push(0.0);
     let mut cv = new_solver(model, settings, &z0, None, false, false)?;
     let mut out: Vec<Vec<f64>> = Vec::with_capacity(times.len());
-    let mut restarts = 0u64;
+    let mut counts = RootCounts::default();
     let t_last = times.last().copied().unwrap_or(0.0);
     let mut c = 0u32;
     while out.len() < times.len() {
@@ -561,7 +567,7 @@ pub fn trajectory<M: Model + ?Sized>(
                 settings,
                 &times[lo..hi],
                 &mut out,
-                &mut restarts,
+                &mut counts,
             )?;
             t_start = piece.t_end;
         }

@@ -146,6 +146,10 @@ pub struct RunResult {
     pub edge_restarts: u64,
     /// Restarts of the integrator at located roots (curve breakpoints and turns).
     pub root_restarts: u64,
+    /// Root functions set aside within a segment for lingering at zero (a fibre velocity
+    /// held at the force-velocity joint, say): their later crossings in that segment were
+    /// stepped through under error control, not restarted at. Counted once per segment each.
+    pub lingering_roots: u64,
     /// The state the run started from ([`crate::model::Model::initial_state`], or the
     /// shooting's fixed point).
     pub initial_state: Vec<f64>,
