@@ -221,4 +221,9 @@ fn main() {
         println!("cargo:rustc-link-lib=dylib={lib}");
     }
     println!("cargo:rustc-env=WORKLOOP_SUNDIALS_VERSION={version}");
+    // The command-line binary as a position-dependent executable: a PIE's 20 000 relative
+    // relocations are applied, and their ~90 pages copied on write, at every start, which
+    // cost 0.5 to 1 ms of CPU of a 1.7 to 2.2 ms `workloop --version` (README "Start-up and
+    // linking"). The objects stay position-independent; only the binary has a fixed address.
+    println!("cargo:rustc-link-arg-bins=-no-pie");
 }
