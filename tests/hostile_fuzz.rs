@@ -470,9 +470,45 @@ fn a_formulation_without_the_oscillator_is_checked_on_its_muscle_alone() {
         let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
         v["p_star"].as_f64().unwrap()
     };
-    let plain = p_star(sim(&[]));
-    let odd = p_star(sim(&["oscillator.c1=1e300", "oscillator.c3=3"]));
+    let plain = sim(&[]);
+    assert_eq!(text(&plain.stderr), "", "nothing unused, nothing said");
+    let plain = p_star(plain);
+    // The oscillator's values change nothing, and each one given is named in a warning.
+    let odd = sim(&["oscillator.c1=1e300", "oscillator.c3=3"]);
+    let warnings = text(&odd.stderr);
+    let lines: Vec<&str> = warnings.lines().collect();
+    assert_eq!(lines.len(), 2, "{warnings}");
+    for (line, set) in lines.iter().zip(["oscillator.c1=1e300", "oscillator.c3=3"]) {
+        assert!(
+            line.starts_with(&format!("workloop: warning: --set {set}: "))
+                && line.contains("formulation prescribed_length has no oscillator"),
+            "{line}"
+        );
+    }
+    let odd = p_star(odd);
     assert_eq!(plain.to_bits(), odd.to_bits(), "{plain} against {odd}");
+    // So is an [oscillator] section in the file (a root config turned into a prescribed one).
+    let root = repo("examples/root.toml");
+    let o = run(
+        dir.path(),
+        &[
+            "simulate",
+            root.to_str().unwrap(),
+            "--json",
+            "--set",
+            "model.formulation=\"prescribed_length\"",
+        ],
+    );
+    let e = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "{e}");
+    assert_eq!(e.lines().count(), 1, "{e}");
+    assert!(
+        e.starts_with("workloop: warning: ")
+            && e.contains(
+                "root.toml: [oscillator]: formulation prescribed_length has no oscillator"
+            ),
+        "{e}"
+    );
 }
 
 /// A sweep value quoted in a message was written by toml's Display, every digit: an axis

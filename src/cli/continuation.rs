@@ -69,6 +69,9 @@ fn within(flag: &str, v: f64, lo: f64, hi: f64) -> Result<(), Error> {
 
 pub fn run(a: Args) -> Result<(), Error> {
     let loaded = LoadedConfig::from_file(&a.config, &a.set)?;
+    for w in loaded.unused() {
+        errln!("workloop: warning: {w}");
+    }
     let params = loaded.params();
     let Some(param) = params.iter().copied().find(|p| p.key == a.param) else {
         let keys: Vec<&str> = params.iter().map(|p| p.key).collect();

@@ -53,6 +53,9 @@ fn line(name: &str, units: &str, e: &crate::reference::ladder::Estimate) -> Stri
 
 pub fn run(a: Args) -> Result<(), Error> {
     let loaded = LoadedConfig::from_file(&a.config, &a.set)?;
+    for w in loaded.unused() {
+        errln!("workloop: warning: {w}");
+    }
     let model = loaded.build_model()?;
     let settings = loaded.settings(&*model);
     let times = match &a.times {

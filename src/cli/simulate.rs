@@ -35,6 +35,9 @@ pub struct Args {
 
 pub fn run(a: Args) -> Result<(), Error> {
     let loaded = LoadedConfig::from_file(&a.config, &a.set)?;
+    for w in loaded.unused() {
+        errln!("workloop: warning: {w}");
+    }
     let model = loaded.build_model()?;
     let settings = loaded.settings(&*model);
     // Claim the output first: a path that cannot be written fails before any work is done.

@@ -883,6 +883,29 @@ impl LoadedConfig {
         formulation::find(&self.config.model.formulation).expect("validated formulation")
     }
 
+    /// What this configuration gives that the selected formulation does not use, each as a
+    /// sentence: the `[oscillator]` section and `--set oscillator...` where the formulation
+    /// prescribes the length and so has no oscillator. A single run warns of them (they are
+    /// valid: a sweep whose axis is the formulation sets them for the runs that use them).
+    pub fn unused(&self) -> Vec<String> {
+        let f = self.formulation();
+        if f.uses_oscillator() {
+            return vec![];
+        }
+        let why = format!(
+            "formulation {} has no oscillator (its length is prescribed); not used",
+            f.name()
+        );
+        let in_file = toml::from_str::<toml::Table>(&self.source_text)
+            .is_ok_and(|t| t.contains_key("oscillator"));
+        let file = in_file.then(|| format!("{}: [oscillator]: {why}", self.source_name));
+        let sets = self.overrides.iter().filter_map(|o| {
+            let k = crate::error::override_key(o);
+            (k == "oscillator" || k.starts_with("oscillator.")).then(|| format!("--set {o}: {why}"))
+        });
+        file.into_iter().chain(sets).collect()
+    }
+
     /// Every scalar parameter this configuration has: the selected formulation's (the root
     /// muscle's and, where its model has one, the oscillator's first), then the excitation's
     /// (the pulse train's when it has one).
