@@ -192,6 +192,16 @@ pub enum Error {
     /// The integrator failed: the CVODE flag and the time, or a callback's panic.
     #[error("solver: {0}")]
     Solver(CvodeError),
+    /// The integrator failed in a simulation (not by a panic): the failure, and the model's
+    /// work-loop observables at the last state reached, which say whether it was left.
+    #[error("solver: {}; the last state reached: {state}", .failure.to_string().trim_end_matches('.'))]
+    SolverAt {
+        /// The failure.
+        failure: CvodeError,
+        /// The normalised length, velocity and force there, e.g. "lh = 1.15, vh = 1.8e27,
+        /// F_norm = 4.6e26".
+        state: String,
+    },
     /// A numerical method did not reach its goal.
     #[error(transparent)]
     Numerical(#[from] NumericalError),
@@ -329,7 +339,7 @@ impl Error {
                 OutputStage::Claim => 2,
                 OutputStage::Write => 1,
             },
-            Error::Solver(_) => 1,
+            Error::Solver(_) | Error::SolverAt { .. } => 1,
             Error::Numerical(n) => match n {
                 NumericalError::NotSteady { .. }
                 | NumericalError::RunsNotSteady { .. }

@@ -138,22 +138,34 @@ fn a_panicking_rhs_inside_a_simulation_is_an_error_with_its_time() {
 }
 
 /// NaN derivatives: CVODE fails (error-test or convergence failures, repeated until it
-/// gives up), and the error names the flag, the time, and the cause: the state component
-/// whose rate was not finite.
+/// gives up), and the error names the flag, the time, the cause (the state component whose
+/// rate was not finite) and the model's work-loop observables at the last state reached.
 #[test]
 fn a_nan_rhs_inside_a_simulation_reports_the_cvode_flag_and_time() {
     let (m, settings) = faulty(Fault::NaN);
     let err = simulate(&m, &settings).expect_err("NaN derivatives must fail the run");
     match &err {
-        Error::Solver(CvodeError::NonFiniteRhs {
-            function,
-            flag_name,
-            t,
-            component,
-            value,
-            at,
-            ..
-        }) => {
+        Error::SolverAt {
+            failure:
+                CvodeError::NonFiniteRhs {
+                    function,
+                    flag_name,
+                    t,
+                    component,
+                    value,
+                    at,
+                    ..
+                },
+            state,
+        } => {
+            // The work-loop observables at the last state reached, which is finite.
+            assert!(
+                state.starts_with("lh = ")
+                    && state.contains(", vh = ")
+                    && state.contains(", F_norm = ")
+                    && !state.contains("NaN"),
+                "{state}"
+            );
             assert_eq!(*function, "CVode");
             assert!(
                 ["CV_ERR_FAILURE", "CV_CONV_FAILURE"].contains(&flag_name.as_str()),

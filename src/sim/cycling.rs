@@ -59,6 +59,48 @@ impl<M: Model + ?Sized> OdeSystem for Driven<'_, M> {
     }
 }
 
+/// A failed step, with the model's work-loop observables (and the shortest contractile
+/// element's length, where that is another) at `y`, the last state CVODE reached, at
+/// excitation `u`; a panic stays as it is (a bug, not the model's state).
+pub(crate) fn failed_at<M: Model + ?Sized>(model: &M, y: &[f64], u: f64, e: Error) -> Error {
+    use crate::ffi::error::CvodeError;
+    let failure = match e {
+        Error::Solver(f) if !matches!(f, CvodeError::CallbackPanic { .. }) => f,
+        other => return other,
+    };
+    let mut obs = vec![0.0; model.observables().len()];
+    model.observe(y, u, &mut obs);
+    let axes = model.work_loop();
+    let mut shown = vec![axes.length, axes.velocity, axes.force];
+    if let Some(k) = model.shortest_length().filter(|k| !shown.contains(k)) {
+        shown.insert(0, k);
+    }
+    let names = model.observables();
+    let state = shown
+        .iter()
+        .map(|&k| format!("{} = {}", names[k].name, short(obs[k])))
+        .collect::<Vec<_>>()
+        .join(", ");
+    Error::SolverAt { failure, state }
+}
+
+/// Five significant digits, for a message.
+fn short(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        format!("{v}")
+    } else if (1e-3..1e5).contains(&v.abs()) {
+        let digits = (4 - v.abs().log10().floor() as i32).max(0) as usize;
+        let s = format!("{v:.digits$}");
+        if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s
+        }
+    } else {
+        format!("{v:.4e}")
+    }
+}
+
 /// Per-cycle bookkeeping while integrating.
 struct CycleLog {
     turns: Vec<Turn>,
@@ -156,7 +198,10 @@ impl<M: Model + ?Sized> Run<'_, M> {
         self.cv.system_mut().watch.watch_all();
         let mut restarts = SegmentRestarts::new(self.cv.system().watch.len());
         loop {
-            let out = self.cv.step(tout)?;
+            let out = self
+                .cv
+                .step(tout)
+                .map_err(|e| failed_at(self.model, self.cv.y(), u, e.into()))?;
             while next < sample_times.len() && sample_times[next] <= out.t {
                 self.record_sample(log, n, sample_times[next], u, true)?;
                 next += 1;

@@ -240,7 +240,10 @@ fn segment<M: Model + ?Sized>(
     cv.system_mut().watch.watch_all();
     let mut restarts = SegmentRestarts::new(cv.system().watch.len());
     loop {
-        let o = cv.step(t_end + period)?;
+        let o = cv.step(t_end + period).map_err(|e| {
+            let sys = cv.system();
+            super::cycling::failed_at(sys.model, &cv.y()[..sys.n], sys.u, e.into())
+        })?;
         while next < times.len() && times[next] <= o.t {
             cv.dense_y(times[next], &mut buf)?;
             out.push(buf.clone());
