@@ -409,12 +409,21 @@ fn gradient_matches_central_differences() {
 /// Each bad value of the table: exit 2, one line naming the key and what is allowed.
 #[test]
 fn bad_tables_are_one_line_errors() {
-    let cases: [(&str, &str); 10] = [
+    let cases: [(&str, &str); 12] = [
         ("segments = 2.5", "model.muscle_mass.segments"),
         ("segments = 0", "model.muscle_mass.segments"),
         ("segments = 1001", "model.muscle_mass.segments"),
         (
             "inertial_fraction = -1",
+            "model.muscle_mass.inertial_fraction",
+        ),
+        // A share of the muscle's mass: 100 (more mass than the muscle has) was accepted.
+        (
+            "inertial_fraction = 1.5",
+            "model.muscle_mass.inertial_fraction: 1.5: must be in [0, 1]",
+        ),
+        (
+            "inertial_fraction = 100",
             "model.muscle_mass.inertial_fraction",
         ),
         (

@@ -56,7 +56,8 @@ pub const INERTIAL_FRACTION: Param = Param {
     key: "model.muscle_mass.inertial_fraction",
     units: "1",
     long_name: "fraction f_in of the muscle mass m_m carried by the nodes",
-    domain: Domain::NonNegative,
+    // A share: more than the muscle's own mass (f_in = 100 was accepted) is no muscle.
+    domain: Domain::UnitClosed,
 };
 
 /// beta_f: each segment's fibre damping, a linear damper in parallel with its contractile and

@@ -7,7 +7,8 @@
 //! formulation = "muscle_mass"
 //! [model.muscle_mass]
 //! segments = 8               # N, an integer from 1 to 1000 (default 1)
-//! inertial_fraction = 1.0    # f_in: the share of m_m = rho l0 A on the nodes (default 1)
+//! inertial_fraction = 1.0    # f_in: the share of m_m = rho l0 A on the nodes, in [0, 1]
+//!                             # (default 1)
 //! fibre_damping = 0.0        # beta_f: each segment's damper, F0 beta_f vh_i, >= 0 (default 0)
 //! distribution = "lumped"    # or "moving_end" (N = 1 only)
 //! ```
