@@ -446,3 +446,50 @@ fn bad_tables_are_one_line_errors() {
         common::formulation::check_table_error("muscle_mass", table, expect);
     }
 }
+
+/// Newton shooting can converge to a fixed point of the chain's equations where a segment
+/// has gone through zero length (here l_i/(l0/N) = -4.06 at the cycle start: a passive,
+/// damped chain pushed by x0 = 1.5 (l_tot - l0)). That is no muscle's orbit: the run falls
+/// back to plain cycling from rest, says why, and gives cycling's P* to the bit. It used to
+/// end with exit 1, blaming the load for a length the iterate, not the load, produced.
+#[test]
+fn shooting_to_an_orbit_outside_the_domain_falls_back_to_cycling() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = common::repo("examples/formulations/muscle_mass.toml");
+    let sim = |periodic: &str| {
+        let set = format!("solver.periodic=\"{periodic}\"");
+        let out = common::run(
+            dir.path(),
+            &[
+                "simulate",
+                cfg.to_str().unwrap(),
+                "--json",
+                "--set",
+                "oscillator.c3=1.5",
+                "--set",
+                "excitation.u_max=0",
+                "--set",
+                "model.muscle_mass.fibre_damping=0.7",
+                "--set",
+                &set,
+            ],
+        );
+        let err = common::text(&out.stderr);
+        assert_eq!(out.status.code(), Some(0), "{periodic}: {err}");
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        (v, err)
+    };
+    let (shot, err) = sim("shooting");
+    assert_eq!(shot["shooting"]["outcome"]["kind"], "outside_domain");
+    assert!(
+        err.contains("Newton converged to an orbit outside the model's domain")
+            && err.contains("the cycle was found by plain cycling"),
+        "{err}"
+    );
+    let (cycled, _) = sim("cycling");
+    assert_eq!(shot["steady"], true);
+    assert_eq!(
+        shot["p_star"].as_f64().unwrap().to_bits(),
+        cycled["p_star"].as_f64().unwrap().to_bits()
+    );
+}

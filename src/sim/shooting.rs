@@ -58,6 +58,12 @@ pub enum ShootingOutcome {
         /// The solver's error.
         error: String,
     },
+    /// Newton converged to a periodic orbit of the equations that leaves the model's
+    /// physical domain (a contractile element through zero length): no muscle's orbit.
+    OutsideDomain {
+        /// Why the orbit is outside (the length check's message).
+        error: String,
+    },
 }
 
 impl std::fmt::Display for ShootingOutcome {
@@ -76,6 +82,9 @@ impl std::fmt::Display for ShootingOutcome {
             ShootingOutcome::Singular => f.write_str("M - I is singular (a multiplier equals 1)"),
             ShootingOutcome::PeriodMapFailed { error } => {
                 write!(f, "the period map failed at an iterate: {error}")
+            }
+            ShootingOutcome::OutsideDomain { error } => {
+                write!(f, "Newton converged to an orbit outside the model's domain: {error}")
             }
         }
     }

@@ -7,7 +7,7 @@ use super::cycling::{cycle_from, simulate_from, Prediction};
 use super::results::Acceleration;
 use super::results::RunResult;
 use super::settings::{Periodic, Settings};
-use super::shooting::{shoot, ShootingOptions};
+use super::shooting::{shoot, ShootingOptions, ShootingOutcome};
 use crate::error::{Error, NumericalError};
 use crate::model::Model;
 use std::time::Instant;
@@ -53,8 +53,9 @@ pub fn simulate<M: Model + ?Sized>(model: &M, settings: &Settings) -> Result<Run
     }
     let started = Instant::now();
     let opts = ShootingOptions::new(settings.steady_tol);
-    let sh = shoot(model, settings, &y0, &opts);
-    let mut result = if sh.converged() {
+    let mut sh = shoot(model, settings, &y0, &opts);
+    let mut records = None;
+    if sh.converged() {
         let mut cycling = settings.clone();
         cycling.min_cycles = cycling.min_cycles.max(2);
         let desc = format!(
@@ -62,10 +63,20 @@ pub fn simulate<M: Model + ?Sized>(model: &M, settings: &Settings) -> Result<Run
             sh.periods,
             model.initial_state_description()
         );
-        simulate_from(model, &cycling, &sh.state, desc)?
-    } else {
+        match simulate_from(model, &cycling, &sh.state, desc) {
+            Ok(r) => records = Some(r),
+            // A fixed point of the equations where a segment or fibre has gone through zero
+            // length is no muscle's orbit: plain cycling from rest instead, announced.
+            Err(e @ Error::Numerical(NumericalError::MuscleLengthNotPositive { .. })) => {
+                sh.outcome = ShootingOutcome::OutsideDomain { error: e.render() };
+            }
+            Err(e) => return Err(e),
+        }
+    }
+    let mut result = match records {
+        Some(r) => r,
         // The failure is in `result.shooting` (its outcome), for the caller to report.
-        simulate_from(model, settings, &y0, model.initial_state_description())?
+        None => simulate_from(model, settings, &y0, model.initial_state_description())?,
     };
     result.shooting = Some(sh);
     result.wall_time_s = started.elapsed().as_secs_f64();
