@@ -2,7 +2,6 @@
 //! continuation, [`crate::sim::continuation`]), its special points, HDF5 and a figure.
 
 use crate::config::family::ConfigFamily;
-use crate::config::LoadedConfig;
 use crate::error::NumericalError;
 use crate::io::atomic::AtomicOutput;
 use crate::io::continuation_h5;
@@ -68,10 +67,7 @@ fn within(flag: &str, v: f64, lo: f64, hi: f64) -> Result<(), Error> {
 }
 
 pub fn run(a: Args) -> Result<(), Error> {
-    let loaded = LoadedConfig::from_file(&a.config, &a.set)?;
-    for w in loaded.unused() {
-        errln!("workloop: warning: {w}");
-    }
+    let loaded = super::load_single_run(&a.config, &a.set)?;
     let params = loaded.params();
     let Some(param) = params.iter().copied().find(|p| p.key == a.param) else {
         let keys: Vec<&str> = params.iter().map(|p| p.key).collect();

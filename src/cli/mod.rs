@@ -112,6 +112,20 @@ fn usage_line(e: &clap::Error) -> String {
     format!("{joined} (see `workloop --help`)")
 }
 
+/// The configuration of a single run (`simulate`, `reference`, `continue`), with a warning
+/// line for each value it gives that the formulation does not use
+/// ([`crate::config::LoadedConfig::unused`]).
+pub(crate) fn load_single_run(
+    config: &std::path::Path,
+    set: &[String],
+) -> Result<crate::config::LoadedConfig, crate::Error> {
+    let loaded = crate::config::LoadedConfig::from_file(config, set)?;
+    for w in loaded.unused() {
+        errln!("workloop: warning: {w}");
+    }
+    Ok(loaded)
+}
+
 /// Writes to stdout for [`outln!`] and [`out!`].
 pub(crate) fn out(args: std::fmt::Arguments<'_>) {
     use std::io::Write;

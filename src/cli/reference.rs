@@ -2,7 +2,6 @@
 //! tolerances (two Runge-Kutta methods and CVODES), each number with its certified bound and
 //! correct digits, and how far the methods agree.
 
-use crate::config::LoadedConfig;
 use crate::error::NumericalError;
 use crate::io::atomic::AtomicOutput;
 use crate::io::reference_h5::write_reference;
@@ -52,10 +51,7 @@ fn line(name: &str, units: &str, e: &crate::reference::ladder::Estimate) -> Stri
 }
 
 pub fn run(a: Args) -> Result<(), Error> {
-    let loaded = LoadedConfig::from_file(&a.config, &a.set)?;
-    for w in loaded.unused() {
-        errln!("workloop: warning: {w}");
-    }
+    let loaded = super::load_single_run(&a.config, &a.set)?;
     let model = loaded.build_model()?;
     let settings = loaded.settings(&*model);
     let times = match &a.times {

@@ -1,6 +1,5 @@
 //! `workloop simulate`.
 
-use crate::config::LoadedConfig;
 use crate::error::NumericalError;
 use crate::io::atomic::AtomicOutput;
 use crate::io::{report, run_h5};
@@ -34,10 +33,7 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> Result<(), Error> {
-    let loaded = LoadedConfig::from_file(&a.config, &a.set)?;
-    for w in loaded.unused() {
-        errln!("workloop: warning: {w}");
-    }
+    let loaded = super::load_single_run(&a.config, &a.set)?;
     let model = loaded.build_model()?;
     let settings = loaded.settings(&*model);
     // Claim the output first: a path that cannot be written fails before any work is done.
