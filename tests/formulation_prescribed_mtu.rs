@@ -556,3 +556,72 @@ fn replayed_series_elastic_cycle_gives_its_force_and_power() {
         assert!(d_f < 1e-8, "N = {n}: {d_f:e}");
     }
 }
+
+/// Two fuzzed sawtooth configs on which the fibre's equilibrium solver once returned a
+/// velocity that was not a root (Newton bouncing between the flat tails of the force
+/// balance; tests/formulation_series_elastic.rs checks the balance itself). On the first,
+/// rtol 1e-11 and 1e-12 found P* 1e-3 away from 1e-8 to 1e-10 (a spurious fibre jump during
+/// the off-phase); on the second, every tolerance from 1e-7 to 1e-11 failed with
+/// CV_TOO_MUCH_WORK in the first cycle. Now each converges in tolerance: P* at rtol 1e-8 and
+/// 1e-10, both methods, within 300 rtol of BDF at rtol 1e-12. Measured, relative, at 1e-8
+/// and 1e-10: BDF 4.8e-7 and 3.2e-9, Adams 9.0e-8 and 1.3e-9 on the first; BDF 2.3e-7 and
+/// 1.0e-9, Adams 1.0e-7 and 1.1e-9 on the second.
+#[test]
+fn fuzzed_sawtooths_converge_in_tolerance() {
+    let first = [
+        "mean_length=1.083",
+        "amplitude=0.2974",
+        "phase=0.9501",
+        "shortening_fraction=0.4548",
+        "excitation.frequency=2.8481",
+        "excitation.duty=0.4568",
+        "excitation.u_max=0.6526",
+        "muscle.tau_act=0.04524",
+        "muscle.strain_rate_max=4.454",
+        "slack_ratio=0.7971",
+        "k_t=21.47",
+        "damping=0.0711",
+    ];
+    let second = [
+        "mean_length=1.0391",
+        "amplitude=0.2336",
+        "phase=0.8491",
+        "shortening_fraction=0.8449",
+        "excitation.frequency=2.1704",
+        "excitation.duty=0.3221",
+        "excitation.u_max=0.5139",
+        "slack_ratio=1.2511",
+        "k_t=56.609",
+        "damping=0.2078",
+    ];
+    for case in [&first[..], &second[..]] {
+        let mut drive = case.to_vec();
+        drive.extend(["waveform=sawtooth", "solver.periodic=cycling"]);
+        let p_star = |method: &str, rtol: f64| {
+            let tol = [
+                format!("solver.method={method}"),
+                format!("solver.rtol={rtol:e}"),
+                format!("solver.atol={rtol:e}"),
+                format!("solver.steady_tol={:e}", 100.0 * rtol),
+            ];
+            let tol: Vec<&str> = tol.iter().map(|s| s.as_str()).collect();
+            let lc = load(&sets("prescribed_mtu", &drive, &tol));
+            let model = lc.build_model().unwrap();
+            let r = simulate(&*model, &lc.settings(&*model))
+                .unwrap_or_else(|e| panic!("{method} at {rtol:e}: {e}"));
+            assert!(r.steady, "{method} at {rtol:e}: not steady");
+            r.p_star()
+        };
+        let p_ref = p_star("bdf", 1e-12);
+        for method in ["bdf", "adams"] {
+            for rtol in [1e-8, 1e-10] {
+                let p = p_star(method, rtol);
+                eprintln!("{method} at {rtol:e}: {:.2e} of P* {p_ref}", rel(p, p_ref));
+                assert!(
+                    rel(p, p_ref) < 300.0 * rtol,
+                    "{method} at {rtol:e}: {p} vs {p_ref}"
+                );
+            }
+        }
+    }
+}

@@ -205,3 +205,81 @@ fn bad_tables_are_one_line_errors() {
         );
     }
 }
+
+/// The fibre's velocity is the root of the force balance at every state: the fibre force
+/// a FA FV(vh) + FP equals the tendon's F_norm = fT + beta_T (vh_mtu - vh), to rounding, on
+/// a grid of activations, fibre lengths, tendon strains and MTU velocities for three
+/// dampings and two strain rates. The balance's h(vh) is a sigmoid (flat where FV is, steep
+/// at vh = 0), on which the old safeguarded Newton bounced between the flat tails and, after
+/// its 200 iterations, returned a velocity with h = 0.1 (a = 0.1556, lh = 0.7835, strain
+/// 0.0126, vh_mtu = 0.698, beta_T = 0.0711, eps0 = 4.454: a 1e-3 P* jump in a fuzzed
+/// `prescribed_mtu` sawtooth). The grid holds that state's neighbourhood.
+#[test]
+fn the_fibre_velocity_balances_the_forces_at_every_state() {
+    let index =
+        |m: &dyn Model, name: &str| m.observables().iter().position(|q| q.name == name).unwrap();
+    let mut worst = 0.0f64;
+    let mut count = 0;
+    for (damping, eps0, k_t, slack) in [
+        ("0.0711", "4.454", "21.47", "0.7971"),
+        ("0.01", "10", "35", "1"),
+        ("0.3", "5", "60", "2"),
+    ] {
+        let lc = load(&[
+            &format!("model.series_elastic.damping={damping}"),
+            &format!("model.series_elastic.k_t={k_t}"),
+            &format!("model.series_elastic.slack_ratio={slack}"),
+            &format!("muscle.strain_rate_max={eps0}"),
+            "muscle.tau_act=0.045",
+        ]);
+        let model = lc.build_model().unwrap();
+        let m = &*model;
+        let n_obs = m.observables().len();
+        let [fa, fv, fp, f_norm, l_mtu, vh, vh_mtu] =
+            ["FA", "FV", "FP", "F_norm", "l_mtu", "vh", "vh_mtu"].map(|k| index(m, k));
+        let mut out = vec![0.0; n_obs];
+        let y0 = m.initial_state();
+        m.observe(&y0, 0.0, &mut out);
+        // l_mtu = span - x, v_mtu = -xdot.
+        let span = out[l_mtu] + y0[2];
+        let l0 = 0.02;
+        let v_scale = l0 * eps0.parse::<f64>().unwrap();
+        let l_s = slack.parse::<f64>().unwrap() * l0;
+        for a in [0.0, 1e-3, 0.05, 0.1556127014385052, 0.3, 0.7, 1.0] {
+            for i in 0..=24 {
+                let lh = 0.5 + 0.05 * i as f64;
+                for strain in [-0.05, -0.01, 0.0, 0.005, 0.0126, 0.02, 0.04, 0.07, 0.1] {
+                    for w in [
+                        -3.0,
+                        -1.0,
+                        -0.8,
+                        -0.3,
+                        0.0,
+                        0.3,
+                        0.6976219451729773,
+                        1.0,
+                        3.0,
+                    ] {
+                        let x = span - (lh * l0 + l_s * (1.0 + strain));
+                        let y = [a, lh * l0, x, -w * v_scale];
+                        m.observe(&y, 0.0, &mut out);
+                        assert!(out[vh].is_finite(), "vh not finite at {y:?}");
+                        assert!((out[vh_mtu] - w).abs() < 1e-12, "vh_mtu {}", out[vh_mtu]);
+                        let fibre = a * out[fa] * out[fv] + out[fp];
+                        let err = (fibre - out[f_norm]).abs() / out[f_norm].abs().max(1.0);
+                        worst = worst.max(err);
+                        assert!(
+                            err < 1e-12,
+                            "beta_T {damping}, a {a}, lh {lh}, strain {strain}, vh_mtu {w}: \
+                             fibre {fibre} vs tendon {} at vh {}",
+                            out[f_norm],
+                            out[vh]
+                        );
+                        count += 1;
+                    }
+                }
+            }
+        }
+    }
+    eprintln!("{count} states, worst force imbalance {worst:.2e} (of max(F_norm, 1))");
+}

@@ -303,9 +303,18 @@ impl Tendon {
         let mut w = vh_mtu.max(lo).min(hi);
         let fv_curve = curves.force_velocity();
         let (mut fv, mut dfv) = fv_curve.eval(w);
-        for _ in 0..200 {
+        // h is a sigmoid (flat where FV is, steep at vh = 0), on which plain Newton can bounce
+        // between the two flat tails, each step just inside the bracket, and crawl: 200 such
+        // steps once returned a vh with h = 0.1 (a 1e-3 P* error on `prescribed_mtu`). So a
+        // Newton step is taken only if it at most halves the last step (rtsafe's rule,
+        // Numerical Recipes 9.4), else the bracket is bisected: the steps halve at least,
+        // and any finite bracket is resolved within MAX_ITER.
+        let mut last = hi - lo;
+        let mut converged = false;
+        for _ in 0..MAX_ITER {
             let h = af * fv + beta * w - r;
             if h == 0.0 {
+                converged = true;
                 break;
             }
             if h > 0.0 {
@@ -313,17 +322,23 @@ impl Tendon {
             } else {
                 lo = w;
             }
-            let slope = af * dfv + beta;
-            let mut next = w - h / slope;
-            if !(next > lo && next < hi) {
+            let newton = h / (af * dfv + beta);
+            let mut next = w - newton;
+            if !(next > lo && next < hi && 2.0 * newton.abs() <= last) {
                 next = 0.5 * (lo + hi);
             }
             let step = (next - w).abs();
             w = next;
+            last = step;
             (fv, dfv) = fv_curve.eval(w);
             if step <= 4.0 * f64::EPSILON * w.abs().max(1e-3) || !(hi - lo > 0.0) {
+                converged = true;
                 break;
             }
+        }
+        if !converged {
+            // Not a root: a non-finite rhs that CVODE rejects, never a wrong velocity.
+            w = f64::NAN;
         }
         Equilibrium {
             vh: w,
@@ -414,6 +429,10 @@ impl Tendon {
         0.5 * (lo + hi)
     }
 }
+
+/// Iterations of [`Tendon::solve`]: the steps at least halve, so a bracket of width W is
+/// resolved to 4 eps 1e-3 within log2(W / 1e-18) iterations, 1100 for any finite W.
+const MAX_ITER: usize = 1100;
 
 /// The muscle-tendon unit on the root model's oscillator.
 pub struct SeriesElastic {
