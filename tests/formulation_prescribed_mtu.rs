@@ -557,15 +557,19 @@ fn replayed_series_elastic_cycle_gives_its_force_and_power() {
     }
 }
 
-/// Two fuzzed sawtooth configs on which the fibre's equilibrium solver once returned a
-/// velocity that was not a root (Newton bouncing between the flat tails of the force
-/// balance; tests/formulation_series_elastic.rs checks the balance itself). On the first,
-/// rtol 1e-11 and 1e-12 found P* 1e-3 away from 1e-8 to 1e-10 (a spurious fibre jump during
-/// the off-phase); on the second, every tolerance from 1e-7 to 1e-11 failed with
-/// CV_TOO_MUCH_WORK in the first cycle. Now each converges in tolerance: P* at rtol 1e-8 and
-/// 1e-10, both methods, within 300 rtol of BDF at rtol 1e-12. Measured, relative, at 1e-8
-/// and 1e-10: BDF 4.8e-7 and 3.2e-9, Adams 9.0e-8 and 1.3e-9 on the first; BDF 2.3e-7 and
-/// 1.0e-9, Adams 1.0e-7 and 1.1e-9 on the second.
+/// Three fuzzed sawtooth configs. On the first two the fibre's equilibrium solver once
+/// returned a velocity that was not a root (Newton bouncing between the flat tails of the
+/// force balance; tests/formulation_series_elastic.rs checks the balance itself). On the
+/// first, rtol 1e-11 and 1e-12 found P* 1e-3 away from 1e-8 to 1e-10 (a spurious fibre jump
+/// during the off-phase); on the second, every tolerance from 1e-7 to 1e-11 failed with
+/// CV_TOO_MUCH_WORK in the first cycle. On the third, Adams at 1e-8 was 3.7e-5 off: the
+/// fibre's breakpoints, which its velocity jumps across at a corner, were located a rounding
+/// before the corner from the interpolant of the step straddling it (now that step is
+/// integrated again, as at the corner itself). Now each converges in tolerance: P* at rtol
+/// 1e-8 and 1e-10, both methods, within 300 rtol of BDF at rtol 1e-12. Measured, relative,
+/// at 1e-8 and 1e-10: BDF 4.8e-7 and 3.2e-9, Adams 9.0e-8 and 1.3e-9 on the first; BDF
+/// 2.3e-7 and 1.0e-9, Adams 1.0e-7 and 1.1e-9 on the second; BDF 9.8e-7 and 1.9e-8, Adams
+/// 6.8e-7 (3.7e-5 before) and 5.2e-9 on the third.
 #[test]
 fn fuzzed_sawtooths_converge_in_tolerance() {
     let first = [
@@ -594,7 +598,19 @@ fn fuzzed_sawtooths_converge_in_tolerance() {
         "k_t=56.609",
         "damping=0.2078",
     ];
-    for case in [&first[..], &second[..]] {
+    let third = [
+        "mean_length=1.2453",
+        "amplitude=0.7543",
+        "phase=0.757",
+        "shortening_fraction=0.5338",
+        "excitation.frequency=6.7555",
+        "excitation.duty=0.4368",
+        "excitation.u_max=0.3185",
+        "slack_ratio=0.6355",
+        "k_t=22.833",
+        "damping=0.0498",
+    ];
+    for case in [&first[..], &second[..], &third[..]] {
         let mut drive = case.to_vec();
         drive.extend(["waveform=sawtooth", "solver.periodic=cycling"]);
         let p_star = |method: &str, rtol: f64| {

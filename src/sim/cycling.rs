@@ -231,7 +231,9 @@ impl<M: Model + ?Sized> Run<'_, M> {
                 StepKind::StopTime => break,
                 StepKind::Root => {
                     let found = self.cv.roots_found()?;
-                    let jump = found_jump(model, &self.cv.system().watch, &found);
+                    let watched = self.cv.system().watch.watched.clone();
+                    let jump = found_jump(&mut self.cv, anchor.as_ref(), model, &watched, &found)
+                        .map_err(|e| failed_at(model, self.cv.y(), u, e))?;
                     let span = (out.t, t_end);
                     let found =
                         refined_roots(&mut self.cv, anchor.as_ref(), model, jump, span, found)

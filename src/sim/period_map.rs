@@ -259,7 +259,9 @@ fn segment<M: Model + ?Sized>(
             StepKind::StopTime => break,
             StepKind::Root => {
                 let found = cv.roots_found()?;
-                let jump = found_jump(model, &cv.system().watch, &found);
+                let watched = cv.system().watch.watched.clone();
+                let jump = found_jump(cv, anchor.as_ref(), model, &watched, &found)
+                    .map_err(|e| failed(cv, e))?;
                 let found = refined_roots(cv, anchor.as_ref(), model, jump, (o.t, t_end), found)
                     .map_err(|e| failed(cv, e))?;
                 if !settings.restarts_at(model, &cv.system().watch.watched, &found) {

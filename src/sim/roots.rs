@@ -224,18 +224,42 @@ pub(crate) fn refined_roots<S: OdeSystem, M: Model + ?Sized>(
     Ok(refined.unwrap_or(found))
 }
 
-/// The first of the model's jump roots (its index into [`Model::roots`]) in `found`
-/// (CVODE's directions per watched function).
-pub(crate) fn found_jump<M: Model + ?Sized>(
+/// The jump root (its index into [`Model::roots`]) whose crossing step CVODE's root return
+/// lies in: the first of the model's jump roots in `found` (CVODE's directions per watched
+/// function), or else a watched jump root whose function changes sign between the `anchor`
+/// and the end of the step the roots were found in.
+///
+/// Why the second: a corner's jump sets off other roots with it (`prescribed_mtu`'s fibre
+/// velocity jumps with the drive's, across its force-velocity breakpoints), and CVODE can
+/// locate those a rounding before the corner, from the same interpolant of the step that
+/// straddles it: the state and the work there are as wrong (on a fuzzed sawtooth, Adams at
+/// rtol 1e-8 put 4e-5 of P* into each cycle that way).
+pub(crate) fn found_jump<S: OdeSystem, M: Model + ?Sized>(
+    cv: &mut Cvode<S>,
+    anchor: Option<&Anchor>,
     model: &M,
-    watch: &Watch,
+    watched: &[usize],
     found: &[i32],
-) -> Option<usize> {
-    found
+) -> Result<Option<usize>, Error> {
+    let jumps = model.jump_roots();
+    if let Some(i) = found
         .iter()
-        .zip(&watch.watched)
-        .find(|(&dir, i)| dir != 0 && model.jump_roots().contains(i))
+        .zip(watched)
+        .find(|(&dir, i)| dir != 0 && jumps.contains(i))
         .map(|(_, &i)| i)
+    {
+        return Ok(Some(i));
+    }
+    let Some(a) = anchor else {
+        return Ok(None);
+    };
+    let (_, t_step_end) = cv.last_step_range()?;
+    let mut y = vec![0.0; cv.n_states()];
+    cv.dense_y(t_step_end, &mut y)?;
+    Ok(jumps.iter().copied().find(|&i| {
+        watched.contains(&i)
+            && (root_value(model, &a.y, i) > 0.0) != (root_value(model, &y, i) > 0.0)
+    }))
 }
 
 /// Root function `i` of `model` at state `y` (the model's states first).
