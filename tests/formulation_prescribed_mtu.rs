@@ -641,3 +641,100 @@ fn fuzzed_sawtooths_converge_in_tolerance() {
         }
     }
 }
+
+/// The first and third fuzzed sawtooths of `fuzzed_sawtooths_converge_in_tolerance` (and
+/// the shipped example) against an independent peer, `tests/peers/prescribed_mtu.py`:
+/// scipy's Radau at rtol 1e-11 on the README's equations with the exact time as the clock,
+/// each piece between an excitation edge and a corner integrated on its own, the fibre
+/// velocity by brentq. The same cycles from rest (plain cycling at rtol 1e-11): the last
+/// cycle's work agrees to 1e-7 relative, the end state to 1e-6 of each scale (measured:
+/// 4.3e-10, 4.5e-9 and 2.2e-9; the peer takes 3 to 8 s each). This is the check of which of
+/// the first case's two tolerance-dependent P* was right: -112.73148, not -112.61933. Fails
+/// (does not skip) without /usr/bin/python3 and scipy.
+#[test]
+fn scipy_peer_agrees_on_sawtooths() {
+    let cases: [&[&str]; 3] = [
+        &[
+            "mean_length=1.083",
+            "amplitude=0.2974",
+            "phase=0.9501",
+            "shortening_fraction=0.4548",
+            "excitation.frequency=2.8481",
+            "excitation.duty=0.4568",
+            "excitation.u_max=0.6526",
+            "muscle.tau_act=0.04524",
+            "muscle.strain_rate_max=4.454",
+            "slack_ratio=0.7971",
+            "k_t=21.47",
+            "damping=0.0711",
+        ],
+        &[
+            "mean_length=1.2453",
+            "amplitude=0.7543",
+            "phase=0.757",
+            "shortening_fraction=0.5338",
+            "excitation.frequency=6.7555",
+            "excitation.duty=0.4368",
+            "excitation.u_max=0.3185",
+            "slack_ratio=0.6355",
+            "k_t=22.833",
+            "damping=0.0498",
+        ],
+        &[],
+    ];
+    use common::formulation::{derived, parameter};
+    for case in cases {
+        let mut drive = case.to_vec();
+        drive.extend(["waveform=sawtooth", "solver.periodic=cycling"]);
+        let file = common::repo("examples/formulations/prescribed_mtu.toml");
+        let text = std::fs::read_to_string(&file).unwrap();
+        let lc = LoadedConfig::from_text(
+            &text,
+            "prescribed_mtu.toml",
+            &sets("prescribed_mtu", &drive, &TIGHTER),
+        )
+        .unwrap();
+        let model = lc.build_model().unwrap();
+        let settings = lc.settings(&*model);
+        let r = simulate(&*model, &settings).unwrap();
+        assert!(r.steady, "{case:?}");
+        let m = &*model;
+        let y0 = m.initial_state();
+        let mut spec = serde_json::json!({
+            "f0": derived(m, "f0"), "l0": derived(m, "l0"), "v_scale": derived(m, "v_scale"),
+            "muscle_mass": derived(m, "muscle_mass"), "l_s": derived(m, "l_s"),
+            "tau_act": parameter(m, "tau_act"), "beta": parameter(m, "beta"),
+            "k_t": parameter(m, "k_t"), "damping": parameter(m, "damping"),
+            "mean_length": parameter(m, "mean_length"), "amplitude": parameter(m, "amplitude"),
+            "phase": parameter(m, "phase"), "sigma": parameter(m, "shortening_fraction"),
+            "frequency": settings.wave.frequency, "duty": settings.wave.duty,
+            "u_max": settings.wave.u_max, "a0": y0[0], "l_m0": y0[1],
+            "cycles": r.cycles.len(), "rtol": 1e-11,
+        });
+        for (k, v) in common::peer::curves(m).as_object().unwrap() {
+            spec[k] = v.clone();
+        }
+        let (peer, seconds) = common::peer::run("prescribed_mtu.py", &spec);
+        let w_peer = peer["work"].as_f64().unwrap();
+        let w = r.last().work;
+        eprintln!(
+            "{case:?}: work of cycle {}: {w:e} vs the peer's {w_peer:e} ({:.1e} relative); \
+             P* {} vs {}; the peer took {seconds:.1} s",
+            r.cycles.len() - 1,
+            rel(w, w_peer),
+            r.p_star(),
+            peer["p_star"]
+        );
+        assert!(rel(w, w_peer) < 1e-7, "{w} vs {w_peer}");
+        let end = &r.last().state_end;
+        for (i, sv) in m.states()[..2].iter().enumerate() {
+            let v = peer["state_end"][i].as_f64().unwrap();
+            assert!(
+                (end[i] - v).abs() < 1e-6 * sv.scale,
+                "{}: {} vs {v}",
+                sv.quantity.name,
+                end[i]
+            );
+        }
+    }
+}
