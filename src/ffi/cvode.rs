@@ -913,19 +913,31 @@ impl<S: OdeSystem> Cvode<S> {
 
     /// Sensitivities at the last return time (CVodeGetSens), one vector per sensitivity.
     pub fn sens(&mut self) -> Result<Vec<Vec<f64>>> {
+        let mut out = Vec::new();
+        self.sens_into(&mut out)?;
+        Ok(out)
+    }
+
+    /// [`Cvode::sens`] into `out`, reusing its vectors (a per-step caller allocates nothing).
+    pub fn sens_into(&mut self, out: &mut Vec<Vec<f64>>) -> Result<()> {
         let Some(sens) = self.sens.as_ref() else {
-            return Ok(vec![]);
+            out.clear();
+            return Ok(());
         };
-        if self.steps_in_segment()? == 0 {
-            return Ok(sens.s.iter().map(|v| v.as_slice().to_vec()).collect());
+        if self.steps_in_segment()? > 0 {
+            let mut ps = sens.ptrs();
+            let mut tret = 0.0;
+            // SAFETY: live memory block; ns vectors of length n owned by self.
+            let f = unsafe { sys::CVodeGetSens(self.mem.0, &mut tret, ps.as_mut_ptr()) };
+            self.ck(FlagKind::Cvode, "CVodeGetSens", f, self.t)?;
         }
-        let mut ps = sens.ptrs();
-        let mut tret = 0.0;
-        // SAFETY: live memory block; ns vectors of length n owned by self.
-        let f = unsafe { sys::CVodeGetSens(self.mem.0, &mut tret, ps.as_mut_ptr()) };
-        self.ck(FlagKind::Cvode, "CVodeGetSens", f, self.t)?;
         let sens = self.sens.as_ref().expect("checked above");
-        Ok(sens.s.iter().map(|v| v.as_slice().to_vec()).collect())
+        out.resize_with(sens.s.len(), Vec::new);
+        for (o, v) in out.iter_mut().zip(&sens.s) {
+            o.clear();
+            o.extend_from_slice(v.as_slice());
+        }
+        Ok(())
     }
 
     /// Dense output of the sensitivities at t inside the last step (CVodeGetSensDky, k = 0).

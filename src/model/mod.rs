@@ -230,6 +230,13 @@ pub trait Model: Send + Sync {
     fn clock_states(&self) -> &[usize] {
         &[]
     }
+    /// The state components that are solved for, in order: all but [`Model::clock_states`].
+    fn solved_states(&self) -> Vec<usize> {
+        let clock = self.clock_states();
+        (0..self.states().len())
+            .filter(|i| !clock.contains(i))
+            .collect()
+    }
     /// The parameters the right-hand side can be differentiated by (analytically), a subset
     /// of [`Model::parameters`]. Empty by default.
     fn sensitivity_params(&self) -> &[Param] {

@@ -395,9 +395,7 @@ pub fn erk_orbit<M: Model + ?Sized>(
     monodromy: &DMatrix<f64>,
 ) -> Result<ErkOrbit, Error> {
     let model = erk.model;
-    let n = model.states().len();
-    let clock = model.clock_states();
-    let free: Vec<usize> = (0..n).filter(|i| !clock.contains(i)).collect();
+    let free = model.solved_states();
     let scales: Vec<f64> = model.states().iter().map(|s| s.scale).collect();
     let a = DMatrix::from_fn(free.len(), free.len(), |i, j| {
         monodromy[(free[i], free[j])] - if i == j { 1.0 } else { 0.0 }

@@ -664,9 +664,8 @@ pub fn continuation<F: Family + ?Sized>(
     let param = family.param();
     let mb0 = family.at(from)?;
     let model = &*mb0.model;
-    let n = model.states().len();
     let clock = model.clock_states();
-    let free: Vec<usize> = (0..n).filter(|i| !clock.contains(i)).collect();
+    let free = model.solved_states();
     let scales: Vec<f64> = free.iter().map(|&i| model.states()[i].scale).collect();
     let grad = gradient_params(model, &mb0.settings.wave);
     // A drive's clock runs at f, a dependence the period map's f-sensitivity holds only when

@@ -33,7 +33,7 @@ pub fn gradient<M: Model + ?Sized>(
     // A drive's clock (Model::clock_states) starts at its exact values whatever the
     // parameters: dy*/dtheta is solved for on the other components and is 0 on the clock.
     let clock = model.clock_states();
-    let free: Vec<usize> = (0..n).filter(|i| !clock.contains(i)).collect();
+    let free = model.solved_states();
     let nf = free.len();
     let np = pm.dy_dtheta.ncols();
     let a = DMatrix::from_fn(nf, nf, |i, j| {

@@ -182,7 +182,7 @@ impl Anchor {
         self.q.clear();
         self.q.extend_from_slice(q);
         if cv.n_sens() > 0 {
-            self.s = cv.sens()?;
+            cv.sens_into(&mut self.s)?;
         }
         Ok(())
     }

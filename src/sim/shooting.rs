@@ -194,7 +194,6 @@ pub fn shoot<M: Model + ?Sized>(
         let r: Vec<f64> = pm.y_end.iter().zip(&y).map(|(e, s)| e - s).collect();
         // A drive's clock (Model::clock_states) is not solved for: its mismatch after a
         // period is the integrator's error, not Newton's.
-        let clock = model.clock_states();
         let norm = super::cycling::period_residual(model, &y, &pm.y_end);
         res.residuals.push(norm);
         res.state = y.clone();
@@ -206,7 +205,7 @@ pub fn shoot<M: Model + ?Sized>(
         // The multipliers of the solved components: a drive's clock runs on its own (its
         // rows of M are the clock's alone), so M is block triangular and the clock's two
         // multipliers (1 for its phase, e^{-4 pi} for its radius) say nothing of the cycle.
-        let free: Vec<usize> = (0..n).filter(|i| !clock.contains(i)).collect();
+        let free = model.solved_states();
         let m_free = DMatrix::from_fn(free.len(), free.len(), |i, j| pm.dy_dy0[(free[i], free[j])]);
         res.floquet = floquet_multipliers(&m_free);
         res.stable = res.floquet.iter().all(|(a, b)| a.hypot(*b) < 1.0);
