@@ -575,6 +575,42 @@ fn a_pulsed_sawtooth_is_the_same_cycle_by_every_strategy() {
     }
 }
 
+/// (c'''') A fuzzed sawtooth on which a corner, found again a little later than CVODE
+/// first located it (1.7e-9 s), left an output sample between the two: the restart at the
+/// corner then asked for the sample's state outside the step, and every strategy exited 1
+/// ("dense_y ... outside the last step"). Now such samples come from the step that ends at
+/// the crossing: every method and strategy at rtol 1e-8 runs, is steady, and is within 300
+/// rtol of rtol 1e-11 (measured: BDF 1.0e-7, Adams 6.8e-7).
+#[test]
+fn a_corner_found_again_later_keeps_its_samples() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/formulations/prescribed_length.toml"
+    );
+    let case = [
+        "model.prescribed_length.waveform=sawtooth",
+        "model.prescribed_length.mean_length=0.8961",
+        "model.prescribed_length.amplitude=0.3957",
+        "model.prescribed_length.phase=0.9881",
+        "model.prescribed_length.shortening_fraction=0.7662",
+        "excitation.frequency=0.7243",
+        "excitation.duty=0.7832",
+        "excitation.u_max=0.7762",
+        "muscle.tau_act=0.0491",
+    ];
+    let (truth, runs) = every_strategy_at_1e_8(path, &case);
+    for (method, periodic, r) in &runs {
+        assert!(r.steady, "{method} {periodic}");
+        assert!(
+            (r.p_star() / truth - 1.0).abs() < 3e-6,
+            "{method} {periodic}: {} vs {truth}",
+            r.p_star()
+        );
+        let t = &r.steady_series.t;
+        assert!(t.windows(2).all(|w| w[1] > w[0]), "{method} {periodic}");
+    }
+}
+
 /// (d) The analytic Jacobian and d(power)/dy against central differences, off the unit
 /// circle too (where the radial term acts).
 #[test]

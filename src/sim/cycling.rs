@@ -239,6 +239,13 @@ impl<M: Model + ?Sized> Run<'_, M> {
                         refined_roots(&mut self.cv, anchor.as_ref(), model, jump, span, found)
                             .map_err(|e| failed_at(model, self.cv.y(), u, e))?;
                     let t_root = self.cv.t();
+                    // A crossing found again a little later than CVODE first located it
+                    // leaves samples between the two: taken from the step that ends at it,
+                    // before a restart there.
+                    while next < sample_times.len() && sample_times[next] <= t_root {
+                        self.record_sample(log, n, sample_times[next], u, true)?;
+                        next += 1;
+                    }
                     let y = self.cv.y().to_vec();
                     for (k, dir) in found.iter().enumerate() {
                         if *dir == 0 {

@@ -264,6 +264,13 @@ fn segment<M: Model + ?Sized>(
                     .map_err(|e| failed(cv, e))?;
                 let found = refined_roots(cv, anchor.as_ref(), model, jump, (o.t, t_end), found)
                     .map_err(|e| failed(cv, e))?;
+                // Times between CVODE's first location of a crossing and a later one found
+                // again: from the step that ends there, before a restart.
+                while next < times.len() && times[next] <= cv.t() {
+                    cv.dense_y(times[next], &mut buf)?;
+                    out.push(buf.clone());
+                    next += 1;
+                }
                 if !settings.restarts_at(model, &cv.system().watch.watched, &found) {
                     set_anchor(&mut anchor, cv)?;
                     continue;
