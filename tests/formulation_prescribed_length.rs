@@ -611,6 +611,58 @@ fn a_corner_found_again_later_keeps_its_samples() {
     }
 }
 
+/// (c''''') The sawtooth's corner root function changes sign exactly where the velocity
+/// jumps, on the clock's unit circle and off it (the integrated clock's radius is off by
+/// about rtol): at radius 0.98, 1 and 1.02, on a grid of phases and 1e-9 either side of each
+/// corner, the root function is positive exactly where the drive lengthens (v_m > 0). The
+/// old function, c - cos pi (1 - sigma), was exact on the circle only; off it, its zero was
+/// up to 1e-9 cycles from the jump at a radius error of 1e-9, and a root the jump set off
+/// could come first, its straddling step's work unrefined (1.7e-5 of P* in one fuzzed
+/// cycle of `prescribed_mtu` with Adams at rtol 1e-8).
+#[test]
+fn the_corner_root_is_zero_where_the_velocity_jumps() {
+    for sigma in [0.2192, 0.5, 0.8] {
+        let sf = format!("model.prescribed_length.shortening_fraction={sigma}");
+        let model = load(&["model.prescribed_length.waveform=sawtooth", &sf])
+            .build_model()
+            .unwrap();
+        let m = &*model;
+        let v_m = m
+            .observables()
+            .iter()
+            .position(|q| q.name == "v_m")
+            .unwrap();
+        let mut g = vec![0.0; m.roots().len()];
+        let mut obs = vec![0.0; m.observables().len()];
+        let corner = PI * (1.0 - sigma);
+        let mut thetas: Vec<f64> = (0..1000)
+            .map(|k| -PI + 2.0 * PI * k as f64 / 1000.0)
+            .collect();
+        for c in [corner, -corner] {
+            for d in [-1e-9, -1e-12, 1e-12, 1e-9] {
+                thetas.push(c + 2.0 * PI * d);
+            }
+        }
+        for r in [0.98, 1.0, 1.02] {
+            for &th in &thetas {
+                let y = [0.5, r * th.cos(), r * th.sin()];
+                m.eval_roots(&y, &mut g);
+                m.observe(&y, 0.0, &mut obs);
+                let turn = *g.last().unwrap();
+                if turn == 0.0 {
+                    continue; // at a corner itself, either side
+                }
+                assert_eq!(
+                    turn > 0.0,
+                    obs[v_m] > 0.0,
+                    "sigma {sigma}, radius {r}, theta {th}: root {turn:e}, v_m {}",
+                    obs[v_m]
+                );
+            }
+        }
+    }
+}
+
 /// (d) The analytic Jacobian and d(power)/dy against central differences, off the unit
 /// circle too (where the radial term acts).
 #[test]

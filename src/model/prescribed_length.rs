@@ -307,10 +307,15 @@ impl Drive {
 
     /// The turn's root function at clock (c, s) with normalised velocity `vh` of the driven
     /// length: vh itself (sine, table), or for the sawtooth, whose velocity jumps at its
-    /// corners, c - cos pi (1 - sigma), positive while lengthening and zero exactly at them.
-    pub fn turn_root(&self, c: f64, vh: f64) -> f64 {
+    /// corners, c - r cos pi (1 - sigma) with r = |(c, s)|: positive while lengthening and
+    /// zero exactly where [`Drive::kin`]'s phase atan2(s, c) is at a corner, on the unit
+    /// circle or off it. (Until 2026-12-21 it was c - cos pi (1 - sigma), zero at the corner
+    /// on the circle only: the clock's radius error, 1e-9 at rtol 1e-8, moved it up to 1e-9
+    /// cycles from the velocity's jump, so a root the jump set off came first and its
+    /// straddling step's work went unrefined, 1.7e-5 of P* in a fuzzed cycle.)
+    pub fn turn_root(&self, c: f64, s: f64, vh: f64) -> f64 {
         match self.waveform {
-            Waveform::Sawtooth { sigma } => c - (PI * (1.0 - sigma)).cos(),
+            Waveform::Sawtooth { sigma } => c - c.hypot(s) * (PI * (1.0 - sigma)).cos(),
             _ => vh,
         }
     }
@@ -654,7 +659,7 @@ impl Model for PrescribedLength {
             gout[n + i] = vh - c;
         }
         let last = n + self.vh_breaks.len();
-        gout[last] = self.drive.turn_root(y[1], vh);
+        gout[last] = self.drive.turn_root(y[1], y[2], vh);
     }
     fn observables(&self) -> &[Quantity] {
         &OBSERVABLES

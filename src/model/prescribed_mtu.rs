@@ -337,7 +337,7 @@ impl Model for PrescribedMtu {
             g[k] = at.eq.vh - b;
             k += 1;
         }
-        g[k] = self.drive.turn_root(y[2], at.eq.vh_mtu);
+        g[k] = self.drive.turn_root(y[2], y[3], at.eq.vh_mtu);
     }
     fn observables(&self) -> &[Quantity] {
         &OBSERVABLES
