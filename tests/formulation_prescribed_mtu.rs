@@ -557,6 +557,38 @@ fn replayed_series_elastic_cycle_gives_its_force_and_power() {
     }
 }
 
+/// A fuzzed sawtooth (drive keys short, as `sets` takes them) on which the old fibre
+/// solver's bounce moved P* by 1e-3 between rtol 1e-10 and 1e-11.
+const FUZZED_FIRST: [&str; 12] = [
+    "mean_length=1.083",
+    "amplitude=0.2974",
+    "phase=0.9501",
+    "shortening_fraction=0.4548",
+    "excitation.frequency=2.8481",
+    "excitation.duty=0.4568",
+    "excitation.u_max=0.6526",
+    "muscle.tau_act=0.04524",
+    "muscle.strain_rate_max=4.454",
+    "slack_ratio=0.7971",
+    "k_t=21.47",
+    "damping=0.0711",
+];
+
+/// A fuzzed sawtooth on which Adams at rtol 1e-8 was 3.7e-5 off P* (roots the corner's
+/// jump set off, located a rounding before it).
+const FUZZED_THIRD: [&str; 10] = [
+    "mean_length=1.2453",
+    "amplitude=0.7543",
+    "phase=0.757",
+    "shortening_fraction=0.5338",
+    "excitation.frequency=6.7555",
+    "excitation.duty=0.4368",
+    "excitation.u_max=0.3185",
+    "slack_ratio=0.6355",
+    "k_t=22.833",
+    "damping=0.0498",
+];
+
 /// Three fuzzed sawtooth configs. On the first two the fibre's equilibrium solver once
 /// returned a velocity that was not a root (Newton bouncing between the flat tails of the
 /// force balance; tests/formulation_series_elastic.rs checks the balance itself). On the
@@ -572,20 +604,6 @@ fn replayed_series_elastic_cycle_gives_its_force_and_power() {
 /// 6.8e-7 (3.7e-5 before) and 5.2e-9 on the third.
 #[test]
 fn fuzzed_sawtooths_converge_in_tolerance() {
-    let first = [
-        "mean_length=1.083",
-        "amplitude=0.2974",
-        "phase=0.9501",
-        "shortening_fraction=0.4548",
-        "excitation.frequency=2.8481",
-        "excitation.duty=0.4568",
-        "excitation.u_max=0.6526",
-        "muscle.tau_act=0.04524",
-        "muscle.strain_rate_max=4.454",
-        "slack_ratio=0.7971",
-        "k_t=21.47",
-        "damping=0.0711",
-    ];
     let second = [
         "mean_length=1.0391",
         "amplitude=0.2336",
@@ -598,19 +616,7 @@ fn fuzzed_sawtooths_converge_in_tolerance() {
         "k_t=56.609",
         "damping=0.2078",
     ];
-    let third = [
-        "mean_length=1.2453",
-        "amplitude=0.7543",
-        "phase=0.757",
-        "shortening_fraction=0.5338",
-        "excitation.frequency=6.7555",
-        "excitation.duty=0.4368",
-        "excitation.u_max=0.3185",
-        "slack_ratio=0.6355",
-        "k_t=22.833",
-        "damping=0.0498",
-    ];
-    for case in [&first[..], &second[..], &third[..]] {
+    for case in [&FUZZED_FIRST[..], &second[..], &FUZZED_THIRD[..]] {
         let mut drive = case.to_vec();
         drive.extend(["waveform=sawtooth", "solver.periodic=cycling"]);
         let p_star = |method: &str, rtol: f64| {
@@ -653,35 +659,7 @@ fn fuzzed_sawtooths_converge_in_tolerance() {
 /// (does not skip) without /usr/bin/python3 and scipy.
 #[test]
 fn scipy_peer_agrees_on_sawtooths() {
-    let cases: [&[&str]; 3] = [
-        &[
-            "mean_length=1.083",
-            "amplitude=0.2974",
-            "phase=0.9501",
-            "shortening_fraction=0.4548",
-            "excitation.frequency=2.8481",
-            "excitation.duty=0.4568",
-            "excitation.u_max=0.6526",
-            "muscle.tau_act=0.04524",
-            "muscle.strain_rate_max=4.454",
-            "slack_ratio=0.7971",
-            "k_t=21.47",
-            "damping=0.0711",
-        ],
-        &[
-            "mean_length=1.2453",
-            "amplitude=0.7543",
-            "phase=0.757",
-            "shortening_fraction=0.5338",
-            "excitation.frequency=6.7555",
-            "excitation.duty=0.4368",
-            "excitation.u_max=0.3185",
-            "slack_ratio=0.6355",
-            "k_t=22.833",
-            "damping=0.0498",
-        ],
-        &[],
-    ];
+    let cases: [&[&str]; 3] = [&FUZZED_FIRST, &FUZZED_THIRD, &[]];
     use common::formulation::{derived, parameter};
     for case in cases {
         let mut drive = case.to_vec();
@@ -726,15 +704,7 @@ fn scipy_peer_agrees_on_sawtooths() {
             peer["p_star"]
         );
         assert!(rel(w, w_peer) < 1e-7, "{w} vs {w_peer}");
-        let end = &r.last().state_end;
-        for (i, sv) in m.states()[..2].iter().enumerate() {
-            let v = peer["state_end"][i].as_f64().unwrap();
-            assert!(
-                (end[i] - v).abs() < 1e-6 * sv.scale,
-                "{}: {} vs {v}",
-                sv.quantity.name,
-                end[i]
-            );
-        }
+        // [a, l_m]: the peer has no clock.
+        common::peer::check_end_state(m, &r, &peer, 2);
     }
 }

@@ -283,3 +283,81 @@ fn the_fibre_velocity_balances_the_forces_at_every_state() {
     }
     eprintln!("{count} states, worst force imbalance {worst:.2e} (of max(F_norm, 1))");
 }
+
+/// A fuzzed config where Newton shooting does not converge (its residual alternates between
+/// 0.12 and 0.71 for 25 iterations; plain cycling is steady in 7 cycles): the run falls back
+/// to cycling and says so on stderr, and its outputs give no stability verdict for the last
+/// unconverged iterate. Its state, P*, monodromy and multipliers are under `last_iterate` in
+/// the JSON (they read `stable: true` and `p_star` -65.2 W/kg beside the run's 8.96), and in
+/// the HDF5 file `/shooting` has no `stable` attribute and the multipliers' long names say
+/// whose they are (read back by h5py).
+#[test]
+fn a_failed_newton_gives_no_stability_verdict() {
+    let dir = tempfile::tempdir().unwrap();
+    let example = common::repo("examples/formulations/series_elastic.toml");
+    let h5 = dir.path().join("s.h5");
+    let o = common::run(
+        dir.path(),
+        &[
+            "simulate",
+            example.to_str().unwrap(),
+            "--set",
+            "model.series_elastic.k_t=76.9649",
+            "--set",
+            "model.series_elastic.slack_ratio=0.5928",
+            "--set",
+            "model.series_elastic.damping=0.14109",
+            "--set",
+            "excitation.frequency=2.1385",
+            "--set",
+            "excitation.duty=0.3222",
+            "--set",
+            "excitation.u_max=0.9914",
+            "--set",
+            "muscle.tau_act=0.07262",
+            "--set",
+            "muscle.strain_rate_max=11.042",
+            "--set",
+            "solver.rtol=1e-8",
+            "--set",
+            "solver.atol=1e-8",
+            "--set",
+            "solver.steady_tol=1e-6",
+            "--set",
+            "solver.periodic=shooting",
+            "--json",
+            "-o",
+            h5.to_str().unwrap(),
+        ],
+    );
+    assert!(o.status.success(), "{}", common::text(&o.stderr));
+    assert!(
+        common::text(&o.stderr).contains("Newton shooting failed"),
+        "{}",
+        common::text(&o.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let sh = &v["shooting"];
+    assert_eq!(sh["outcome"]["kind"], "max_iterations");
+    for k in ["stable", "floquet", "p_star", "state", "monodromy", "work"] {
+        assert!(
+            sh.get(k).is_none(),
+            "{k} beside an unconverged Newton: {sh}"
+        );
+    }
+    assert_eq!(sh["last_iterate"]["floquet"].as_array().unwrap().len(), 4);
+    assert!(sh["last_iterate"]["p_star"].as_f64().unwrap().is_finite());
+    assert!(v["steady"].as_bool().unwrap());
+    let script = "import sys, h5py\n\
+                  g = h5py.File(sys.argv[1], 'r')['shooting']\n\
+                  print('stable' in g.attrs, int(g.attrs['converged']))\n\
+                  print(g['floquet_re'].attrs['long_name'])\n";
+    let out = std::process::Command::new("/usr/bin/python3")
+        .args(["-c", script, h5.to_str().unwrap()])
+        .output()
+        .expect("/usr/bin/python3 with h5py");
+    let text = common::text(&out.stdout);
+    assert!(out.status.success(), "{}", common::text(&out.stderr));
+    assert!(text.starts_with("False 0\n"), "{text}");
+    assert!(text.contains("of the last Newton iterate"), "{text}");
+}

@@ -613,13 +613,21 @@ fn write_turns(file: &Group, model: &dyn Model, result: &RunResult) -> H5Result<
 }
 
 /// The Newton shooting of `solver.periodic = "shooting"`: how it ended, its residuals and the
-/// Floquet multipliers of the last iterate.
+/// Floquet multipliers of the last iterate; `stable` only when that iterate is the orbit
+/// (converged), and the multipliers' long names say when it is not.
 fn write_shooting(file: &Group, sh: &crate::sim::shooting::ShootingResult) -> H5Result<()> {
     let g = group(file, "shooting")?;
     str_attr(&g, "outcome", &sh.outcome.to_string())?;
     num_attr(&g, "converged", flag(sh.converged()))?;
     num_attr(&g, "periods", i64::from(sh.periods))?;
-    num_attr(&g, "stable", flag(sh.stable))?;
+    if sh.converged() {
+        num_attr(&g, "stable", flag(sh.stable))?;
+    }
+    let of = if sh.converged() {
+        ""
+    } else {
+        " of the last Newton iterate (not converged: no orbit)"
+    };
     let it = dimension(
         &g,
         "iterate",
@@ -650,7 +658,7 @@ fn write_shooting(file: &Group, sh: &crate::sim::shooting::ShootingResult) -> H5
         "floquet_re",
         &re,
         "1",
-        "Floquet multiplier, real part",
+        &format!("Floquet multiplier, real part{of}"),
     )?;
     variable(
         &g,
@@ -658,7 +666,7 @@ fn write_shooting(file: &Group, sh: &crate::sim::shooting::ShootingResult) -> H5
         "floquet_im",
         &im,
         "1",
-        "Floquet multiplier, imaginary part",
+        &format!("Floquet multiplier, imaginary part{of}"),
     )?;
     Ok(())
 }

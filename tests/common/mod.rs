@@ -455,8 +455,19 @@ pub mod peer {
             peer["p_star"],
         );
         assert!(rel < work_tol, "{w} vs {w_peer}");
+        check_end_state(model, r, &peer, model.states().len());
+    }
+
+    /// The first `n` components of the run's last cycle end state agree with the peer's
+    /// `state_end` to 1e-6 of each state's scale.
+    pub fn check_end_state(
+        model: &dyn Model,
+        r: &workloop::sim::RunResult,
+        peer: &serde_json::Value,
+        n: usize,
+    ) {
         let end = &r.last().state_end;
-        for (i, sv) in model.states().iter().enumerate() {
+        for (i, sv) in model.states()[..n].iter().enumerate() {
             let v = peer["state_end"][i].as_f64().unwrap();
             assert!(
                 (end[i] - v).abs() < 1e-6 * sv.scale,

@@ -95,12 +95,23 @@ def run_cycles(rhs, y, scale, p):
     for n in range(p["cycles"]):
         w_start = y[-1]
         for (t_a, t_b, u) in ((0.0, duty * period, u_max), (duty * period, period, 0.0)):
-            sol = solve_ivp(rhs(u), (n * period + t_a, n * period + t_b), y, method=method,
-                            rtol=rtol, atol=rtol * np.asarray(scale))
-            if not sol.success:
-                print(f"{os.path.basename(sys.argv[0])}: {sol.message}", file=sys.stderr)
-                sys.exit(4)
-            y = list(sol.y[:, -1])
+            y = piece(rhs(u), n * period + t_a, n * period + t_b, y, method, rtol, scale)
         works.append(y[-1] - w_start)
+    answer(works, freq, p, y)
+
+
+def piece(f, t_a, t_b, y, method, rtol, scale):
+    """The state at t_b from y at t_a under f(t, y), integrated on its own by `method` at
+    rtol and atol rtol * scale; exits 4 if the integration fails."""
+    sol = solve_ivp(f, (t_a, t_b), y, method=method, rtol=rtol, atol=rtol * np.asarray(scale))
+    if not sol.success:
+        print(f"{os.path.basename(sys.argv[0])}: {sol.message}", file=sys.stderr)
+        sys.exit(4)
+    return list(sol.y[:, -1])
+
+
+def answer(works, freq, p, y):
+    """Writes the answer: the work of each cycle, the last one's P* = f W / m_m, and the end
+    state y without its last component (the work)."""
     json.dump({"work": works[-1], "works": works,
                "p_star": freq * works[-1] / p["muscle_mass"], "state_end": y[:-1]}, sys.stdout)

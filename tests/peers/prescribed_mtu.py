@@ -24,13 +24,11 @@ control), and the fibre velocity is the root of h(vh) by scipy.optimize.brentq.
 """
 import json
 import math
-import os
 import sys
 
 import peerlib  # tests/peers/peerlib.py, beside this script (exits 3 without scipy)
 
 import numpy as np
-from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 
@@ -100,15 +98,10 @@ def main():
             mid = n * period + 0.5 * (t_a + t_b)
             q_mid = freq * mid + phi
             q_mid -= math.floor(q_mid + hh)
-            sol = solve_ivp(rhs(u, q_mid < hh), (n * period + t_a, n * period + t_b), y,
-                            method="Radau", rtol=rtol, atol=rtol * scale)
-            if not sol.success:
-                print(f"{os.path.basename(sys.argv[0])}: {sol.message}", file=sys.stderr)
-                sys.exit(4)
-            y = list(sol.y[:, -1])
+            y = peerlib.piece(rhs(u, q_mid < hh), n * period + t_a, n * period + t_b, y,
+                              "Radau", rtol, scale)
         works.append(y[-1] - w_start)
-    json.dump({"work": works[-1], "works": works,
-               "p_star": freq * works[-1] / p["muscle_mass"], "state_end": y[:-1]}, sys.stdout)
+    peerlib.answer(works, freq, p, y)
 
 
 if __name__ == "__main__":
