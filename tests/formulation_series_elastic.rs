@@ -208,12 +208,13 @@ fn bad_tables_are_one_line_errors() {
 
 /// The fibre's velocity is the root of the force balance at every state: the fibre force
 /// a FA FV(vh) + FP equals the tendon's F_norm = fT + beta_T (vh_mtu - vh), to rounding, on
-/// a grid of activations, fibre lengths, tendon strains and MTU velocities for three
-/// dampings and two strain rates. The balance's h(vh) is a sigmoid (flat where FV is, steep
+/// a grid of activations, fibre lengths, tendon strains and MTU velocities, for three sets
+/// of (beta_T, eps0, kT, l_s/l0). The balance's h(vh) is a sigmoid (flat where FV is, steep
 /// at vh = 0), on which the old safeguarded Newton bounced between the flat tails and, after
 /// its 200 iterations, returned a velocity with h = 0.1 (a = 0.1556, lh = 0.7835, strain
-/// 0.0126, vh_mtu = 0.698, beta_T = 0.0711, eps0 = 4.454: a 1e-3 P* jump in a fuzzed
-/// `prescribed_mtu` sawtooth). The grid holds that state's neighbourhood.
+/// 0.015, vh_mtu = 0.698, beta_T = 0.0711, eps0 = 4.454: a 1e-3 P* jump in a fuzzed
+/// `prescribed_mtu` sawtooth). The grid's first set is that config's; on the old solver the
+/// grid fails (an imbalance of 6e-7 at a = 0.3, lh = 1.35, strain 0.04, vh_mtu = -1).
 #[test]
 fn the_fibre_velocity_balances_the_forces_at_every_state() {
     let index =
