@@ -708,3 +708,55 @@ fn scipy_peer_agrees_on_sawtooths() {
         common::peer::check_end_state(m, &r, &peer, 2);
     }
 }
+
+/// A fuzzed sawtooth whose drive starts 1.3e-3 cycles before a corner (phase 0.3459,
+/// sigma 0.3055: the corner at 0.34725, 0.3 ms into the run). Newton shooting's first period
+/// map restarted at that corner 100,001 times, its root function within rounding of zero at
+/// every restart state, and failed ("a root function chatters at zero"; the run fell back
+/// to cycling after 7.9 s). A corner is crossed once each way: found again the same way
+/// within a few steps of a restart at it, it is now set aside for the rest of the segment.
+/// Shooting converges, and P* is within 300 rtol of cycling at rtol 1e-11.
+#[test]
+fn a_corner_at_the_start_does_not_chatter() {
+    let drive = [
+        "waveform=sawtooth",
+        "mean_length=0.9086",
+        "amplitude=0.2318",
+        "phase=0.3459",
+        "shortening_fraction=0.3055",
+        "excitation.frequency=4.6724",
+        "excitation.duty=0.6603",
+        "excitation.u_max=0.3446",
+        "muscle.strain_rate_max=5.0",
+        "slack_ratio=0.5019",
+        "k_t=35.877",
+        "damping=0.0215",
+    ];
+    let run = |extra: &[&str]| {
+        let lc = load(&sets("prescribed_mtu", &drive, extra));
+        let model = lc.build_model().unwrap();
+        simulate(&*model, &lc.settings(&*model)).unwrap()
+    };
+    let reference = run(&[
+        "solver.periodic=cycling",
+        "solver.rtol=1e-11",
+        "solver.atol=1e-11",
+        "solver.steady_tol=1e-9",
+    ]);
+    let shot = run(&[
+        "solver.periodic=shooting",
+        "solver.rtol=1e-8",
+        "solver.atol=1e-8",
+        "solver.steady_tol=1e-6",
+    ]);
+    let sh = shot.shooting.as_ref().unwrap();
+    assert!(sh.converged(), "{:?}", sh.outcome);
+    let err = rel(shot.p_star(), reference.p_star());
+    eprintln!(
+        "shooting in {} periods: P* {} vs {} ({err:.1e})",
+        sh.periods,
+        shot.p_star(),
+        reference.p_star()
+    );
+    assert!(err < 3e-6, "{err:e}");
+}

@@ -90,6 +90,8 @@ pub(crate) struct SegmentRestarts {
     restarts: u64,
     /// Per watched function: quick restarts at it in this segment.
     quick: Vec<u32>,
+    /// Per watched function: the direction of its last crossing in this segment (0: none).
+    last_dir: Vec<i32>,
 }
 
 impl SegmentRestarts {
@@ -98,13 +100,18 @@ impl SegmentRestarts {
         SegmentRestarts {
             restarts: 0,
             quick: vec![0; n_watched],
+            last_dir: vec![0; n_watched],
         }
     }
 
     /// Book a restart at the roots `found` (CVODE's directions per watched function), taken
     /// `steps` internal steps after the previous (re)initialisation, at time `t`: sets aside
-    /// in `watch` a function that lingers at zero (not one of [`Model::jump_roots`], where
-    /// the right-hand side jumps and a restart is needed) and returns how many it set aside.
+    /// in `watch` a function that lingers at zero, and returns how many it set aside. One of
+    /// [`Model::jump_roots`] (where the right-hand side jumps and a restart is needed) is set
+    /// aside only when found again the same way within a few steps of a restart at it: a
+    /// corner is crossed once each way, so the restart state was a rounding short of it and
+    /// the crossing is done (a sawtooth corner 0.3 ms into the run chattered 100,001 times
+    /// there, its function within rounding of zero, in Newton shooting's period map).
     /// Fails with [`crate::error::NumericalError::RootChatter`] once the segment's restarts
     /// exceed [`SolverOptions::max_root_restarts`].
     pub fn book<M: Model + ?Sized>(
@@ -129,15 +136,22 @@ impl SegmentRestarts {
         }
         let mut set_aside = 0;
         for (k, &dir) in found.iter().enumerate() {
-            if dir == 0 || steps > QUICK_STEPS {
+            if dir == 0 {
                 continue;
             }
-            self.quick[k] += 1;
+            let again = self.last_dir[k] == dir;
+            self.last_dir[k] = dir;
+            if steps > QUICK_STEPS {
+                continue;
+            }
             let i = watch.watched[k];
-            if self.quick[k] >= LINGER_RESTARTS
-                && !watch.aside[k]
-                && !model.jump_roots().contains(&i)
-            {
+            let linger = if model.jump_roots().contains(&i) {
+                again
+            } else {
+                self.quick[k] += 1;
+                self.quick[k] >= LINGER_RESTARTS
+            };
+            if linger && !watch.aside[k] {
                 watch.aside[k] = true;
                 set_aside += 1;
             }
