@@ -10,7 +10,7 @@
 
 use super::anderson::Anderson;
 use super::results::{CycleRecord, RunResult, TimeSeries, Turn, TurnKind};
-use super::roots::{found_jump, refined_roots, set_anchor, Anchor, SegmentRestarts, Watch};
+use super::roots::{refined_roots, set_anchor, Anchor, SegmentRestarts, Watch};
 use super::settings::Settings;
 use crate::error::Error;
 use crate::ffi::cvode::{Cvode, OdeSystem, StepKind};
@@ -91,14 +91,11 @@ pub(crate) fn failed_at<M: Model + ?Sized>(model: &M, y: &[f64], u: f64, e: Erro
 /// rtol 1e-8 on a sawtooth from ever passing the steady test: 1.07 steady_tol every cycle
 /// while the activation changed by 1e-11). The steady test's and Newton shooting's.
 pub(crate) fn period_residual<M: Model + ?Sized>(model: &M, start: &[f64], end: &[f64]) -> f64 {
-    let clock = model.clock_states();
+    let states = model.states();
     model
-        .states()
-        .iter()
-        .zip(start.iter().zip(end))
-        .enumerate()
-        .filter(|(i, _)| !clock.contains(i))
-        .map(|(_, (v, (s, e)))| ((e - s) / v.scale).abs())
+        .solved_states()
+        .into_iter()
+        .map(|i| ((end[i] - start[i]) / states[i].scale).abs())
         .fold(0.0, f64::max)
 }
 
@@ -232,11 +229,9 @@ impl<M: Model + ?Sized> Run<'_, M> {
                 StepKind::Root => {
                     let found = self.cv.roots_found()?;
                     let watched = self.cv.system().watch.watched.clone();
-                    let jump = found_jump(&mut self.cv, anchor.as_ref(), model, &watched, &found)
-                        .map_err(|e| failed_at(model, self.cv.y(), u, e))?;
                     let span = (out.t, t_end);
                     let found =
-                        refined_roots(&mut self.cv, anchor.as_ref(), model, jump, span, found)
+                        refined_roots(&mut self.cv, anchor.as_ref(), model, &watched, span, found)
                             .map_err(|e| failed_at(model, self.cv.y(), u, e))?;
                     let t_root = self.cv.t();
                     // A crossing found again a little later than CVODE first located it

@@ -29,9 +29,7 @@
 //! at T whatever f).
 
 use super::excitation::{EdgeRates, SquareWave, DUTY, FREQUENCY, PULSE_PARAMS, U_MAX};
-use super::roots::{
-    found_jump, refined_roots, set_anchor, Anchor, RootCounts, SegmentRestarts, Watch,
-};
+use super::roots::{refined_roots, set_anchor, Anchor, RootCounts, SegmentRestarts, Watch};
 use super::settings::Settings;
 use crate::error::Error;
 use crate::ffi::cvode::{Cvode, OdeSystem, StepKind};
@@ -260,9 +258,8 @@ fn segment<M: Model + ?Sized>(
             StepKind::Root => {
                 let found = cv.roots_found()?;
                 let watched = cv.system().watch.watched.clone();
-                let jump = found_jump(cv, anchor.as_ref(), model, &watched, &found)
-                    .map_err(|e| failed(cv, e))?;
-                let found = refined_roots(cv, anchor.as_ref(), model, jump, (o.t, t_end), found)
+                let span = (o.t, t_end);
+                let found = refined_roots(cv, anchor.as_ref(), model, &watched, span, found)
                     .map_err(|e| failed(cv, e))?;
                 // Times between CVODE's first location of a crossing and a later one found
                 // again: from the step that ends there, before a restart.

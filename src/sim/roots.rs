@@ -213,9 +213,9 @@ pub(crate) fn set_anchor<S: OdeSystem>(
     }
 }
 
-/// The roots CVODE `found` at a root return at `t_root` (its directions per watched
-/// function), after the crossing step was integrated again ([`refine_jump`]) where `jump`
-/// (from [`found_jump`]) is one of the model's jump roots and the model has an `anchor`.
+/// The roots CVODE `found` at a root return at `t_root` (its directions per `watched`
+/// function), after the crossing step was integrated again ([`refine_jump`]) where the
+/// model has an `anchor` and the step crossed one of its jump roots ([`found_jump`]).
 /// Where the crossing is not found again (rare: it stays just beyond every stop time
 /// tried), `found` is returned with the solver just short of the corner, and CVODE finds it
 /// again in the next step.
@@ -223,11 +223,14 @@ pub(crate) fn refined_roots<S: OdeSystem, M: Model + ?Sized>(
     cv: &mut Cvode<S>,
     anchor: Option<&Anchor>,
     model: &M,
-    jump: Option<usize>,
+    watched: &[usize],
     (t_root, t_end): (f64, f64),
     found: Vec<i32>,
 ) -> Result<Vec<i32>, Error> {
-    let (Some(a), Some(i)) = (anchor, jump) else {
+    let Some(a) = anchor else {
+        return Ok(found);
+    };
+    let Some(i) = found_jump(cv, a, model, watched, &found)? else {
         return Ok(found);
     };
     if t_root - a.t <= 16.0 * f64::EPSILON * t_root.abs() {
@@ -248,9 +251,9 @@ pub(crate) fn refined_roots<S: OdeSystem, M: Model + ?Sized>(
 /// locate those a rounding before the corner, from the same interpolant of the step that
 /// straddles it: the state and the work there are as wrong (on a fuzzed sawtooth, Adams at
 /// rtol 1e-8 put 4e-5 of P* into each cycle that way).
-pub(crate) fn found_jump<S: OdeSystem, M: Model + ?Sized>(
+fn found_jump<S: OdeSystem, M: Model + ?Sized>(
     cv: &mut Cvode<S>,
-    anchor: Option<&Anchor>,
+    anchor: &Anchor,
     model: &M,
     watched: &[usize],
     found: &[i32],
@@ -264,15 +267,12 @@ pub(crate) fn found_jump<S: OdeSystem, M: Model + ?Sized>(
     {
         return Ok(Some(i));
     }
-    let Some(a) = anchor else {
-        return Ok(None);
-    };
     let (_, t_step_end) = cv.last_step_range()?;
     let mut y = vec![0.0; cv.n_states()];
     cv.dense_y(t_step_end, &mut y)?;
     Ok(jumps.iter().copied().find(|&i| {
         watched.contains(&i)
-            && (root_value(model, &a.y, i) > 0.0) != (root_value(model, &y, i) > 0.0)
+            && (root_value(model, &anchor.y, i) > 0.0) != (root_value(model, &y, i) > 0.0)
     }))
 }
 
