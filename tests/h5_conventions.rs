@@ -110,7 +110,7 @@ print(status, len(cols), float(ds.steps.mean()), expected, naive)
         ));
         eprintln!("{f}: {got}");
         assert!(
-            got.starts_with("['ok', 'not_steady', 'failed', 'failed'] 24 "),
+            got.starts_with("['ok', 'not_steady', 'failed', 'failed'] 25 "),
             "{got}"
         );
     }

@@ -437,7 +437,7 @@ fn a_journal_row_of_the_wrong_size_is_a_damaged_line_not_a_panic() {
     let d = tempfile::tempdir().unwrap();
     let (s, header) = two_run_sweep(d.path(), false);
     let s = s.as_str();
-    let ints = vec!["0"; 16].join(",");
+    let ints = vec!["0"; workloop::sweep::row::INT_COLUMNS.len()].join(",");
     let short =
         format!(r#"{{"run":1,"status":"ok","error":"","floats":[0,0,0,0,0,0,0],"ints":[{ints}]}}"#);
     let with_series = format!(
@@ -481,7 +481,7 @@ fn a_journal_whose_rows_all_have_the_wrong_series_columns_is_bad_input() {
     let d = tempfile::tempdir().unwrap();
     let (s, header) = two_run_sweep(d.path(), true);
     let s = s.as_str();
-    let ints = vec!["0"; 16].join(",");
+    let ints = vec!["0"; workloop::sweep::row::INT_COLUMNS.len()].join(",");
     let row = |run: u32| {
         format!(
             r#"{{"run":{run},"status":"ok","error":"","floats":[0,0,0,0,0,0,0,0],"ints":[{ints}],"series":{{"t":[0],"u":[0],"cycle":[0],"columns":[[0]]}}}}"#

@@ -25,8 +25,8 @@
 //!                                 NaN when failed or pending, declared: _FillValue = NaN)
 //!                 cycles, steady_cycle, steps, rhs_evals, rhs_evals_jac, jac_evals,
 //!                 lin_setups, err_test_fails, nonlin_iters, nonlin_conv_fails, root_evals,
-//!                 quad_rhs_evals, reinits, edge_restarts, root_restarts (i64; -1 when not
-//!                                 available, declared: _FillValue = -1)
+//!                 quad_rhs_evals, reinits, edge_restarts, root_restarts, lingering_roots,
+//!                 start (i64; -1 when not available, declared: _FillValue = -1)
 //! /grid         (with --grid, whole sweeps only) the same result variables reshaped to the
 //!               grid: one dimension per axis, in the spec's order. A single-key axis is a
 //!               dimension named like its key (or its `name`) whose values are the key's

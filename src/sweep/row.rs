@@ -92,7 +92,7 @@ pub fn float_column_names(length: &str, velocity: &str) -> [String; 8] {
 pub const N_FLOATS: usize = 8;
 
 /// The i64 columns: name, long_name (units "1"). -1 where a value is not available.
-pub const INT_COLUMNS: [(&str, &str); 16] = [
+pub const INT_COLUMNS: [(&str, &str); 17] = [
     ("cycles", "number of cycles simulated"),
     (
         "steady_cycle",
@@ -116,6 +116,10 @@ pub const INT_COLUMNS: [(&str, &str); 16] = [
     (
         "root_restarts",
         "integrator restarts at located roots (curve breakpoints and turns)",
+    ),
+    (
+        "lingering_roots",
+        "root functions set aside for the rest of a segment, lingering at zero",
     ),
     (
         "start",
@@ -222,6 +226,7 @@ impl Row {
                 s.reinits,
                 i(r.edge_restarts),
                 i(r.root_restarts),
+                i(r.lingering_roots),
                 start as i64,
             ],
             series: save_series.then(|| Series {
