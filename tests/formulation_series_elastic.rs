@@ -362,3 +362,59 @@ fn a_failed_newton_gives_no_stability_verdict() {
     assert!(text.starts_with("False 0\n"), "{text}");
     assert!(text.contains("of the last Newton iterate"), "{text}");
 }
+
+/// Plain cycling's steady test on P* allows for slow contraction (fuzz class B, 2026-12-21):
+/// on this case the cycles contract by 0.897 per cycle, and a stop at a P* change below
+/// steady_tol (1e-6) left P* 1.09e-5 (relative) from the orbit's, at cycle 83. With the
+/// change multiplied by Aitken's r / (1 - r) (r = 0.8987 at the stop) the run stops at
+/// cycle 103, 3.4e-6 from it. The orbit is Newton shooting's at the same tolerances (Newton
+/// to 1e-9); held to 5e-6, which the old test fails.
+#[test]
+fn slow_cycles_stop_near_the_orbit() {
+    let sets: Vec<String> = [
+        "model.series_elastic.k_t=119.593",
+        "model.series_elastic.slack_ratio=1.3599",
+        "model.series_elastic.damping=0.39038",
+        "excitation.frequency=1.5465",
+        "excitation.duty=0.7863",
+        "excitation.u_max=0.5401",
+        "muscle.tau_act=0.01178",
+        "muscle.strain_rate_max=6.121",
+        "solver.rtol=1e-8",
+        "solver.atol=1e-8",
+        "solver.steady_tol=1e-6",
+        "solver.periodic=cycling",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    let lc = LoadedConfig::from_file(
+        &common::repo("examples/formulations/series_elastic.toml"),
+        &sets,
+    )
+    .unwrap();
+    let model = lc.build_model().unwrap();
+    let settings = lc.settings(&*model);
+    let cycled = simulate(&*model, &settings).unwrap();
+    assert!(cycled.steady);
+    let sh = shoot(
+        &*model,
+        &settings,
+        &model.initial_state(),
+        &ShootingOptions::new(1e-9),
+    );
+    assert!(sh.converged(), "{:?}", sh.outcome);
+    let mu = sh.floquet[0].0.hypot(sh.floquet[0].1);
+    let err = rel(cycled.p_star(), sh.p_star);
+    eprintln!(
+        "cycling P* {} (steady at cycle {:?}), shooting {}: {err:.2e}; |mu| max {mu:.4}",
+        cycled.p_star(),
+        cycled.steady_cycle,
+        sh.p_star
+    );
+    assert!(
+        (0.85..0.95).contains(&mu),
+        "the case contracts slowly: {mu}"
+    );
+    assert!(err < 5e-6, "{err:.2e}");
+}

@@ -461,6 +461,19 @@ pub(crate) fn cycle_from<M: Model + ?Sized>(
                     };
                     // (r >= 1/2 includes a residual that grew: r / (1 - r) < 0 there.)
                     change *= if r < 0.5 { r / (1.0 - r) } else { 1.0 };
+                } else if let Some(prev) = cycles.last() {
+                    // Plain cycles contract by about r per cycle (the ratio of successive P*
+                    // changes; the dominant Floquet multiplier's modulus): the P* still to
+                    // come is about change r / (1 - r) (Aitken's estimate), more than the
+                    // change itself where r > 1/2. A change that grew (r >= 1: not
+                    // contracting, or the integration's noise) is taken as it is.
+                    let prev_change = (prev.p_star_change * prev.p_star).abs();
+                    if prev_change > 0.0 {
+                        let r = change / prev_change;
+                        if (0.5..1.0).contains(&r) {
+                            change *= r / (1.0 - r);
+                        }
+                    }
                 }
                 change <= (settings.steady_tol * p_star.abs()).max(p_floor)
             });
