@@ -857,3 +857,51 @@ fn shooting_and_gradient(waveform: &[&str]) {
         );
     }
 }
+
+/// An oscillator given to a formulation without one is a warning, one line per source
+/// (the file's `[oscillator]` table, each `--set oscillator.*`), and the run goes on; the
+/// shipped example, which has none, warns of nothing.
+#[test]
+fn an_unused_oscillator_is_a_warning_naming_its_source() {
+    let d = tempfile::tempdir().unwrap();
+    let example =
+        std::fs::read_to_string(common::repo("examples/formulations/prescribed_length.toml"))
+            .unwrap();
+    std::fs::write(d.path().join("plain.toml"), &example).unwrap();
+    std::fs::write(
+        d.path().join("with.toml"),
+        format!("{example}\n[oscillator]\nc1 = 1.1\n"),
+    )
+    .unwrap();
+    let sets = [
+        "--set",
+        "solver.rtol=1e-6",
+        "--set",
+        "solver.steady_tol=1e-4",
+    ];
+    let warnings = |args: &[&str]| {
+        let mut all = vec!["simulate"];
+        all.extend_from_slice(args);
+        all.extend_from_slice(&sets);
+        let o = common::run(d.path(), &all);
+        assert!(o.status.success(), "{}", common::text(&o.stderr));
+        common::text(&o.stderr)
+            .lines()
+            .filter(|l| l.contains("warning"))
+            .map(String::from)
+            .collect::<Vec<_>>()
+    };
+    assert!(warnings(&["plain.toml"]).is_empty());
+    let w = warnings(&["with.toml", "--set", "oscillator.c3=0.4"]);
+    assert_eq!(w.len(), 2, "{w:?}");
+    assert!(
+        w[0].contains("with.toml: [oscillator]")
+            && w[0].contains("prescribed_length has no oscillator"),
+        "{w:?}"
+    );
+    assert!(w[1].contains("--set oscillator.c3=0.4"), "{w:?}");
+    // The table given by --set alone (the file has none): its one line.
+    let w = warnings(&["plain.toml", "--set", "oscillator.c1=1.2"]);
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert!(w[0].contains("--set oscillator.c1=1.2"), "{w:?}");
+}

@@ -585,6 +585,8 @@ pub struct LoadedConfig {
     pub overrides: Vec<String>,
     /// Parameters set since through [`LoadedConfig::with_values`] (by an optimiser), in order.
     pub assigned: Vec<(Param, f64)>,
+    /// Whether the file itself has an `[oscillator]` table (for [`LoadedConfig::unused`]).
+    oscillator_in_file: bool,
 }
 
 /// The config field of a declared parameter.
@@ -758,6 +760,7 @@ impl LoadedConfig {
                 format!("{at}{}", e.message().trim().replace('\n', " ")),
             )
         })?;
+        let oscillator_in_file = table.contains_key("oscillator");
         for o in overrides {
             apply_override(&mut table, o)?;
         }
@@ -782,6 +785,7 @@ impl LoadedConfig {
             source_name: source_name.to_string(),
             overrides: overrides.to_vec(),
             assigned: vec![],
+            oscillator_in_file,
         };
         loaded.validate()?;
         Ok(loaded)
@@ -813,6 +817,7 @@ impl LoadedConfig {
             source_name: "(defaults)".into(),
             overrides: vec![],
             assigned: vec![],
+            oscillator_in_file: false,
         }
     }
 
@@ -896,9 +901,9 @@ impl LoadedConfig {
             "formulation {} has no oscillator (its length is prescribed); not used",
             f.name()
         );
-        let in_file = toml::from_str::<toml::Table>(&self.source_text)
-            .is_ok_and(|t| t.contains_key("oscillator"));
-        let file = in_file.then(|| format!("{}: [oscillator]: {why}", self.source_name));
+        let file = self
+            .oscillator_in_file
+            .then(|| format!("{}: [oscillator]: {why}", self.source_name));
         let sets = self.overrides.iter().filter_map(|o| {
             let k = crate::error::override_key(o);
             (k == "oscillator" || k.starts_with("oscillator.")).then(|| format!("--set {o}: {why}"))
