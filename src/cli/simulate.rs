@@ -79,20 +79,8 @@ pub fn run(a: Args) -> Result<(), Error> {
     if a.json {
         let mut v = report::json_summary(&*model, &result);
         if let Some(sh) = &result.shooting {
-            let mut shooting = serde_json::to_value(sh).expect("serialises");
-            if let (false, Some(o)) = (sh.converged(), shooting.as_object_mut()) {
-                // Not an orbit: what Newton last had goes under its own name, and there is
-                // no stability verdict (it read `stable` of an unconverged iterate).
-                let mut last = serde_json::Map::new();
-                for k in ["state", "p_star", "work", "monodromy", "floquet"] {
-                    if let Some(x) = o.remove(k) {
-                        last.insert(k.into(), x);
-                    }
-                }
-                o.remove("stable");
-                o.insert("last_iterate".into(), serde_json::Value::Object(last));
-            }
-            v["shooting"] = shooting;
+            // Its Serialize puts an unconverged iterate under `last_iterate`, unjudged.
+            v["shooting"] = serde_json::to_value(sh).expect("serialises");
         }
         if let Some(g) = &gradient {
             let mut o = serde_json::Map::new();

@@ -90,8 +90,11 @@ impl std::fmt::Display for ShootingOutcome {
     }
 }
 
-/// The periodic orbit found by Newton shooting.
-#[derive(Clone, Debug, serde::Serialize)]
+/// The periodic orbit found by Newton shooting. Serialised (`--json`) with the iterate's
+/// fields and `stable` beside the outcome when Newton converged, and under `last_iterate`,
+/// without `stable`, when it did not: an unconverged iterate is no orbit, and a stability
+/// verdict on it read as one.
+#[derive(Clone, Debug)]
 pub struct ShootingResult {
     /// Why Newton stopped.
     pub outcome: ShootingOutcome,
@@ -119,6 +122,62 @@ impl ShootingResult {
     /// Newton converged: `state` is the periodic orbit's.
     pub fn converged(&self) -> bool {
         self.outcome == ShootingOutcome::Converged
+    }
+}
+
+/// The iterate's own fields, for serialisation.
+#[derive(serde::Serialize)]
+struct Iterate<'a> {
+    state: &'a [f64],
+    p_star: f64,
+    work: f64,
+    monodromy: &'a [Vec<f64>],
+    floquet: &'a [(f64, f64)],
+}
+
+impl serde::Serialize for ShootingResult {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        #[derive(serde::Serialize)]
+        struct Orbit<'a> {
+            outcome: &'a ShootingOutcome,
+            periods: u32,
+            residuals: &'a [f64],
+            #[serde(flatten)]
+            orbit: Iterate<'a>,
+            stable: bool,
+        }
+        #[derive(serde::Serialize)]
+        struct NoOrbit<'a> {
+            outcome: &'a ShootingOutcome,
+            periods: u32,
+            residuals: &'a [f64],
+            last_iterate: Iterate<'a>,
+        }
+        let iterate = Iterate {
+            state: &self.state,
+            p_star: self.p_star,
+            work: self.work,
+            monodromy: &self.monodromy,
+            floquet: &self.floquet,
+        };
+        if self.converged() {
+            Orbit {
+                outcome: &self.outcome,
+                periods: self.periods,
+                residuals: &self.residuals,
+                orbit: iterate,
+                stable: self.stable,
+            }
+            .serialize(s)
+        } else {
+            NoOrbit {
+                outcome: &self.outcome,
+                periods: self.periods,
+                residuals: &self.residuals,
+                last_iterate: iterate,
+            }
+            .serialize(s)
+        }
     }
 }
 
