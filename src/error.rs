@@ -56,16 +56,115 @@ pub enum OutputStage {
     Write,
 }
 
+/// What the state residual did over the last cycles of a run that was not steady: the
+/// advice differs (more cycles, or tighter integration).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ResidualTrend {
+    /// It fell in every one of the last cycles, by `ratio` per cycle at the end: the cycles
+    /// still converge, slowly.
+    Falling {
+        /// The last residual over the one before.
+        ratio: f64,
+    },
+    /// It rose in every one of the last cycles, by `ratio` per cycle at the end: the state
+    /// moves away (a near-neutral or unstable mode).
+    Rising {
+        /// The last residual over the one before.
+        ratio: f64,
+    },
+    /// It rose in `rises` of the last `of` cycles: it has reached the integration's noise.
+    Noisy {
+        /// Cycles whose residual was above their predecessor's.
+        rises: usize,
+        /// Cycles looked at.
+        of: usize,
+    },
+    /// Too few cycles to tell, or neither.
+    Unclear,
+}
+
+impl ResidualTrend {
+    /// Cycles looked at.
+    const WINDOW: usize = 10;
+
+    /// The trend of a run's residuals, one per cycle in order.
+    pub fn of(residuals: &[f64]) -> Self {
+        if residuals.len() < Self::WINDOW + 1 {
+            return ResidualTrend::Unclear;
+        }
+        let last = &residuals[residuals.len() - Self::WINDOW - 1..];
+        let rises = last.windows(2).filter(|w| w[1] > w[0]).count();
+        match rises {
+            0 => ResidualTrend::Falling {
+                ratio: last[Self::WINDOW] / last[Self::WINDOW - 1],
+            },
+            r if r == Self::WINDOW => ResidualTrend::Rising {
+                ratio: last[Self::WINDOW] / last[Self::WINDOW - 1],
+            },
+            // One rise in ten is a contraction's own wobble; three is noise.
+            r if r >= 3 => ResidualTrend::Noisy {
+                rises: r,
+                of: Self::WINDOW,
+            },
+            _ => ResidualTrend::Unclear,
+        }
+    }
+}
+
+/// Decimals enough to tell a ratio such as 0.999997 from 1 (3 to 9).
+fn ratio_digits(ratio: f64) -> usize {
+    let gap = (1.0 - ratio).abs();
+    if gap > 0.0 && gap.is_finite() {
+        ((-gap.log10()).ceil() as usize + 2).clamp(3, 9)
+    } else {
+        3
+    }
+}
+
+impl fmt::Display for ResidualTrend {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ResidualTrend::Falling { ratio } => {
+                let digits = ratio_digits(*ratio);
+                write!(
+                    f,
+                    "; the residual still falls, by a factor of {ratio:.digits$} per cycle: raise solver.max_cycles, or find the orbit by Newton (solver.periodic = \"shooting\")"
+                )
+            }
+            ResidualTrend::Rising { ratio } => {
+                let digits = ratio_digits(*ratio);
+                write!(
+                    f,
+                    "; the residual grows, by a factor of {ratio:.digits$} per cycle (the state moves away along a near-neutral or unstable mode): find the orbit by Newton (solver.periodic = \"shooting\") and see its Floquet multipliers"
+                )
+            }
+            ResidualTrend::Noisy { rises, of } => write!(
+                f,
+                "; the residual rose in {rises} of the last {of} cycles, the integration's noise: tighten solver.rtol and solver.atol, or raise solver.steady_tol"
+            ),
+            ResidualTrend::Unclear => Ok(()),
+        }
+    }
+}
+
 /// A numerical method that did not reach its goal (the inputs were valid).
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum NumericalError {
     /// The cycle did not become steady within `solver.max_cycles`.
     #[error(
-        "not steady after {cycles} cycles (solver.max_cycles); pass --allow-unsteady to accept"
+        "not steady after {cycles} cycles (solver.max_cycles): the last cycle's state residual {residual:.2e} and P* change {p_star_change:.2e} (relative), against solver.steady_tol {steady_tol:.1e}{trend}; pass --allow-unsteady to accept"
     )]
     NotSteady {
         /// Cycles simulated.
         cycles: usize,
+        /// The last cycle's scaled state residual.
+        residual: f64,
+        /// The last cycle's relative P* change.
+        p_star_change: f64,
+        /// The steady-state tolerance.
+        steady_tol: f64,
+        /// What the last cycles' residuals did, for the message's advice.
+        trend: ResidualTrend,
     },
     /// Some runs of a batch did not become steady.
     #[error("{what}: {unsteady} of {total} runs did not become steady within solver.max_cycles")]
@@ -369,5 +468,35 @@ impl Error {
         }
         // One line, whatever a source's text holds.
         line.replace('\n', " ")
+    }
+}
+
+#[cfg(test)]
+mod trend_tests {
+    use super::ResidualTrend;
+
+    /// The trend of the last 10 cycles' residuals: every one falling, every one rising,
+    /// three or more rises (noise), or neither; fewer than 11 cycles tell nothing.
+    #[test]
+    fn residual_trends_are_told_apart() {
+        let falling: Vec<f64> = (0..20).map(|k| 0.9f64.powi(k)).collect();
+        assert!(
+            matches!(ResidualTrend::of(&falling), ResidualTrend::Falling { ratio } if (ratio - 0.9).abs() < 1e-12)
+        );
+        let rising: Vec<f64> = (0..20).map(|k| 1.01f64.powi(k)).collect();
+        assert!(
+            matches!(ResidualTrend::of(&rising), ResidualTrend::Rising { ratio } if (ratio - 1.01).abs() < 1e-12)
+        );
+        let noisy: Vec<f64> = (0..20)
+            .map(|k| if k % 2 == 0 { 1.0 } else { 2.0 })
+            .collect();
+        assert_eq!(
+            ResidualTrend::of(&noisy),
+            ResidualTrend::Noisy { rises: 5, of: 10 }
+        );
+        let mut one_rise = falling.clone();
+        one_rise[15] = 1.0;
+        assert_eq!(ResidualTrend::of(&one_rise), ResidualTrend::Unclear);
+        assert_eq!(ResidualTrend::of(&falling[..10]), ResidualTrend::Unclear);
     }
 }

@@ -287,3 +287,61 @@ fn a_root_function_lingering_at_zero_is_set_aside() {
         }
     }
 }
+
+/// A run that is not steady says, in its one line, its last residual and P* change against
+/// steady_tol, and what the residuals did: still falling (more cycles would do), or rising and falling at the integration's noise (the
+/// `muscle_mass` example, whose residual floor at its own tolerances is 1e-8 to 7e-8
+/// against its steady_tol of 1e-8), with the advice each needs. Exit 3, nothing on stdout
+/// but the summary.
+#[test]
+fn not_steady_says_why_and_what_to_change() {
+    let dir = tempfile::tempdir().unwrap();
+    let one_line = |config: &std::path::Path, sets: &[&str]| {
+        let mut args = vec!["simulate", config.to_str().unwrap()];
+        for s in sets {
+            args.extend(["--set", s]);
+        }
+        let out = run(dir.path(), &args);
+        assert_eq!(out.status.code(), Some(3), "{}", text(&out.stderr));
+        let err = text(&out.stderr);
+        assert_eq!(err.lines().count(), 1, "{err}");
+        err
+    };
+    // A series_elastic case whose cycles contract by 0.897 (steady at cycle 103), stopped
+    // at 40.
+    let slow = one_line(
+        &common::repo("examples/formulations/series_elastic.toml"),
+        &[
+            "model.series_elastic.k_t=119.593",
+            "model.series_elastic.slack_ratio=1.3599",
+            "model.series_elastic.damping=0.39038",
+            "excitation.frequency=1.5465",
+            "excitation.duty=0.7863",
+            "excitation.u_max=0.5401",
+            "muscle.tau_act=0.01178",
+            "muscle.strain_rate_max=6.121",
+            "solver.rtol=1e-8",
+            "solver.atol=1e-8",
+            "solver.steady_tol=1e-6",
+            "solver.periodic=cycling",
+            "solver.max_cycles=40",
+        ],
+    );
+    assert!(
+        slow.contains(
+            "not steady after 40 cycles (solver.max_cycles): the last cycle's state residual"
+        ) && slow.contains("against solver.steady_tol 1.0e-6")
+            && slow.contains("the residual still falls, by a factor of 0.89")
+            && slow.contains("raise solver.max_cycles")
+            && slow.ends_with("pass --allow-unsteady to accept\n"),
+        "{slow}"
+    );
+    let chain = one_line(
+        &common::repo("examples/formulations/muscle_mass.toml"),
+        &["solver.periodic=cycling", "solver.max_cycles=25"],
+    );
+    assert!(
+        chain.contains("the integration's noise: tighten solver.rtol and solver.atol, or raise solver.steady_tol"),
+        "{chain}"
+    );
+}

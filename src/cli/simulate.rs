@@ -1,6 +1,5 @@
 //! `workloop simulate`.
 
-use crate::error::NumericalError;
 use crate::io::atomic::AtomicOutput;
 use crate::io::{report, run_h5};
 use crate::Error;
@@ -139,9 +138,7 @@ pub fn run(a: Args) -> Result<(), Error> {
         }
     }
     if !result.steady {
-        let e = NumericalError::NotSteady {
-            cycles: result.cycles.len(),
-        };
+        let e = result.not_steady(settings.steady_tol);
         if !a.allow_unsteady {
             return Err(e.into());
         }

@@ -574,12 +574,10 @@ fn read_trace(
 /// simulation of `lc`; an unsteady run is an error.
 fn simulated(c: &Condition, lc: &LoadedConfig) -> Result<(Vec<f64>, Option<Vec<f64>>), Error> {
     let model = lc.build_model()?;
-    let r = crate::sim::simulate(&*model, &lc.settings(&*model))?;
+    let settings = lc.settings(&*model);
+    let r = crate::sim::simulate(&*model, &settings)?;
     if !r.steady {
-        return Err(NumericalError::NotSteady {
-            cycles: r.cycles.len(),
-        }
-        .into());
+        return Err(r.not_steady(settings.steady_tol).into());
     }
     let values = c
         .values

@@ -386,6 +386,10 @@ pub(crate) fn cycle_from<M: Model + ?Sized>(
     };
     let mut edge_restarts = 0u64;
     let mut steady_cycle = None;
+    // The last plain cycle's scaled state change over the solved states (its drift).
+    let mut last_drift: Option<Vec<f64>> = None;
+    let solved = model.solved_states();
+    let scales: Vec<f64> = model.states().iter().map(|s| s.scale).collect();
     let mut state = y0.clone();
     let exact_start = model.initial_state();
 
@@ -424,6 +428,32 @@ pub(crate) fn cycle_from<M: Model + ?Sized>(
         let end = run.cv.y().to_vec();
         let p_star = f * work / mass;
         let residual = period_residual(model, &state, &end);
+        let drift: Vec<f64> = solved
+            .iter()
+            .map(|&i| (end[i] - state[i]) / scales[i])
+            .collect();
+        // Plain cycles approach the orbit along the slowest Floquet mode: when this cycle's
+        // change repeats a fraction r >= 1/2 of the last one's (its projection on it), the
+        // orbit is about residual / (1 - r) away, not residual; with r >= 1 the state drifts
+        // and is no orbit however small the residual (a near-neutral mode, multiplier
+        // 0.999997 in an active_titin case, moved the state by 4.05e-7 per cycle and
+        // passed a steady_tol of 1e-6 with P* 36.84 against its orbit's 11.38). Not below
+        // 10 rtol, where the change is the integration's noise, which can repeat by chance.
+        let distance = match (&accel, &last_drift) {
+            (None, Some(prev)) if residual > 10.0 * settings.solver.rtol => {
+                let dot: f64 = drift.iter().zip(prev).map(|(x, y)| x * y).sum();
+                let p2: f64 = prev.iter().map(|y| y * y).sum();
+                let r = if p2 > 0.0 { dot / p2 } else { 0.0 };
+                if r >= 1.0 {
+                    f64::INFINITY
+                } else if r >= 0.5 {
+                    residual / (1.0 - r)
+                } else {
+                    residual
+                }
+            }
+            _ => residual,
+        };
         // The P* this cycle is compared with: its predecessor's, or the prediction's.
         let prev_p_star = cycles
             .last()
@@ -441,7 +471,7 @@ pub(crate) fn cycle_from<M: Model + ?Sized>(
         // passive muscle on a prescribed length does no net work, computed as about 20 atol
         // F0 l0 and changing by 1 % per cycle. Two such cycles in a row pass the P* part.
         let w_resolved = 100.0 * settings.solver.quad_atol.first().copied().unwrap_or(0.0);
-        let is_steady = residual < settings.steady_tol
+        let is_steady = distance < settings.steady_tol
             && prev_p_star.is_some_and(|prev_p| {
                 if work.abs() <= w_resolved && (prev_p * mass / f).abs() <= w_resolved {
                     return true;
@@ -494,6 +524,7 @@ pub(crate) fn cycle_from<M: Model + ?Sized>(
         if let Some(w) = whole.as_mut() {
             w.append(&log.series);
         }
+        last_drift = Some(drift);
         state = match accel.as_deref_mut() {
             Some(a) => a.next(&state, &end),
             None => {

@@ -204,4 +204,17 @@ impl RunResult {
     pub fn work(&self) -> f64 {
         self.last().work
     }
+
+    /// The error for this run when it is not steady under `steady_tol`: its last cycle's
+    /// residual and P* change, and what its residuals did.
+    pub fn not_steady(&self, steady_tol: f64) -> crate::error::NumericalError {
+        let residuals: Vec<f64> = self.cycles.iter().map(|c| c.residual).collect();
+        crate::error::NumericalError::NotSteady {
+            cycles: self.cycles.len(),
+            residual: self.last().residual,
+            p_star_change: self.last().p_star_change,
+            steady_tol,
+            trend: crate::error::ResidualTrend::of(&residuals),
+        }
+    }
 }
