@@ -277,3 +277,51 @@ fn scipy_peer_agrees() {
     });
     common::peer::check_run("active_titin.py", &*model, &settings, &r, extra, 1e-7);
 }
+
+/// A near-neutral mode is no steady cycle (fuzz, 2026-12-21): with beta_passive = 4.2e5 the
+/// titin state's multiplier is 0.999997, and plain cycling moved the state by 4.05e-7 per
+/// cycle (scaled), below steady_tol 1e-6, so the old test called cycle 6 steady with P*
+/// 36.84 W/kg where Newton's orbit has 11.38. Each cycle's change repeats the last one's
+/// (r = 0.99999 along it), so the orbit is residual / (1 - r) away: not steady, and the
+/// error says the residual still falls, by nearly 1 per cycle.
+#[test]
+fn a_near_neutral_drift_is_not_steady() {
+    let sets: Vec<String> = [
+        "model.active_titin.titin_fraction=0.8906",
+        "model.active_titin.beta_active=23.8204",
+        "model.active_titin.beta_passive=424025.7120256",
+        "model.active_titin.bond_activation=0.002173",
+        "excitation.frequency=2.1815",
+        "excitation.duty=0.453",
+        "excitation.u_max=0.5958",
+        "solver.rtol=1e-8",
+        "solver.atol=1e-8",
+        "solver.steady_tol=1e-6",
+        "solver.periodic=cycling",
+        "solver.max_cycles=40",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    let lc = LoadedConfig::from_file(
+        &common::repo("examples/formulations/active_titin.toml"),
+        &sets,
+    )
+    .unwrap();
+    let model = lc.build_model().unwrap();
+    let settings = lc.settings(&*model);
+    let r = simulate(&*model, &settings).unwrap();
+    assert!(
+        !r.steady,
+        "steady at cycle {:?}: P* {}",
+        r.steady_cycle,
+        r.p_star()
+    );
+    // Its residual is below steady_tol: only the drift keeps it from passing.
+    assert!(r.last().residual < 1e-6, "{}", r.last().residual);
+    let e = r.not_steady(settings.steady_tol).to_string();
+    assert!(
+        e.contains("the residual still falls, by a factor of 0.9999"),
+        "{e}"
+    );
+}
