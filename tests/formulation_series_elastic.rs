@@ -371,23 +371,10 @@ fn a_failed_newton_gives_no_stability_verdict() {
 /// to 1e-9); held to 5e-6, which the old test fails.
 #[test]
 fn slow_cycles_stop_near_the_orbit() {
-    let sets: Vec<String> = [
-        "model.series_elastic.k_t=119.593",
-        "model.series_elastic.slack_ratio=1.3599",
-        "model.series_elastic.damping=0.39038",
-        "excitation.frequency=1.5465",
-        "excitation.duty=0.7863",
-        "excitation.u_max=0.5401",
-        "muscle.tau_act=0.01178",
-        "muscle.strain_rate_max=6.121",
-        "solver.rtol=1e-8",
-        "solver.atol=1e-8",
-        "solver.steady_tol=1e-6",
-        "solver.periodic=cycling",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
+    let sets: Vec<String> = common::SLOW_SERIES_ELASTIC
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
     let lc = LoadedConfig::from_file(
         &common::repo("examples/formulations/series_elastic.toml"),
         &sets,

@@ -309,23 +309,11 @@ fn not_steady_says_why_and_what_to_change() {
     };
     // A series_elastic case whose cycles contract by 0.897 (steady at cycle 103), stopped
     // at 40.
+    let mut sets = common::SLOW_SERIES_ELASTIC.to_vec();
+    sets.push("solver.max_cycles=40");
     let slow = one_line(
         &common::repo("examples/formulations/series_elastic.toml"),
-        &[
-            "model.series_elastic.k_t=119.593",
-            "model.series_elastic.slack_ratio=1.3599",
-            "model.series_elastic.damping=0.39038",
-            "excitation.frequency=1.5465",
-            "excitation.duty=0.7863",
-            "excitation.u_max=0.5401",
-            "muscle.tau_act=0.01178",
-            "muscle.strain_rate_max=6.121",
-            "solver.rtol=1e-8",
-            "solver.atol=1e-8",
-            "solver.steady_tol=1e-6",
-            "solver.periodic=cycling",
-            "solver.max_cycles=40",
-        ],
+        &sets,
     );
     assert!(
         slow.contains(

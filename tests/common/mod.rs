@@ -8,6 +8,24 @@ use std::process::{Command, Output};
 
 pub const BIN: &str = env!("CARGO_BIN_EXE_workloop");
 
+/// `--set` overrides of `examples/formulations/series_elastic.toml` whose plain cycles
+/// contract slowly, by 0.897 per cycle (a fuzz case of 2026-12-21), at rtol = atol = 1e-8,
+/// steady_tol 1e-6: steady at cycle 103.
+pub const SLOW_SERIES_ELASTIC: [&str; 12] = [
+    "model.series_elastic.k_t=119.593",
+    "model.series_elastic.slack_ratio=1.3599",
+    "model.series_elastic.damping=0.39038",
+    "excitation.frequency=1.5465",
+    "excitation.duty=0.7863",
+    "excitation.u_max=0.5401",
+    "muscle.tau_act=0.01178",
+    "muscle.strain_rate_max=6.121",
+    "solver.rtol=1e-8",
+    "solver.atol=1e-8",
+    "solver.steady_tol=1e-6",
+    "solver.periodic=cycling",
+];
+
 /// A path inside the repository, e.g. `repo("examples/root.toml")`.
 pub fn repo(rel: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
