@@ -91,12 +91,20 @@ pub(crate) fn failed_at<M: Model + ?Sized>(model: &M, y: &[f64], u: f64, e: Erro
 /// rtol 1e-8 on a sawtooth from ever passing the steady test: 1.07 steady_tol every cycle
 /// while the activation changed by 1e-11). The steady test's and Newton shooting's.
 pub(crate) fn period_residual<M: Model + ?Sized>(model: &M, start: &[f64], end: &[f64]) -> f64 {
+    period_change(model, start, end)
+        .into_iter()
+        .fold(0.0, |m, d| m.max(d.abs()))
+}
+
+/// The scaled change over one period, (end_i - start_i) / scale_i, over the solved states
+/// ([`Model::solved_states`]): the vector [`period_residual`] is the largest entry of.
+fn period_change<M: Model + ?Sized>(model: &M, start: &[f64], end: &[f64]) -> Vec<f64> {
     let states = model.states();
     model
         .solved_states()
         .into_iter()
-        .map(|i| ((end[i] - start[i]) / states[i].scale).abs())
-        .fold(0.0, f64::max)
+        .map(|i| (end[i] - start[i]) / states[i].scale)
+        .collect()
 }
 
 /// Five significant digits, for a message.
@@ -388,8 +396,6 @@ pub(crate) fn cycle_from<M: Model + ?Sized>(
     let mut steady_cycle = None;
     // The last plain cycle's scaled state change over the solved states (its drift).
     let mut last_drift: Option<Vec<f64>> = None;
-    let solved = model.solved_states();
-    let scales: Vec<f64> = model.states().iter().map(|s| s.scale).collect();
     let mut state = y0.clone();
     let exact_start = model.initial_state();
 
@@ -427,11 +433,8 @@ pub(crate) fn cycle_from<M: Model + ?Sized>(
         let work = run.cv.quadrature()?[0];
         let end = run.cv.y().to_vec();
         let p_star = f * work / mass;
-        let residual = period_residual(model, &state, &end);
-        let drift: Vec<f64> = solved
-            .iter()
-            .map(|&i| (end[i] - state[i]) / scales[i])
-            .collect();
+        let drift = period_change(model, &state, &end);
+        let residual = drift.iter().fold(0.0, |m: f64, d| m.max(d.abs()));
         // Plain cycles approach the orbit along the slowest Floquet mode: when this cycle's
         // change repeats a fraction r >= 1/2 of the last one's (its projection on it), the
         // orbit is about residual / (1 - r) away, not residual; with r >= 1 the state drifts
