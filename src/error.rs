@@ -111,6 +111,21 @@ impl ResidualTrend {
     }
 }
 
+/// The strategy a not-steady run fell back to, and why, when its cycles are not the ones
+/// asked for (the accelerated strategy's or Newton shooting's failure, then plain cycling
+/// from rest): the error says so in its one line.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct FellBack(pub Option<String>);
+
+impl fmt::Display for FellBack {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match &self.0 {
+            Some(why) => write!(f, " of plain cycling, the fallback after {why}"),
+            None => Ok(()),
+        }
+    }
+}
+
 /// Decimals enough to tell a ratio such as 0.999997 from 1 (3 to 9).
 fn ratio_digits(ratio: f64) -> usize {
     let gap = (1.0 - ratio).abs();
@@ -152,7 +167,7 @@ impl fmt::Display for ResidualTrend {
 pub enum NumericalError {
     /// The cycle did not become steady within `solver.max_cycles`.
     #[error(
-        "not steady after {cycles} cycles (solver.max_cycles): the last cycle's state residual {residual:.2e} and P* change {p_star_change:.2e} (relative), against solver.steady_tol {steady_tol:.1e}{trend}; pass --allow-unsteady to accept"
+        "not steady after {cycles} cycles{fell_back} (solver.max_cycles): the last cycle's state residual {residual:.2e} and P* change {p_star_change:.2e} (relative), against solver.steady_tol {steady_tol:.1e}{trend}; pass --allow-unsteady to accept"
     )]
     NotSteady {
         /// Cycles simulated.
@@ -165,6 +180,8 @@ pub enum NumericalError {
         steady_tol: f64,
         /// What the last cycles' residuals did, for the message's advice.
         trend: ResidualTrend,
+        /// The fallback these cycles come from, if any.
+        fell_back: FellBack,
     },
     /// Some runs of a batch did not become steady.
     #[error("{what}: {unsteady} of {total} runs did not become steady within solver.max_cycles")]

@@ -285,6 +285,22 @@ fn the_fibre_velocity_balances_the_forces_at_every_state() {
     eprintln!("{count} states, worst force imbalance {worst:.2e} (of max(F_norm, 1))");
 }
 
+/// A fuzzed config where Newton shooting does not converge (below).
+const NEWTON_FAILS: [&str; 12] = [
+    "model.series_elastic.k_t=76.9649",
+    "model.series_elastic.slack_ratio=0.5928",
+    "model.series_elastic.damping=0.14109",
+    "excitation.frequency=2.1385",
+    "excitation.duty=0.3222",
+    "excitation.u_max=0.9914",
+    "muscle.tau_act=0.07262",
+    "muscle.strain_rate_max=11.042",
+    "solver.rtol=1e-8",
+    "solver.atol=1e-8",
+    "solver.steady_tol=1e-6",
+    "solver.periodic=shooting",
+];
+
 /// A fuzzed config where Newton shooting does not converge (its residual alternates between
 /// 0.12 and 0.71 for 25 iterations; plain cycling is steady in 7 cycles): the run falls back
 /// to cycling and says so on stderr, and its outputs give no stability verdict for the last
@@ -297,39 +313,13 @@ fn a_failed_newton_gives_no_stability_verdict() {
     let dir = tempfile::tempdir().unwrap();
     let example = common::repo("examples/formulations/series_elastic.toml");
     let h5 = dir.path().join("s.h5");
+    let mut args = vec!["simulate", example.to_str().unwrap()];
+    for s in NEWTON_FAILS {
+        args.extend(["--set", s]);
+    }
     let o = common::run(
         dir.path(),
-        &[
-            "simulate",
-            example.to_str().unwrap(),
-            "--set",
-            "model.series_elastic.k_t=76.9649",
-            "--set",
-            "model.series_elastic.slack_ratio=0.5928",
-            "--set",
-            "model.series_elastic.damping=0.14109",
-            "--set",
-            "excitation.frequency=2.1385",
-            "--set",
-            "excitation.duty=0.3222",
-            "--set",
-            "excitation.u_max=0.9914",
-            "--set",
-            "muscle.tau_act=0.07262",
-            "--set",
-            "muscle.strain_rate_max=11.042",
-            "--set",
-            "solver.rtol=1e-8",
-            "--set",
-            "solver.atol=1e-8",
-            "--set",
-            "solver.steady_tol=1e-6",
-            "--set",
-            "solver.periodic=shooting",
-            "--json",
-            "-o",
-            h5.to_str().unwrap(),
-        ],
+        &[&args[..], &["--json", "-o", h5.to_str().unwrap()]].concat(),
     );
     assert!(o.status.success(), "{}", common::text(&o.stderr));
     assert!(
@@ -361,6 +351,19 @@ fn a_failed_newton_gives_no_stability_verdict() {
     assert!(out.status.success(), "{}", common::text(&out.stderr));
     assert!(text.starts_with("False 0\n"), "{text}");
     assert!(text.contains("of the last Newton iterate"), "{text}");
+    // Where the fallback is not steady either (2 cycles), the error's one line says which
+    // fallback it was, and no separate note precedes it.
+    let o = common::run(
+        dir.path(),
+        &[&args[..], &["--set", "solver.max_cycles=2"]].concat(),
+    );
+    let err = common::text(&o.stderr);
+    assert_eq!(o.status.code(), Some(3), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.starts_with("workloop: not steady after 2 cycles of plain cycling, the fallback after Newton shooting failed (no convergence in 25 Newton iterations"),
+        "{err}"
+    );
 }
 
 /// Plain cycling's steady test on P* allows for slow contraction (fuzz class B, 2026-12-21):

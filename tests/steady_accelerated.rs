@@ -332,4 +332,11 @@ fn not_steady_says_why_and_what_to_change() {
         chain.contains("the integration's noise: tighten solver.rtol and solver.atol, or raise solver.steady_tol"),
         "{chain}"
     );
+    // The default strategy's fallback, not steady either: the one line names it (no
+    // separate note saying the cycle was found).
+    let fell = one_line(&example(), &["solver.max_cycles=2"]);
+    assert!(
+        fell.starts_with("workloop: not steady after 2 cycles of plain cycling, the fallback after the accelerated cycles were not steady in 2 cycles (solver.max_cycles): "),
+        "{fell}"
+    );
 }

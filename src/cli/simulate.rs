@@ -62,17 +62,9 @@ pub fn run(a: Args) -> Result<(), Error> {
         }
         None
     };
-    if let Some(sh) = result.shooting.as_ref().filter(|sh| !sh.converged()) {
-        errln!(
-            "workloop: Newton shooting failed ({}); the cycle was found by plain cycling",
-            sh.outcome
-        );
-    }
-    if let Some(why) = result
-        .acceleration
-        .as_ref()
-        .and_then(|a| a.fallback.as_ref())
-    {
+    // A run that ends in the not-steady error says which fallback in that one line.
+    let fails = !result.steady && !a.allow_unsteady;
+    if let Some(why) = result.fallback().filter(|_| !fails) {
         errln!("workloop: {why}; the cycle was found by plain cycling");
     }
     if a.json {

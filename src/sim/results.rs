@@ -205,8 +205,17 @@ impl RunResult {
         self.last().work
     }
 
+    /// Why this run's cycles are plain cycling from rest when another strategy was asked
+    /// for (Newton shooting failed, or the accelerated cycles did), or None.
+    pub fn fallback(&self) -> Option<String> {
+        if let Some(sh) = self.shooting.as_ref().filter(|sh| !sh.converged()) {
+            return Some(format!("Newton shooting failed ({})", sh.outcome));
+        }
+        self.acceleration.as_ref().and_then(|a| a.fallback.clone())
+    }
+
     /// The error for this run when it is not steady under `steady_tol`: its last cycle's
-    /// residual and P* change, and what its residuals did.
+    /// residual and P* change, what its residuals did, and the fallback they come from.
     pub fn not_steady(&self, steady_tol: f64) -> crate::error::NumericalError {
         let residuals: Vec<f64> = self.cycles.iter().map(|c| c.residual).collect();
         crate::error::NumericalError::NotSteady {
@@ -215,6 +224,7 @@ impl RunResult {
             p_star_change: self.last().p_star_change,
             steady_tol,
             trend: crate::error::ResidualTrend::of(&residuals),
+            fell_back: crate::error::FellBack(self.fallback()),
         }
     }
 }
