@@ -493,3 +493,74 @@ fn shooting_to_an_orbit_outside_the_domain_falls_back_to_cycling() {
         cycled["p_star"].as_f64().unwrap().to_bits()
     );
 }
+
+/// A branch of periodic orbits that runs out of the model's domain: continued in c3 from
+/// 1.45 (u_max = 0.01, a damped chain of 8), the first segment's length at cycle start,
+/// l_1 = l_tot - z_1 (README), falls to zero near c3 = 1.5583, and the equations' orbits
+/// go on beyond it with l_1 < 0. The continuation used to follow them to --to 1.6 (exit 0,
+/// 53 points, the last ones no muscle's orbits); every converged point's period is now
+/// checked as Newton shooting's fixed point is, and the branch stops there (exit 1, one
+/// line, the points so far on stdout). Each reported point is checked here from its state
+/// by the README's formula, not by the solver's check.
+#[test]
+fn a_branch_stops_where_its_orbits_leave_the_domain() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = common::repo("examples/formulations/muscle_mass.toml");
+    let sets = [
+        "oscillator.c3=1.45",
+        "excitation.u_max=0.01",
+        "model.muscle_mass.fibre_damping=0.7",
+        "solver.rtol=1e-6",
+        "solver.atol=1e-6",
+        "solver.steady_tol=1e-4",
+    ];
+    let mut args = vec!["continue", cfg.to_str().unwrap()];
+    for s in sets {
+        args.extend(["--set", s]);
+    }
+    args.extend(["--param", "oscillator.c3", "--to", "1.6", "--json"]);
+    let out = common::run(dir.path(), &args);
+    let err = common::text(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.contains("the branch's orbits leave the model's domain beyond oscillator.c3 = 1.558")
+            && err.contains("the shortest segment's normalised length"),
+        "{err}"
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["reached"], false);
+    let owned: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    let lc = LoadedConfig::from_file(&cfg, &owned).unwrap();
+    let model = lc.build_model().unwrap();
+    let l_tot = common::formulation::derived(&*model, "l_tot");
+    let l0 = common::formulation::derived(&*model, "l0");
+    let points = v["points"].as_array().unwrap();
+    let mut last = (0.0, 0.0);
+    for p in points {
+        let y: Vec<f64> = p["state"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        // z_i is every third state from index 1; z_0 = l_tot.
+        let mut z_prev = l_tot;
+        let mut shortest = f64::INFINITY;
+        for z in y.iter().skip(1).step_by(3) {
+            shortest = shortest.min((z_prev - z) / (l0 / 8.0));
+            z_prev = *z;
+        }
+        let c3 = p["p"].as_f64().unwrap();
+        assert!(shortest > 0.0, "c3 = {c3}: l_i/(l0/N) = {shortest}");
+        last = (c3, shortest);
+    }
+    eprintln!(
+        "{} points, the last at c3 = {}, its shortest l_i/(l0/N) = {:e}",
+        points.len(),
+        last.0,
+        last.1
+    );
+    assert!((1.5582..1.5584).contains(&last.0), "{last:?}");
+    assert!(last.1 < 1e-4, "{last:?}");
+}

@@ -37,6 +37,10 @@ use crate::error::{Error, NumericalError};
 use crate::model::{Model, Param};
 use nalgebra::{DMatrix, DVector};
 
+/// The corrector's reason when a converged point's orbit leaves the model's domain (an
+/// element through zero length): the branch ends there, as at its parameter's domain.
+const LEAVES_THE_MODEL: &str = "the orbit leaves the model's domain";
+
 /// The model and settings at one parameter value, with what the gradient differentiates by.
 pub struct Member {
     /// The model at p.
@@ -259,6 +263,8 @@ struct Eval {
     work: f64,
     multipliers: Vec<(f64, f64)>,
     crossings: u64,
+    /// Where the period from `y` left the model's domain ([`PeriodMap::outside_domain`]).
+    outside_domain: Option<String>,
 }
 
 /// A converged point with its tangent and test functions.
@@ -467,6 +473,7 @@ impl<F: Family + ?Sized> Engine<'_, F> {
             work: pm.work,
             multipliers: floquet_multipliers(&mf),
             crossings: pm.root_restarts,
+            outside_domain: pm.outside_domain,
         })
     }
 
@@ -487,6 +494,10 @@ impl<F: Family + ?Sized> Engine<'_, F> {
                 return Err("the residual is not finite".into());
             }
             if e.norm < self.tol && h.abs() < 1e-12 {
+                // Its iterates may pass outside the model's domain; the point may not.
+                if let Some(why) = &e.outside_domain {
+                    return Err(format!("{LEAVES_THE_MODEL}: {why}"));
+                }
                 return Ok((e, it));
             }
             if it == self.opts.max_newton {
@@ -793,6 +804,14 @@ pub fn continuation<F: Family + ?Sized>(
                             param.key,
                             param.domain.describe(),
                             last.e.p
+                        );
+                        break;
+                    }
+                    // Its orbits leave the model's: the branch ends there too.
+                    if let Some(why) = reason.strip_prefix(LEAVES_THE_MODEL) {
+                        stop_reason = format!(
+                            "the branch's orbits leave the model's domain beyond {} = {}{why}",
+                            param.key, last.e.p
                         );
                         break;
                     }

@@ -153,7 +153,7 @@ struct Run<'a, M: Model + ?Sized> {
 /// answer. The turns are the whole muscle's length extrema, so where the shortest element is
 /// the muscle its minimum is checked where it is reached; a fibre's or a segment's is checked
 /// at the samples and turns.
-fn positive_length(
+pub(super) fn positive_length(
     model: &(impl Model + ?Sized),
     k: usize,
     obs: &[f64],

@@ -215,6 +215,42 @@ pub struct PeriodMap {
     pub root_restarts: u64,
     /// Root functions set aside for lingering at zero (once per segment each).
     pub lingering_roots: u64,
+    /// The first place along the period where the shortest contractile element's length
+    /// ([`Model::shortest_length`]) was not positive (the length check's message), checked
+    /// at the start, at every step's end and at every located root; None inside the domain.
+    /// A Newton iterate may leave the domain on its way; a fixed point that does is no
+    /// muscle's orbit.
+    pub outside_domain: Option<String>,
+}
+
+/// The shortest element's length along a period map, checked as cycling checks it
+/// ([`super::cycling::positive_length`]): the first violation is kept, rendered.
+struct DomainCheck {
+    k: Option<usize>,
+    obs: Vec<f64>,
+    first: Option<String>,
+}
+
+impl DomainCheck {
+    fn new<M: Model + ?Sized>(model: &M) -> Self {
+        DomainCheck {
+            k: model.shortest_length(),
+            obs: vec![0.0; model.observables().len()],
+            first: None,
+        }
+    }
+
+    /// Checks the integrator's current state (cycle 0: the period map's one period).
+    fn of<M: Model + ?Sized>(&mut self, cv: &Cvode<Augmented<'_, M>>) {
+        let Some(k) = self.k.filter(|_| self.first.is_none()) else {
+            return;
+        };
+        let sys = cv.system();
+        sys.model.observe(&cv.y()[..sys.n], sys.u, &mut self.obs);
+        if let Err(e) = super::cycling::positive_length(sys.model, k, &self.obs, cv.t(), 0) {
+            self.first = Some(e.render());
+        }
+    }
 }
 
 /// Integrates one smooth segment to `t_end` (a stop time), restarting at every located root
@@ -227,7 +263,11 @@ fn segment<M: Model + ?Sized>(
     times: &[f64],
     out: &mut Vec<Vec<f64>>,
     counts: &mut RootCounts,
+    mut domain: Option<&mut DomainCheck>,
 ) -> Result<(), Error> {
+    if let Some(d) = domain.as_deref_mut() {
+        d.of(cv);
+    }
     let mut next = 0;
     let m = cv.n_states();
     let mut buf = vec![0.0; m];
@@ -252,6 +292,9 @@ fn segment<M: Model + ?Sized>(
             out.push(buf.clone());
             next += 1;
         }
+        if let Some(d) = domain.as_deref_mut() {
+            d.of(cv);
+        }
         match o.kind {
             StepKind::Step => set_anchor(&mut anchor, cv)?,
             StepKind::StopTime => break,
@@ -261,6 +304,9 @@ fn segment<M: Model + ?Sized>(
                 let span = (o.t, t_end);
                 let found = refined_roots(cv, anchor.as_ref(), model, &watched, span, found)
                     .map_err(|e| failed(cv, e))?;
+                if let Some(d) = domain.as_deref_mut() {
+                    d.of(cv);
+                }
                 // Times between CVODE's first location of a crossing and a later one found
                 // again: from the step that ends there, before a restart.
                 while next < times.len() && times[next] <= cv.t() {
@@ -478,8 +524,17 @@ pub fn period_map_with<M: Model + ?Sized>(
     let np = model.sensitivity_params().len();
     // The first excitation parameter's sensitivity (D), then u_max, f, f_p, w.
     let i_e = n + np;
+    let mut domain = DomainCheck::new(model);
     for (i, piece) in pieces.iter().enumerate() {
-        segment(&mut cv, piece.t_end, settings, &[], &mut none, &mut counts)?;
+        segment(
+            &mut cv,
+            piece.t_end,
+            settings,
+            &[],
+            &mut none,
+            &mut counts,
+            Some(&mut domain),
+        )?;
         let Some(next) = pieces.get(i + 1) else {
             break;
         };
@@ -545,6 +600,7 @@ pub fn period_map_with<M: Model + ?Sized>(
         steps: cv.stats()?.steps,
         root_restarts: counts.restarts,
         lingering_roots: counts.lingering,
+        outside_domain: domain.first,
     })
 }
 
@@ -588,6 +644,7 @@ pub fn trajectory<M: Model + ?Sized>(
                 &times[lo..hi],
                 &mut out,
                 &mut counts,
+                None,
             )?;
             t_start = piece.t_end;
         }

@@ -273,7 +273,12 @@ pub fn shoot<M: Model + ?Sized>(
             return res;
         }
         if norm < opts.tol {
-            res.outcome = ShootingOutcome::Converged;
+            // A fixed point of the equations where an element has gone through zero length
+            // is no muscle's orbit (every caller, not only `simulate`, gets the verdict).
+            res.outcome = match pm.outside_domain {
+                Some(error) => ShootingOutcome::OutsideDomain { error },
+                None => ShootingOutcome::Converged,
+            };
             return res;
         }
         // Newton on the components that are not a drive's clock (Model::clock_states):
