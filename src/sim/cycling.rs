@@ -10,10 +10,10 @@
 
 use super::anderson::Anderson;
 use super::results::{CycleRecord, RunResult, TimeSeries, Turn, TurnKind};
-use super::roots::{refined_roots, set_anchor, Anchor, SegmentRestarts, Watch};
+use super::roots::{integrate_segment, RootCounts, SegmentHooks, Watch, Watched};
 use super::settings::Settings;
 use crate::error::Error;
-use crate::ffi::cvode::{Cvode, OdeSystem, StepKind};
+use crate::ffi::cvode::{Cvode, OdeSystem};
 use crate::model::{Model, WorkLoopAxes};
 use nalgebra::DMatrixViewMut;
 use std::time::Instant;
@@ -56,6 +56,15 @@ impl<M: Model + ?Sized> OdeSystem for Driven<'_, M> {
     }
     fn roots(&mut self, _t: f64, y: &[f64], g: &mut [f64]) {
         self.watch.eval(self.model, y, g)
+    }
+}
+
+impl<M: Model + ?Sized> Watched for Driven<'_, M> {
+    fn watch(&self) -> &Watch {
+        &self.watch
+    }
+    fn watch_mut(&mut self) -> &mut Watch {
+        &mut self.watch
     }
 }
 
@@ -142,9 +151,9 @@ struct Run<'a, M: Model + ?Sized> {
     axes: WorkLoopAxes,
     /// [`Model::shortest_length`]: the observable checked to stay > 0.
     shortest: Option<usize>,
-    root_restarts: u64,
-    /// Functions set aside for lingering at zero ([`super::roots`]).
-    lingering_roots: u64,
+    /// Restarts at located roots, and functions set aside for lingering at zero
+    /// ([`super::roots`]).
+    counts: RootCounts,
 }
 
 /// The shortest element's normalised length (observable k, [`Model::shortest_length`]) at a
@@ -175,30 +184,6 @@ pub(super) fn positive_length(
 }
 
 impl<M: Model + ?Sized> Run<'_, M> {
-    fn record_sample(
-        &mut self,
-        log: &mut CycleLog,
-        n: u32,
-        t: f64,
-        u: f64,
-        from_dense: bool,
-    ) -> Result<(), Error> {
-        if from_dense {
-            self.cv.dense_y(t, &mut self.y_tmp)?;
-        } else {
-            self.y_tmp.copy_from_slice(self.cv.y());
-        }
-        self.model.observe(&self.y_tmp, u, &mut self.obs);
-        let (l, v) = (self.obs[self.axes.length], self.obs[self.axes.velocity]);
-        if let Some(k) = self.shortest {
-            positive_length(self.model, k, &self.obs, t, n)?;
-        }
-        log.length = (log.length.0.min(l), log.length.1.max(l));
-        log.velocity = (log.velocity.0.min(v), log.velocity.1.max(v));
-        log.series.push(t, u, n, &self.obs);
-        Ok(())
-    }
-
     /// Integrates one smooth segment [t_start, t_end) of cycle n under excitation u, emitting
     /// the samples at `sample_times` (all in [t_start, t_end), increasing).
     fn segment(
@@ -209,105 +194,122 @@ impl<M: Model + ?Sized> Run<'_, M> {
         u: f64,
         sample_times: &[f64],
     ) -> Result<(), Error> {
-        let t_start = self.cv.t();
-        let mut next = 0;
-        while next < sample_times.len() && sample_times[next] <= t_start {
-            self.record_sample(log, n, sample_times[next], u, false)?;
-            next += 1;
+        let mut rec = Recorder {
+            model: self.model,
+            obs: &mut self.obs,
+            y_tmp: &mut self.y_tmp,
+            axes: self.axes,
+            shortest: self.shortest,
+            log,
+            n,
+            u,
+            times: sample_times,
+            next: 0,
+        };
+        integrate_segment(
+            &mut self.cv,
+            self.model,
+            self.settings,
+            t_end,
+            &mut rec,
+            &mut self.counts,
+        )
+    }
+}
+
+/// Plain cycling's part of a segment's integration: the samples at their times, the turns
+/// and crossings at located roots, the length check at both, and restarts that carry the
+/// work integral on.
+struct Recorder<'r, M: Model + ?Sized> {
+    model: &'r M,
+    obs: &'r mut Vec<f64>,
+    y_tmp: &'r mut Vec<f64>,
+    axes: WorkLoopAxes,
+    shortest: Option<usize>,
+    log: &'r mut CycleLog,
+    n: u32,
+    u: f64,
+    times: &'r [f64],
+    next: usize,
+}
+
+impl<M: Model + ?Sized> Recorder<'_, M> {
+    /// The next sample, at `self.times[self.next]`.
+    fn record<S: OdeSystem>(&mut self, cv: &mut Cvode<S>, dense: bool) -> Result<(), Error> {
+        let ts = self.times[self.next];
+        if dense {
+            cv.dense_y(ts, self.y_tmp)?;
+        } else {
+            self.y_tmp.copy_from_slice(cv.y());
         }
-        self.cv.set_stop_time(t_end)?;
-        // A tout beyond the stop time: with tout == tstop, SUNDIALS 6.4.1 misreports the stop.
-        let tout = t_end + self.settings.wave.period();
-        self.cv.system_mut().watch.watch_all();
-        let mut restarts = SegmentRestarts::new(self.cv.system().watch.len());
-        let model = self.model;
-        let mut anchor = Anchor::at(&mut self.cv, !model.jump_roots().is_empty())?;
-        loop {
-            let out = self
-                .cv
-                .step(tout)
-                .map_err(|e| failed_at(model, self.cv.y(), u, e.into()))?;
-            while next < sample_times.len() && sample_times[next] <= out.t {
-                self.record_sample(log, n, sample_times[next], u, true)?;
-                next += 1;
+        self.model.observe(self.y_tmp, self.u, self.obs);
+        let (l, v) = (self.obs[self.axes.length], self.obs[self.axes.velocity]);
+        if let Some(k) = self.shortest {
+            positive_length(self.model, k, self.obs, ts, self.n)?;
+        }
+        let log = &mut *self.log;
+        log.length = (log.length.0.min(l), log.length.1.max(l));
+        log.velocity = (log.velocity.0.min(v), log.velocity.1.max(v));
+        log.series.push(ts, self.u, self.n, self.obs);
+        self.next += 1;
+        Ok(())
+    }
+}
+
+impl<'a, M: Model + ?Sized> SegmentHooks<Driven<'a, M>> for Recorder<'_, M> {
+    fn until(&mut self, cv: &mut Cvode<Driven<'a, M>>, t: f64, dense: bool) -> Result<(), Error> {
+        while self.next < self.times.len() && self.times[self.next] <= t {
+            self.record(cv, dense)?;
+        }
+        Ok(())
+    }
+
+    fn at_roots(&mut self, cv: &mut Cvode<Driven<'a, M>>, found: &[i32]) -> Result<(), Error> {
+        let t_root = cv.t();
+        for (k, dir) in found.iter().enumerate() {
+            if *dir == 0 {
+                continue;
             }
-            match out.kind {
-                StepKind::Step => set_anchor(&mut anchor, &mut self.cv)?,
-                StepKind::StopTime => break,
-                StepKind::Root => {
-                    let found = self.cv.roots_found()?;
-                    let watched = self.cv.system().watch.watched.clone();
-                    let span = (out.t, t_end);
-                    let found =
-                        refined_roots(&mut self.cv, anchor.as_ref(), model, &watched, span, found)
-                            .map_err(|e| failed_at(model, self.cv.y(), u, e))?;
-                    let t_root = self.cv.t();
-                    // A crossing found again a little later than CVODE first located it
-                    // leaves samples between the two: taken from the step that ends at it,
-                    // before a restart there.
-                    while next < sample_times.len() && sample_times[next] <= t_root {
-                        self.record_sample(log, n, sample_times[next], u, true)?;
-                        next += 1;
-                    }
-                    let y = self.cv.y().to_vec();
-                    for (k, dir) in found.iter().enumerate() {
-                        if *dir == 0 {
-                            continue;
-                        }
-                        if self.model.roots()[self.cv.system().watch.watched[k]].turn {
-                            let kind = if *dir > 0 {
-                                TurnKind::LengtheningStart
-                            } else {
-                                TurnKind::ShorteningStart
-                            };
-                            self.model.observe(&y, u, &mut self.obs);
-                            let length = self.obs[self.axes.length];
-                            if let Some(k) = self.shortest {
-                                positive_length(self.model, k, &self.obs, t_root, n)?;
-                            }
-                            if length.is_finite() {
-                                log.length = (log.length.0.min(length), log.length.1.max(length));
-                            }
-                            log.turns.push(Turn {
-                                t: t_root,
-                                kind,
-                                length,
-                            });
-                        } else {
-                            log.crossings += 1;
-                        }
-                    }
-                    // Restart at every located root: a multistep history carried across a
-                    // kink loses accuracy, and a restart also spares CVODE's "root found at
-                    // and very near t" failure when a watched function lingers at zero.
-                    // Turns only with `turn_restart` (the work-precision benchmark measures
-                    // what the restart there buys).
-                    if !self.settings.restarts_at(
-                        self.model,
-                        &self.cv.system().watch.watched,
-                        &found,
-                    ) {
-                        set_anchor(&mut anchor, &mut self.cv)?;
-                        continue;
-                    }
-                    let q = self.cv.quadrature()?.to_vec();
-                    let steps = self.cv.steps_in_segment()?;
-                    self.lingering_roots += restarts.book(
-                        &self.settings.solver,
-                        model,
-                        &mut self.cv.system_mut().watch,
-                        &found,
-                        steps,
-                        t_root,
-                    )?;
-                    self.cv.reinit(t_root, &y, &q)?;
-                    self.cv.set_stop_time(t_end)?;
-                    set_anchor(&mut anchor, &mut self.cv)?;
-                    self.root_restarts += 1;
+            if self.model.roots()[cv.system().watch.watched[k]].turn {
+                let kind = if *dir > 0 {
+                    TurnKind::LengtheningStart
+                } else {
+                    TurnKind::ShorteningStart
+                };
+                self.model.observe(cv.y(), self.u, self.obs);
+                let length = self.obs[self.axes.length];
+                if let Some(k) = self.shortest {
+                    positive_length(self.model, k, self.obs, t_root, self.n)?;
                 }
+                let log = &mut *self.log;
+                if length.is_finite() {
+                    log.length = (log.length.0.min(length), log.length.1.max(length));
+                }
+                log.turns.push(Turn {
+                    t: t_root,
+                    kind,
+                    length,
+                });
+            } else {
+                self.log.crossings += 1;
             }
         }
         Ok(())
+    }
+
+    fn restart(
+        &mut self,
+        cv: &mut Cvode<Driven<'a, M>>,
+        _found: &[i32],
+        t_root: f64,
+    ) -> Result<(), Error> {
+        let y = cv.y().to_vec();
+        let q = cv.quadrature()?.to_vec();
+        Ok(cv.reinit(t_root, &y, &q)?)
+    }
+
+    fn failed(&self, cv: &Cvode<Driven<'a, M>>, e: Error) -> Error {
+        failed_at(self.model, cv.y(), self.u, e)
     }
 }
 
@@ -376,8 +378,7 @@ pub(crate) fn cycle_from<M: Model + ?Sized>(
         y_tmp: vec![0.0; y0.len()],
         axes: model.work_loop(),
         shortest: model.shortest_length(),
-        root_restarts: 0,
-        lingering_roots: 0,
+        counts: RootCounts::default(),
     };
 
     let nsamp = settings.samples_per_cycle;
@@ -558,8 +559,8 @@ pub(crate) fn cycle_from<M: Model + ?Sized>(
         whole_run: whole,
         stats: run.cv.stats()?,
         edge_restarts,
-        root_restarts: run.root_restarts,
-        lingering_roots: run.lingering_roots,
+        root_restarts: run.counts.restarts,
+        lingering_roots: run.counts.lingering,
         initial_state: y0,
         initial_state_description: description,
         shooting: None,

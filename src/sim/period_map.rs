@@ -29,10 +29,10 @@
 //! at T whatever f).
 
 use super::excitation::{EdgeRates, SquareWave, DUTY, FREQUENCY, PULSE_PARAMS, U_MAX};
-use super::roots::{refined_roots, set_anchor, Anchor, RootCounts, SegmentRestarts, Watch};
+use super::roots::{integrate_segment, RootCounts, SegmentHooks, Watch, Watched};
 use super::settings::Settings;
 use crate::error::Error;
-use crate::ffi::cvode::{Cvode, OdeSystem, StepKind};
+use crate::ffi::cvode::{Cvode, OdeSystem};
 use crate::model::{Model, Param};
 use crate::solver::SensOptions;
 use nalgebra::{DMatrix, DMatrixViewMut, DVector};
@@ -116,6 +116,15 @@ impl<M: Model + ?Sized> Augmented<'_, M> {
         let n = self.n;
         self.model.rhs(&y[..n], u, &mut out[..n]);
         out[n] = self.model.power(&y[..n], u);
+    }
+}
+
+impl<M: Model + ?Sized> Watched for Augmented<'_, M> {
+    fn watch(&self) -> &Watch {
+        &self.watch
+    }
+    fn watch_mut(&mut self) -> &mut Watch {
+        &mut self.watch
     }
 }
 
@@ -255,7 +264,7 @@ impl DomainCheck {
 
 /// Integrates one smooth segment to `t_end` (a stop time), restarting at every located root
 /// with the state (and sensitivities) there, and recording dense output at `times` (sorted,
-/// inside the segment, `t < t_end`) into `out`.
+/// inside the segment, `t < t_end`) into `out`; with `domain`, checking the lengths.
 fn segment<M: Model + ?Sized>(
     cv: &mut Cvode<Augmented<'_, M>>,
     t_end: f64,
@@ -263,87 +272,77 @@ fn segment<M: Model + ?Sized>(
     times: &[f64],
     out: &mut Vec<Vec<f64>>,
     counts: &mut RootCounts,
-    mut domain: Option<&mut DomainCheck>,
+    domain: Option<&mut DomainCheck>,
 ) -> Result<(), Error> {
-    if let Some(d) = domain.as_deref_mut() {
-        d.of(cv);
-    }
-    let mut next = 0;
-    let m = cv.n_states();
-    let mut buf = vec![0.0; m];
-    while next < times.len() && times[next] <= cv.t() {
-        out.push(cv.y().to_vec());
-        next += 1;
-    }
-    cv.set_stop_time(t_end)?;
-    let period = settings.wave.period();
-    cv.system_mut().watch.watch_all();
-    let mut restarts = SegmentRestarts::new(cv.system().watch.len());
     let model = cv.system().model;
-    let mut anchor = Anchor::at(cv, !model.jump_roots().is_empty())?;
-    let failed = |cv: &Cvode<Augmented<'_, M>>, e: Error| {
-        let sys = cv.system();
-        super::cycling::failed_at(sys.model, &cv.y()[..sys.n], sys.u, e)
+    let mut hooks = MapHooks {
+        times,
+        next: 0,
+        out,
+        buf: vec![0.0; cv.n_states()],
+        domain,
+        period: settings.wave.period(),
     };
-    loop {
-        let o = cv.step(t_end + period).map_err(|e| failed(cv, e.into()))?;
-        while next < times.len() && times[next] <= o.t {
-            cv.dense_y(times[next], &mut buf)?;
-            out.push(buf.clone());
-            next += 1;
+    integrate_segment(cv, model, settings, t_end, &mut hooks, counts)
+}
+
+/// The period map's part of a segment's integration: dense output at its times, the
+/// length check, and restarts of the sensitivities with their jumps at jump roots.
+struct MapHooks<'h> {
+    times: &'h [f64],
+    next: usize,
+    out: &'h mut Vec<Vec<f64>>,
+    buf: Vec<f64>,
+    domain: Option<&'h mut DomainCheck>,
+    period: f64,
+}
+
+impl<'a, M: Model + ?Sized> SegmentHooks<Augmented<'a, M>> for MapHooks<'_> {
+    fn until(
+        &mut self,
+        cv: &mut Cvode<Augmented<'a, M>>,
+        t: f64,
+        dense: bool,
+    ) -> Result<(), Error> {
+        while self.next < self.times.len() && self.times[self.next] <= t {
+            if dense {
+                cv.dense_y(self.times[self.next], &mut self.buf)?;
+                self.out.push(self.buf.clone());
+            } else {
+                self.out.push(cv.y().to_vec());
+            }
+            self.next += 1;
         }
-        if let Some(d) = domain.as_deref_mut() {
+        Ok(())
+    }
+
+    fn visit(&mut self, cv: &Cvode<Augmented<'a, M>>) {
+        if let Some(d) = self.domain.as_deref_mut() {
             d.of(cv);
         }
-        match o.kind {
-            StepKind::Step => set_anchor(&mut anchor, cv)?,
-            StepKind::StopTime => break,
-            StepKind::Root => {
-                let found = cv.roots_found()?;
-                let watched = cv.system().watch.watched.clone();
-                let span = (o.t, t_end);
-                let found = refined_roots(cv, anchor.as_ref(), model, &watched, span, found)
-                    .map_err(|e| failed(cv, e))?;
-                if let Some(d) = domain.as_deref_mut() {
-                    d.of(cv);
-                }
-                // Times between CVODE's first location of a crossing and a later one found
-                // again: from the step that ends there, before a restart.
-                while next < times.len() && times[next] <= cv.t() {
-                    cv.dense_y(times[next], &mut buf)?;
-                    out.push(buf.clone());
-                    next += 1;
-                }
-                if !settings.restarts_at(model, &cv.system().watch.watched, &found) {
-                    set_anchor(&mut anchor, cv)?;
-                    continue;
-                }
-                let t_root = cv.t();
-                let steps = cv.steps_in_segment()?;
-                let sys = cv.system_mut();
-                counts.lingering += restarts.book(
-                    &settings.solver,
-                    sys.model,
-                    &mut sys.watch,
-                    &found,
-                    steps,
-                    t_root,
-                )?;
-                let y = cv.y().to_vec();
-                if cv.n_sens() > 0 {
-                    let mut s = cv.sens()?;
-                    jump_at_root(cv, &y, &found, &mut s, period)?;
-                    cv.reinit_sens(t_root, &y, &[], &s)?;
-                } else {
-                    cv.reinit(t_root, &y, &[])?;
-                }
-                cv.set_stop_time(t_end)?;
-                set_anchor(&mut anchor, cv)?;
-                counts.restarts += 1;
-            }
-        }
     }
-    Ok(())
+
+    fn restart(
+        &mut self,
+        cv: &mut Cvode<Augmented<'a, M>>,
+        found: &[i32],
+        t_root: f64,
+    ) -> Result<(), Error> {
+        let y = cv.y().to_vec();
+        if cv.n_sens() > 0 {
+            let mut s = cv.sens()?;
+            jump_at_root(cv, &y, found, &mut s, self.period)?;
+            cv.reinit_sens(t_root, &y, &[], &s)?;
+        } else {
+            cv.reinit(t_root, &y, &[])?;
+        }
+        Ok(())
+    }
+
+    fn failed(&self, cv: &Cvode<Augmented<'a, M>>, e: Error) -> Error {
+        let sys = cv.system();
+        super::cycling::failed_at(sys.model, &cv.y()[..sys.n], sys.u, e)
+    }
 }
 
 /// At a located root that is one of [`Model::jump_roots`] (the right-hand side or the power

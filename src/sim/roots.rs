@@ -1,5 +1,7 @@
-//! The root functions CVODE watches, and the restarts at located roots within one smooth
-//! segment (between excitation edges), shared by plain cycling and the period map.
+//! The root functions CVODE watches, and the one loop over a smooth segment (between
+//! excitation edges) that plain cycling and the period map both integrate through
+//! ([`integrate_segment`]): the restarts at located roots, and what each caller does there
+//! ([`SegmentHooks`]).
 //!
 //! A watched function can linger at zero: a fibre velocity that stays at the force-velocity
 //! joint vh = 0 while the muscle-tendon unit does not move crosses it by rounding at every
@@ -10,10 +12,108 @@
 //! counted ([`crate::sim::RunResult::lingering_roots`]), and the next segment watches it
 //! again.
 
+use super::settings::Settings;
 use crate::error::Error;
 use crate::ffi::cvode::{Cvode, OdeSystem, StepKind};
 use crate::model::Model;
 use crate::solver::SolverOptions;
+
+/// A system whose root functions are a [`Watch`]: plain cycling's and the period map's.
+pub(crate) trait Watched: OdeSystem {
+    /// The watched functions.
+    fn watch(&self) -> &Watch;
+    /// The same, to set functions aside.
+    fn watch_mut(&mut self) -> &mut Watch;
+}
+
+/// What one smooth segment's integration ([`integrate_segment`]) hands to its caller, and
+/// how the caller restarts the solver at a located root: plain cycling records samples and
+/// turns and restarts with the work integral, the period map writes dense output, checks
+/// the lengths and restarts the sensitivities with their jumps.
+pub(crate) trait SegmentHooks<S: OdeSystem> {
+    /// The output owed at times up to `t`: from the last step's interpolant when `dense`,
+    /// else the solver's current state (at the segment's start).
+    fn until(&mut self, cv: &mut Cvode<S>, t: f64, dense: bool) -> Result<(), Error>;
+    /// The solver's current point: the segment's start, every step's end, every refined
+    /// root. Nothing by default.
+    fn visit(&mut self, _cv: &Cvode<S>) {}
+    /// The refined roots `found` (CVODE's directions per watched function), after the
+    /// output up to them and before any restart. Nothing by default.
+    fn at_roots(&mut self, _cv: &mut Cvode<S>, _found: &[i32]) -> Result<(), Error> {
+        Ok(())
+    }
+    /// Restarts the solver at the root `t_root` from its current state.
+    fn restart(&mut self, cv: &mut Cvode<S>, found: &[i32], t_root: f64) -> Result<(), Error>;
+    /// A failed step or refinement, with what the caller knows of the state.
+    fn failed(&self, cv: &Cvode<S>, e: Error) -> Error;
+}
+
+/// Integrates one smooth segment from the solver's current point to `t_end` (a stop time),
+/// restarting at every located root where `settings` asks for it (with the refinement of a
+/// jump root's crossing, and lingering functions set aside), and counting both in
+/// `counts`. One loop for plain cycling and the period map, which differ only in `hooks`.
+pub(crate) fn integrate_segment<S: Watched, M: Model + ?Sized, H: SegmentHooks<S>>(
+    cv: &mut Cvode<S>,
+    model: &M,
+    settings: &Settings,
+    t_end: f64,
+    hooks: &mut H,
+    counts: &mut RootCounts,
+) -> Result<(), Error> {
+    hooks.visit(cv);
+    hooks.until(cv, cv.t(), false)?;
+    cv.set_stop_time(t_end)?;
+    // A tout beyond the stop time: with tout == tstop, SUNDIALS 6.4.1 misreports the stop.
+    let tout = t_end + settings.wave.period();
+    cv.system_mut().watch_mut().watch_all();
+    let mut restarts = SegmentRestarts::new(cv.system().watch().len());
+    let mut anchor = Anchor::at(cv, !model.jump_roots().is_empty())?;
+    loop {
+        let out = cv.step(tout).map_err(|e| hooks.failed(cv, e.into()))?;
+        hooks.until(cv, out.t, true)?;
+        hooks.visit(cv);
+        match out.kind {
+            StepKind::Step => set_anchor(&mut anchor, cv)?,
+            StepKind::StopTime => break,
+            StepKind::Root => {
+                let found = cv.roots_found()?;
+                let watched = cv.system().watch().watched.clone();
+                let span = (out.t, t_end);
+                let found = refined_roots(cv, anchor.as_ref(), model, &watched, span, found)
+                    .map_err(|e| hooks.failed(cv, e))?;
+                hooks.visit(cv);
+                let t_root = cv.t();
+                // A crossing found again a little later than CVODE first located it leaves
+                // output between the two: from the step that ends at it, before a restart.
+                hooks.until(cv, t_root, true)?;
+                hooks.at_roots(cv, &found)?;
+                // Restart at every located root: a multistep history carried across a kink
+                // loses accuracy, and a restart also spares CVODE's "root found at and very
+                // near t" failure when a watched function lingers at zero. Turns only with
+                // `turn_restart` (the work-precision benchmark measures what the restart
+                // there buys).
+                if !settings.restarts_at(model, &cv.system().watch().watched, &found) {
+                    set_anchor(&mut anchor, cv)?;
+                    continue;
+                }
+                let steps = cv.steps_in_segment()?;
+                counts.lingering += restarts.book(
+                    &settings.solver,
+                    model,
+                    cv.system_mut().watch_mut(),
+                    &found,
+                    steps,
+                    t_root,
+                )?;
+                hooks.restart(cv, &found, t_root)?;
+                cv.set_stop_time(t_end)?;
+                set_anchor(&mut anchor, cv)?;
+                counts.restarts += 1;
+            }
+        }
+    }
+    Ok(())
+}
 
 /// A restart at a function within this many internal steps of the previous restart is a
 /// quick one. A smooth motion crosses a breakpoint after many steps, and at most once soon
@@ -52,6 +152,7 @@ impl Watch {
     }
 
     /// The watched functions at `y` into `g`; one set aside reads +1.
+    #[inline]
     pub fn eval<M: Model + ?Sized>(&mut self, model: &M, y: &[f64], g: &mut [f64]) {
         if g.len() == self.g_all.len() {
             // Every root function is watched: no selection to copy.
@@ -86,7 +187,7 @@ pub(crate) struct RootCounts {
 }
 
 /// The restarts at located roots within one smooth segment.
-pub(crate) struct SegmentRestarts {
+struct SegmentRestarts {
     restarts: u64,
     /// Per watched function: quick restarts at it in this segment.
     quick: Vec<u32>,
@@ -164,7 +265,7 @@ impl SegmentRestarts {
 /// step's end or a located root: where the step that crossed a jump root
 /// ([`Model::jump_roots`]) is integrated again from ([`refine_jump`]). Kept only for a model
 /// with jump roots.
-pub(crate) struct Anchor {
+struct Anchor {
     t: f64,
     y: Vec<f64>,
     q: Vec<f64>,
@@ -203,10 +304,7 @@ impl Anchor {
 }
 
 /// Moves `anchor` (if any) to the solver's current point.
-pub(crate) fn set_anchor<S: OdeSystem>(
-    anchor: &mut Option<Anchor>,
-    cv: &mut Cvode<S>,
-) -> Result<(), Error> {
+fn set_anchor<S: OdeSystem>(anchor: &mut Option<Anchor>, cv: &mut Cvode<S>) -> Result<(), Error> {
     match anchor {
         Some(a) => a.set(cv),
         None => Ok(()),
@@ -219,7 +317,7 @@ pub(crate) fn set_anchor<S: OdeSystem>(
 /// Where the crossing is not found again (rare: it stays just beyond every stop time
 /// tried), `found` is returned with the solver just short of the corner, and CVODE finds it
 /// again in the next step.
-pub(crate) fn refined_roots<S: OdeSystem, M: Model + ?Sized>(
+fn refined_roots<S: OdeSystem, M: Model + ?Sized>(
     cv: &mut Cvode<S>,
     anchor: Option<&Anchor>,
     model: &M,
