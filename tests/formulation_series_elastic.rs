@@ -364,6 +364,13 @@ fn a_failed_newton_gives_no_stability_verdict() {
         err.starts_with("workloop: not steady after 2 cycles of plain cycling, the fallback after Newton shooting failed (no convergence in 25 Newton iterations"),
         "{err}"
     );
+    // The summary on stdout does not say the cycle was found either.
+    let summary = common::text(&o.stdout);
+    assert!(
+        summary.contains("plain cycling from rest was not steady either")
+            && !summary.contains("found by plain cycling"),
+        "{summary}"
+    );
 }
 
 /// Plain cycling's steady test on P* allows for slow contraction (fuzz class B, 2026-12-21):

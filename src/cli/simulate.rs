@@ -116,9 +116,14 @@ pub fn run(a: Args) -> Result<(), Error> {
                     mult.join(", "),
                     if sh.stable { "stable" } else { "UNSTABLE" }
                 );
-            } else {
+            } else if result.steady {
                 outln!(
                     "shooting  FAILED ({}); the cycle was found by plain cycling",
+                    sh.outcome
+                );
+            } else {
+                outln!(
+                    "shooting  FAILED ({}); plain cycling from rest was not steady either",
                     sh.outcome
                 );
             }
