@@ -498,10 +498,10 @@ fn shooting_to_an_orbit_outside_the_domain_falls_back_to_cycling() {
 /// 1.45 (u_max = 0.01, a damped chain of 8), the first segment's length at cycle start,
 /// l_1 = l_tot - z_1 (README), falls to zero near c3 = 1.5583, and the equations' orbits
 /// go on beyond it with l_1 < 0. The continuation used to follow them to --to 1.6 (exit 0,
-/// 53 points, the last ones no muscle's orbits); every converged point's period is now
-/// checked as Newton shooting's fixed point is, and the branch stops there (exit 1, one
-/// line, the points so far on stdout). Each reported point is checked here from its state
-/// by the README's formula, not by the solver's check.
+/// 51 points, 9 of them with a segment of negative length); every converged point's period
+/// is now checked as Newton shooting's fixed point is, and the branch stops there (exit 1,
+/// one line, the points so far on stdout). Each reported point is checked here from its
+/// state by the README's formula, not by the solver's check.
 #[test]
 fn a_branch_stops_where_its_orbits_leave_the_domain() {
     let dir = tempfile::tempdir().unwrap();
