@@ -116,15 +116,11 @@ pub fn run(a: Args) -> Result<(), Error> {
                     mult.join(", "),
                     if sh.stable { "stable" } else { "UNSTABLE" }
                 );
-            } else if result.steady {
-                outln!(
-                    "shooting  FAILED ({}); the cycle was found by plain cycling",
-                    sh.outcome
-                );
             } else {
                 outln!(
-                    "shooting  FAILED ({}); plain cycling from rest was not steady either",
-                    sh.outcome
+                    "shooting  FAILED ({}); {}",
+                    sh.outcome,
+                    result.fallback_ending()
                 );
             }
         }

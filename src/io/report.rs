@@ -120,12 +120,7 @@ pub fn human_summary(model: &dyn Model, result: &RunResult) -> String {
     }
     if let Some(a) = &result.acceleration {
         match &a.fallback {
-            Some(why) if result.steady => {
-                out += &format!("steady    {why}; the cycle was found by plain cycling\n")
-            }
-            Some(why) => {
-                out += &format!("steady    {why}; plain cycling from rest was not steady either\n")
-            }
+            Some(why) => out += &format!("steady    {why}; {}\n", result.fallback_ending()),
             None => {
                 let loose = match a.loose_rtol {
                     Some(r) => format!(

@@ -214,6 +214,16 @@ impl RunResult {
         self.acceleration.as_ref().and_then(|a| a.fallback.clone())
     }
 
+    /// How the plain cycling of a fallback ([`RunResult::fallback`]) ended, for the summary
+    /// line that names the fallback.
+    pub fn fallback_ending(&self) -> &'static str {
+        if self.steady {
+            "the cycle was found by plain cycling"
+        } else {
+            "plain cycling from rest was not steady either"
+        }
+    }
+
     /// The error for this run when it is not steady under `steady_tol`: its last cycle's
     /// residual and P* change, what its residuals did, and the fallback they come from.
     pub fn not_steady(&self, steady_tol: f64) -> crate::error::NumericalError {
